@@ -1,0 +1,47 @@
+"""The one `srs` command. Backbone commands live here; each service adds its own from
+`services/<name>/cli.py`, which exports `commands` (top-level) and `benches` (under `srs bench`).
+
+Service CLI modules import only click at module level so that `srs --help` stays fast.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+
+import click
+
+import services
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+def main() -> None:
+    """SRS fetch-and-carry over Zenoh: plan, ground, coordinate, simulate, record, replay."""
+
+
+@main.group()
+def bench() -> None:
+    """Benchmarks. Each prints its figures, then one JSON object on its last line."""
+
+
+def _discover() -> None:
+    """Mount the commands every service package contributes."""
+    for mod in ("shared.backbone_cli",) + tuple(
+        f"services.{m.name}.cli" for m in pkgutil.iter_modules(services.__path__) if m.ispkg
+    ):
+        try:
+            module = importlib.import_module(mod)
+        except ModuleNotFoundError as exc:
+            if exc.name == mod:
+                continue
+            raise
+        for cmd in getattr(module, "commands", []):
+            main.add_command(cmd)
+        for cmd in getattr(module, "benches", []):
+            bench.add_command(cmd)
+
+
+_discover()
+
+if __name__ == "__main__":
+    main()

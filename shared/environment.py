@@ -1,0 +1,135 @@
+"""Shipped environments (semantic maps) and scenarios: the one source of truth for geometry.
+
+The KB loads these files into its RDF store; the grounding CLI and the simulator read them
+directly. Object altitude is derived (support height plus half the object's height, SPEC 3).
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+
+import msgspec
+
+from shared.geometry import Box, Cylinder, Point3D, Pose2D, Wall
+
+
+class Furniture(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """A furniture piece of a map: its ontology class and its oriented-box geometry."""
+
+    name: str
+    cls: str
+    x: float
+    y: float
+    yaw: float
+    l: float
+    w: float
+    h: float
+
+    def box(self) -> Box:
+        return Box(self.name, self.x, self.y, self.yaw, self.l, self.w, self.h)
+
+
+class GraspableObject(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """An object standing on a furniture surface (`parent`); x, y its centre on the floor plan."""
+
+    name: str
+    cls: str
+    parent: str
+    x: float
+    y: float
+    l: float
+    w: float
+    h: float
+    yaw: float = 0.0
+
+
+class Place(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """A named place: home, order (where the user is served), charging."""
+
+    name: str
+    x: float
+    y: float
+    yaw: float = 0.0
+
+
+class Environment(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """A semantic map: furniture, walls, round obstacles, places and the objects believed to be there."""
+
+    name: str
+    description: str
+    furniture: list[Furniture]
+    walls: list[Wall] = []
+    cylinders: list[Cylinder] = []
+    places: list[Place] = []
+    objects: list[GraspableObject] = []
+
+    def piece(self, name: str) -> Furniture:
+        """The furniture piece called `name`; KeyError names the known pieces if absent."""
+        for f in self.furniture:
+            if f.name == name:
+                return f
+        raise KeyError(f"no furniture {name!r} in {self.name}; known: {', '.join(f.name for f in self.furniture)}")
+
+    def obj(self, name: str) -> GraspableObject:
+        """The object called `name`; KeyError names the known objects if absent."""
+        for o in self.objects:
+            if o.name == name:
+                return o
+        raise KeyError(f"no object {name!r} in {self.name}; known: {', '.join(o.name for o in self.objects)}")
+
+    def altitude(self, obj: GraspableObject) -> float:
+        """Height of the object's centre: the support surface plus half the object (SPEC 3)."""
+        return self.piece(obj.parent).h + obj.h / 2.0
+
+    def location(self, name: str) -> Point3D:
+        """The 3-D centre of object `name` as this map holds it."""
+        o = self.obj(name)
+        return Point3D(o.x, o.y, self.altitude(o))
+
+    def place(self, name: str) -> Place:
+        for p in self.places:
+            if p.name == name:
+                return p
+        raise KeyError(f"no place {name!r} in {self.name}; known: {', '.join(p.name for p in self.places)}")
+
+
+class Scenario(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """A run: a map, where the robot starts, where objects truly are (the simulator's truth),
+    what the KB is told (its estimate; defaults to the map's objects) and the sensor errors."""
+
+    name: str
+    env: str
+    robot: Pose2D
+    truth: list[GraspableObject]
+    belief: list[GraspableObject] = []
+    e_nav: float = 0.02
+    e_obj: float = 0.005
+    seed: int = 0
+    description: str = ""
+
+
+def environment_names() -> list[str]:
+    """Names of the shipped maps."""
+    root = resources.files("shared") / "environments"
+    return sorted(p.name.removesuffix(".json") for p in root.iterdir() if p.name.endswith(".json"))
+
+
+def load_environment(name: str) -> Environment:
+    """Load a shipped map by name (e.g. 'ipa-kitchen'); ValueError lists the known names."""
+    path = resources.files("shared") / "environments" / f"{name}.json"
+    if not path.is_file():
+        raise ValueError(f"unknown environment {name!r}; known: {', '.join(environment_names())}")
+    return msgspec.json.decode(path.read_bytes(), type=Environment)
+
+
+def scenario_names() -> list[str]:
+    root = resources.files("shared") / "scenarios"
+    return sorted(p.name.removesuffix(".json") for p in root.iterdir() if p.name.endswith(".json"))
+
+
+def load_scenario(name: str) -> Scenario:
+    """Load a shipped scenario by name (e.g. 'exp2'); ValueError lists the known names."""
+    path = resources.files("shared") / "scenarios" / f"{name}.json"
+    if not path.is_file():
+        raise ValueError(f"unknown scenario {name!r}; known: {', '.join(scenario_names())}")
+    return msgspec.json.decode(path.read_bytes(), type=Scenario)

@@ -1,0 +1,40 @@
+"""Messages every service answers without being asked to: health and self-description."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import msgspec
+
+
+class HealthRequest(msgspec.Struct, forbid_unknown_fields=True):
+    """Ask a service how it is."""
+
+
+class Health(msgspec.Struct, forbid_unknown_fields=True):
+    """A service's process, uptime, methods, topics and what it sent to or lost for the recorder."""
+
+    service: str
+    pid: int
+    uptime_s: float
+    methods: list[str]
+    topics: list[str]
+    records_sent: int
+    records_dropped: int
+    extra: dict[str, Any] = {}
+
+
+class SchemaRequest(msgspec.Struct, forbid_unknown_fields=True):
+    """Ask for the JSON Schemas of one method (request and reply) or one published topic."""
+
+    method: str | None = None
+    topic: str | None = None
+
+
+class SchemaReply(msgspec.Struct, forbid_unknown_fields=True):
+    """JSON Schemas (Foxglove-ready: top-level object, definitions inlined) and type names."""
+
+    request: dict[str, Any] | None = None
+    reply: dict[str, Any] | None = None
+    message: dict[str, Any] | None = None
+    names: list[str] = []

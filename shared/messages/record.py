@@ -1,0 +1,34 @@
+"""What the recorder receives: one Exchange per RPC call, sent by the caller's process."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import msgspec
+
+from shared.messages.errors import ErrorReply
+
+Outcome = Literal["ok", "error", "no_service", "timeout"]
+
+
+class Exchange(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """A request and what came of it: correlation id, endpoints, times (ns since epoch), payloads.
+
+    `seq` numbers the records of one process so that the recorder counts what was dropped in between.
+    """
+
+    id: str
+    caller: str
+    callee: str
+    method: str
+    key: str
+    request_ns: int
+    reply_ns: int
+    latency_ms: float
+    outcome: Outcome
+    request: msgspec.Raw
+    reply: msgspec.Raw | None = None
+    error: ErrorReply | None = None
+    server_ms: float | None = None
+    process: str = ""
+    seq: int = 0

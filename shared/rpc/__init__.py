@@ -1,0 +1,7 @@
+"""Typed request/reply over Zenoh queryables, with JSON (msgspec) on the wire."""
+
+from shared.rpc.client import Client
+from shared.rpc.errors import ERROR_CODES, CallTimeout, ErrorCode, ErrorReply, NoService, RemoteError, RpcError
+from shared.rpc.server import Server
+
+__all__ = ["Client", "Server", "RpcError", "RemoteError", "NoService", "CallTimeout", "ErrorReply", "ErrorCode", "ERROR_CODES"]

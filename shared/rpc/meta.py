@@ -1,0 +1,28 @@
+"""Call metadata carried in Zenoh attachments: request id, caller and send time out, the same plus
+server handling time back. Kept out of the payload so that payloads are exactly the typed messages."""
+
+from __future__ import annotations
+
+import msgspec
+
+
+class CallMeta(msgspec.Struct, frozen=True):
+    """Attachment of a request."""
+
+    id: str
+    caller: str
+    sent_ns: int
+
+
+class ReplyMeta(msgspec.Struct, frozen=True):
+    """Attachment of a reply: the request's metadata echoed, plus how long the handler took."""
+
+    id: str
+    caller: str
+    sent_ns: int
+    server_ms: float
+
+
+call_meta_decoder = msgspec.json.Decoder(CallMeta)
+reply_meta_decoder = msgspec.json.Decoder(ReplyMeta)
+encode = msgspec.json.Encoder().encode
