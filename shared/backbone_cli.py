@@ -1,0 +1,106 @@
+"""Backbone commands: `srs up`, `srs serve`, `srs status`, `srs log info|recover`, `srs bench rpc|record`."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import click
+
+from shared.zconfig import DEFAULT_ENDPOINT
+
+REGISTRY_HELP = "services.toml listing the services (default: the product's services/services.toml)"
+
+
+def _registry_path(registry: str | None) -> Path:
+    from shared.launcher.registry import DEFAULT_REGISTRY
+
+    return Path(registry) if registry else DEFAULT_REGISTRY
+
+
+@click.command()
+@click.option("--listen", default=DEFAULT_ENDPOINT, show_default=True, help="Router endpoint (loopback by default).")
+@click.option("--registry", default=None, help=REGISTRY_HELP)
+@click.option("--data-root", default="var", show_default=True, help="Where logs and service state go.")
+@click.option("--log", "log_file", default=None, help="MCAP file to record to (default var/logs/srs-<time>.mcap).")
+@click.option("--ready-timeout", default=60.0, show_default=True, help="Seconds to wait for every service.")
+@click.option("--once", is_flag=True, help="Stop as soon as every service is alive (a health check).")
+def up(listen: str, registry: str | None, data_root: str, log_file: str | None, ready_timeout: float, once: bool) -> None:
+    """Start the Zenoh router and every service (plus the recorder), supervise them until Ctrl-C."""
+    from shared.launcher.run import run_up
+
+    raise SystemExit(run_up(listen, _registry_path(registry), Path(data_root), log_file, ready_timeout, once))
+
+
+@click.command()
+@click.argument("name")
+@click.option("--connect", default=DEFAULT_ENDPOINT, show_default=True, help="Router endpoint to connect to.")
+@click.option("--registry", default=None, help=REGISTRY_HELP)
+@click.option("--data-root", default=lambda: os.environ.get("SRS_DATA", "var"), show_default="var", help="Root of service state.")
+@click.option("--option", "options", multiple=True, metavar="KEY=VALUE", help="A service option (repeatable).")
+@click.option("--connect-timeout", default=10.0, show_default=True, help="Seconds to keep retrying the router (-1: forever).")
+def serve(name: str, connect: str, registry: str | None, data_root: str, options: tuple[str, ...], connect_timeout: float) -> None:
+    """Run one service NAME in this process (what the launcher and the compose file run)."""
+    from shared.launcher.registry import find, load_registry
+    from shared.launcher.serve import serve as run
+
+    opts = {}
+    for o in options:
+        key, sep, value = o.partition("=")
+        if not sep:
+            raise click.BadParameter(f"{o!r} is not KEY=VALUE", param_hint="--option")
+        opts[key] = value
+    try:
+        spec = find(load_registry(_registry_path(registry)), name)
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from exc
+    run(spec, connect, opts, Path(data_root), int(connect_timeout * 1000) if connect_timeout >= 0 else -1)
+
+
+@click.command()
+@click.option("--connect", default=DEFAULT_ENDPOINT, show_default=True, help="Router endpoint.")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
+def status(connect: str, as_json: bool) -> None:
+    """Which services are alive: pid, uptime, restarts, and what the recorder lost."""
+    from shared.launcher.status import collect, render
+
+    report = collect(connect)
+    if as_json:
+        click.echo(json.dumps(report, indent=2))
+    else:
+        render(report)
+    raise SystemExit(0 if report["alive"] else 1)
+
+
+@click.group()
+def log() -> None:
+    """Inspect and repair MCAP logs."""
+
+
+@log.command()
+@click.argument("file", type=click.Path(exists=True, dir_okay=False))
+@click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
+def info(file: str, as_json: bool) -> None:
+    """Channels, message counts, time range and per-method latency p50/p99 of a log."""
+    from shared.recording.logfile import summarise
+    from shared.recording.render import render_summary
+
+    summary = summarise(Path(file))
+    click.echo(json.dumps(summary, indent=2)) if as_json else render_summary(summary)
+
+
+@log.command()
+@click.argument("file", type=click.Path(exists=True, dir_okay=False))
+@click.option("-o", "--output", default=None, help="Output file (default FILE with .recovered.mcap).")
+def recover(file: str, output: str | None) -> None:
+    """Turn a log cut short (a killed recorder) into a valid, indexed MCAP file."""
+    from shared.recording.logfile import recover as run
+
+    src = Path(file)
+    dst = Path(output) if output else src.with_suffix(".recovered.mcap")
+    counts = run(src, dst)
+    click.echo(f"recovered {counts['messages']} messages on {counts['channels']} channels into {dst}")
+
+
+commands = [up, serve, status, log]

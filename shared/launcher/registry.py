@@ -1,0 +1,48 @@
+"""The list of services is data: services/services.toml, plus the backbone's recorder."""
+
+from __future__ import annotations
+
+import importlib
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from shared.service import Build
+
+DEFAULT_REGISTRY = Path(__file__).resolve().parents[2] / "services" / "services.toml"
+RECORDER = "recorder"
+
+
+@dataclass(frozen=True)
+class ServiceSpec:
+    """One service process: its name, its build function (module:function) and fixed options."""
+
+    name: str
+    target: str
+    options: dict[str, str] = field(default_factory=dict)
+
+    def load(self) -> Build:
+        """Import the build function."""
+        module, _, func = self.target.partition(":")
+        return getattr(importlib.import_module(module), func)
+
+
+def load_registry(path: Path = DEFAULT_REGISTRY, with_recorder: bool = True) -> list[ServiceSpec]:
+    """The services of a registry file, the recorder first."""
+    data = tomllib.loads(path.read_text())
+    specs = [ServiceSpec(s["name"], s["target"], {k: str(v) for k, v in s.get("options", {}).items()})
+             for s in data.get("service", [])]
+    names = [s.name for s in specs]
+    if len(set(names)) != len(names):
+        raise ValueError(f"{path}: duplicate service names in {names}")
+    if with_recorder:
+        specs.insert(0, ServiceSpec(RECORDER, "shared.recording.recorder:build"))
+    return specs
+
+
+def find(specs: list[ServiceSpec], name: str) -> ServiceSpec:
+    """The spec called `name`; ValueError lists the known ones."""
+    for s in specs:
+        if s.name == name:
+            return s
+    raise ValueError(f"unknown service {name!r}; known: {', '.join(s.name for s in specs)}")

@@ -1,0 +1,41 @@
+"""The body of `srs up`: start, wait until ready, show status, stay up until Ctrl-C or SIGTERM."""
+
+from __future__ import annotations
+
+import logging
+import signal
+import threading
+from pathlib import Path
+
+from shared.launcher.registry import RECORDER, load_registry
+from shared.launcher.status import collect, render
+from shared.launcher.supervisor import Supervisor
+
+
+def run_up(endpoint: str, registry: Path, data_root: Path, log_file: str | None, ready_timeout: float,
+           once: bool = False) -> int:
+    """Run the whole set; with `once`, stop as soon as it is ready (a health check). Returns an exit code."""
+    data_root.mkdir(parents=True, exist_ok=True)
+    (data_root / "logs").mkdir(exist_ok=True)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s launcher %(levelname)s %(message)s",
+                        handlers=[logging.StreamHandler(), logging.FileHandler(data_root / "logs" / "launcher.log")])
+    specs = load_registry(registry)
+    extra = {RECORDER: {"log": log_file}} if log_file else {}
+    sup = Supervisor(specs, endpoint, data_root, registry, extra)
+    stop = threading.Event()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda *_: stop.set())
+    sup.start()
+    try:
+        missing = sup.wait_ready(ready_timeout)
+        if missing:
+            logging.error("not ready after %.0f s: %s (see %s)", ready_timeout, ", ".join(missing), data_root / "logs")
+            return 1
+        render(collect(endpoint, session=sup.session))
+        logging.info("all %d services alive on %s; Ctrl-C stops them", len(specs), endpoint)
+        if not once:
+            stop.wait()
+        return 0
+    finally:
+        sup.stop()
+        logging.info("stopped")

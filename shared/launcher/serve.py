@@ -1,0 +1,25 @@
+"""Run one service in this process until SIGTERM or Ctrl-C: what `srs serve NAME` and the launcher run."""
+
+from __future__ import annotations
+
+import logging
+import signal
+import threading
+from pathlib import Path
+
+from shared.launcher.registry import ServiceSpec
+from shared.service import open_service
+
+
+def serve(spec: ServiceSpec, endpoint: str, options: dict[str, str], data_root: Path, connect_timeout_ms: int) -> None:
+    """Open the service, hold it until a stop signal, close it cleanly."""
+    logging.basicConfig(level=logging.INFO, format=f"%(asctime)s {spec.name} %(levelname)s %(message)s")
+    stop = threading.Event()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda *_: stop.set())
+    ctx = open_service(spec.name, spec.load(), endpoint, {**spec.options, **options}, data_root, connect_timeout_ms)
+    logging.info("serving on %s (state in %s)", endpoint, ctx.data_dir)
+    try:
+        stop.wait()
+    finally:
+        ctx.close()

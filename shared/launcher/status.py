@@ -1,0 +1,58 @@
+"""`srs status`: liveliness tokens, the launcher's process table and each service's health."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import msgspec
+import zenoh
+
+from shared.messages.backbone import Health, HealthRequest
+from shared.messages.launcher import LauncherStatus, StatusRequest
+from shared.rpc import Client, RpcError
+from shared.keys import ALIVE_PREFIX
+from shared.zconfig import open_client
+
+
+def collect(endpoint: str, session: zenoh.Session | None = None) -> dict[str, Any]:
+    """Everything `srs status` shows, as plain data."""
+    own = session is None
+    s = open_client(endpoint, 3000) if own else session
+    try:
+        alive = sorted(str(r.ok.key_expr).rsplit("/", 1)[-1] for r in s.liveliness().get(f"{ALIVE_PREFIX}/*", timeout=1.0) if r.ok)
+        client = Client(s, "srs-status")
+        try:
+            launcher = msgspec.to_builtins(client.call("launcher", "status", StatusRequest(), LauncherStatus, timeout=1.0))
+        except RpcError:
+            launcher = None
+        health = {}
+        for name in alive:
+            try:
+                health[name] = msgspec.to_builtins(client.call(name, "_health", HealthRequest(), Health, timeout=2.0))
+            except RpcError as exc:
+                health[name] = {"error": exc.message}
+        return {"endpoint": endpoint, "alive": alive, "launcher": launcher, "health": health}
+    finally:
+        if own:
+            s.close()
+
+
+def render(report: dict[str, Any]) -> None:
+    """A table: one row per service."""
+    from rich.console import Console
+    from rich.table import Table
+
+    procs = {p["name"]: p for p in (report["launcher"] or {}).get("processes", [])}
+    names = sorted(set(procs) | set(report["alive"]))
+    t = Table(title=f"srs services on {report['endpoint']}")
+    for col in ("service", "alive", "pid", "uptime", "restarts", "records sent", "dropped (recorder: queue+transit)"):
+        t.add_column(col)
+    for n in names:
+        h, p = report["health"].get(n, {}), procs.get(n, {})
+        dropped = h.get("records_dropped", "")
+        if n == "recorder" and "extra" in h:
+            dropped = f"{h['extra'].get('dropped', 0)}+{h['extra'].get('gaps', 0)}"  # queue full + lost in transit
+        t.add_row(n, "yes" if n in report["alive"] else "[red]no[/red]", str(h.get("pid", p.get("pid", ""))),
+                  f"{h['uptime_s']:.1f} s" if "uptime_s" in h else "", str(p.get("restarts", "")),
+                  str(h.get("records_sent", "")), str(dropped))
+    Console().print(t)

@@ -1,0 +1,170 @@
+"""`srs up`: a Zenoh router inside this process, then every service as its own OS process, supervised.
+
+A crashed service is restarted with exponential back-off (the restart is logged); stop() sends SIGTERM
+to every child, then SIGKILL to any still alive after a grace period. Children also get SIGTERM from
+the kernel if the launcher itself dies (PR_SET_PDEATHSIG), so nothing is left orphaned.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import zenoh
+
+from shared.launcher.registry import ServiceSpec
+from shared.messages.launcher import LauncherStatus, ProcessStatus, StatusRequest
+from shared.rpc import Server
+from shared.keys import ALIVE_PREFIX
+from shared.zconfig import open_router
+
+log = logging.getLogger("srs.launcher")
+BACKOFF_START_S = 0.5
+BACKOFF_MAX_S = 10.0
+STABLE_AFTER_S = 30.0
+STOP_GRACE_S = 5.0
+
+
+def service_command(name: str, endpoint: str, registry: Path | None = None, data_root: Path | None = None) -> list[str]:
+    """The command line that runs one service; the compose file runs the same one."""
+    cmd = ["srs", "serve", name, "--connect", endpoint]
+    if registry is not None:
+        cmd += ["--registry", str(registry)]
+    if data_root is not None:
+        cmd += ["--data-root", str(data_root)]
+    return cmd
+
+
+def _die_with_parent() -> None:
+    libc = ctypes.CDLL("libc.so.6", use_errno=True)
+    libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+
+
+@dataclass
+class Child:
+    """A supervised process and its restart bookkeeping."""
+
+    spec: ServiceSpec
+    command: list[str]
+    proc: subprocess.Popen | None = None
+    started: float = 0.0
+    restarts: int = 0
+    failures: int = 0
+    next_start: float = 0.0
+    last_exit: int | None = None
+    extra: dict = field(default_factory=dict)
+
+
+class Supervisor:
+    """Runs the router and supervises the service processes."""
+
+    def __init__(self, specs: list[ServiceSpec], endpoint: str, data_root: Path, registry: Path | None = None,
+                 extra_options: dict[str, dict[str, str]] | None = None) -> None:
+        self.endpoint = endpoint
+        self.data_root = data_root
+        self.log_dir = data_root / "logs"
+        self.children = []
+        for s in specs:
+            cmd = service_command(s.name, endpoint, registry, data_root)
+            for k, v in (extra_options or {}).get(s.name, {}).items():
+                cmd += ["--option", f"{k}={v}"]
+            self.children.append(Child(s, cmd))
+        self.session: zenoh.Session | None = None
+        self._server: Server | None = None
+        self._stopping = threading.Event()
+        self._lock = threading.Lock()
+        self._thread = threading.Thread(target=self._watch, name="supervisor", daemon=True)
+
+    def start(self) -> None:
+        """Open the router, serve the status method, start every child and watch them."""
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.session = open_router(self.endpoint)
+        self._server = Server(self.session, "launcher", workers=1)
+        self._server.add("status", StatusRequest, LauncherStatus, lambda _: self.status())
+        with self._lock:
+            for child in self.children:
+                self._spawn(child)
+        self._thread.start()
+
+    def _spawn(self, child: Child) -> None:
+        out = open(self.log_dir / f"{child.spec.name}.log", "ab")
+        argv = [sys.executable, "-m", "shared.cli", *child.command[1:]]
+        child.proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                      preexec_fn=_die_with_parent, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+        out.close()
+        child.started = time.monotonic()
+        log.info("started %s (pid %d)", child.spec.name, child.proc.pid)
+
+    def _watch(self) -> None:
+        while not self._stopping.wait(0.2):
+            now = time.monotonic()
+            with self._lock:
+                for child in self.children:
+                    if child.proc is not None and (code := child.proc.poll()) is not None:
+                        lived = now - child.started
+                        child.failures = 0 if lived > STABLE_AFTER_S else child.failures + 1
+                        delay = min(BACKOFF_MAX_S, BACKOFF_START_S * 2 ** max(0, child.failures - 1))
+                        child.last_exit, child.proc, child.next_start = code, None, now + delay
+                        log.warning("%s exited with %s after %.1f s; restarting in %.1f s",
+                                    child.spec.name, code, lived, delay)
+                    elif child.proc is None and now >= child.next_start and not self._stopping.is_set():
+                        child.restarts += 1
+                        self._spawn(child)
+                        log.warning("restarted %s (restart %d)", child.spec.name, child.restarts)
+
+    def wait_ready(self, timeout: float) -> list[str]:
+        """Wait until every service's liveliness token is seen; return the names still missing."""
+        wanted = {c.spec.name for c in self.children}
+        deadline = time.monotonic() + timeout
+        while True:
+            missing = wanted - self.alive()
+            if not missing or time.monotonic() >= deadline:
+                return sorted(missing)
+            time.sleep(0.1)
+
+    def alive(self) -> set[str]:
+        """Names whose liveliness tokens are declared now."""
+        assert self.session is not None
+        return {str(r.ok.key_expr).rsplit("/", 1)[-1] for r in self.session.liveliness().get(f"{ALIVE_PREFIX}/*", timeout=1.0) if r.ok}
+
+    def status(self) -> LauncherStatus:
+        now = time.monotonic()
+        with self._lock:
+            procs = [ProcessStatus(c.spec.name, c.proc.pid if c.proc else None,
+                                   "stopped" if self._stopping.is_set() and c.proc is None else
+                                   ("running" if c.proc else "backoff"),
+                                   now - c.started if c.proc else 0.0, c.restarts, c.last_exit) for c in self.children]
+        return LauncherStatus(self.endpoint, os.getpid(), procs)
+
+    def stop(self) -> None:
+        """SIGTERM every child, SIGKILL what outlives the grace period, then close the router."""
+        self._stopping.set()
+        if self._thread.is_alive():
+            self._thread.join()
+        with self._lock:
+            procs = [c.proc for c in self.children if c.proc is not None]
+            for p in procs:
+                if p.poll() is None:
+                    p.send_signal(signal.SIGTERM)
+            deadline = time.monotonic() + STOP_GRACE_S
+            for p in procs:
+                try:
+                    p.wait(max(0.0, deadline - time.monotonic()))
+                except subprocess.TimeoutExpired:
+                    log.warning("pid %d ignored SIGTERM; killing it", p.pid)
+                    p.kill()
+                    p.wait()
+            for c in self.children:
+                c.proc = None
+        if self._server is not None:
+            self._server.close()
+        if self.session is not None:
+            self.session.close()

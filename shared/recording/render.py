@@ -1,0 +1,25 @@
+"""Tables for `srs log info`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def render_summary(summary: dict[str, Any]) -> None:
+    """Channels with counts and latencies, then the time range and recorder metadata."""
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table(title=summary["file"])
+    for col in ("topic", "schema", "count", "p50 ms", "p99 ms", "outcomes"):
+        t.add_column(col)
+    for c in summary["channels"]:
+        t.add_row(c["topic"], c["schema"], str(c["count"]), f"{c['p50_ms']:.2f}" if "p50_ms" in c else "",
+                  f"{c['p99_ms']:.2f}" if "p99_ms" in c else "",
+                  ", ".join(f"{k} {v}" for k, v in c.get("outcomes", {}).items()))
+    con = Console()
+    con.print(t)
+    if summary["start_ns"] is not None:
+        con.print(f"{summary['messages']} messages over {(summary['end_ns'] - summary['start_ns']) / 1e9:.3f} s")
+    for name, meta in summary["metadata"].items():
+        con.print(f"metadata {name}: {meta}")

@@ -1,0 +1,135 @@
+"""What a service process is: a Zenoh session, a Server for its methods, a Client for calling others,
+publishing, a data directory, and a liveliness token held while it runs.
+
+A service module exposes `build(ctx: ServiceContext) -> None`; `open_service` does the rest.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import msgspec
+import zenoh
+
+from shared.messages.backbone import Health, HealthRequest, SchemaReply, SchemaRequest
+from shared.recording.emitter import ExchangeEmitter
+from shared.recording.schema import foxglove_schema
+from shared.rpc import Client, RpcError, Server
+from shared.keys import alive_key, topic_key
+from shared.zconfig import DEFAULT_ENDPOINT, open_client
+
+log = logging.getLogger(__name__)
+Build = Callable[["ServiceContext"], None]
+
+
+class ServiceContext:
+    """Everything a service's build function and handlers need."""
+
+    def __init__(self, name: str, session: zenoh.Session, data_dir: Path, options: dict[str, str], workers: int = 4) -> None:
+        self.name = name
+        self.session = session
+        self.options = options
+        self.data_dir = data_dir
+        self.started = time.monotonic()
+        self.emitter = ExchangeEmitter(session, name)
+        self.server = Server(session, name, workers=workers)
+        self.client = Client(session, name, self.emitter)
+        self.topics: dict[str, type] = {}
+        self.health_extra: Callable[[], dict[str, Any]] | None = None
+        self._publishers: dict[str, zenoh.Publisher] = {}
+        self._subscribers: list[zenoh.Subscriber] = []
+        self._closers: list[Callable[[], None]] = []
+        self._token: zenoh.LivelinessToken | None = None
+        self._lock = threading.Lock()
+        self._encode = msgspec.json.Encoder().encode
+
+    def publish(self, topic: str, msg: msgspec.Struct) -> None:
+        """Publish `msg` as JSON on srs/v1/<service>/<topic>."""
+        with self._lock:
+            pub = self._publishers.get(topic)
+            if pub is None:
+                pub = self._publishers[topic] = self.session.declare_publisher(
+                    topic_key(self.name, topic), encoding=zenoh.Encoding.APPLICATION_JSON)
+                self.topics[topic] = type(msg)
+        pub.put(self._encode(msg))
+
+    def subscribe(self, key: str, msg_type: type, callback: Callable[[Any], None]) -> None:
+        """Call `callback(decoded message)` for each publication on `key` (the callback must not block)."""
+        decoder = msgspec.json.Decoder(msg_type)
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            try:
+                callback(decoder.decode(sample.payload.to_bytes()))
+            except msgspec.DecodeError:
+                log.warning("%s: undecodable %s on %s", self.name, msg_type.__name__, sample.key_expr)
+
+        self._subscribers.append(self.session.declare_subscriber(key, on_sample))
+
+    def on_close(self, fn: Callable[[], None]) -> None:
+        """Run `fn` when the service shuts down (last registered, first run)."""
+        self._closers.append(fn)
+
+    def _health(self, _: HealthRequest) -> Health:
+        return Health(self.name, os.getpid(), time.monotonic() - self.started, sorted(self.server.methods),
+                      sorted(self.topics), self.emitter.sent, self.emitter.dropped,
+                      self.health_extra() if self.health_extra else {})
+
+    def _schema(self, req: SchemaRequest) -> SchemaReply:
+        if req.method is not None:
+            m = self.server.methods.get(req.method)
+            if m is None:
+                raise RpcError("not_found", f"{self.name} has no method {req.method!r}")
+            return SchemaReply(request=foxglove_schema(m.request_type), reply=foxglove_schema(m.reply_type),
+                               names=[m.request_type.__name__, m.reply_type.__name__])
+        if req.topic is not None:
+            tp = self.topics.get(req.topic)
+            if tp is None:
+                raise RpcError("not_found", f"{self.name} has published nothing on {req.topic!r}")
+            return SchemaReply(message=foxglove_schema(tp), names=[tp.__name__])
+        raise RpcError("bad_request", "give a method or a topic")
+
+    def start(self) -> None:
+        """Declare the built-in methods, then the liveliness token: alive means ready."""
+        self.server.add("_health", HealthRequest, Health, self._health)
+        self.server.add("_schema", SchemaRequest, SchemaReply, self._schema)
+        self._token = self.session.liveliness().declare_token(alive_key(self.name))
+
+    def close(self) -> None:
+        """Drop the token first (so nobody calls a dying service), then stop serving and clean up."""
+        if self._token is not None:
+            self._token.undeclare()
+            self._token = None
+        self.server.close()
+        for fn in reversed(self._closers):
+            try:
+                fn()
+            except Exception:
+                log.exception("%s: close hook failed", self.name)
+        for sub in self._subscribers:
+            sub.undeclare()
+        for pub in self._publishers.values():
+            pub.undeclare()
+        self.emitter.close()
+        self.session.close()
+
+
+def open_service(name: str, build: Build, endpoint: str = DEFAULT_ENDPOINT, options: dict[str, str] | None = None,
+                 data_root: Path | None = None, connect_timeout_ms: int = 10_000) -> ServiceContext:
+    """Connect to the router, build the service and declare it alive."""
+    data_dir = (data_root or Path(os.environ.get("SRS_DATA", "var"))) / name
+    data_dir.mkdir(parents=True, exist_ok=True)
+    session = open_client(endpoint, connect_timeout_ms)
+    ctx = ServiceContext(name, session, data_dir, dict(options or {}))
+    try:
+        build(ctx)
+        ctx.start()
+    except BaseException:
+        ctx.close()
+        raise
+    return ctx

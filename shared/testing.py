@@ -1,0 +1,105 @@
+"""Helpers for tests that need real Zenoh: a router on a free loopback port, in-process services,
+clients, and services spawned as OS processes (for kill -9 tests). Everything cleans up after itself."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import zenoh
+
+from shared.keys import ALIVE_PREFIX
+from shared.rpc import Client
+from shared.service import Build, ServiceContext, open_service
+from shared.zconfig import open_client, open_router
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nobody listens on right now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextlib.contextmanager
+def running_router() -> Iterator[str]:
+    """A Zenoh router in this process on a free loopback port; yields its endpoint."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    session = open_router(endpoint)
+    try:
+        yield endpoint
+    finally:
+        session.close()
+
+
+@contextlib.contextmanager
+def running_service(name: str, build: Build, endpoint: str, options: dict[str, str] | None = None,
+                    data_root: Path | None = None) -> Iterator[ServiceContext]:
+    """Serve `build` as service `name` in this process (state in a temp dir unless given)."""
+    with contextlib.ExitStack() as stack:
+        root = data_root or Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="srs-test-")))
+        ctx = open_service(name, build, endpoint, options, root)
+        stack.callback(ctx.close)
+        wait_alive(endpoint, name, 10.0, ctx.session)
+        yield ctx
+
+
+@contextlib.contextmanager
+def rpc_client(endpoint: str, caller: str = "test") -> Iterator[Client]:
+    """A Client on its own session (exchanges not recorded)."""
+    session = open_client(endpoint)
+    try:
+        yield Client(session, caller)
+    finally:
+        session.close()
+
+
+def alive(session: zenoh.Session) -> set[str]:
+    """Names of services whose liveliness tokens are declared now."""
+    return {str(r.ok.key_expr).rsplit("/", 1)[-1] for r in session.liveliness().get(f"{ALIVE_PREFIX}/*", timeout=1.0) if r.ok}
+
+
+def wait_alive(endpoint: str, name: str, timeout: float, session: zenoh.Session | None = None, present: bool = True) -> None:
+    """Wait until service `name` is alive (or, with present=False, gone); TimeoutError otherwise."""
+    with contextlib.ExitStack() as stack:
+        s = session or stack.enter_context(contextlib.closing(open_client(endpoint)))
+        deadline = time.monotonic() + timeout
+        while (name in alive(s)) != present:
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"service {name!r} {'not alive' if present else 'still alive'} after {timeout} s")
+            time.sleep(0.05)
+
+
+def spawn_service(name: str, endpoint: str, options: dict[str, str] | None = None, registry: Path | None = None,
+                  data_root: Path | None = None) -> subprocess.Popen:
+    """`srs serve NAME` as a child process (its own process group), connected to `endpoint`."""
+    cmd = [sys.executable, "-m", "shared.cli", "serve", name, "--connect", endpoint]
+    if registry is not None:
+        cmd += ["--registry", str(registry)]
+    if data_root is not None:
+        cmd += ["--data-root", str(data_root)]
+    for k, v in (options or {}).items():
+        cmd += ["--option", f"{k}={v}"]
+    return subprocess.Popen(cmd, start_new_session=True, stdin=subprocess.DEVNULL,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+
+
+def stop_process(proc: subprocess.Popen, sig: int = signal.SIGTERM, timeout: float = 10.0) -> int:
+    """Signal a spawned process group and reap it (SIGKILL if it outlives `timeout`)."""
+    if proc.poll() is None:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, sig)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    return proc.returncode

@@ -1,0 +1,49 @@
+"""A small service for the backbone's own tests: echo, typed errors, a crash and a slow method."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import msgspec
+
+from shared.rpc import RpcError
+from shared.service import ServiceContext
+
+
+class Echo(msgspec.Struct, forbid_unknown_fields=True):
+    text: str
+    n: int = 0
+
+
+class Sleep(msgspec.Struct, forbid_unknown_fields=True):
+    seconds: float
+
+
+class Tick(msgspec.Struct, forbid_unknown_fields=True):
+    count: int
+
+
+def build(ctx: ServiceContext) -> None:
+    """echo returns its input with n+1; missing raises not_found; crash raises; sleep blocks; pid tells who serves."""
+    ctx.server.add("echo", Echo, Echo, lambda r: Echo(r.text, r.n + 1))
+
+    def missing(r: Echo) -> Echo:
+        raise RpcError("not_found", f"no such thing: {r.text}")
+
+    def crash(r: Echo) -> Echo:
+        raise ValueError("boom")
+
+    def sleep(r: Sleep) -> Sleep:
+        time.sleep(r.seconds)
+        return r
+
+    def tick(r: Tick) -> Tick:
+        ctx.publish("ticks", r)
+        return r
+
+    ctx.server.add("missing", Echo, Echo, missing)
+    ctx.server.add("crash", Echo, Echo, crash)
+    ctx.server.add("sleep", Sleep, Sleep, sleep)
+    ctx.server.add("tick", Tick, Tick, tick)
+    ctx.server.add("pid", Echo, Echo, lambda r: Echo(str(os.getpid())))

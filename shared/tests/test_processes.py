@@ -1,0 +1,90 @@
+"""Services as OS processes: liveliness after kill -9, the launcher's restarts and clean shutdown."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import psutil
+
+from shared.testing import free_port, spawn_service, stop_process, wait_alive
+from shared.tests.conftest import ECHO_REGISTRY
+from shared.tests.echo_service import Echo
+from shared.testing import rpc_client
+
+
+def test_liveliness_token_gone_after_kill_9(router, tmp_path):
+    proc = spawn_service("echo", router, registry=ECHO_REGISTRY, data_root=tmp_path)
+    try:
+        wait_alive(router, "echo", 20)
+        os.kill(proc.pid, signal.SIGKILL)
+        wait_alive(router, "echo", 20, present=False)
+    finally:
+        stop_process(proc)
+
+
+def _status(endpoint: str) -> dict:
+    out = subprocess.run([sys.executable, "-m", "shared.cli", "status", "--connect", endpoint, "--json"],
+                         capture_output=True, text=True, timeout=30)
+    return json.loads(out.stdout)
+
+
+def _wait(pred, timeout: float, what: str):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if (got := pred()):
+            return got
+        time.sleep(0.2)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def test_launcher_restarts_a_killed_service_and_ctrl_c_leaves_nothing(tmp_path):
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    up = subprocess.Popen([sys.executable, "-m", "shared.cli", "up", "--listen", endpoint, "--registry", str(ECHO_REGISTRY),
+                           "--data-root", str(tmp_path)], stdin=subprocess.DEVNULL, start_new_session=True)
+    try:
+        status = _wait(lambda: (s := _status(endpoint)) and set(s["alive"]) >= {"echo", "echo2", "recorder"} and s, 60, "all alive")
+        procs = {p["name"]: p for p in status["launcher"]["processes"]}
+        victim = procs["echo"]["pid"]
+        os.kill(victim, signal.SIGKILL)
+
+        def restarted():
+            s = _status(endpoint)
+            p = {x["name"]: x for x in s["launcher"]["processes"]}["echo"]
+            return p["restarts"] == 1 and p["pid"] not in (None, victim) and "echo" in s["alive"] and p
+        again = _wait(restarted, 60, "echo restarted")
+        with rpc_client(endpoint) as c:
+            assert c.call("echo", "pid", Echo(""), Echo).text == str(again["pid"])
+        assert "restarted echo" in (tmp_path / "logs" / "launcher.log").read_text()
+        children = [p.pid for p in psutil.Process(up.pid).children(recursive=True)]
+        assert len(children) == 3
+        os.killpg(up.pid, signal.SIGINT)  # what Ctrl-C in a terminal does: the whole foreground group
+        assert up.wait(30) == 0
+        _wait(lambda: not any(psutil.pid_exists(p) and psutil.Process(p).status() != psutil.STATUS_ZOMBIE for p in children),
+              15, "children gone")
+    finally:
+        stop_process(up)
+
+
+def test_sigterm_to_the_launcher_alone_stops_every_child(tmp_path):
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    up = subprocess.Popen([sys.executable, "-m", "shared.cli", "up", "--listen", endpoint, "--registry", str(ECHO_REGISTRY),
+                           "--data-root", str(tmp_path)], stdin=subprocess.DEVNULL, start_new_session=True)
+    try:
+        _wait(lambda: set(_status(endpoint)["alive"]) >= {"echo", "echo2", "recorder"}, 60, "all alive")
+        children = [p.pid for p in psutil.Process(up.pid).children(recursive=True)]
+        up.send_signal(signal.SIGTERM)
+        assert up.wait(30) == 0
+        assert not [p for p in children if psutil.pid_exists(p) and psutil.Process(p).status() != psutil.STATUS_ZOMBIE]
+    finally:
+        stop_process(up)
+
+
+def test_serve_unknown_name_is_a_usage_error():
+    out = subprocess.run([sys.executable, "-m", "shared.cli", "serve", "nosuch", "--registry", str(ECHO_REGISTRY)],
+                         capture_output=True, text=True, timeout=30)
+    assert out.returncode == 2 and "unknown service 'nosuch'" in out.stderr and "echo2" in out.stderr
