@@ -104,3 +104,32 @@ def recover(file: str, output: str | None) -> None:
 
 
 commands = [up, serve, status, log]
+
+
+@click.command("rpc")
+@click.option("-n", "--calls", default=5000, show_default=True, help="Round trips per side.")
+def bench_rpc(calls: int) -> None:
+    """Typed RPC round trip p50/p99 and calls/s, against a raw Zenoh get/queryable pair."""
+    import tempfile
+
+    from shared.bench import emit
+    from shared.bench_backbone import bench_rpc as run
+
+    with tempfile.TemporaryDirectory() as d:
+        emit("rpc", run(calls, Path(d)))
+
+
+@click.command("record")
+@click.option("-n", "--records", default=50_000, show_default=True, help="Records in the burst.")
+def bench_record(records: int) -> None:
+    """Recorder exchanges/s, drops at 1,000/s, and RPC slowdown with recording on versus off."""
+    import tempfile
+
+    from shared.bench import emit
+    from shared.bench_backbone import bench_record as run
+
+    with tempfile.TemporaryDirectory() as d:
+        emit("record", run(records, Path(d)))
+
+
+benches = [bench_rpc, bench_record]

@@ -1,19 +1,23 @@
 """Hands exchange records to the recorder without ever blocking the caller.
 
-`emit` appends to a bounded queue; a background thread publishes with congestion control DROP.
-A full queue drops the record and counts it; the recorder sees the gap in `seq` as well.
+`emit` is an append to a bounded deque (no lock, no wake-up); a background thread drains it every few
+milliseconds, stamps each record with the process name and a sequence number, and publishes it with
+congestion control BLOCK (only this thread waits, never the caller). A full deque drops the record and counts it; the recorder sees the gap in
+`seq` as well, so what is lost anywhere on the way is counted.
 """
 
 from __future__ import annotations
 
-import queue
+import collections
 import threading
 
 import msgspec
 import zenoh
 
-from shared.messages.record import Exchange
 from shared.keys import record_key
+from shared.messages.record import Exchange
+
+DRAIN_PERIOD_S = 0.005
 
 
 class ExchangeEmitter:
@@ -21,43 +25,44 @@ class ExchangeEmitter:
 
     def __init__(self, session: zenoh.Session, process: str, capacity: int = 10_000) -> None:
         self.process = process
+        self.capacity = capacity
         self.dropped = 0
         self.sent = 0
         self._seq = 0
-        self._lock = threading.Lock()
-        self._queue: queue.Queue[Exchange | None] = queue.Queue(capacity)
+        self._pending: collections.deque[Exchange] = collections.deque()
         self._publisher = session.declare_publisher(
-            record_key(process), congestion_control=zenoh.CongestionControl.DROP, encoding=zenoh.Encoding.APPLICATION_JSON
+            record_key(process), congestion_control=zenoh.CongestionControl.BLOCK, encoding=zenoh.Encoding.APPLICATION_JSON
         )
         self._encode = msgspec.json.Encoder().encode
+        self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name=f"{process}-rec-emitter", daemon=True)
         self._thread.start()
 
     def emit(self, record: Exchange) -> None:
         """Queue a record for the recorder; drop (and count) it if the queue is full."""
-        with self._lock:
+        if len(self._pending) >= self.capacity:
+            self._seq += 1  # the number is spent, so the recorder sees the hole too
+            self.dropped += 1
+            return
+        self._pending.append(record)
+
+    def _drain(self) -> None:
+        while self._pending:
+            record = self._pending.popleft()
             self._seq += 1
-            record = msgspec.structs.replace(record, process=self.process, seq=self._seq)
-        try:
-            self._queue.put_nowait(record)
-        except queue.Full:
-            with self._lock:
+            try:
+                self._publisher.put(self._encode(msgspec.structs.replace(record, process=self.process, seq=self._seq)))
+                self.sent += 1
+            except zenoh.ZError:
                 self.dropped += 1
 
     def _run(self) -> None:
-        while (record := self._queue.get()) is not None:
-            try:
-                self._publisher.put(self._encode(record))
-                self.sent += 1
-            except zenoh.ZError:
-                with self._lock:
-                    self.dropped += 1
+        while not self._stop.wait(DRAIN_PERIOD_S):
+            self._drain()
+        self._drain()
 
     def close(self, timeout: float = 2.0) -> None:
         """Send what is queued (up to `timeout`), then stop."""
-        try:
-            self._queue.put(None, timeout=timeout)
-        except queue.Full:
-            pass
+        self._stop.set()
         self._thread.join(timeout)
         self._publisher.undeclare()

@@ -7,13 +7,9 @@ import time
 
 import msgspec
 
+from shared.loopback import Echo, echo
 from shared.rpc import RpcError
 from shared.service import ServiceContext
-
-
-class Echo(msgspec.Struct, forbid_unknown_fields=True):
-    text: str
-    n: int = 0
 
 
 class Sleep(msgspec.Struct, forbid_unknown_fields=True):
@@ -26,7 +22,7 @@ class Tick(msgspec.Struct, forbid_unknown_fields=True):
 
 def build(ctx: ServiceContext) -> None:
     """echo returns its input with n+1; missing raises not_found; crash raises; sleep blocks; pid tells who serves."""
-    ctx.server.add("echo", Echo, Echo, lambda r: Echo(r.text, r.n + 1))
+    ctx.server.add("echo", Echo, Echo, echo)
 
     def missing(r: Echo) -> Echo:
         raise RpcError("not_found", f"no such thing: {r.text}")
