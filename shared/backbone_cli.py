@@ -8,8 +8,9 @@ from pathlib import Path
 
 import click
 
-from shared.zconfig import DEFAULT_ENDPOINT
+from shared.keys import DEFAULT_ENDPOINT
 
+TASK_COMMAND: list[str] | None = None  # the one-shot task client the compose file runs, once the fetch task exists
 REGISTRY_HELP = "services.toml listing the services (default: the product's services/services.toml)"
 
 
@@ -63,9 +64,14 @@ def serve(name: str, connect: str, registry: str | None, data_root: str, options
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
 def status(connect: str, as_json: bool) -> None:
     """Which services are alive: pid, uptime, restarts, and what the recorder lost."""
+    import zenoh
+
     from shared.launcher.status import collect, render
 
-    report = collect(connect)
+    try:
+        report = collect(connect)
+    except zenoh.ZError:
+        raise click.ClickException(f"no Zenoh router at {connect} (is `srs up` running?)") from None
     if as_json:
         click.echo(json.dumps(report, indent=2))
     else:
@@ -103,7 +109,41 @@ def recover(file: str, output: str | None) -> None:
     click.echo(f"recovered {counts['messages']} messages on {counts['channels']} channels into {dst}")
 
 
-commands = [up, serve, status, log]
+@click.command()
+@click.option("--listen", default=DEFAULT_ENDPOINT, show_default=True, help="Endpoint to listen on.")
+def router(listen: str) -> None:
+    """Run only the Zenoh router (what the compose file's router container runs)."""
+    import signal
+    import threading
+
+    from shared.zconfig import open_router
+
+    stop = threading.Event()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda *_: stop.set())
+    session = open_router(listen)
+    click.echo(f"router listening on {listen}")
+    stop.wait()
+    session.close()
+
+
+@click.command()
+@click.option("--registry", default=None, help=REGISTRY_HELP)
+@click.option("-o", "--output", default="docker-compose.yml", show_default=True, help="Where to write it ('-' for stdout).")
+def compose(registry: str | None, output: str) -> None:
+    """Write docker-compose.yml from the registry: the same services and commands as `srs up`."""
+    from shared.launcher.compose import compose_document, render_yaml
+    from shared.launcher.registry import load_registry
+
+    text = render_yaml(compose_document(load_registry(_registry_path(registry)), task=TASK_COMMAND))
+    if output == "-":
+        click.echo(text, nl=False)
+    else:
+        Path(output).write_text(text)
+        click.echo(f"wrote {output}")
+
+
+commands = [up, serve, status, log, router, compose]
 
 
 @click.command("rpc")

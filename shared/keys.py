@@ -1,4 +1,6 @@
-"""Key expressions of the system, in one place so that every process agrees on them."""
+"""Key expressions and the default router endpoint, in one place so that every process agrees on them."""
+
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 
 PREFIX = "srs/v1"
 ALIVE_PREFIX = "@srs/v1/alive"

@@ -6,7 +6,7 @@ import json
 
 import zenoh
 
-DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+from shared.keys import DEFAULT_ENDPOINT
 
 
 def _config(mode: str, connect: list[str], listen: list[str], connect_timeout_ms: int) -> zenoh.Config:
