@@ -1,0 +1,87 @@
+"""What each coordinator feedback changes in the store: the triples to delete and to insert.
+
+Every individual a change names is checked first; an unknown one is refused (not_found)
+before anything is written.
+"""
+
+from __future__ import annotations
+
+from pyoxigraph import Literal, NamedNode, Store, Triple
+
+from services.kb import reads
+from services.kb.vocabulary import ROBOT_NAME, individual, srs
+from shared.messages.kb import Change, Delivered, Detected, Grasped, Moved, NotFound, OnTray
+from shared.rpc.errors import RpcError
+
+Delta = tuple[list[Triple], list[Triple]]
+_WHERE = ("aboveOf", "heldBy", "onTrayOf", "deliveredTo")
+_POSITION = ("xCoord", "yCoord", "zCoord", "detected")
+
+
+def _require(store: Store, name: str, kinds: tuple[str, ...], what: str) -> NamedNode:
+    if reads.kind_of(store, name) not in kinds:
+        raise RpcError("not_found", f"{name!r} is not a known {what} in map {reads.map_name(store)}")
+    return individual(name)
+
+
+def _current(store: Store, subject: NamedNode, predicates: tuple[str, ...]) -> list[Triple]:
+    return [Triple(q.subject, q.predicate, q.object)
+            for p in predicates for q in store.quads_for_pattern(subject, srs(p), None)]
+
+
+def _position(node: NamedNode, x: float, y: float, z: float, detected: bool) -> list[Triple]:
+    return [Triple(node, srs("xCoord"), Literal(float(x))), Triple(node, srs("yCoord"), Literal(float(y))),
+            Triple(node, srs("zCoord"), Literal(float(z))), Triple(node, srs("detected"), Literal(detected))]
+
+
+def _detected(store: Store, c: Detected) -> Delta:
+    obj = _require(store, c.obj, ("GraspableObject",), "graspable object")
+    ws = _require(store, c.workspace, ("FurniturePiece",), "furniture piece")
+    deletes = _current(store, obj, _WHERE + _POSITION) + [Triple(obj, srs("notFoundOn"), ws)]
+    return deletes, [Triple(obj, srs("aboveOf"), ws)] + _position(obj, c.x, c.y, c.z, True)
+
+
+def _not_found(store: Store, c: NotFound) -> Delta:
+    """Record the miss; if it was the believed workspace, move the estimate to the next candidate's
+    surface centre, or (none left) keep the last position as a stale one with no workspace."""
+    obj = _require(store, c.obj, ("GraspableObject",), "graspable object")
+    ws = _require(store, c.workspace, ("FurniturePiece",), "furniture piece")
+    info = reads.object_info(store, c.obj)
+    inserts = [Triple(obj, srs("notFoundOn"), ws)]
+    if info.parent != c.workspace:
+        return [], inserts
+    remaining = reads.workspaces(store, info, excluded=frozenset({c.workspace}))
+    if not remaining:
+        return _current(store, obj, ("aboveOf", "detected")), inserts + [Triple(obj, srs("detected"), Literal(False))]
+    nxt = remaining[0].furniture
+    return _current(store, obj, ("aboveOf",) + _POSITION), inserts + [Triple(obj, srs("aboveOf"), individual(nxt.name))] + \
+        _position(obj, nxt.x, nxt.y, nxt.h + info.h / 2.0, False)
+
+
+def _relocate(store: Store, name: str, predicate: str, target: NamedNode) -> Delta:
+    obj = _require(store, name, ("GraspableObject",), "graspable object")
+    return _current(store, obj, _WHERE), [Triple(obj, srs(predicate), target)]
+
+
+def _moved(store: Store, c: Moved) -> Delta:
+    target = _require(store, c.to, ("NamedPlace", "FurniturePiece"), "place or furniture piece")
+    robot = individual(ROBOT_NAME)
+    return _current(store, robot, ("robotAt",)), [Triple(robot, srs("robotAt"), target)]
+
+
+def delta(store: Store, change: Change) -> Delta:
+    """The triples `change` removes and adds, given the store's current content."""
+    robot = individual(ROBOT_NAME)
+    match change:
+        case Detected():
+            return _detected(store, change)
+        case NotFound():
+            return _not_found(store, change)
+        case Grasped(obj=name):
+            return _relocate(store, name, "heldBy", robot)
+        case OnTray(obj=name):
+            return _relocate(store, name, "onTrayOf", robot)
+        case Delivered(obj=name):
+            return _relocate(store, name, "deliveredTo", _require(store, "order", ("NamedPlace",), "place"))
+        case Moved():
+            return _moved(store, change)

@@ -1,0 +1,41 @@
+"""What `srs kb ...` does: call a running kb service over the router and print the answer."""
+
+from __future__ import annotations
+
+import click
+from rich.console import Console
+from rich.table import Table
+
+from shared.messages.kb import Reset, ResetReply, SparqlReply, SparqlRequest
+from shared.rpc import Client, RpcError
+from shared.zconfig import DEFAULT_ENDPOINT, open_client
+
+
+def _call(endpoint: str | None, method: str, request: object, reply_type: type) -> object:
+    session = open_client(endpoint or DEFAULT_ENDPOINT)
+    try:
+        return Client(session, "cli").call("kb", method, request, reply_type)
+    except RpcError as exc:
+        raise click.ClickException(f"{exc.code}: {exc.message}") from exc
+    finally:
+        session.close()
+
+
+def print_sparql(endpoint: str | None, query: str, max_rows: int) -> None:
+    """Run a read-only query on the KB and print the rows as a table (or the ASK answer)."""
+    reply: SparqlReply = _call(endpoint, "sparql", SparqlRequest(query, max_rows), SparqlReply)
+    if reply.form == "ask":
+        click.echo("yes" if reply.boolean else "no")
+        return
+    table = Table(*reply.variables)
+    for row in reply.rows:
+        table.add_row(*("" if term is None else term for term in row))
+    Console().print(table)
+    if reply.truncated:
+        click.echo(f"(truncated at {len(reply.rows)} rows)")
+
+
+def print_reset(endpoint: str | None, map_name: str) -> None:
+    """Load a shipped map into the KB (robot at home) and say what was loaded."""
+    reply: ResetReply = _call(endpoint, "reset", Reset(map_name), ResetReply)
+    click.echo(f"{reply.map}: {reply.furniture} furniture pieces, {reply.objects} objects (version {reply.version})")

@@ -1,0 +1,56 @@
+"""The kb service on the backbone: the KnowledgeBase core behind the `srs/v1/kb/<method>` queryables.
+
+Options: store (directory; default <data_dir>/store), map (loaded when the store is empty;
+default ipa-kitchen), sparql_timeout (seconds, default 2), sparql_rows (row cap, default 10000).
+Every accepted change is published on `srs/v1/kb/events`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from services.kb.knowledge_base import KnowledgeBase
+from shared.messages.kb import (
+    FactsReply,
+    FactsRequest,
+    LocationRequest,
+    ObjectInfo,
+    ObjectsReply,
+    ObjectsRequest,
+    PlacesReply,
+    PlacesRequest,
+    Reset,
+    ResetReply,
+    SparqlReply,
+    SparqlRequest,
+    SpatialInfoReply,
+    SpatialInfoRequest,
+    UpdateReply,
+    UpdateRequest,
+    WorkspaceReply,
+    WorkspaceRequest,
+)
+from shared.service import ServiceContext
+
+
+def build(ctx: ServiceContext) -> None:
+    """Open (or create) the store, load the default map into an empty one, register the methods."""
+    kb = KnowledgeBase(
+        Path(ctx.options.get("store", ctx.data_dir / "store")),
+        on_change=lambda event: ctx.publish("events", event),
+        sparql_timeout_s=float(ctx.options.get("sparql_timeout", "2")),
+        sparql_row_cap=int(ctx.options.get("sparql_rows", "10000")),
+    )
+    ctx.on_close(kb.close)
+    if kb.is_empty():
+        kb.reset(Reset(ctx.options.get("map", "ipa-kitchen")))
+    add = ctx.server.add
+    add("location_of", LocationRequest, ObjectInfo, lambda r: kb.location_of(r.obj))
+    add("spatial_info_of", SpatialInfoRequest, SpatialInfoReply, lambda r: kb.spatial_info_of(r.furniture))
+    add("workspace_of", WorkspaceRequest, WorkspaceReply, lambda r: kb.workspace_of(r.obj))
+    add("objects", ObjectsRequest, ObjectsReply, lambda r: kb.objects())
+    add("places", PlacesRequest, PlacesReply, lambda r: kb.places())
+    add("facts", FactsRequest, FactsReply, lambda r: kb.facts(r.obj))
+    add("update", UpdateRequest, UpdateReply, lambda r: kb.update(r.change))
+    add("sparql", SparqlRequest, SparqlReply, lambda r: kb.sparql(r.query, r.max_rows))
+    add("reset", Reset, ResetReply, kb.reset)

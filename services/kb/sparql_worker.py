@@ -1,0 +1,80 @@
+"""The child process that evaluates read-only SPARQL for the KB (`python -m services.kb.sparql_worker`).
+
+It holds an in-memory copy of the store, replaced when the parent sends a new snapshot, and
+talks in length-prefixed msgpack frames on stdin/stdout: [snapshot or None, query, max_rows]
+in; ["ok", SparqlReply] or ["error", code, message] out. The parent kills it at the deadline.
+"""
+
+from __future__ import annotations
+
+import struct
+import sys
+from typing import BinaryIO
+
+import msgspec
+from pyoxigraph import QueryBoolean, QuerySolutions, RdfFormat, Store
+
+from services.kb.vocabulary import PREFIXES
+from shared.messages.kb import SparqlReply
+
+_HEADER = struct.Struct("<I")
+
+
+def write_frame(stream: BinaryIO, payload: object) -> None:
+    """Send one msgpack-encoded value."""
+    data = msgspec.msgpack.encode(payload)
+    stream.write(_HEADER.pack(len(data)) + data)
+    stream.flush()
+
+
+def read_frame(stream: BinaryIO) -> object:
+    """Receive one value; EOFError when the other side is gone."""
+    header = stream.read(_HEADER.size)
+    if len(header) < _HEADER.size:
+        raise EOFError("the other side closed the pipe")
+    (size,) = _HEADER.unpack(header)
+    data = stream.read(size)
+    if len(data) < size:
+        raise EOFError("the other side closed the pipe mid-frame")
+    return msgspec.msgpack.decode(data)
+
+
+def evaluate(store: Store, query: str, max_rows: int) -> SparqlReply:
+    """Run a SELECT or ASK on `store` (srs:, map:, rdfs: ... predeclared), keeping at most `max_rows` rows.
+
+    Raises SyntaxError with the parser's message for a malformed query, ValueError for other forms."""
+    result = store.query(query, prefixes=PREFIXES)
+    if isinstance(result, QueryBoolean):
+        return SparqlReply(form="ask", boolean=bool(result))
+    if not isinstance(result, QuerySolutions):
+        raise ValueError("only SELECT and ASK queries are answered; CONSTRUCT and DESCRIBE are refused")
+    variables = [v.value for v in result.variables]
+    rows: list[list[str | None]] = []
+    for solution in result:
+        if len(rows) == max_rows:
+            return SparqlReply(form="select", variables=variables, rows=rows, truncated=True)
+        rows.append([None if solution[v] is None else str(solution[v]) for v in variables])
+    return SparqlReply(form="select", variables=variables, rows=rows)
+
+
+def main() -> None:
+    """Serve queries from stdin until it closes."""
+    stdin, stdout = sys.stdin.buffer, sys.stdout.buffer
+    store = Store()
+    write_frame(stdout, "ready")
+    while True:
+        try:
+            snapshot, query, max_rows = read_frame(stdin)
+        except EOFError:
+            return
+        if snapshot is not None:
+            store = Store()
+            store.load(snapshot, RdfFormat.N_QUADS)
+        try:
+            write_frame(stdout, ["ok", evaluate(store, query, max_rows)])
+        except (SyntaxError, OSError, ValueError, TypeError) as exc:
+            write_frame(stdout, ["error", "bad_request", f"{type(exc).__name__}: {exc}"])
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,73 @@
+"""The sparql method: read-only SELECT/ASK, parser messages, row and time caps, and it keeps serving."""
+
+from __future__ import annotations
+
+import pytest
+
+from services.kb.knowledge_base import KnowledgeBase
+from shared.messages.kb import Detected
+from shared.rpc.errors import RpcError
+
+_RUNAWAY = "SELECT (COUNT(*) AS ?n) WHERE { ?a ?b ?c . ?d ?e ?f . ?g ?h ?i . ?j ?k ?l }"
+
+
+def _refused(kb: KnowledgeBase, query: str) -> RpcError:
+    with pytest.raises(RpcError) as err:
+        kb.sparql(query, 10)
+    return err.value
+
+
+def test_select_and_ask_see_the_current_state(kb: KnowledgeBase) -> None:
+    reply = kb.sparql("SELECT ?ws WHERE { map:MilkBox0 srs:aboveOf ?ws }", 10)
+    assert (reply.form, reply.variables, reply.rows, reply.truncated) == (
+        "select", ["ws"], [["<http://www.srs-project.eu/ontologies/map#Table0>"]], False)
+    kb.update(Detected("MilkBox0", "Dishwasher0", -2.95, 0.2, 0.95))
+    assert kb.sparql("ASK { map:MilkBox0 srs:aboveOf map:Dishwasher0 ; srs:detected true }", 10).boolean is True
+    assert kb.sparql("ASK { map:MilkBox0 srs:aboveOf map:Table0 }", 10).boolean is False
+
+
+def test_subproperties_are_in_the_ontology(kb: KnowledgeBase) -> None:
+    rows = kb.sparql("SELECT ?p WHERE { ?p rdfs:subPropertyOf srs:spatiallyRelated } ORDER BY ?p", 10).rows
+    assert [r[0].rsplit("#", 1)[1].rstrip(">") for r in rows] == ["aboveOf", "deliveredTo", "insideOf", "robotAt"]
+
+
+@pytest.mark.parametrize("update", [
+    "INSERT DATA { map:X a srs:Table }",
+    "PREFIX ex: <http://example.com/#select> DELETE WHERE { ?s ?p ?o }",
+    "# a comment\nCLEAR ALL",
+    "DROP DEFAULT",
+    "LOAD <http://example.com/data.ttl>",
+    "SELECT * WHERE { SERVICE <http://example.com/sparql> { ?s ?p ?o } }",
+])
+def test_updates_and_federation_are_refused(kb: KnowledgeBase, update: str) -> None:
+    before = kb.sparql("SELECT (COUNT(*) AS ?n) WHERE { ?s ?p ?o }", 1).rows
+    err = _refused(kb, update)
+    assert err.code == "bad_request" and "read-only" in err.message
+    assert kb.sparql("SELECT (COUNT(*) AS ?n) WHERE { ?s ?p ?o }", 1).rows == before
+    assert kb.location_of("MilkBox0").parent == "Table0"
+
+
+def test_keywords_inside_iris_and_strings_are_not_refused(kb: KnowledgeBase) -> None:
+    reply = kb.sparql('SELECT ?s WHERE { ?s srs:mapName ?n FILTER(?n != "insert delete") } # drop', 10)
+    assert len(reply.rows) == 1
+
+
+def test_malformed_queries_get_the_parser_message(kb: KnowledgeBase) -> None:
+    err = _refused(kb, "SELECT ?x WHERE { ?x srs:aboveOf }")
+    assert err.code == "bad_request" and "error at 1:" in err.message
+
+
+def test_construct_is_refused(kb: KnowledgeBase) -> None:
+    assert _refused(kb, "CONSTRUCT WHERE { ?s ?p ?o }").code == "bad_request"
+
+
+def test_rows_are_capped(kb: KnowledgeBase) -> None:
+    assert len(kb.sparql("SELECT * WHERE { ?s ?p ?o }", 7).rows) == 7
+    capped = kb.sparql("SELECT * WHERE { ?s ?p ?o }", 10_000)
+    assert (len(capped.rows), capped.truncated) == (50, True)
+
+
+def test_a_runaway_query_times_out_and_the_kb_keeps_serving(kb: KnowledgeBase) -> None:
+    assert _refused(kb, _RUNAWAY).code == "timeout"
+    assert kb.sparql("ASK { map:Table0 a srs:Table }", 1).boolean is True
+    assert kb.location_of("MilkBox0").parent == "Table0"
