@@ -143,7 +143,27 @@ def compose(registry: str | None, output: str) -> None:
         click.echo(f"wrote {output}")
 
 
-commands = [up, serve, status, log, router, compose]
+@click.command()
+@click.argument("file", type=click.Path(exists=True, dir_okay=False))
+@click.option("--connect", default=DEFAULT_ENDPOINT, show_default=True, help="Router endpoint.")
+@click.option("--rate", default=1.0, show_default=True, help="Pace multiplier for re-publishing (0: as fast as possible).")
+@click.option("--topic", "topics", multiple=True, help="Only channels matching this glob (repeatable), e.g. 'srs/v1/kb/*'.")
+@click.option("--start", "start_s", type=float, default=None, help="Skip what was logged before this many seconds in.")
+@click.option("--end", "end_s", type=float, default=None, help="Stop at this many seconds in.")
+@click.option("--prefix", default="srs-replay", show_default=True, help="Re-publish on <prefix>/<topic> ('' for the original keys).")
+@click.option("--verify", is_flag=True, help="Re-send each recorded request to the live service and diff the replies.")
+@click.option("--only", multiple=True, help="With --verify: only these services (repeatable).")
+@click.option("--skip", multiple=True, help="With --verify: not these services (repeatable), e.g. a noisy sim.")
+@click.option("--serve", "serve_name", default=None, help="Stand in for service NAME, answering from the log until Ctrl-C.")
+def replay(file: str, connect: str, rate: float, topics: tuple[str, ...], start_s: float | None, end_s: float | None,
+           prefix: str, verify: bool, only: tuple[str, ...], skip: tuple[str, ...], serve_name: str | None) -> None:
+    """Replay a recorded MCAP log: re-publish it, verify live services against it, or stand in for a service."""
+    from shared.replay.commands import run_replay
+
+    raise SystemExit(run_replay(Path(file), connect, rate, topics, start_s, end_s, prefix, verify, only, skip, serve_name))
+
+
+commands = [up, serve, status, log, router, compose, replay]
 
 
 @click.command("rpc")
