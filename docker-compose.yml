@@ -23,6 +23,24 @@ services:
     depends_on: [router]
     restart: on-failure
     volumes: ['srs-kb:/data/kb']
+  grounding-grasp:
+    build: .
+    image: srs-zenoh:latest
+    environment: {SRS_DATA: /data}
+    command: [srs, serve, grounding-grasp, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
+    depends_on: [router]
+    restart: on-failure
+    volumes: ['srs-grounding-grasp:/data/grounding-grasp']
+  grounding-scan:
+    build: .
+    image: srs-zenoh:latest
+    environment: {SRS_DATA: /data}
+    command: [srs, serve, grounding-scan, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
+    depends_on: [router]
+    restart: on-failure
+    volumes: ['srs-grounding-scan:/data/grounding-scan']
 volumes:
   srs-logs: {}
   srs-kb: {}
+  srs-grounding-grasp: {}
+  srs-grounding-scan: {}

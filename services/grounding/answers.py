@@ -1,0 +1,87 @@
+"""Answer the grounding messages from explicit geometry: validate, compute, convert to replies.
+
+Both the services (after asking the KB) and the offline CLI come through here.
+"""
+
+from __future__ import annotations
+
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from services.grounding.errors import BadScene
+from services.grounding.grasp import ground_grasp, reach_check
+from services.grounding.obstacles import Obstacles
+from services.grounding.profile import load_profile
+from services.grounding.scan import scan_plan
+from services.grounding.validation import check_errors, check_finite, check_obstacles
+from shared.geometry import Pose2D
+from shared.messages.grounding import (
+    GraspReply,
+    GraspRequest,
+    MultiPolygon,
+    ReachReply,
+    ReachRequest,
+    RejectedPose,
+    ScanReply,
+    ScanRequest,
+)
+
+
+def multipolygon(geom: BaseGeometry) -> MultiPolygon:
+    """A shapely polygonal geometry as a GeoJSON MultiPolygon."""
+    parts = shapely.get_parts(geom)
+    polygons = [p for p in parts if isinstance(p, shapely.Polygon) and not p.is_empty]
+    return MultiPolygon(
+        [[[(x, y) for x, y in ring.coords] for ring in (p.exterior, *p.interiors)] for p in polygons]
+    )
+
+
+def answer_grasp(req: GraspRequest) -> GraspReply:
+    """ground(near, base_region(grasp(Obj))) for a request with explicit geometry."""
+    check_finite(req)
+    if req.object is None:
+        raise BadScene("the grasp request needs the object's location (or an object_id for the KB)")
+    check_obstacles(req.furniture, req.cylinders, req.walls)
+    e = check_errors(req.e_nav, req.e_obj)
+    profile = load_profile(req.profile)
+    g = ground_grasp(req.object, req.robot, Obstacles(req.furniture, req.cylinders, req.walls), profile, e)
+    p, r = g.pose, g.region
+    return GraspReply(
+        pose=Pose2D(p.x, p.y, p.yaw),
+        c=p.c,
+        c_star=p.c_star,
+        RL=r.RL,
+        alpha=r.alpha,
+        branch=r.branch,
+        band=r.band,
+        centre=r.centre,
+        bounded_by=r.bounded_by,
+        region=multipolygon(r.polygon),
+        object=req.object,
+        layer=g.layer,
+    )
+
+
+def answer_reach(req: ReachRequest) -> ReachReply:
+    """The reach re-check after detection (SPEC 4.5)."""
+    check_finite(req)
+    e = check_errors(req.e_nav, req.e_obj)
+    r = reach_check(req.pose, req.object, load_profile(req.profile), e)
+    return ReachReply(r.reach, r.threshold, r.grasp_here, r.layer)
+
+
+def answer_scan(req: ScanRequest) -> ScanReply:
+    """ground(near, base_poses(search(workspace))) for a request naming a piece of its explicit furniture."""
+    check_finite(req)
+    check_obstacles(req.furniture, req.cylinders, req.walls)
+    parents = [b for b in req.furniture if b.name == req.workspace]
+    if not parents:
+        known = ", ".join(b.name for b in req.furniture) or "none"
+        raise BadScene(f"workspace {req.workspace!r} is not among the furniture (known: {known})")
+    profile = load_profile(req.profile)
+    plan = scan_plan(parents[0], req.robot, Obstacles(req.furniture, req.cylinders, req.walls), req.walls, profile)
+    return ScanReply(
+        workspace=req.workspace,
+        poses=plan.poses,
+        rejected=[RejectedPose(p.x, p.y, p.yaw, why) for p, why in plan.rejected],
+    )

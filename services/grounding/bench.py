@@ -1,0 +1,121 @@
+"""`srs bench grounding`: grasp-grounding latency in-process and over Zenoh, side by side with baselines.
+
+Baselines, run in the same process on the same scenes: a dense-grid search of the same optimum
+(C~ sampled on the plateau ring every GRID_STEP m, best value then nearest to the robot), and over
+Zenoh the `reach` method, a round trip with almost no work, which isolates the transport cost.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+import shapely
+
+from services.grounding.answers import answer_grasp
+from services.grounding.obstacles import Obstacles
+from services.grounding.optimum import TIE
+from services.grounding.profile import load_profile
+from services.grounding.scene import scenario_scene
+from shared.bench import emit, percentiles
+from shared.geometry import Box, Cylinder, Point3D, Pose2D
+from shared.messages.grounding import GraspReply, GraspRequest, ReachReply, ReachRequest
+
+GRID_STEP = 0.005
+DENSITY_M2 = 2.0
+
+
+def _latencies(fn: Callable[[], object], n: int) -> list[float]:
+    """Wall time of n calls of fn, in seconds (after one warm-up call)."""
+    fn()
+    samples = []
+    for _ in range(n):
+        t = time.perf_counter()
+        fn()
+        samples.append(time.perf_counter() - t)
+    return samples
+
+
+def room(n: int, seed: int = 0) -> GraspRequest:
+    """A square room holding n obstacles (boxes and cylinders, one per DENSITY_M2 m²), the object on a
+    table at its centre and the robot in a corner."""
+    rng = np.random.default_rng(seed)
+    half = math.sqrt(n * DENSITY_M2) / 2
+    table = Box("Table", 0.0, 0.0, 0.0, 0.8, 0.6, 0.8)
+    boxes, cylinders = [table], []
+    while len(boxes) + len(cylinders) < n:
+        x, y = (float(v) for v in rng.uniform(-half, half, 2))
+        if math.hypot(x, y) < 0.9:
+            continue
+        if rng.random() < 0.7:
+            l, w = (float(v) for v in rng.uniform(0.3, 1.0, 2))
+            boxes.append(Box(f"B{len(boxes)}", x, y, float(rng.uniform(-180, 180)), l, w, 0.8))
+        else:
+            cylinders.append(Cylinder(x, y, float(rng.uniform(0.05, 0.3))))
+    return GraspRequest(robot=Pose2D(-half + 0.5, -half + 0.5, 0.0), object=Point3D(0.1, 0.05, 0.95),
+                        furniture=boxes, cylinders=cylinders)
+
+
+def grid_optimum(req: GraspRequest) -> tuple[float, float, float]:
+    """Baseline: (x, y, c*) by sampling the depth t(l) of optimum.py on a polar grid over the plateau ring
+    (t = D below d_max, else d_max plus the clearance in F), best within TIE then nearest to the robot."""
+    layer = load_profile(req.profile).layer_at(req.object.z)
+    obstacles = Obstacles(req.furniture, req.cylinders, req.walls)
+    radii = np.arange(layer.r_in, layer.r_out + 1e-12, GRID_STEP)
+    angles = np.arange(0.0, 2 * math.pi, GRID_STEP / layer.r_out)
+    rr, aa = (a.ravel() for a in np.meshgrid(radii, angles))
+    xs, ys = req.object.x + rr * np.cos(aa), req.object.y + rr * np.sin(aa)
+    every = np.arange(len(obstacles))
+    clear = obstacles.clearances(xs, ys, every) if len(obstacles) else np.full(len(xs), np.inf)
+    inside = np.minimum(rr - layer.r_in, layer.r_out - rr)
+    depth = np.where(clear < layer.r_in, clear, layer.r_in + np.minimum(inside, clear - layer.r_in))
+    best = depth >= depth.max() - TIE
+    i = int(np.argmin(np.where(best, np.hypot(xs - req.robot.x, ys - req.robot.y), np.inf)))
+    return float(xs[i]), float(ys[i]), float(min(1.0, depth.max() / layer.r_in))
+
+
+def _case(req: GraspRequest, n: int) -> dict:
+    """Our latency, the grid baseline's, their ratio and how far apart their answers are."""
+    ours = percentiles(_latencies(lambda: answer_grasp(req), n))
+    grid = percentiles(_latencies(lambda: grid_optimum(req), max(5, n // 20)))
+    reply = answer_grasp(req)
+    gx, gy, gc = grid_optimum(req)
+    return {
+        "ours": ours,
+        "grid_baseline": grid,
+        "ratio_p50": ours["p50_ms"] / grid["p50_ms"],
+        "c_star": reply.c_star,
+        "grid_c_star": gc,
+        "pose_gap_m": math.hypot(reply.pose.x - gx, reply.pose.y - gy),
+        "obstacles": len(req.furniture) + len(req.cylinders) + len(req.walls),
+    }
+
+
+def _over_zenoh(req: GraspRequest, n: int) -> dict:
+    """ground and reach through a loopback router and the real grounding-grasp service."""
+    from services.grounding.grasp_service import build
+    from shared.testing import rpc_client, running_router, running_service
+
+    reach = ReachRequest(req.robot, req.object)
+    with running_router() as endpoint, running_service("grounding-grasp", build, endpoint), \
+            rpc_client(endpoint, caller="bench") as client:
+        ground = percentiles(_latencies(lambda: client.call("grounding-grasp", "ground", req, GraspReply), n))
+        trip = percentiles(_latencies(lambda: client.call("grounding-grasp", "reach", reach, ReachReply), n))
+    return {"ground": ground, "reach_baseline": trip, "ratio_p50": ground["p50_ms"] / trip["p50_ms"]}
+
+
+def run(samples: int, zenoh_samples: int) -> None:
+    """Measure every case and emit the figures."""
+    from rich.progress import track
+
+    kitchen = {name: scenario_scene(name, "MilkBox0") for name in ("exp1", "exp2")}
+    figures: dict = {}
+    for name, req in track(list(kitchen.items()), description="kitchen in-process"):
+        figures[f"kitchen_{name}"] = _case(req, samples)
+    for n in track([10, 50, 200], description="rooms in-process"):
+        figures[f"room_{n}"] = _case(room(n), samples)
+    figures["zenoh_kitchen_exp1"] = _over_zenoh(kitchen["exp1"], zenoh_samples)
+    figures["targets_ms"] = {"kitchen_in_process_p50": 2.0, "kitchen_zenoh_p50": 5.0, "room_50_p50": 10.0}
+    emit("grounding", figures)

@@ -1,0 +1,135 @@
+"""Obstacles and their fuzzy constraints C_i(l) = clip(dist(l, footprint_i) / d_max, 0, 1) (thesis 4.2.1, SPEC 4.2).
+
+Every obstacle is a convex core plus a radius: a box is its footprint (4 corners, radius 0), a cylinder
+its centre (1 point, radius r), a wall its segment (2 points, radius 0). Distances are exact. A footprint
+grown by g is built directly as the Minkowski sum of the core with a disc: exact straight edges and
+arcs replaced by tangent segments, so the polygon contains the true grown shape and every polygon cut
+set lies inside the true one.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import shapely
+from shapely import STRtree
+from shapely.geometry.base import BaseGeometry
+
+from shared.geometry import Box, Cylinder, Wall
+
+ARC_STEP = math.pi / 32
+CIRCLE_SIDES = 128
+EMPTY = shapely.Polygon()
+
+
+@functools.lru_cache(maxsize=4096)
+def offset_template(pts: tuple[tuple[float, float], ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Base points B and directions U with offset(rho) = B + rho * U, for a convex CCW vertex list
+    (cached: furniture rarely moves between requests).
+
+    Around each vertex the arc between the normals of its two edges is replaced by segments tangent to
+    it (steps of at most ARC_STEP); a single point gets a whole circle."""
+    k = len(pts)
+    if k == 1:
+        arcs = [(pts[0], 0.0, 2 * math.pi, False)]
+    else:
+        normals = [math.atan2(-(pts[(i + 1) % k][0] - pts[i][0]), pts[(i + 1) % k][1] - pts[i][1]) for i in range(k)]
+        arcs = [(pts[i], normals[i - 1], (normals[i] - normals[i - 1]) % (2 * math.pi) or 2 * math.pi, True) for i in range(k)]
+    base: list[tuple[float, float]] = []
+    dirs: list[tuple[float, float]] = []
+    for vertex, start, sweep, tangent_ends in arcs:
+        n = max(1, math.ceil(sweep / ARC_STEP - 1e-9))
+        step = sweep / n
+        scale = 1.0 / math.cos(step / 2)
+        corner = [(start + (j + 0.5) * step, scale) for j in range(n)]
+        if tangent_ends:
+            corner = [(start, 1.0)] + corner + [(start + sweep, 1.0)]
+        base += [vertex] * len(corner)
+        dirs += [(f * math.cos(a), f * math.sin(a)) for a, f in corner]
+    return np.array(base), np.array(dirs)
+
+
+class Obstacles:
+    """The obstacles of a scene, spatially indexed, with exact clearances and grown footprints."""
+
+    def __init__(self, boxes: Sequence[Box], cylinders: Sequence[Cylinder] = (), walls: Sequence[Wall] = ()) -> None:
+        self.names: list[str] = [b.name for b in boxes]
+        self.names += [f"cylinder{i}" for i in range(len(cylinders))]
+        self.names += [f"wall{i}" for i in range(len(walls))]
+        corners = [tuple(b.corners()) for b in boxes]
+        centres = [((float(c.x), float(c.y)),) for c in cylinders]
+        segments = [(tuple(map(float, w.a)), tuple(map(float, w.b))) for w in walls]
+        self.vertex_lists: list[tuple[tuple[float, float], ...]] = corners + centres + segments
+        cores = [shapely.Polygon(v) for v in corners] + [shapely.Point(v[0]) for v in centres]
+        cores += [shapely.LineString(v) for v in segments]
+        self.cores = np.array(cores, dtype=object)
+        self.radii = np.array([0.0] * len(boxes) + [c.r for c in cylinders] + [0.0] * len(walls))
+        self.max_radius = float(self.radii.max()) if len(self.radii) else 0.0
+        self.tree = STRtree(self.cores)
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def near(self, geom: BaseGeometry, within: float) -> np.ndarray:
+        """Indices of obstacles closer than `within` to `geom` (footprint distance)."""
+        idx = self.tree.query(geom, predicate="dwithin", distance=within + self.max_radius)
+        if len(idx) == 0:
+            return idx
+        gaps = shapely.distance(self.cores[idx], geom) - self.radii[idx]
+        return np.sort(idx[gaps < within])
+
+    def clearance(self, x: float, y: float, idx: np.ndarray | None = None) -> float:
+        """Distance from (x, y) to the nearest footprint (of `idx`, default all): 0 inside one, inf if none."""
+        cores, radii = (self.cores, self.radii) if idx is None else (self.cores[idx], self.radii[idx])
+        if len(cores) == 0:
+            return math.inf
+        gaps = shapely.distance(cores, shapely.Point(x, y)) - radii
+        return max(0.0, float(gaps.min()))
+
+    def clearances(self, xs: np.ndarray, ys: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """Distances from each point (xs[k], ys[k]) to the nearest footprint of `idx` (which is not empty)."""
+        gaps = shapely.distance(self.cores[idx][:, None], shapely.points(xs, ys)[None, :]) - self.radii[idx][:, None]
+        return np.maximum(gaps.min(axis=0), 0.0)
+
+    def constraint(self, x: float, y: float, d_max: float) -> float:
+        """C~(l) = min_i C_i(l): 0 on a footprint, rising linearly to 1 at d_max from every footprint."""
+        return min(1.0, self.clearance(x, y) / d_max)
+
+    def grown(self, idx: np.ndarray, by: float, clip: tuple[float, float, float, float]) -> BaseGeometry:
+        """Union of the footprints `idx` grown by `by` metres, clipped to the box `clip` (xmin, ymin, xmax, ymax):
+        what the cut set at lambda = by / d_max excludes there."""
+        if len(idx) == 0:
+            return EMPTY
+        templates = [offset_template(self.vertex_lists[i]) for i in idx]
+        coords = np.concatenate([b + (self.radii[i] + by) * u for i, (b, u) in zip(idx, templates)])
+        rings = shapely.linearrings(coords, indices=np.repeat(np.arange(len(idx)), [len(b) for b, _ in templates]))
+        return shapely.union_all(shapely.clip_by_rect(shapely.polygons(rings), *clip))
+
+    def escape_points(self, idx: np.ndarray, by: float, x: float, y: float) -> list[tuple[float, float]]:
+        """For each obstacle, the point of its grown boundary nearest to (x, y) (exact, for refining optima)."""
+        robot = shapely.Point(x, y)
+        points = []
+        for i in idx:
+            near = shapely.get_coordinates(shapely.shortest_line(self.cores[i], robot))[0]
+            dx, dy = x - near[0], y - near[1]
+            norm = math.hypot(dx, dy)
+            if norm > 0:
+                rho = self.radii[i] + by
+                points.append((near[0] + rho * dx / norm, near[1] + rho * dy / norm))
+        return points
+
+
+def annulus(cx: float, cy: float, r_in: float, r_out: float) -> BaseGeometry:
+    """Polygon inside the true annulus r_in <= d <= r_out: inscribed outer circle, circumscribed hole."""
+    angles = np.linspace(0.0, 2 * math.pi, CIRCLE_SIDES, endpoint=False)
+    unit = np.column_stack([np.cos(angles), np.sin(angles)])
+    shell = np.array([cx, cy]) + r_out * unit
+    if r_in <= 0:
+        return shapely.Polygon(shell)
+    hole_radius = r_in / math.cos(math.pi / CIRCLE_SIDES)
+    if hole_radius >= r_out:
+        return EMPTY
+    return shapely.Polygon(shell, [np.array([cx, cy]) + hole_radius * unit[::-1]])

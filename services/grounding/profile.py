@@ -1,0 +1,130 @@
+"""Robot profiles: the data that fixes a robot's Fuzzy Reachability Space (thesis Ch. 3, SPEC 4.1).
+
+A profile is a JSON file `services/grounding/profiles/<name>.json`:
+
+    {
+     "name": "cob3",
+     "description": "free text",
+     "working_direction_deg": 180,      # where the arm works, relative to the base heading (COB3: its back)
+     "orientation_tolerance_deg": 10,   # O(dtheta) is 1 at 0 and falls linearly to 0 at +-this angle
+     "layers": [                        # by object altitude z: z_min <= z < z_max (null = unbounded)
+      {"name": "top", "z_min": 1.10, "z_max": null, "reachable": false},
+      {"name": "higher-middle", "z_min": 0.85, "z_max": 1.10, "reachable": true,
+       "r_c": 0.80,                     # ring centre radius (m): distance base centre -> object
+       "plateau": 0.03535,              # plateau half-width p: C(d) = 1 for |d - r_c| <= p
+       "support": 0.0707}               # support half-width s: C(d) > 0 for |d - r_c| < s
+     ],
+     "scan": {"d_robot": 0.6, "h_sensor": 1.4, "fov_deg": 45, "clearance": 0.5}   # optional, SPEC 5 values
+    }
+
+Unreachable layers need no ring values. The simulator's derived profile uses the same format.
+"""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+
+import msgspec
+
+from services.grounding.errors import BadScene, UnknownProfile, UnreachableAltitude
+
+
+class Layer(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """One height layer of a multi-layer FRS: its altitude interval and, if reachable, its ring."""
+
+    name: str
+    z_min: float | None
+    z_max: float | None
+    reachable: bool
+    r_c: float = 0.0
+    plateau: float = 0.0
+    support: float = 0.0
+
+    @property
+    def r_in(self) -> float:
+        """Inner plateau radius, also d_max of the fuzzy constraints (eq. 4.6)."""
+        return self.r_c - self.plateau
+
+    @property
+    def r_out(self) -> float:
+        """Outer plateau radius."""
+        return self.r_c + self.plateau
+
+    def contains(self, z: float) -> bool:
+        """Whether altitude z falls in [z_min, z_max)."""
+        return (self.z_min is None or z >= self.z_min) and (self.z_max is None or z < self.z_max)
+
+    def bounds_text(self) -> str:
+        """The interval as text, for error messages."""
+        lo = "-inf" if self.z_min is None else f"{self.z_min:g}"
+        hi = "inf" if self.z_max is None else f"{self.z_max:g}"
+        return f"[{lo}, {hi})"
+
+
+class ScanSensor(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Scan-pose geometry of SPEC 5: stand-off from the edge, sensor height, field of view, base clearance."""
+
+    d_robot: float = 0.6
+    h_sensor: float = 1.4
+    fov_deg: float = 45.0
+    clearance: float = 0.5
+
+
+class RobotProfile(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """A robot's FRS shape: working direction, orientation tolerance, height layers and scan sensor."""
+
+    name: str
+    working_direction_deg: float
+    orientation_tolerance_deg: float
+    layers: list[Layer]
+    description: str = ""
+    scan: ScanSensor = ScanSensor()
+
+    def layer_at(self, z: float) -> Layer:
+        """The layer holding altitude z; UnreachableAltitude if none or if it is unreachable."""
+        for layer in self.layers:
+            if layer.contains(z):
+                if not layer.reachable:
+                    raise UnreachableAltitude(
+                        f"altitude {z:g} m is in layer {layer.name!r} {layer.bounds_text()}, unreachable by {self.name}"
+                    )
+                return layer
+        raise UnreachableAltitude(f"altitude {z:g} m is in no layer of {self.name}")
+
+
+def profile_names() -> list[str]:
+    """Names of the shipped profiles."""
+    root = resources.files("services.grounding") / "profiles"
+    return sorted(p.name.removesuffix(".json") for p in root.iterdir() if p.name.endswith(".json"))
+
+
+def _check(profile: RobotProfile) -> RobotProfile:
+    """Reject rings that cannot form a trapezoid (0 < p < s < r_c) and bad angles."""
+    if not (math.isfinite(profile.working_direction_deg) and profile.orientation_tolerance_deg > 0):
+        raise BadScene(f"profile {profile.name!r}: bad working direction or orientation tolerance")
+    for layer in profile.layers:
+        if layer.reachable and not (0 < layer.plateau < layer.support < layer.r_c):
+            raise BadScene(f"profile {profile.name!r} layer {layer.name!r}: need 0 < plateau < support < r_c")
+    return profile
+
+
+def decode_profile(data: bytes) -> RobotProfile:
+    """Parse and check a profile from JSON bytes."""
+    try:
+        return _check(msgspec.json.decode(data, type=RobotProfile))
+    except msgspec.DecodeError as exc:
+        raise BadScene(f"bad profile: {exc}") from exc
+
+
+_cache: dict[str, RobotProfile] = {}
+
+
+def load_profile(name: str) -> RobotProfile:
+    """A shipped profile by name (e.g. 'cob3'); UnknownProfile lists the known names."""
+    if name not in _cache:
+        path = resources.files("services.grounding") / "profiles" / f"{name}.json"
+        if not path.is_file():
+            raise UnknownProfile(f"unknown robot profile {name!r}; known: {', '.join(profile_names())}")
+        _cache[name] = decode_profile(path.read_bytes())
+    return _cache[name]

@@ -1,0 +1,152 @@
+"""Properties of the grasp grounding over random scenes (hypothesis): Theorem 5.1's guarantees and invariance."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from services.grounding.answers import answer_grasp
+from services.grounding.errors import NoCollisionFreePose
+from services.grounding.frs import closeness, reachability
+from services.grounding.profile import load_profile
+from shared.geometry import Box, Cylinder, Point3D, Pose2D
+from shared.messages.grounding import GraspReply, GraspRequest
+
+COB3 = load_profile("cob3")
+POLYGON_TOL = 5e-3  # R*'s polygon lies inside the true set; thin wedges at p* may be lost
+TIE_SPREAD = 0.02
+SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@st.composite
+def scenes(draw) -> GraspRequest:
+    """A table holding the object somewhere on its top, a few other boxes and cylinders around, a robot."""
+    unit = st.floats(-1.0, 1.0)
+    tx, ty = draw(st.floats(-3, 3)), draw(st.floats(-3, 3))
+    tl, tw, tyaw = draw(st.floats(0.4, 1.6)), draw(st.floats(0.4, 1.2)), draw(st.floats(-180, 180))
+    table = Box("Table", tx, ty, tyaw, tl, tw, 0.74)
+    u, v = draw(unit) * tl * 0.45, draw(unit) * tw * 0.45
+    c, s = math.cos(math.radians(tyaw)), math.sin(math.radians(tyaw))
+    ox, oy = tx + c * u - s * v, ty + s * u + c * v
+    z = draw(st.sampled_from([0.8, 0.95]))
+    boxes = [
+        Box(f"B{i}", ox + draw(unit) * 2, oy + draw(unit) * 2, draw(st.floats(-180, 180)),
+            draw(st.floats(0.2, 1.0)), draw(st.floats(0.2, 1.0)), 0.8)
+        for i in range(draw(st.integers(0, 3)))
+    ]
+    cylinders = [
+        Cylinder(ox + draw(unit) * 1.5, oy + draw(unit) * 1.5, draw(st.floats(0.05, 0.3)))
+        for _ in range(draw(st.integers(0, 2)))
+    ]
+    robot = Pose2D(ox + draw(unit) * 4, oy + draw(unit) * 4, draw(st.floats(-180, 180)))
+    return GraspRequest(robot=robot, object=Point3D(ox, oy, z), furniture=[table, *boxes], cylinders=cylinders)
+
+
+def _ground(req: GraspRequest) -> GraspReply:
+    try:
+        return answer_grasp(req)
+    except NoCollisionFreePose:
+        assume(False)
+        raise
+
+
+def _polygon(reply: GraspReply) -> shapely.MultiPolygon:
+    return shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in reply.region.coordinates])
+
+
+def _constraint(req: GraspRequest, x: float, y: float, d_max: float) -> float:
+    """C~ computed afresh from the request's shapes."""
+    p = shapely.Point(x, y)
+    gaps = [shapely.Polygon(b.corners()).distance(p) for b in req.furniture]
+    gaps += [max(0.0, math.hypot(x - c.x, y - c.y) - c.r) for c in req.cylinders]
+    return min(1.0, min(gaps) / d_max)
+
+
+def _samples(region: shapely.MultiPolygon) -> list[tuple[float, float]]:
+    """Vertices of the region plus a grid of its interior points."""
+    pts = [tuple(xy) for xy in shapely.get_coordinates(region)]
+    x0, y0, x1, y1 = region.bounds
+    grid = [(x, y) for x in np.linspace(x0, x1, 25) for y in np.linspace(y0, y1, 25)]
+    return pts + [q for q in grid if region.contains(shapely.Point(q))]
+
+
+@SETTINGS
+@given(scenes())
+def test_theorem_5_1_guarantees(req: GraspRequest) -> None:
+    reply = _ground(req)
+    layer = COB3.layer_at(req.object.z)
+    ox, oy = req.object.x, req.object.y
+    p = reply.pose
+    region = _polygon(reply)
+    assert reachability(p.x, p.y, p.yaw, ox, oy, layer, COB3) == pytest.approx(1.0, abs=1e-9), "R(p*) = 1"
+    assert _constraint(req, p.x, p.y, layer.r_in) == pytest.approx(reply.c, abs=1e-12), "C~(p*) = c"
+    assert reply.c <= reply.c_star + 1e-9
+    level = reply.RL if reply.branch == 1 else reply.RL ** (1 / reply.alpha)
+    assert reply.band[0] <= math.hypot(p.x - ox, p.y - oy) <= reply.band[1], "p* lies in R* (its band ...)"
+    assert region.distance(shapely.Point(p.x, p.y)) < POLYGON_TOL, "... and near its polygon, which lies inside"
+    for x, y in _samples(region):
+        assert _constraint(req, x, y, layer.r_in) >= reply.c - 1e-9, "R* ⊆ C_c"
+        assert closeness(math.hypot(x - ox, y - oy), layer) >= level - 1e-9, "R* inside the objective's cut"
+
+
+@SETTINGS
+@given(scenes())
+def test_branch_2_regions_lie_inside_the_branch_1_band(req: GraspRequest) -> None:
+    reply = _ground(req)
+    layer = COB3.layer_at(req.object.z)
+    assert (reply.branch == 2) == (reply.c < reply.RL)
+    branch_1_half = layer.support - (req.e_nav + req.e_obj)
+    if reply.branch == 2:
+        assert reply.alpha > 1
+        assert layer.r_c - branch_1_half < reply.band[0] <= reply.band[1] < layer.r_c + branch_1_half
+    else:
+        assert reply.band == pytest.approx((layer.r_c - branch_1_half, layer.r_c + branch_1_half))
+
+
+def _moved(req: GraspRequest, dx: float, dy: float, phi: float) -> GraspRequest:
+    c, s = math.cos(math.radians(phi)), math.sin(math.radians(phi))
+
+    def tf(x: float, y: float) -> tuple[float, float]:
+        return c * x - s * y + dx, s * x + c * y + dy
+
+    o, r = req.object, req.robot
+    return GraspRequest(
+        robot=Pose2D(*tf(r.x, r.y), r.yaw + phi),
+        object=Point3D(*tf(o.x, o.y), o.z),
+        furniture=[Box(b.name, *tf(b.x, b.y), b.yaw + phi, b.l, b.w, b.h) for b in req.furniture],
+        cylinders=[Cylinder(*tf(cy.x, cy.y), cy.r) for cy in req.cylinders],
+    ), tf
+
+
+@settings(max_examples=15, deadline=None)
+@given(scenes(), st.floats(-5, 5), st.floats(-5, 5), st.floats(-180, 180))
+def test_result_moves_with_the_scene(req: GraspRequest, dx: float, dy: float, phi: float) -> None:
+    a = _ground(req)
+    moved, tf = _moved(req, dx, dy, phi)
+    b = answer_grasp(moved)
+    ex, ey = tf(a.pose.x, a.pose.y)
+    assert (b.c, b.c_star, b.RL) == pytest.approx((a.c, a.c_star, a.RL), abs=2e-3)
+    if math.hypot(b.pose.x - ex, b.pose.y - ey) > 5e-3:  # only a tie between equally near optima may differ,
+        # and the tie set (depth within 1 mm of the best) is drawn by polygons good to ~1 mm, which a thin
+        # sliver stretches to ~1 cm along its length
+        rx, ry = moved.robot.x, moved.robot.y
+        assert math.hypot(b.pose.x - rx, b.pose.y - ry) == pytest.approx(math.hypot(ex - rx, ey - ry), abs=TIE_SPREAD)
+    else:
+        assert abs((b.pose.yaw - a.pose.yaw - phi + 180) % 360 - 180) < 0.5
+    assert b.branch == a.branch and b.band == pytest.approx(a.band, abs=1e-3)
+    region_a = _polygon(a)
+    assert _polygon(b).area == pytest.approx(region_a.area, abs=region_a.length * POLYGON_TOL / 2)
+
+
+def test_branch_2_near_a_large_table() -> None:
+    """The object in the middle of a 1.5 x 1.0 table: the ring's best point is 0.335 m from the edge."""
+    req = GraspRequest(robot=Pose2D(0, 3, 0), object=Point3D(0, 0, 0.95), furniture=[Box("T", 0, 0, 0, 1.5, 1.0, 0.9)])
+    reply = answer_grasp(req)
+    assert reply.c_star == pytest.approx((0.835 - 0.5) / 0.76465, abs=1e-3)
+    assert reply.branch == 2 and reply.alpha > 1
+    assert reply.pose.y > 0 and abs(reply.pose.x) < 0.01

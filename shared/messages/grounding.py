@@ -1,0 +1,104 @@
+"""Messages of the two grounding services (SPEC 4 and 5).
+
+grounding-grasp: `ground` (GraspRequest -> GraspReply), ground(near, base_region(grasp(Obj))), and
+`reach` (ReachRequest -> ReachReply), the re-check after detection. grounding-scan: `ground`
+(ScanRequest -> ScanReply), ground(near, base_poses(search(workspace_of(Obj)))). Yaw in degrees.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import msgspec
+
+from shared.geometry import Box, Cylinder, Point3D, Pose2D, Wall
+
+
+class GraspRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Ground a grasp: give `object_id` (the KB supplies object and obstacles) or `object` with explicit
+    obstacles; `furniture` includes the piece holding the object. Also the format of a scene file."""
+
+    robot: Pose2D
+    object: Point3D | None = None
+    object_id: str = ""
+    furniture: list[Box] = []
+    cylinders: list[Cylinder] = []
+    walls: list[Wall] = []
+    e_nav: float = 0.02
+    e_obj: float = 0.005
+    profile: str = "cob3"
+
+
+class MultiPolygon(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """A GeoJSON MultiPolygon geometry: polygons of rings of [x, y] positions, outer ring first."""
+
+    coordinates: list[list[list[tuple[float, float]]]]
+    type: Literal["MultiPolygon"] = "MultiPolygon"
+
+
+class GraspReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Optimal base pose p* and region R*: c = C~(p*), c_star = max C~ on the plateau, R(L), alpha, branch
+    (1: c >= R(L), 2: c < R(L)); R* analytically is the band [inner, outer] around `centre` cut at level c
+    by `bounded_by`, and `region` is its polygon. `object` is the location used, `layer` its FRS layer."""
+
+    pose: Pose2D
+    c: float
+    c_star: float
+    RL: float
+    alpha: float
+    branch: int
+    band: tuple[float, float]
+    centre: tuple[float, float]
+    bounded_by: list[str]
+    region: MultiPolygon
+    object: Point3D
+    layer: str
+
+
+class ReachRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """How well the base `pose` reaches the (detected) object at `object` (SPEC 4.5)."""
+
+    pose: Pose2D
+    object: Point3D
+    e_nav: float = 0.02
+    e_obj: float = 0.005
+    profile: str = "cob3"
+
+
+class ReachReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """R(pose) against the FRS of the object, the threshold (e_nav + e_obj) / s, and whether to grasp from here."""
+
+    reach: float
+    threshold: float
+    grasp_here: bool
+    layer: str
+
+
+class ScanRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Ground a search: give `object_id` (the KB supplies workspace and obstacles; `workspace` picks one of
+    its candidates, default the most likely) or `workspace` naming a piece of the explicit `furniture`."""
+
+    robot: Pose2D
+    object_id: str = ""
+    workspace: str = ""
+    furniture: list[Box] = []
+    cylinders: list[Cylinder] = []
+    walls: list[Wall] = []
+    profile: str = "cob3"
+
+
+class RejectedPose(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """A scan candidate the filter dropped, and why."""
+
+    x: float
+    y: float
+    yaw: float
+    reason: str
+
+
+class ScanReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Scan poses for `workspace`, the nearest to the robot first, and the rejected candidates."""
+
+    workspace: str
+    poses: list[Pose2D]
+    rejected: list[RejectedPose]
