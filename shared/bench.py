@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -13,6 +14,18 @@ def percentiles(samples_s: Sequence[float]) -> dict[str, float]:
     """p50 / p99 / mean of latencies given in seconds, reported in milliseconds."""
     a = np.asarray(samples_s, dtype=float) * 1e3
     return {"p50_ms": float(np.percentile(a, 50)), "p99_ms": float(np.percentile(a, 99)), "mean_ms": float(a.mean()), "n": int(a.size)}
+
+
+def time_calls(call: Callable[[], object], n: int, warmup: int = 1) -> list[float]:
+    """Wall time in seconds of each of n calls of `call`, after `warmup` untimed ones."""
+    for _ in range(warmup):
+        call()
+    out = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        call()
+        out.append(time.perf_counter() - t0)
+    return out
 
 
 def emit(name: str, figures: dict) -> None:

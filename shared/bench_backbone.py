@@ -11,7 +11,7 @@ from pathlib import Path
 
 import msgspec
 
-from shared.bench import percentiles
+from shared.bench import percentiles, time_calls
 from shared.loopback import RAW_KEY, Echo
 from shared.messages.backbone import Health, HealthRequest
 from shared.messages.record import Exchange
@@ -39,23 +39,12 @@ def _loopback(data_root: Path, with_recorder: bool = False, log: Path | None = N
 
 
 def _typed_latencies(client: Client, n: int) -> list[float]:
-    out = []
-    for i in range(n):
-        t = time.perf_counter()
-        client.call("loopback", "echo", Echo("bench", i), Echo)
-        out.append(time.perf_counter() - t)
-    return out
+    return time_calls(lambda: client.call("loopback", "echo", Echo("bench", 1), Echo), n, warmup=0)
 
 
 def _raw_latencies(session, n: int) -> list[float]:
-    payload = msgspec.json.encode(Echo("bench", 0))
-    out = []
-    for _ in range(n):
-        t = time.perf_counter()
-        for reply in session.get(RAW_KEY, payload=payload, timeout=5.0):
-            reply.ok.payload.to_bytes()
-        out.append(time.perf_counter() - t)
-    return out
+    payload = msgspec.json.encode(Echo("bench", 1))
+    return time_calls(lambda: [r.ok.payload.to_bytes() for r in session.get(RAW_KEY, payload=payload, timeout=5.0)], n, warmup=0)
 
 
 def _throughput(endpoint: str, threads: int, seconds: float) -> float:

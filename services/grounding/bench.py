@@ -8,34 +8,20 @@ Zenoh the `reach` method, a round trip with almost no work, which isolates the t
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Callable
 
 import numpy as np
-import shapely
 
 from services.grounding.answers import answer_grasp
 from services.grounding.obstacles import Obstacles
 from services.grounding.optimum import TIE
 from services.grounding.profile import load_profile
 from services.grounding.scene import scenario_scene
-from shared.bench import emit, percentiles
+from shared.bench import emit, percentiles, time_calls
 from shared.geometry import Box, Cylinder, Point3D, Pose2D
 from shared.messages.grounding import GraspReply, GraspRequest, ReachReply, ReachRequest
 
 GRID_STEP = 0.005
 DENSITY_M2 = 2.0
-
-
-def _latencies(fn: Callable[[], object], n: int) -> list[float]:
-    """Wall time of n calls of fn, in seconds (after one warm-up call)."""
-    fn()
-    samples = []
-    for _ in range(n):
-        t = time.perf_counter()
-        fn()
-        samples.append(time.perf_counter() - t)
-    return samples
 
 
 def room(n: int, seed: int = 0) -> GraspRequest:
@@ -78,8 +64,8 @@ def grid_optimum(req: GraspRequest) -> tuple[float, float, float]:
 
 def _case(req: GraspRequest, n: int) -> dict:
     """Our latency, the grid baseline's, their ratio and how far apart their answers are."""
-    ours = percentiles(_latencies(lambda: answer_grasp(req), n))
-    grid = percentiles(_latencies(lambda: grid_optimum(req), max(5, n // 20)))
+    ours = percentiles(time_calls(lambda: answer_grasp(req), n))
+    grid = percentiles(time_calls(lambda: grid_optimum(req), max(5, n // 20)))
     reply = answer_grasp(req)
     gx, gy, gc = grid_optimum(req)
     return {
@@ -101,8 +87,8 @@ def _over_zenoh(req: GraspRequest, n: int) -> dict:
     reach = ReachRequest(req.robot, req.object)
     with running_router() as endpoint, running_service("grounding-grasp", build, endpoint), \
             rpc_client(endpoint, caller="bench") as client:
-        ground = percentiles(_latencies(lambda: client.call("grounding-grasp", "ground", req, GraspReply), n))
-        trip = percentiles(_latencies(lambda: client.call("grounding-grasp", "reach", reach, ReachReply), n))
+        ground = percentiles(time_calls(lambda: client.call("grounding-grasp", "ground", req, GraspReply), n))
+        trip = percentiles(time_calls(lambda: client.call("grounding-grasp", "reach", reach, ReachReply), n))
     return {"ground": ground, "reach_baseline": trip, "ratio_p50": ground["p50_ms"] / trip["p50_ms"]}
 
 

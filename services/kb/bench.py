@@ -6,25 +6,14 @@ from __future__ import annotations
 import os
 import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 from pyoxigraph import RdfFormat, Store
 
 from services.kb import reads
 from services.kb.knowledge_base import KnowledgeBase
-from shared.bench import emit, percentiles
+from shared.bench import emit, percentiles, time_calls
 from shared.messages.kb import LocationRequest, Moved, ObjectInfo, Reset
-
-
-def _samples(call: Callable[[], object], n: int) -> list[float]:
-    call()
-    out = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        call()
-        out.append(time.perf_counter() - t0)
-    return out
 
 
 def _disk_copy(kb: KnowledgeBase, path: Path) -> Store:
@@ -54,7 +43,7 @@ def _over_zenoh(n: int, store: Path) -> dict[str, float]:
 
     with running_router() as endpoint, running_service("kb", build, endpoint, options={"store": str(store)}), \
             rpc_client(endpoint, caller="bench") as client:
-        return percentiles(_samples(lambda: client.call("kb", "location_of", LocationRequest("MilkBox0"), ObjectInfo), n))
+        return percentiles(time_calls(lambda: client.call("kb", "location_of", LocationRequest("MilkBox0"), ObjectInfo), n))
 
 
 def run(n: int, updates: int, zenoh: bool) -> dict:
@@ -63,10 +52,10 @@ def run(n: int, updates: int, zenoh: bool) -> dict:
     with tempfile.TemporaryDirectory(prefix="kb-bench-") as tmp:
         kb = KnowledgeBase(Path(tmp) / "store")
         kb.reset(Reset("ipa-kitchen"))
-        figures["location_of_in_process"] = percentiles(_samples(lambda: kb.location_of("MilkBox0"), n))
+        figures["location_of_in_process"] = percentiles(time_calls(lambda: kb.location_of("MilkBox0"), n))
         disk = _disk_copy(kb, Path(tmp) / "baseline")
         figures["location_of_on_disk_store_baseline"] = percentiles(
-            _samples(lambda: reads.object_info(disk, "MilkBox0"), n))
+            time_calls(lambda: reads.object_info(disk, "MilkBox0"), n))
         t0 = time.perf_counter()
         for i in range(updates):
             kb.update(Moved("Table0" if i % 2 else "home"))

@@ -46,7 +46,7 @@ def _no_refs(node) -> bool:
 def test_recorder_pairs_every_request_with_its_reply(router, tmp_path):
     log = tmp_path / "run.mcap"
     n = 150
-    with running_service("recorder", recorder.build, router, {"log": str(log)}) as rec_ctx, \
+    with running_service("recorder", recorder.build, router, {"log": str(log)}), \
             running_service("echo", build, router):
         with running_service("caller", lambda ctx: None, router) as caller:
             for i in range(n):
