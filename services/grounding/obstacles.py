@@ -101,6 +101,7 @@ class Obstacles:
     def grown(self, idx: np.ndarray, by: float, clip: tuple[float, float, float, float]) -> BaseGeometry:
         """Union of the footprints `idx` grown by `by` metres, clipped to the box `clip` (xmin, ymin, xmax, ymax):
         what the cut set at lambda = by / d_max excludes there."""
+        idx = [i for i in idx if len(self.vertex_lists[i]) > 2 or self.radii[i] + by > 1e-9]  # a bare point or wall excludes no area
         if len(idx) == 0:
             return EMPTY
         templates = [offset_template(self.vertex_lists[i]) for i in idx]
