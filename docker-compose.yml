@@ -39,8 +39,17 @@ services:
     depends_on: [router]
     restart: on-failure
     volumes: ['srs-grounding-scan:/data/grounding-scan']
+  sim:
+    build: .
+    image: srs-zenoh:latest
+    environment: {SRS_DATA: /data}
+    command: [srs, serve, sim, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
+    depends_on: [router]
+    restart: on-failure
+    volumes: ['srs-sim:/data/sim']
 volumes:
   srs-logs: {}
   srs-kb: {}
   srs-grounding-grasp: {}
   srs-grounding-scan: {}
+  srs-sim: {}

@@ -1,0 +1,127 @@
+"""Grasp checks: the four grasp types of thesis 3.1.1, solved by PyBullet IK and checked for collisions.
+
+No physics stepping: IK, a reset of the joint states, forward kinematics, one collision detection pass.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import pybullet as p
+
+from services.sim.robot import ARM_READY, Robot
+
+GraspType = Literal["front", "top", "left", "right"]
+GRASP_TYPES: tuple[GraspType, ...] = ("front", "top", "left", "right")
+SIDE_PITCH = math.radians(20.0)
+POSITION_TOL = 0.01
+ANGLE_TOL = math.radians(5.0)
+PENETRATION = -0.001
+IK_ROUNDS = 4
+
+
+@dataclass(frozen=True)
+class GraspCheck:
+    """Outcome of one grasp type: the arm configuration if feasible, else why not."""
+
+    grasp_type: GraspType
+    ok: bool
+    reason: str
+    joints: tuple[float, ...] = ()
+
+
+def _quaternion(m: np.ndarray) -> tuple[float, float, float, float]:
+    """A rotation matrix as an (x, y, z, w) quaternion (Shepperd's method)."""
+    t = float(np.trace(m))
+    if t > 0:
+        s = 2.0 * math.sqrt(1.0 + t)
+        return ((m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, s / 4.0)
+    i = int(np.argmax(np.diag(m)))
+    j, k = (i + 1) % 3, (i + 2) % 3
+    s = 2.0 * math.sqrt(1.0 + m[i, i] - m[j, j] - m[k, k])
+    q = [0.0, 0.0, 0.0, 0.0]
+    q[i] = s / 4.0
+    q[j] = (m[j, i] + m[i, j]) / s
+    q[k] = (m[k, i] + m[i, k]) / s
+    q[3] = (m[k, j] - m[j, k]) / s
+    return (q[0], q[1], q[2], q[3])
+
+
+def _frame(approach: np.ndarray, closing: np.ndarray) -> tuple[float, float, float, float]:
+    """Gripper orientation: z along the approach, y along the finger closing direction."""
+    z = approach / np.linalg.norm(approach)
+    y = closing - z * closing.dot(z)
+    y /= np.linalg.norm(y)
+    return _quaternion(np.column_stack([np.cross(y, z), y, z]))
+
+
+def grasp_orientation(grasp_type: GraspType, obj: tuple[float, float, float], base_xy: tuple[float, float]) -> tuple[float, float, float, float]:
+    """Gripper orientation for a grasp type: top from above; front, left, right horizontal-ish (pitched down)
+    from the base side, the object's left and its right as the base sees it (eqs 3.1-3.5)."""
+    u = np.array([obj[0] - base_xy[0], obj[1] - base_xy[1], 0.0])
+    u /= np.linalg.norm(u)
+    left = np.array([-u[1], u[0], 0.0])
+    up = np.array([0.0, 0.0, 1.0])
+    if grasp_type == "top":
+        return _frame(-up, left)
+    heading = {"front": u, "left": -left, "right": left}[grasp_type]
+    return _frame(heading * math.cos(SIDE_PITCH) - up * math.sin(SIDE_PITCH), np.cross(up, heading))
+
+
+class GraspSolver:
+    """IK plus collision check of the robot's arm against everything but the target."""
+
+    def __init__(self, robot: Robot, names: dict[int, str]) -> None:
+        self.robot = robot
+        self.names = names
+        self.ranges = [h - lo for lo, h in zip(robot.lower, robot.upper, strict=True)]
+
+    def _ik(self, pos: tuple[float, float, float], orn: tuple[float, float, float, float]) -> tuple[list[float], float, float]:
+        """Arm configuration reaching the gripper pose, with its position (m) and angle (rad) errors."""
+        r, c = self.robot, self.robot.client
+        r.set_arm(ARM_READY)
+        q: list[float] = list(ARM_READY)
+        err = ang = math.inf
+        for _ in range(IK_ROUNDS):
+            q = list(p.calculateInverseKinematics(r.body, r.gripper, pos, orn, r.lower, r.upper, self.ranges, list(ARM_READY), maxNumIterations=60, residualThreshold=1e-4, physicsClientId=c))
+            r.set_arm(q)
+            got_pos, got_orn = r.link_pose(r.gripper)
+            err = float(np.linalg.norm(np.subtract(got_pos, pos)))
+            w = p.getDifferenceQuaternion(got_orn, orn, physicsClientId=c)[3]
+            ang = 2.0 * math.acos(min(1.0, abs(w)))
+            if err < POSITION_TOL and ang < ANGLE_TOL:
+                break
+        return q, err, ang
+
+    def collision(self, ignore: frozenset[int] = frozenset()) -> str | None:
+        """Name of what the arm penetrates in the current configuration (itself included), else None."""
+        r, c = self.robot, self.robot.client
+        p.performCollisionDetection(physicsClientId=c)
+        for cp in p.getContactPoints(bodyA=r.body, physicsClientId=c):
+            other, la, lb, depth = cp[2], cp[3], cp[4], cp[8]
+            if depth > PENETRATION or other in ignore:
+                continue
+            if other == r.body:
+                if max(la, lb) < r.first_arm_link or (min(la, lb) >= r.first_arm_link and abs(la - lb) <= 1):
+                    continue
+                return "the robot itself"
+            if la >= r.first_arm_link:
+                return self.names.get(other, f"body {other}")
+        return None
+
+    def check(self, grasp_type: GraspType, obj: tuple[float, float, float], target: int | None = None) -> GraspCheck:
+        """Whether the arm reaches the object at `obj` with this grasp type, collision-free; leaves the arm there."""
+        base = self.robot.base_pose()
+        orn = grasp_orientation(grasp_type, obj, (base.x, base.y))
+        q, err, ang = self._ik(obj, orn)
+        if err >= POSITION_TOL or ang >= ANGLE_TOL:
+            return GraspCheck(grasp_type, False, f"no IK solution (gripper {err * 100:.1f} cm, {math.degrees(ang):.0f} deg off)")
+        if any(not (lo - 1e-6 <= v <= hi + 1e-6) for v, lo, hi in zip(q, self.robot.lower, self.robot.upper, strict=True)):
+            return GraspCheck(grasp_type, False, "IK solution beyond joint limits")
+        hit = self.collision(frozenset() if target is None else frozenset({target}))
+        if hit is not None:
+            return GraspCheck(grasp_type, False, f"arm collides with {hit}")
+        return GraspCheck(grasp_type, True, "ok", tuple(q))

@@ -1,0 +1,45 @@
+"""The simulator as a service "sim": each core action is an RPC method, and the state is published on
+srs/v1/sim/state after every action. Options: gui=1 opens a PyBullet window, scenario=NAME resets at start."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from services.sim.errors import SimFailure
+from services.sim.simulation import Simulation
+from shared.messages import sim as m
+from shared.rpc.errors import RpcError
+from shared.service import ServiceContext
+
+
+def build(ctx: ServiceContext) -> None:
+    """Create the simulation and register its methods."""
+    sim = Simulation(gui=ctx.options.get("gui", "0").lower() in ("1", "true", "yes"))
+    ctx.on_close(sim.close)
+
+    def serve(method: str, request_type: type, reply_type: type, action: Callable[[Any], Any]) -> None:
+        """Register one method: SimFailure becomes a typed RpcError; the state is published after success."""
+
+        def handler(req: Any) -> Any:
+            try:
+                reply = action(req)
+            except SimFailure as exc:
+                raise RpcError(exc.code, exc.message) from exc  # type: ignore[arg-type]
+            ctx.publish("state", sim.state())
+            return reply
+
+        ctx.server.add(method, request_type, reply_type, handler)
+
+    serve("reset", m.ResetRequest, m.ResetReply, sim.reset)
+    serve("localise", m.LocaliseRequest, m.LocaliseReply, lambda _: sim.localise())
+    serve("navigate", m.NavigateRequest, m.NavigateReply, sim.navigate)
+    serve("detect", m.DetectRequest, m.DetectReply, sim.detect)
+    serve("grasp", m.GraspRequest, m.GraspReply, sim.grasp)
+    serve("put_on_tray", m.PutOnTrayRequest, m.PutOnTrayReply, lambda _: sim.put_on_tray())
+    serve("deliver", m.DeliverRequest, m.DeliverReply, sim.deliver)
+    serve("walk_human", m.HumanWalkRequest, m.HumanWalkReply, sim.walk_human)
+    serve("sense_human", m.SenseHumanRequest, m.HumanReply, lambda _: sim.sense_human())
+    serve("state", m.StateRequest, m.SimState, lambda _: sim.state())
+    if ctx.options.get("scenario"):
+        sim.reset(m.ResetRequest(ctx.options["scenario"]))

@@ -1,0 +1,302 @@
+"""The simulator core: one scenario in PyBullet, its clock and the robot's actions (SPEC 8).
+
+Every action is kinematic (no physics stepping) and advances the sim clock by its modelled duration,
+so the simulation runs far faster than wall time. One lock serialises all access: PyBullet is not
+thread-safe. Failures raise SimFailure with an RPC error code and the reason.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+
+import numpy as np
+import pybullet as p
+from shapely.geometry import Polygon
+
+from services.grounding.frs import wrap_deg
+from services.sim.detection import visible
+from services.sim.errors import SimFailure
+from services.sim.grasping import GRASP_TYPES, GraspSolver
+from services.sim.human import HumanWalk
+from services.sim.navigation import NavMap
+from services.sim.robot import ARM_PARK, BASE_RADIUS
+from services.sim.timing import TimeModel
+from services.sim.world import World
+from shared.environment import Environment, GraspableObject, Scenario, load_environment, load_scenario
+from shared.geometry import Pose2D
+from shared.messages import sim as m
+
+YAW_NOISE_DEG = 1.0
+DELIVER_RANGE = 1.0
+TRAY_CLEARANCE = 0.015
+
+
+def disc(rng: np.random.Generator, radius: float) -> tuple[float, float]:
+    """A uniform random offset inside a disc of the given radius."""
+    r = radius * math.sqrt(rng.uniform())
+    a = rng.uniform(0.0, 2.0 * math.pi)
+    return r * math.cos(a), r * math.sin(a)
+
+
+class Simulation:
+    """A running scenario: world, navigation map, noise generator, clock, what is held and on the tray."""
+
+    def __init__(self, gui: bool = False, time_model: TimeModel = TimeModel()) -> None:
+        self.gui = gui
+        self.time = time_model
+        self.lock = threading.RLock()
+        self.world: World | None = None
+        self.nav: NavMap | None = None
+        self.scenario: Scenario | None = None
+        self.truth: dict[str, GraspableObject] = {}
+        self.sim_time = 0.0
+        self.rng = np.random.default_rng(0)
+        self.holding: str | None = None
+        self.grip: tuple[tuple[float, float, float], tuple[float, float, float, float]] | None = None
+        self.tray: list[str] = []
+        self.human: HumanWalk | None = None
+
+    # ---- set-up -------------------------------------------------------------------------------
+
+    def reset(self, req: m.ResetRequest) -> m.ResetReply:
+        """Load a scenario (by name or inline): build its world, place the truth objects and the robot."""
+        if (req.inline is None) == (not req.scenario):
+            raise SimFailure("bad_request", "give exactly one of scenario (a name) and inline (a Scenario)")
+        try:
+            scenario = req.inline if req.inline is not None else load_scenario(req.scenario)
+            env = load_environment(scenario.env)
+        except ValueError as exc:
+            raise SimFailure("not_found", str(exc)) from exc
+        parents = {f.name: f.h for f in env.furniture}
+        for obj in scenario.truth:
+            if obj.parent not in parents:
+                raise SimFailure("bad_request", f"object {obj.name} stands on unknown furniture {obj.parent!r} of {env.name}")
+        with self.lock:
+            self._build(env)
+            assert self.world is not None and self.nav is not None
+            for obj in scenario.truth:
+                self.world.add_object(obj, parents[obj.parent] + obj.h / 2)
+            hit = self.nav.blocker(scenario.robot.x, scenario.robot.y)
+            if hit is not None:
+                raise SimFailure("bad_request", f"robot start ({scenario.robot.x:.2f}, {scenario.robot.y:.2f}) collides with {hit}")
+            self.scenario = scenario
+            self.truth = {o.name: o for o in scenario.truth}
+            self.rng = np.random.default_rng(scenario.seed)
+            self.sim_time = 0.0
+            self.holding, self.grip, self.tray, self.human = None, None, [], None
+            self.world.robot.set_arm(ARM_PARK)
+            self.world.robot.set_base(scenario.robot)
+            return m.ResetReply(scenario.name, env.name, scenario.robot, [o.name for o in scenario.truth], 0.0, 0.0)
+
+    def _build(self, env: Environment) -> None:
+        """A fresh world for a new map; the same map reuses its world and only clears its objects."""
+        if self.world is not None and self.world.env == env:
+            for name in list(self.world.objects):
+                self.world.remove_object(name)
+            return
+        if self.world is not None:
+            self.world.close()
+        self.world = World(env, gui=self.gui)
+        self.nav = NavMap(env, BASE_RADIUS)
+
+    def _ready(self) -> World:
+        """The world, or SimFailure when no scenario has been reset yet."""
+        if self.world is None or self.scenario is None:
+            raise SimFailure("unavailable", "no scenario loaded: call reset first")
+        return self.world
+
+    def _advance(self, duration: float) -> float:
+        """Move the sim clock on by an action's duration; returns the duration."""
+        self.sim_time += duration
+        return duration
+
+    def close(self) -> None:
+        """Disconnect PyBullet."""
+        with self.lock:
+            if self.world is not None:
+                self.world.close()
+                self.world = None
+
+    # ---- state --------------------------------------------------------------------------------
+
+    def state(self) -> m.SimState:
+        """Scenario, true pose, clock, held and tray objects, the person's position."""
+        with self.lock:
+            world = self._ready()
+            assert self.scenario is not None
+            human = self.human.position(self.sim_time) if self.human is not None else None
+            return m.SimState(self.scenario.name, world.robot.base_pose(), self.sim_time, self.holding, list(self.tray), human)
+
+    def localise(self) -> m.LocaliseReply:
+        """The true base pose plus noise up to e_nav (and a small heading error)."""
+        with self.lock:
+            world = self._ready()
+            assert self.scenario is not None
+            true = world.robot.base_pose()
+            dx, dy = disc(self.rng, self.scenario.e_nav)
+            dyaw = self.rng.uniform(-YAW_NOISE_DEG, YAW_NOISE_DEG)
+            duration = self._advance(self.time.localise_s)
+            return m.LocaliseReply(Pose2D(true.x + dx, true.y + dy, wrap_deg(true.yaw + dyaw)), duration, self.sim_time)
+
+    # ---- navigation ---------------------------------------------------------------------------
+
+    def navigate(self, req: m.NavigateRequest) -> m.NavigateReply:
+        """Drive along a collision-free path to an exact pose, or until entering a region; the base ends
+        within e_nav of the goal (execution error)."""
+        if (req.pose is None) == (req.region is None):
+            raise SimFailure("bad_request", "give exactly one of pose and region")
+        values = [req.pose.x, req.pose.y, req.pose.yaw] if req.pose is not None else [c for pt in req.region.polygon for c in pt]  # type: ignore[union-attr]
+        if not all(math.isfinite(v) for v in values):
+            raise SimFailure("bad_request", "non-finite coordinate in the navigation goal")
+        with self.lock:
+            world = self._ready()
+            assert self.nav is not None
+            start = world.robot.base_pose()
+            if req.pose is not None:
+                path = self.nav.to_pose((start.x, start.y), (req.pose.x, req.pose.y))
+                goal = req.pose
+            else:
+                assert req.region is not None
+                if len(req.region.polygon) < 3:
+                    raise SimFailure("bad_request", f"a region needs at least 3 vertices, got {len(req.region.polygon)}")
+                path = self.nav.into_region((start.x, start.y), Polygon(req.region.polygon))
+                goal = Pose2D(*path.points[-1], self._region_heading(req.region, path.points[-1], start.yaw))
+            duration = self._advance(self.time.travel(path.length, wrap_deg(goal.yaw - start.yaw), req.pose is not None))
+            self._place_base(goal)
+            return m.NavigateReply(goal, path.points, path.length, req.pose is not None, duration, self.sim_time)
+
+    @staticmethod
+    def _region_heading(region: m.RegionGoal, at: tuple[float, float], current: float) -> float:
+        """Heading on entering a region: face the given point with the working direction, else the fixed yaw,
+        else keep the current heading."""
+        if region.face is not None:
+            bearing = math.degrees(math.atan2(region.face[1] - at[1], region.face[0] - at[0]))
+            return wrap_deg(bearing + region.working_direction_deg)
+        return region.yaw if region.yaw is not None else current
+
+    def _place_base(self, goal: Pose2D) -> None:
+        """Put the base at the goal plus execution noise (dropped if it would collide); carry what is held."""
+        assert self.world is not None and self.nav is not None and self.scenario is not None
+        dx, dy = disc(self.rng, self.scenario.e_nav)
+        noisy = Pose2D(goal.x + dx, goal.y + dy, wrap_deg(goal.yaw + self.rng.uniform(-YAW_NOISE_DEG, YAW_NOISE_DEG)))
+        self.world.robot.set_base(noisy if self.nav.blocker(noisy.x, noisy.y) is None else goal)
+        self._carry()
+
+    def _carry(self) -> None:
+        """Keep the held object fixed in the gripper."""
+        if self.holding is None or self.grip is None or self.world is None:
+            return
+        robot = self.world.robot
+        pos, orn = p.multiplyTransforms(*robot.link_pose(robot.gripper), *self.grip)
+        self.world.move_object(self.holding, pos, orn)
+
+    # ---- perception ---------------------------------------------------------------------------
+
+    def detect(self, req: m.DetectRequest) -> m.DetectReply:
+        """Objects in the camera frustum and in line of sight, located with noise up to e_obj."""
+        with self.lock:
+            world = self._ready()
+            assert self.scenario is not None
+            if req.object and req.object not in world.objects:
+                raise SimFailure("not_found", f"no object {req.object!r} in the world")
+            seen = []
+            for name, body in world.objects.items():
+                if name == self.holding or name in self.tray:
+                    continue
+                pos = world.object_position(name)
+                if visible(world.robot, (pos.x, pos.y, pos.z), body):
+                    dx, dy = disc(self.rng, self.scenario.e_obj)
+                    seen.append(m.Detection(name, self.truth[name].cls, pos.x + dx, pos.y + dy, pos.z))
+            duration = self._advance(self.time.detect_s)
+            if req.object and req.object not in {d.name for d in seen}:
+                pose = world.robot.base_pose()
+                raise SimFailure("not_found", f"{req.object} is not in view from ({pose.x:.2f}, {pose.y:.2f}, {pose.yaw:.0f} deg)")
+            return m.DetectReply(seen, duration, self.sim_time)
+
+    def sense_human(self) -> m.HumanReply:
+        """Where the walking person is now."""
+        with self.lock:
+            self._ready()
+            if self.human is None:
+                raise SimFailure("not_found", "no person in the scene: start one with walk_human")
+            x, y = self.human.position(self.sim_time)
+            return m.HumanReply(x, y, self.human.radius, self.human.walking(self.sim_time), 0.0, self.sim_time)
+
+    def walk_human(self, req: m.HumanWalkRequest) -> m.HumanWalkReply:
+        """Start a person walking a polyline."""
+        if len(req.path) < 2 or not req.speed > 0 or not math.isfinite(req.speed) or req.delay_s < 0:
+            raise SimFailure("bad_request", "a walk needs at least 2 waypoints, a positive speed and a non-negative delay")
+        with self.lock:
+            self._ready()
+            walk = HumanWalk(tuple(tuple(pt) for pt in req.path), req.speed, self.sim_time + req.delay_s)
+            self.human = walk
+            length = sum(math.dist(a, b) for a, b in zip(walk.path, walk.path[1:]))
+            return m.HumanWalkReply(walk.start_time, walk.start_time + length / walk.speed, 0.0, self.sim_time)
+
+    # ---- manipulation -------------------------------------------------------------------------
+
+    def grasp(self, req: m.GraspRequest) -> m.GraspReply:
+        """IK for the requested grasp type (or the first of front, top, left, right that works), collision
+        check against everything but the target, then attach the object to the gripper."""
+        with self.lock:
+            world = self._ready()
+            if self.holding is not None:
+                raise SimFailure("bad_request", f"the gripper already holds {self.holding}")
+            if req.object not in world.objects or req.object in self.tray:
+                raise SimFailure("not_found", f"no object {req.object!r} to grasp")
+            body = world.objects[req.object]
+            pos = world.object_position(req.object)
+            solver = GraspSolver(world.robot, world.names)
+            reasons = []
+            for gtype in (req.grasp_type,) if req.grasp_type else GRASP_TYPES:
+                check = solver.check(gtype, (pos.x, pos.y, pos.z), body)
+                if check.ok:
+                    grip_pos, grip_orn = world.robot.link_pose(world.robot.gripper)
+                    obj_pos, obj_orn = p.getBasePositionAndOrientation(body, physicsClientId=world.client)
+                    inv = p.invertTransform(grip_pos, grip_orn)
+                    self.grip = p.multiplyTransforms(*inv, obj_pos, obj_orn)
+                    self.holding = req.object
+                    duration = self._advance(self.time.grasp_s)
+                    return m.GraspReply(req.object, gtype, list(check.joints), duration, self.sim_time)
+                reasons.append(f"{gtype}: {check.reason}")
+            world.robot.set_arm(ARM_PARK)
+            duration = self._advance(self.time.grasp_s)
+            base = world.robot.base_pose()
+            d = math.hypot(pos.x - base.x, pos.y - base.y)
+            raise SimFailure("unreachable", f"{req.object} out of reach from ({base.x:.2f}, {base.y:.2f}, {base.yaw:.0f} deg), {d:.2f} m away: " + "; ".join(reasons))
+
+    def put_on_tray(self) -> m.PutOnTrayReply:
+        """Move the held object onto the tray and fold the arm."""
+        with self.lock:
+            world = self._ready()
+            if self.holding is None:
+                raise SimFailure("bad_request", "the gripper holds nothing")
+            obj = self.truth[self.holding]
+            tray_pos, tray_orn = world.robot.link_pose(world.robot.tray)
+            world.move_object(self.holding, (tray_pos[0], tray_pos[1], tray_pos[2] + obj.h / 2 + TRAY_CLEARANCE), tray_orn)
+            self.tray.append(self.holding)
+            name, self.holding, self.grip = self.holding, None, None
+            world.robot.set_arm(ARM_PARK)
+            duration = self._advance(self.time.tray_s)
+            return m.PutOnTrayReply(name, list(self.tray), duration, self.sim_time)
+
+    def deliver(self, req: m.DeliverRequest) -> m.DeliverReply:
+        """Hand the tray's objects to the user at a place; the base must be within DELIVER_RANGE of it."""
+        with self.lock:
+            world = self._ready()
+            try:
+                place = world.env.place(req.place)
+            except KeyError as exc:
+                raise SimFailure("not_found", str(exc.args[0])) from exc
+            if not self.tray:
+                raise SimFailure("bad_request", "nothing on the tray to deliver")
+            base = world.robot.base_pose()
+            d = math.hypot(place.x - base.x, place.y - base.y)
+            if d > DELIVER_RANGE:
+                raise SimFailure("unreachable", f"{req.place} at ({place.x:.2f}, {place.y:.2f}) is {d:.2f} m away (at most {DELIVER_RANGE} m)")
+            for name in self.tray:
+                world.remove_object(name)
+            delivered, self.tray = self.tray, []
+            duration = self._advance(self.time.deliver_s)
+            return m.DeliverReply(delivered, req.place, duration, self.sim_time)

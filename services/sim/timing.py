@@ -1,0 +1,29 @@
+"""The simulated-time model of every action (thesis Ch. 5 and 6.3: a region is done on entry, an exact
+pose costs the slow final alignment; about 10 s against 30 s from the search pose in experiment 1)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class TimeModel:
+    """Durations in simulated seconds; a holonomic base translates and turns at the same time."""
+
+    speed: float = 0.3
+    turn_rate: float = 0.5
+    startup_s: float = 4.0
+    alignment_s: float = 20.0
+    localise_s: float = 0.5
+    detect_s: float = 2.0
+    grasp_s: float = 10.0
+    tray_s: float = 5.0
+    deliver_s: float = 5.0
+
+    def travel(self, length: float, turn_deg: float, exact: bool) -> float:
+        """Time to drive `length` metres while turning `turn_deg`; plus the final alignment for an exact pose."""
+        if length <= 0.0 and abs(turn_deg) <= 0.0:
+            return 0.0
+        moving = max(length / self.speed, math.radians(abs(turn_deg)) / self.turn_rate)
+        return self.startup_s + moving + (self.alignment_s if exact else 0.0)

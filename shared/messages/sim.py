@@ -1,0 +1,187 @@
+"""Messages of the simulator service (srs/v1/sim/<method>, SPEC 8). Every reply carries the simulated
+time the action took (`duration_s`) and the sim clock after it (`sim_time`)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import msgspec
+
+from shared.environment import Scenario
+from shared.geometry import Pose2D
+
+GraspTypeName = Literal["front", "top", "left", "right"]
+
+
+class ResetRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Start a scenario: a shipped one by name, or an inline Scenario (tests, randomised benchmarks)."""
+
+    scenario: str = ""
+    inline: Scenario | None = None
+
+
+class ResetReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """The scenario now running: its map, the robot's start pose and the objects placed."""
+
+    scenario: str
+    env: str
+    robot: Pose2D
+    objects: list[str]
+    duration_s: float
+    sim_time: float
+
+
+class LocaliseRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Ask where the base is."""
+
+
+class LocaliseReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """The base pose estimate: the true pose plus noise up to e_nav."""
+
+    pose: Pose2D
+    duration_s: float
+    sim_time: float
+
+
+class RegionGoal(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """A base region to enter (polygon, [x, y] vertices) and its heading rule: face `face` with the
+    working direction (heading = bearing to face + working_direction_deg), else the fixed `yaw`."""
+
+    polygon: list[tuple[float, float]]
+    face: tuple[float, float] | None = None
+    working_direction_deg: float = 180.0
+    yaw: float | None = None
+
+
+class NavigateRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Drive to an exact pose or into a region: exactly one of the two."""
+
+    pose: Pose2D | None = None
+    region: RegionGoal | None = None
+
+
+class NavigateReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Where navigation ended (its goal), the path driven and how long it took."""
+
+    pose: Pose2D
+    path: list[tuple[float, float]]
+    length: float
+    exact: bool
+    duration_s: float
+    sim_time: float
+
+
+class DetectRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Scan from the current pose; with `object`, fail unless that object is seen."""
+
+    object: str = ""
+
+
+class Detection(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """One object seen: its name, class and measured centre (noise up to e_obj on the floor plane)."""
+
+    name: str
+    cls: str
+    x: float
+    y: float
+    z: float
+
+
+class DetectReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Every object inside the scan footprint and in line of sight."""
+
+    detections: list[Detection]
+    duration_s: float
+    sim_time: float
+
+
+class GraspRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Grasp an object from the current pose; without a type the simulator chooses one that works."""
+
+    object: str
+    grasp_type: GraspTypeName | None = None
+
+
+class GraspReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """The grasp done: its type and arm configuration."""
+
+    object: str
+    grasp_type: GraspTypeName
+    joints: list[float]
+    duration_s: float
+    sim_time: float
+
+
+class PutOnTrayRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Put the object in the gripper on the tray."""
+
+
+class PutOnTrayReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """What is now on the tray."""
+
+    object: str
+    tray: list[str]
+    duration_s: float
+    sim_time: float
+
+
+class DeliverRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Hand what is on the tray to the user at a place of the map."""
+
+    place: str = "order"
+
+
+class DeliverReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """The objects handed over."""
+
+    objects: list[str]
+    place: str
+    duration_s: float
+    sim_time: float
+
+
+class HumanWalkRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Make a person walk a polyline at `speed` m/s, starting `delay_s` sim seconds from now."""
+
+    path: list[tuple[float, float]]
+    speed: float = 0.8
+    delay_s: float = 0.0
+
+
+class HumanWalkReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """When the walk starts and ends on the sim clock."""
+
+    start_time: float
+    end_time: float
+    duration_s: float
+    sim_time: float
+
+
+class SenseHumanRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Ask where the person is now."""
+
+
+class HumanReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """The person's position and radius, and whether they are still walking."""
+
+    x: float
+    y: float
+    r: float
+    walking: bool
+    duration_s: float
+    sim_time: float
+
+
+class StateRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Ask for the simulator's state."""
+
+
+class SimState(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """The state stream (srs/v1/sim/state) and the `state` reply: scenario, true pose, sim clock, load."""
+
+    scenario: str
+    pose: Pose2D
+    sim_time: float
+    holding: str | None = None
+    tray: list[str] = []
+    human: tuple[float, float] | None = None
