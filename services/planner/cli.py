@@ -1,0 +1,98 @@
+"""The planner's commands: `srs plan` (solve PDDL files offline) and `srs bench planner`."""
+
+from __future__ import annotations
+
+import click
+
+SEARCH_CHOICE = click.Choice(["astar", "gbfs"])
+
+
+@click.command("plan")
+@click.option("--domain", "domain_file", required=True, type=click.Path(exists=True, dir_okay=False), help="PDDL domain file.")
+@click.option("--problem", "problem_file", required=True, type=click.Path(exists=True, dir_okay=False), help="PDDL problem file.")
+@click.option("--search", default="astar", type=SEARCH_CHOICE, show_default=True, help="astar: A* + h_max (shortest); gbfs: greedy + h_FF (fast).")
+@click.option("--time-limit", default=60.0, show_default=True, help="Seconds before giving up.")
+@click.option("--memory-limit", default=2048.0, show_default=True, help="MB of memory growth before giving up.")
+def plan_cmd(domain_file: str, problem_file: str, search: str, time_limit: float, memory_limit: float) -> None:
+    """Solve a PDDL domain and problem offline and print the validated plan."""
+    from pathlib import Path
+
+    from services.planner.parser import parse_domain, parse_problem
+    from services.planner.planner import solve
+    from services.planner.search import Limits, NoPlan
+    from services.planner.sexpr import PddlError
+
+    try:
+        domain = parse_domain(Path(domain_file).read_text())
+    except PddlError as exc:
+        raise click.ClickException(f"{domain_file}: {exc}") from exc
+    try:
+        problem = parse_problem(Path(problem_file).read_text(), domain)
+    except PddlError as exc:
+        raise click.ClickException(f"{problem_file}: {exc}") from exc
+    try:
+        plan = solve(problem, search, Limits(time_limit, memory_limit))  # type: ignore[arg-type]
+    except NoPlan as exc:
+        raise click.ClickException(f"no solution: {exc}") from exc
+    for name, args in plan.steps:
+        click.echo(f"({' '.join((name, *args))})")
+    click.echo(f"; {len(plan.steps)} steps, {search}, {plan.expanded} expanded, {plan.seconds * 1e3:.1f} ms")
+
+
+def _ms(seconds: float | None) -> str:
+    """A table cell: milliseconds, or 'cut off' for a run stopped by the timeout."""
+    return "cut off" if seconds is None else f"{seconds * 1e3:.1f}"
+
+
+@click.command("planner")
+@click.option("--tasks", default=3, show_default=True, help="The first N tasks of each IPC domain.")
+@click.option("--domains", default="", help="Comma-separated IPC domains (default: all).")
+@click.option("--repeat", default=3, show_default=True, help="Timed runs per solver and task (median kept; one when a run takes over 1 s).")
+@click.option("--timeout", default=60.0, show_default=True, help="Seconds per run before a solver is cut off on a task.")
+@click.option("--fetch-runs", default=200, show_default=True, help="Timed plans of the fetch task.")
+def bench_planner(tasks: int, domains: str, repeat: int, timeout: float, fetch_runs: int) -> None:
+    """Ours vs pyperplan on the same tasks and searches: per-domain median time ratios, plan lengths."""
+    import statistics
+
+    from rich.console import Console
+    from rich.progress import track
+    from rich.table import Table
+
+    from services.planner import bench
+    from services.planner.ipc import ipc_dir, task_paths
+    from services.planner.planner import SEARCHES
+    from shared.bench import emit, percentiles
+
+    chosen = domains.split(",") if domains else bench.domains_in(ipc_dir())
+    cases = [(d, n, s) for d in chosen for n in range(1, tasks + 1) for s in SEARCHES]
+    table = Table("domain", "task", "search", "pyperplan ms", "ours ms", "ratio", "len py", "len ours")
+    results: dict[str, dict[str, dict[str, list]]] = {}
+    cut_off: list[str] = []
+    for d, n, s in track(cases, description="planning"):
+        ((dom, prob),) = task_paths(d, [n])
+        theirs = bench.timed(bench.pyperplan, dom, prob, s, repeat, timeout)
+        mine = bench.timed(bench.ours, dom, prob, s, repeat, timeout)
+        entry = results.setdefault(d, {}).setdefault(s, {"ratios": [], "len_ours": [], "len_pyperplan": []})
+        entry["len_ours"].append(mine.length)
+        entry["len_pyperplan"].append(theirs.length)
+        if theirs.seconds is None or mine.seconds is None:
+            cut_off.append(f"{d}/task{n:02d}/{s}: {'pyperplan' if theirs.seconds is None else 'ours'} over {timeout:g} s")
+        else:
+            entry["ratios"].append(theirs.seconds / mine.seconds)
+        ratio = f"{entry['ratios'][-1]:.1f}" if theirs.seconds and mine.seconds else "-"
+        table.add_row(d, str(n), s, _ms(theirs.seconds), _ms(mine.seconds), ratio, str(theirs.length), str(mine.length))
+    Console().print(table)
+    per_domain = {
+        d: {s: {"median_ratio": statistics.median(e["ratios"]) if e["ratios"] else None, "len_ours": e["len_ours"], "len_pyperplan": e["len_pyperplan"]} for s, e in by_search.items()}
+        for d, by_search in results.items()
+    }
+    overall = {}
+    for s in SEARCHES:
+        ratios = [r for by_search in results.values() for r in by_search.get(s, {}).get("ratios", [])]
+        overall[s] = statistics.median(ratios) if ratios else None
+    fetch = percentiles(bench.fetch_latencies(fetch_runs))
+    emit("planner", {"per_domain": per_domain, "median_ratio": overall, "fetch_plan": fetch, "cut_off": cut_off, "repeat": repeat, "timeout_s": timeout})
+
+
+commands: list[click.Command] = [plan_cmd]
+benches: list[click.Command] = [bench_planner]

@@ -1,0 +1,121 @@
+"""Delete-relaxation heuristics on int arrays: h_max (admissible, for A*) and h_FF (for greedy
+best-first), both computed by a unit-cost forward exploration from the state's true facts."""
+
+from __future__ import annotations
+
+import math
+
+from services.planner.compact import CompactTask
+
+INF = math.inf
+
+
+class Relaxation:
+    """Per-task tables for the relaxed exploration; fact index n is a virtual 'always true' fact."""
+
+    def __init__(self, task: CompactTask) -> None:
+        n = len(task.facts)
+        self._n = n
+        self._pre_of: list[list[int]] = [[] for _ in range(n + 1)]
+        for op, pre in enumerate(task.pre_facts):
+            for f in pre or (n,):
+                self._pre_of[f].append(op)
+        self._pre_count = [len(pre) or 1 for pre in task.pre_facts]
+        self._pre_facts = task.pre_facts
+        self._add_facts = task.add_facts
+        self._goal_facts = task.goal_facts
+        self._goal = task.goal
+        self._is_goal = bytearray(n + 1)
+        for g in task.goal_facts:
+            self._is_goal[g] = 1
+        self._unreached = [INF] * (n + 1)
+        self._zeros = [0] * len(task.pre_facts)
+
+    def hmax(self, state: int, facts: list[int]) -> float:
+        """The cost of the most expensive goal fact when every precondition costs its max (admissible)."""
+        left = (self._goal & ~state).bit_count()
+        if not left:
+            return 0
+        pre_of, add_facts, is_goal = self._pre_of, self._add_facts, self._is_goal
+        counter = self._pre_count[:]
+        seen = bytearray(self._n + 1)
+        for f in facts:
+            seen[f] = 1
+        layer = facts + [self._n]
+        level = 0
+        while layer:
+            level += 1
+            nxt: list[int] = []
+            for f in layer:
+                for op in pre_of[f]:
+                    c = counter[op] - 1
+                    counter[op] = c
+                    if not c:
+                        for g in add_facts[op]:
+                            if not seen[g]:
+                                seen[g] = 1
+                                nxt.append(g)
+                                if is_goal[g]:
+                                    left -= 1
+                                    if not left:
+                                        return level
+            layer = nxt
+        return INF
+
+    def hff(self, state: int, facts: list[int]) -> float:
+        """The size of a relaxed plan read back from the h_add cheapest achievers (as in FF)."""
+        if not (self._goal & ~state):
+            return 0
+        pre_of, add_facts, is_goal = self._pre_of, self._add_facts, self._is_goal
+        counter = self._pre_count[:]
+        cost = self._zeros[:]
+        dist = self._unreached[:]
+        achiever = [-1] * (self._n + 1)
+        for f in facts:
+            dist[f] = 0
+        dist[self._n] = 0
+        buckets: list[list[int]] = [facts + [self._n]]
+        left = len(self._goal_facts)
+        k = 0
+        while k < len(buckets) and left:
+            for f in buckets[k]:
+                if dist[f] != k:
+                    continue
+                if is_goal[f]:
+                    left -= 1
+                    if not left:
+                        break
+                for op in pre_of[f]:
+                    c = counter[op] - 1
+                    counter[op] = c
+                    total = cost[op] + k
+                    cost[op] = total
+                    if not c:
+                        nd = total + 1
+                        for g in add_facts[op]:
+                            if nd < dist[g]:
+                                dist[g] = nd
+                                achiever[g] = op
+                                while len(buckets) <= nd:
+                                    buckets.append([])
+                                buckets[nd].append(g)
+            k += 1
+        if left:
+            return INF
+        return self._relaxed_plan_size(achiever)
+
+    def _relaxed_plan_size(self, achiever: list[int]) -> int:
+        """Count the distinct achievers needed to support the goal, walking back from it."""
+        pre_facts = self._pre_facts
+        plan: set[int] = set()
+        closed = set(self._goal_facts)
+        stack = list(self._goal_facts)
+        while stack:
+            op = achiever[stack.pop()]
+            if op >= 0 and op not in plan:
+                plan.add(op)
+                for p in pre_facts[op]:
+                    if p not in closed:
+                        closed.add(p)
+                        stack.append(p)
+        return len(plan)

@@ -1,0 +1,69 @@
+"""Read PDDL text into nested lists of line-tagged symbols, so later errors can name the line."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+_TOKEN = re.compile(r"\n|;[^\n]*|\(|\)|[^\s();]+")
+
+
+class PddlError(Exception):
+    """A PDDL input the planner rejects, with the line it comes from (1-based; 0 when unknown)."""
+
+    def __init__(self, message: str, line: int = 0) -> None:
+        super().__init__(f"line {line}: {message}" if line else message)
+        self.line = line
+
+
+@dataclass(frozen=True, slots=True)
+class Sym:
+    """A lower-cased PDDL symbol and the line it appears on (PDDL is case-insensitive)."""
+
+    text: str
+    line: int
+
+
+@dataclass(slots=True)
+class SList:
+    """A parenthesised list and the line of its opening parenthesis."""
+
+    items: list[SList | Sym]
+    line: int
+
+    def head(self) -> str:
+        """The first symbol of the list, or '' when it is empty or starts with a list."""
+        return self.items[0].text if self.items and isinstance(self.items[0], Sym) else ""
+
+
+def read(text: str) -> SList:
+    """Parse one top-level parenthesised expression; comments (';' to end of line) are ignored."""
+    stack: list[SList] = []
+    top: SList | None = None
+    line = 1
+    for tok in _TOKEN.findall(text):
+        if tok == "\n":
+            line += 1
+        elif tok == "(":
+            stack.append(SList([], line))
+        elif tok == ")":
+            if not stack:
+                raise PddlError("unbalanced ')'", line)
+            done = stack.pop()
+            if stack:
+                stack[-1].items.append(done)
+            elif top is None:
+                top = done
+            else:
+                raise PddlError("text after the end of the definition", line)
+        elif tok[0] == ";":
+            continue
+        elif not stack:
+            raise PddlError(f"symbol {tok!r} outside any parenthesis", line)
+        else:
+            stack[-1].items.append(Sym(tok.lower(), line))
+    if stack:
+        raise PddlError("unbalanced '(': missing ')'", stack[-1].line)
+    if top is None:
+        raise PddlError("empty input: no PDDL definition")
+    return top

@@ -1,0 +1,53 @@
+"""Peer suite: on IPC tasks that pyperplan solves quickly with the same search, our plan is valid
+(checked by pyperplan's own grounding, a second reading of the PDDL) and, with A*, as short as
+pyperplan's optimal one.  Elevators is absent from the A* list: pyperplan's A* + h_max needs
+minutes even on its first task."""
+
+from __future__ import annotations
+
+import logging
+
+import pytest
+from pyperplan.planner import HEURISTICS, SEARCHES, _ground, _parse
+
+from services.planner.ipc import task_paths
+from services.planner.parser import parse_domain, parse_problem
+from services.planner.planner import SearchName, solve
+
+ASTAR_TASKS = {
+    "blocks": [1, 2, 3, 4],
+    "depot": [1],
+    "gripper": [1, 2, 3],
+    "logistics": [1, 2, 3],
+    "miconic": [1, 2, 3, 4],
+    "movie": [1, 2],
+    "rovers": [1, 2, 3, 4],
+    "satellite": [1, 2],
+    "zenotravel": [1, 2, 4],
+}
+GBFS_TASKS = {d: [1, 2, 3, 4] for d in ("blocks", "elevators", "gripper", "logistics", "miconic", "movie", "rovers", "satellite", "zenotravel")} | {"depot": [1, 2, 3]}
+PYPERPLAN = {"astar": ("astar", "hmax"), "gbfs": ("gbf", "hff")}
+
+CASES = [(d, n, "astar") for d, ns in ASTAR_TASKS.items() for n in ns] + [(d, n, "gbfs") for d, ns in GBFS_TASKS.items() for n in ns]
+
+
+@pytest.mark.parametrize(("domain", "number", "search"), CASES, ids=[f"{d}-{n:02d}-{s}" for d, n, s in CASES])
+def test_plan_is_valid_and_astar_length_matches_pyperplan(domain: str, number: int, search: SearchName) -> None:
+    ((domain_file, problem_file),) = task_paths(domain, [number])
+    logging.disable(logging.CRITICAL)
+    their_task = _ground(_parse(str(domain_file), str(problem_file)))
+    name, heuristic = PYPERPLAN[search]
+    theirs = SEARCHES[name](their_task, HEURISTICS[heuristic](their_task))
+    assert theirs is not None
+
+    ours = solve(parse_problem(problem_file.read_text(), parse_domain(domain_file.read_text())), search)
+
+    operators = {op.name: op for op in their_task.operators}
+    state = their_task.initial_state
+    for step_name, args in ours.steps:
+        op = operators[f"({' '.join((step_name, *args))})"]
+        assert op.applicable(state), f"{op.name} not applicable"
+        state = op.apply(state)
+    assert their_task.goal_reached(state)
+    if search == "astar":
+        assert len(ours.steps) == len(theirs)
