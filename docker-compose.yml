@@ -47,9 +47,27 @@ services:
     depends_on: [router]
     restart: on-failure
     volumes: ['srs-sim:/data/sim']
+  planner:
+    build: .
+    image: srs-zenoh:latest
+    environment: {SRS_DATA: /data}
+    command: [srs, serve, planner, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
+    depends_on: [router]
+    restart: on-failure
+    volumes: ['srs-planner:/data/planner']
+  coordinator:
+    build: .
+    image: srs-zenoh:latest
+    environment: {SRS_DATA: /data}
+    command: [srs, serve, coordinator, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
+    depends_on: [router]
+    restart: on-failure
+    volumes: ['srs-coordinator:/data/coordinator']
 volumes:
   srs-logs: {}
   srs-kb: {}
   srs-grounding-grasp: {}
   srs-grounding-scan: {}
   srs-sim: {}
+  srs-planner: {}
+  srs-coordinator: {}

@@ -1,0 +1,66 @@
+"""How a task calls the other services: through the monitoring gate, abandoned at once on pre-emption
+(the reply thread finishes on its own), and logged as a step of the task's journal."""
+
+from __future__ import annotations
+
+import threading
+from typing import Any, TypeVar
+
+import msgspec
+
+from services.coordinator.journal import Journal
+from services.coordinator.monitoring import Monitor
+from services.coordinator.statemachine import Context
+from shared.rpc import Client, RpcError
+
+T = TypeVar("T")
+TIMEOUT_S = {"planner": 30.0, "kb": 10.0, "grounding-grasp": 30.0, "grounding-scan": 30.0, "sim": 60.0}
+
+
+class Preempted(Exception):
+    """The calling state was preempted before or during its call."""
+
+
+class Link:
+    """A task's line to the services: one client, its monitor and its journal."""
+
+    def __init__(self, client: Client, monitor: Monitor, journal: Journal) -> None:
+        self.client = client
+        self.monitor = monitor
+        self.journal = journal
+
+    def call(self, ctx: Context, service: str, method: str, request: msgspec.Struct, reply_type: type[T], detail: str) -> T:
+        """Call `service.method` for state `ctx.path`; raise Preempted if stopped, RpcError if the call failed."""
+        if not self.monitor.gate(ctx):
+            raise Preempted(ctx.path)
+        try:
+            reply = _preemptible_call(self.client, ctx, service, method, request, reply_type)
+        except RpcError as exc:
+            self.journal.step(ctx.path, f"{service}.{method}", detail, exc.message, None)
+            raise
+        self.journal.step(ctx.path, f"{service}.{method}", detail, "", reply)
+        return reply
+
+
+def _preemptible_call(client: Client, ctx: Context, service: str, method: str, request: msgspec.Struct,
+                      reply_type: type[T]) -> T:
+    """Make the call on a helper thread and wait for its reply or for the state's pre-emption."""
+    done = threading.Event()
+    box: dict[str, Any] = {}
+
+    def work() -> None:
+        try:
+            box["reply"] = client.call(service, method, request, reply_type, TIMEOUT_S[service])
+        except RpcError as exc:
+            box["error"] = exc
+        finally:
+            done.set()
+
+    threading.Thread(target=work, name=f"call {service}.{method}", daemon=True).start()
+    with ctx.on_preempt(done.set):
+        done.wait()
+    if ctx.preempt_requested:
+        raise Preempted(ctx.path)
+    if "error" in box:
+        raise box["error"]
+    return box["reply"]

@@ -1,0 +1,26 @@
+"""The coordinator's command: `srs fetch OBJECT --env MAP` runs a fetch task on a running system and shows it
+live. Imports only click at module level."""
+
+from __future__ import annotations
+
+import click
+
+
+@click.command("fetch")
+@click.argument("obj", metavar="OBJECT")
+@click.option("--env", "env", required=True, help="Map the task runs in (ipa-kitchen, milan-home, salford-house).")
+@click.option("--scenario", default="", help="Shipped scenario to reset for (exp1, exp2, exp3); default: one made from the map.")
+@click.option("--reset/--no-reset", default=True, show_default=True, help="Reset sim and KB first, or use the running system as it is.")
+@click.option("--approach", type=click.Choice(["region", "pose"]), default="region", show_default=True,
+              help="Drive into the grounded base region, or to the exact optimal pose.")
+@click.option("--priority", default=0, show_default=True, help="A higher priority preempts the running task.")
+@click.option("--connect", default=None, help="Router endpoint (default tcp/127.0.0.1:7447).")
+def fetch(obj: str, env: str, scenario: str, reset: bool, approach: str, priority: int, connect: str | None) -> None:
+    """Fetch OBJECT for the user: show each step live, then a summary (steps, sim time, outcome); exit 0 only on success."""
+    from services.coordinator.remote_fetch import fetch as run_fetch
+    from shared.messages.coordinator import StartRequest
+
+    run_fetch(connect, StartRequest(obj, env=env, scenario=scenario, reset=reset, approach=approach, priority=priority))  # type: ignore[arg-type]
+
+
+commands: list[click.Command] = [fetch]

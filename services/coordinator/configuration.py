@@ -1,0 +1,47 @@
+"""The configuration layer: the world a task runs in (a scenario to reset the sim and the KB for, or the
+running system as it is) and the task's top machine: set the world up, then the fetch logic."""
+
+from __future__ import annotations
+
+from services.coordinator.calls import Link
+from services.coordinator.fetch import fetch
+from services.coordinator.generic_states import FAILED, SUCCEEDED, Reset
+from services.coordinator.statemachine import StateMachine
+from shared.environment import Scenario, load_environment, load_scenario
+from shared.geometry import Pose2D
+from shared.messages import kb, sim
+from shared.messages.coordinator import StartRequest
+
+
+def scenario_of(req: StartRequest) -> Scenario | None:
+    """The scenario to reset for: inline, shipped by name, or made from map `env` (its objects as truth and
+    belief, the robot at home); None when the task uses the running system. ValueError if it cannot be had."""
+    if not req.reset:
+        return None
+    if req.inline is not None:
+        scenario = req.inline
+    elif req.scenario:
+        scenario = load_scenario(req.scenario)
+    elif req.env:
+        env = load_environment(req.env)
+        home = next((p for p in env.places if p.name == "home"), None)
+        start = Pose2D(home.x, home.y, home.yaw) if home is not None else Pose2D(0.0, 0.0)
+        scenario = Scenario(name=env.name, env=env.name, robot=start, truth=env.objects)
+    else:
+        raise ValueError("name a scenario or a map (env) to reset for, or set reset to false")
+    if req.env and scenario.env != req.env:
+        raise ValueError(f"scenario {scenario.name} runs in map {scenario.env}, not {req.env}")
+    return scenario
+
+
+def task_machine(req: StartRequest, scenario: Scenario | None, link: Link) -> StateMachine:
+    """The task's top machine: reset the simulator (truth) and the KB (belief) if a scenario is given, then fetch."""
+    sm = StateMachine(outcomes=(SUCCEEDED, FAILED))
+    if scenario is not None:
+        shipped = req.inline is None and bool(req.scenario)
+        reset = sim.ResetRequest(scenario=scenario.name) if shipped else sim.ResetRequest(inline=scenario)
+        belief = kb.Reset(scenario.env, scenario.belief or None)
+        sm.add("RESET_SIM", Reset(link, "sim", reset, sim.ResetReply, f"scenario {scenario.name}"), {SUCCEEDED: "RESET_KB"})
+        sm.add("RESET_KB", Reset(link, "kb", belief, kb.ResetReply, f"map {scenario.env}"), {SUCCEEDED: "FETCH"})
+    sm.add("FETCH", fetch(link, req))
+    return sm

@@ -1,0 +1,382 @@
+"""The generic-state layer: one state per call to a service (sim, KB, grounding, planner). Each asks through
+the task's Link (gated by the monitor, abandoned on pre-emption, logged as a step), keeps what the next states
+need in userdata and what the result reports in the journal's findings."""
+
+from __future__ import annotations
+
+import abc
+import math
+from collections.abc import Callable, Iterable
+
+import msgspec
+from shapely.geometry import Point, Polygon
+
+from services.coordinator.calls import Link, Preempted
+from services.coordinator.statemachine import PREEMPTED, Context, State, UserDataView
+from shared.environment import Place
+from shared.geometry import Point3D, Pose2D
+from shared.messages import grounding as g
+from shared.messages import kb, sim
+from shared.messages import planner as pl
+from shared.messages.coordinator import Approach, StartRequest
+from shared.rpc import RpcError
+
+SUCCEEDED = "succeeded"
+FAILED = "failed"
+DELIVERY_RADIUS = 0.5
+"""How close to the user the base stops to hand over the tray (inside the sim's 1 m reach)."""
+
+
+def fmt_pose(p: Pose2D) -> str:
+    """A pose as the user reads it: (x, y, yaw°)."""
+    return f"({p.x:.2f}, {p.y:.2f}, {p.yaw:.0f}°)"
+
+
+class CallState(State):
+    """One call to `service.method`: subclasses say what to ask, and what to keep from the reply."""
+
+    service = ""
+    method = ""
+    reply_type: type = msgspec.Struct
+
+    def __init__(self, link: Link, outcomes: Iterable[str] = (SUCCEEDED, FAILED), input_keys: Iterable[str] = (),
+                 output_keys: Iterable[str] = ()) -> None:
+        """Declare the state's outcomes and keys; `link` carries the call."""
+        super().__init__(outcomes, input_keys, output_keys)
+        self.link = link
+
+    @abc.abstractmethod
+    def request(self, ud: UserDataView) -> msgspec.Struct:
+        """The request to send, from userdata and the state's own settings."""
+
+    @abc.abstractmethod
+    def detail(self, request: msgspec.Struct) -> str:
+        """What the call is for, in a few words for the user."""
+
+    def keep(self, ud: UserDataView, reply: msgspec.Struct) -> str:
+        """Store what the reply brings; return the outcome."""
+        return SUCCEEDED
+
+    def refused(self, error: RpcError) -> str:
+        """The outcome when the service answers with an error."""
+        return FAILED
+
+    def execute(self, ud: UserDataView, ctx: Context) -> str:
+        """Make the call; preempted, refused or kept."""
+        request = self.request(ud)
+        try:
+            reply = self.link.call(ctx, self.service, self.method, request, self.reply_type, self.detail(request))
+        except Preempted:
+            return PREEMPTED
+        except RpcError as exc:
+            return self.refused(exc)
+        return self.keep(ud, reply)
+
+
+class Reset(CallState):
+    """Reset a service for the task's scenario: the simulator (the truth) or the KB (the belief)."""
+
+    method = "reset"
+
+    def __init__(self, link: Link, service: str, reset: msgspec.Struct, reply_type: type, what: str) -> None:
+        super().__init__(link)
+        self.service, self.reset, self.reply_type, self.what = service, reset, reply_type, what
+
+    def request(self, ud: UserDataView) -> msgspec.Struct:
+        return self.reset
+
+    def detail(self, request: msgspec.Struct) -> str:
+        return f"reset the {self.service} to {self.what}"
+
+
+class Plan(CallState):
+    """Ask the planner for the fetch plan from the KB's current facts."""
+
+    service, method, reply_type = "planner", "plan", pl.PlanReply
+
+    def __init__(self, link: Link, obj: str) -> None:
+        super().__init__(link, output_keys=("plan",))
+        self.obj = obj
+
+    def request(self, ud: UserDataView) -> pl.PlanRequest:
+        return pl.PlanRequest("fetch", self.obj)
+
+    def detail(self, request: pl.PlanRequest) -> str:
+        return f"plan fetch({request.obj})"
+
+    def keep(self, ud: UserDataView, reply: pl.PlanReply) -> str:
+        ud["plan"] = reply
+        return SUCCEEDED
+
+
+class Localise(CallState):
+    """Ask where the base is (getRBP of Fig. 4.9)."""
+
+    service, method, reply_type = "sim", "localise", sim.LocaliseReply
+
+    def __init__(self, link: Link) -> None:
+        super().__init__(link, output_keys=("robot",))
+
+    def request(self, ud: UserDataView) -> sim.LocaliseRequest:
+        return sim.LocaliseRequest()
+
+    def detail(self, request: sim.LocaliseRequest) -> str:
+        return "localise the base"
+
+    def keep(self, ud: UserDataView, reply: sim.LocaliseReply) -> str:
+        ud["robot"] = reply.pose
+        return SUCCEEDED
+
+
+class GroundScan(CallState):
+    """ground(near, base_poses(search(workspace_of(Obj)))): the poses to scan `workspace` from."""
+
+    service, method, reply_type = "grounding-scan", "ground", g.ScanReply
+
+    def __init__(self, link: Link, obj: str, workspace: str, profile: str) -> None:
+        super().__init__(link, input_keys=("robot",), output_keys=("scan_poses",))
+        self.obj, self.workspace, self.profile = obj, workspace, profile
+
+    def request(self, ud: UserDataView) -> g.ScanRequest:
+        return g.ScanRequest(ud["robot"], object_id=self.obj, workspace=self.workspace, profile=self.profile)
+
+    def detail(self, request: g.ScanRequest) -> str:
+        return f"ground(near, base_poses(search({request.workspace or 'workspace_of(' + self.obj + ')'})))"
+
+    def keep(self, ud: UserDataView, reply: g.ScanReply) -> str:
+        self.link.journal.findings.workspaces.append(reply.workspace)
+        self.link.journal.findings.scan_poses.extend(reply.poses)
+        ud["scan_poses"] = reply.poses
+        return SUCCEEDED
+
+
+class GroundGrasp(CallState):
+    """ground(near, base_region(grasp(Obj))) from the KB's location of the object: optimal pose and region."""
+
+    service, method, reply_type = "grounding-grasp", "ground", g.GraspReply
+
+    def __init__(self, link: Link, obj: str, config: StartRequest) -> None:
+        super().__init__(link, input_keys=("robot",), output_keys=("grounding",))
+        self.obj, self.config = obj, config
+
+    def request(self, ud: UserDataView) -> g.GraspRequest:
+        c = self.config
+        return g.GraspRequest(ud["robot"], object_id=self.obj, e_nav=c.e_nav, e_obj=c.e_obj, profile=c.profile)
+
+    def detail(self, request: g.GraspRequest) -> str:
+        return f"ground(near, base_region(grasp({self.obj})))"
+
+    def keep(self, ud: UserDataView, reply: g.GraspReply) -> str:
+        self.link.journal.findings.groundings.append(reply)
+        ud["grounding"] = reply
+        return SUCCEEDED
+
+
+class CheckReach(CallState):
+    """The re-check after detection (SPEC 4.5): does the current pose reach the detected object?"""
+
+    service, method, reply_type = "grounding-grasp", "reach", g.ReachReply
+
+    def __init__(self, link: Link, config: StartRequest) -> None:
+        super().__init__(link, outcomes=("reachable", "unreachable", FAILED), input_keys=("robot", "detection"))
+        self.config = config
+
+    def request(self, ud: UserDataView) -> g.ReachRequest:
+        c = self.config
+        return g.ReachRequest(ud["robot"], ud["detection"], e_nav=c.e_nav, e_obj=c.e_obj, profile=c.profile)
+
+    def detail(self, request: g.ReachRequest) -> str:
+        return f"reach from {fmt_pose(request.pose)}"
+
+    def keep(self, ud: UserDataView, reply: g.ReachReply) -> str:
+        self.link.journal.findings.reach_checks.append(reply)
+        return "reachable" if reply.grasp_here else "unreachable"
+
+
+class Navigate(CallState):
+    """Drive the base (a subclass says where to)."""
+
+    service, method, reply_type = "sim", "navigate", sim.NavigateReply
+
+    def detail(self, request: sim.NavigateRequest) -> str:
+        if request.pose is not None:
+            return f"move to {fmt_pose(request.pose)}"
+        assert request.region is not None
+        return f"move into the region ({len(request.region.polygon)} vertices)"
+
+
+class NavigateToScanPose(Navigate):
+    """Drive to the scan pose in hand."""
+
+    def __init__(self, link: Link) -> None:
+        super().__init__(link, input_keys=("scan_pose",))
+
+    def request(self, ud: UserDataView) -> sim.NavigateRequest:
+        return sim.NavigateRequest(pose=ud["scan_pose"])
+
+
+class NavigateToGrasp(Navigate):
+    """Drive into the grounded base region (done on entry), or to the exact optimal pose; the time it takes
+    is the experiments' time to reach."""
+
+    def __init__(self, link: Link, approach: Approach) -> None:
+        super().__init__(link, input_keys=("grounding",))
+        self.approach = approach
+
+    def request(self, ud: UserDataView) -> sim.NavigateRequest:
+        grounding: g.GraspReply = ud["grounding"]
+        if self.approach == "pose":
+            return sim.NavigateRequest(pose=grounding.pose)
+        return sim.NavigateRequest(region=region_goal(grounding))
+
+    def keep(self, ud: UserDataView, reply: sim.NavigateReply) -> str:
+        self.link.journal.findings.reach_time_s += reply.duration_s
+        return SUCCEEDED
+
+
+class NavigateToPlace(Navigate):
+    """Drive near a named place, the tray (the robot's front) facing it."""
+
+    def __init__(self, link: Link) -> None:
+        super().__init__(link, input_keys=("place",))
+
+    def request(self, ud: UserDataView) -> sim.NavigateRequest:
+        place: Place = ud["place"]
+        disc = [(place.x + DELIVERY_RADIUS * math.cos(a), place.y + DELIVERY_RADIUS * math.sin(a))
+                for a in (2 * math.pi * k / 16 for k in range(16))]
+        return sim.NavigateRequest(region=sim.RegionGoal(disc, face=(place.x, place.y), working_direction_deg=0.0))
+
+
+def region_goal(grounding: g.GraspReply) -> sim.RegionGoal:
+    """The navigation goal for a grounded region: the outer ring of its part holding p*, facing the object with
+    the working direction the grounding used (the heading of p* minus its bearing to the object)."""
+    pose = grounding.pose
+    polygons = [Polygon(rings[0], rings[1:]) for rings in grounding.region.coordinates]
+    part = next((poly for poly in polygons if poly.covers(Point(pose.x, pose.y))), max(polygons, key=lambda p: p.area))
+    bearing = math.degrees(math.atan2(grounding.centre[1] - pose.y, grounding.centre[0] - pose.x))
+    ring = [(float(x), float(y)) for x, y in part.exterior.coords[:-1]]
+    return sim.RegionGoal(ring, face=grounding.centre, working_direction_deg=(pose.yaw - bearing + 180.0) % 360.0 - 180.0)
+
+
+class Detect(CallState):
+    """Scan from here for the object: found (its measured centre kept) or not seen."""
+
+    service, method, reply_type = "sim", "detect", sim.DetectReply
+
+    def __init__(self, link: Link, obj: str) -> None:
+        super().__init__(link, outcomes=("found", "not_seen", FAILED), output_keys=("detection",))
+        self.obj = obj
+
+    def request(self, ud: UserDataView) -> sim.DetectRequest:
+        return sim.DetectRequest(self.obj)
+
+    def detail(self, request: sim.DetectRequest) -> str:
+        return f"detect {request.object}"
+
+    def keep(self, ud: UserDataView, reply: sim.DetectReply) -> str:
+        seen = next(d for d in reply.detections if d.name == self.obj)
+        ud["detection"] = self.link.journal.findings.detected = Point3D(seen.x, seen.y, seen.z)
+        return "found"
+
+    def refused(self, error: RpcError) -> str:
+        return "not_seen" if error.code == "not_found" else FAILED
+
+
+class Grasp(CallState):
+    """Grasp the object from where the base is; the simulator picks a grasp type that works."""
+
+    service, method, reply_type = "sim", "grasp", sim.GraspReply
+
+    def __init__(self, link: Link, obj: str) -> None:
+        super().__init__(link, input_keys=("robot",))
+        self.obj = obj
+
+    def request(self, ud: UserDataView) -> sim.GraspRequest:
+        return sim.GraspRequest(self.obj)
+
+    def detail(self, request: sim.GraspRequest) -> str:
+        return f"grasp {request.object}"
+
+    def execute(self, ud: UserDataView, ctx: Context) -> str:
+        """Count the attempt, then grasp."""
+        self.link.journal.findings.grasp_attempts += 1
+        return super().execute(ud, ctx)
+
+    def keep(self, ud: UserDataView, reply: sim.GraspReply) -> str:
+        self.link.journal.findings.grasp_type = reply.grasp_type
+        self.link.journal.findings.grasped_from = ud["robot"]
+        return SUCCEEDED
+
+
+class PutOnTray(CallState):
+    """Put the held object on the tray."""
+
+    service, method, reply_type = "sim", "put_on_tray", sim.PutOnTrayReply
+
+    def request(self, ud: UserDataView) -> sim.PutOnTrayRequest:
+        return sim.PutOnTrayRequest()
+
+    def detail(self, request: sim.PutOnTrayRequest) -> str:
+        return "put on the tray"
+
+
+class Deliver(CallState):
+    """Hand the tray's objects to the user at a place."""
+
+    service, method, reply_type = "sim", "deliver", sim.DeliverReply
+
+    def __init__(self, link: Link, place: str) -> None:
+        super().__init__(link)
+        self.place = place
+
+    def request(self, ud: UserDataView) -> sim.DeliverRequest:
+        return sim.DeliverRequest(self.place)
+
+    def detail(self, request: sim.DeliverRequest) -> str:
+        return f"deliver at {request.place}"
+
+
+class FindPlace(CallState):
+    """Ask the KB where a named place is."""
+
+    service, method, reply_type = "kb", "places", kb.PlacesReply
+
+    def __init__(self, link: Link, place: str) -> None:
+        super().__init__(link, output_keys=("place",))
+        self.place = place
+
+    def request(self, ud: UserDataView) -> kb.PlacesRequest:
+        return kb.PlacesRequest()
+
+    def detail(self, request: kb.PlacesRequest) -> str:
+        return f"where is {self.place}"
+
+    def keep(self, ud: UserDataView, reply: kb.PlacesReply) -> str:
+        place = next((p for p in reply.places if p.name == self.place), None)
+        if place is None:
+            self.link.journal.fail(f"the KB knows no place {self.place!r}")
+            return FAILED
+        ud["place"] = place
+        return SUCCEEDED
+
+
+class TellKb(CallState):
+    """Feed one result back to the KB (detected, not found, grasped, on tray, delivered, moved)."""
+
+    service, method, reply_type = "kb", "update", kb.UpdateReply
+
+    def __init__(self, link: Link, change: Callable[[UserDataView], kb.Change], input_keys: Iterable[str] = ()) -> None:
+        super().__init__(link, input_keys=input_keys)
+        self.change = change
+
+    def request(self, ud: UserDataView) -> kb.UpdateRequest:
+        return kb.UpdateRequest(self.change(ud))
+
+    def detail(self, request: kb.UpdateRequest) -> str:
+        return f"tell the KB {fmt_change(request.change)}"
+
+
+def fmt_change(change: kb.Change) -> str:
+    """A KB change as the user reads it, e.g. detected(MilkBox0, Dishwasher0, -2.95, 0.20, 0.95)."""
+    values = (f"{v:.2f}" if isinstance(v, float) else str(v) for v in msgspec.structs.astuple(change))
+    return f"{change.__struct_config__.tag}({', '.join(values)})"

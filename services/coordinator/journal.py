@@ -1,0 +1,113 @@
+"""A task's journal: every call it made (its steps, with sim time), the findings its result reports, and the
+events stream telling listeners about states entered and left, steps done and the task's state."""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from services.coordinator.statemachine import Event
+from shared.geometry import Point3D, Pose2D
+from shared.messages.coordinator import (
+    FetchResult,
+    Outcome,
+    StepRecord,
+    TaskEvent,
+    TaskState,
+    TaskStatus,
+)
+from shared.messages.grounding import GraspReply, ReachReply
+
+
+@dataclass
+class Findings:
+    """What the task learnt on the way, for its result; written by the task's own thread only."""
+
+    workspaces: list[str] = field(default_factory=list)
+    scan_poses: list[Pose2D] = field(default_factory=list)
+    found_from: Pose2D | None = None
+    detected: Point3D | None = None
+    groundings: list[GraspReply] = field(default_factory=list)
+    reach_checks: list[ReachReply] = field(default_factory=list)
+    regroundings: int = 0
+    grasped_from: Pose2D | None = None
+    reach_time_s: float = 0.0
+    grasp_type: str = ""
+    grasp_attempts: int = 0
+    replans: int = 0
+    reason: str = ""
+
+
+class Journal:
+    """Steps, findings and state of one task; publishes a TaskEvent for each change."""
+
+    def __init__(self, task_id: str, obj: str, priority: int, publish: Callable[[TaskEvent], None]) -> None:
+        self.task_id = task_id
+        self.obj = obj
+        self.priority = priority
+        self.findings = Findings()
+        self.state: TaskState = "running"
+        self.active = ""
+        self.result: FetchResult | None = None
+        self._steps: list[StepRecord] = []
+        self._publish = publish
+        self._seq = 0
+        self._lock = threading.Lock()
+
+    def step(self, path: str, call: str, detail: str, reason: str, reply: Any) -> None:
+        """Log one call: failed when `reason` is given; sim time read from the reply when it carries it."""
+        if reason:
+            self.findings.reason = f"{call}: {reason}"
+        with self._lock:
+            record = StepRecord(len(self._steps) + 1, path, call, detail, not reason, reason,
+                                getattr(reply, "duration_s", 0.0), getattr(reply, "sim_time", None))
+            self._steps.append(record)
+        self._emit("step", path=path, step=record)
+
+    def on_event(self, event: Event) -> None:
+        """Introspection listener: follow the active state, keep the error text of an aborted state."""
+        if event.kind == "enter":
+            self.active = event.path
+        elif event.error:
+            self.findings.reason = f"{event.path}: {event.error.strip().splitlines()[-1]}"
+        self._emit("enter" if event.kind == "enter" else "outcome", path=event.path, outcome=event.outcome or "")
+
+    def fail(self, reason: str) -> None:
+        """Give the reason the task cannot go on (a limit reached), replacing the last call's error."""
+        self.findings.reason = reason
+
+    def set_state(self, state: TaskState) -> None:
+        """Record a change of the task's state (paused, running) and tell listeners."""
+        self.state = state
+        self._emit("task")
+
+    def finish(self, outcome: Outcome, scenario: str, reason: str) -> FetchResult:
+        """Close the journal with the task's outcome and return its result."""
+        f = self.findings
+        with self._lock:
+            steps = list(self._steps)
+        self.result = FetchResult(
+            obj=self.obj, scenario=scenario, outcome=outcome, reason=(reason or f.reason) if outcome != "succeeded" else "",
+            workspaces=f.workspaces, scan_poses=f.scan_poses, found_from=f.found_from, detected=f.detected,
+            groundings=f.groundings, reach_checks=f.reach_checks, regroundings=f.regroundings,
+            grasped_from=f.grasped_from, reach_time_s=f.reach_time_s, grasp_type=f.grasp_type,
+            grasp_attempts=f.grasp_attempts, replans=f.replans, steps=len(steps),
+            sim_time_s=sum(s.duration_s for s in steps))
+        self.state = outcome
+        self._emit("task", result=self.result)
+        return self.result
+
+    def status(self) -> TaskStatus:
+        """The task as it is now."""
+        with self._lock:
+            steps = list(self._steps)
+        return TaskStatus(self.task_id, self.obj, self.priority, self.state, self.active, steps, self.result)
+
+    def _emit(self, kind: str, **fields: Any) -> None:
+        """Publish the next event of this task, in order."""
+        with self._lock:
+            self._seq += 1
+            event = TaskEvent(self.task_id, self._seq, kind, self.state, **fields)  # type: ignore[arg-type]
+            self._publish(event)

@@ -1,0 +1,88 @@
+"""What `srs fetch` does: start a task on a running coordinator, follow its events live, cancel it on Ctrl-C,
+and print the summary; the exit code says whether the object was delivered."""
+
+from __future__ import annotations
+
+import queue
+from typing import TypeVar
+
+import click
+import msgspec
+from rich.console import Console
+from rich.live import Live
+
+from services.coordinator.fetch_display import live_view, summary
+from shared.keys import DEFAULT_ENDPOINT, topic_key
+from shared.messages.coordinator import (
+    FetchResult,
+    StartReply,
+    StartRequest,
+    StepRecord,
+    TaskEvent,
+    TaskRequest,
+    TaskStatus,
+)
+from shared.rpc import Client, RpcError
+from shared.zconfig import open_client
+
+POLL_S = 1.0
+T = TypeVar("T")
+
+
+def fetch(endpoint: str | None, request: StartRequest) -> None:
+    """Run one fetch task to its end, showing it; exit 1 unless it succeeded."""
+    console = Console()
+    session = open_client(endpoint or DEFAULT_ENDPOINT)
+    events: queue.Queue[TaskEvent] = queue.Queue()
+    decode = msgspec.json.Decoder(TaskEvent).decode
+    subscriber = session.declare_subscriber(topic_key("coordinator", "events"), lambda s: events.put(decode(s.payload.to_bytes())))
+    client = Client(session, "cli")
+    try:
+        task_id = _call(client, "start", request, StartReply).task_id
+        result = _follow(client, task_id, events, console)
+    finally:
+        subscriber.undeclare()
+        session.close()
+    console.print()
+    console.print(summary(result))
+    if result.outcome != "succeeded":
+        raise SystemExit(1)
+
+
+def _follow(client: Client, task_id: str, events: queue.Queue[TaskEvent], console: Console) -> FetchResult:
+    """Show the task's steps as its events arrive (asking its status when none come) until it ends."""
+    steps: list[StepRecord] = []
+    active, state = "", "running"
+    result: FetchResult | None = None
+    with Live(live_view(task_id, steps, active, state), refresh_per_second=8, console=console) as live:
+        try:
+            while result is None:
+                try:
+                    event = events.get(timeout=POLL_S)
+                except queue.Empty:
+                    status = _call(client, "status", TaskRequest(task_id), TaskStatus)
+                    steps, active, state, result = list(status.steps), status.active, status.state, status.result
+                else:
+                    if event.task_id != task_id:
+                        continue
+                    state, result = event.state, event.result
+                    if event.kind == "enter":
+                        active = event.path
+                    elif event.step is not None and event.step.index > len(steps):
+                        steps.append(event.step)
+                live.update(live_view(task_id, steps, active, state))
+        except KeyboardInterrupt:
+            status = _call(client, "cancel", TaskRequest(task_id), TaskStatus)
+            if status.result is None:
+                raise click.ClickException(f"task {task_id} did not stop after its cancel") from None
+            result = status.result
+            live.update(live_view(task_id, list(status.steps), status.active, status.state))
+    return result
+
+
+def _call(client: Client, method: str, request: msgspec.Struct, reply_type: type[T]) -> T:
+    """Call the coordinator, turning an RPC failure into a one-line CLI error."""
+    try:
+        return client.call("coordinator", method, request, reply_type, timeout=10.0)
+    except RpcError as exc:
+        raise click.ClickException(f"coordinator {method}: {exc.code}: {exc.message}") from exc

@@ -1,0 +1,146 @@
+"""The skill layer: the fetch task's reusable skills as nested state machines over generic states — search a
+workspace, approach an object to grasp it (with the reach re-check of SPEC 4.5), grasp (re-grounding and
+retrying on failure), put on the tray, move to the user, deliver — each feeding its results back to the KB."""
+
+from __future__ import annotations
+
+from services.coordinator.calls import Link
+from services.coordinator.generic_states import (
+    FAILED,
+    SUCCEEDED,
+    CheckReach,
+    Deliver,
+    Detect,
+    FindPlace,
+    Grasp,
+    GroundGrasp,
+    GroundScan,
+    Localise,
+    NavigateToGrasp,
+    NavigateToPlace,
+    NavigateToScanPose,
+    PutOnTray,
+    TellKb,
+)
+from services.coordinator.statemachine import (
+    Context,
+    FunctionState,
+    Iterator,
+    StateMachine,
+    UserDataView,
+)
+from shared.messages import kb
+from shared.messages.coordinator import StartRequest
+
+
+def tell_detected(link: Link, obj: str, workspace: str) -> TellKb:
+    """Tell the KB where the object was just seen."""
+
+    def change(ud: UserDataView) -> kb.Detected:
+        """The detection in userdata as a KB change."""
+        seen = ud["detection"]
+        return kb.Detected(obj, workspace, seen.x, seen.y, seen.z)
+
+    return TellKb(link, change, input_keys=("detection",))
+
+
+def search(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMachine:
+    """move(base, near, workspace_of(Obj)) and search(Obj): ground the scan poses, then move and look pose by
+    pose until the object is seen; tell the KB where it is ("succeeded") or that it is not there ("not_found")."""
+    look = StateMachine(outcomes=("found", "not_seen", FAILED), input_keys=("scan_pose",), output_keys=("detection",))
+    look.add("MOVE", NavigateToScanPose(link), {SUCCEEDED: "AT_WORKSPACE", FAILED: "not_seen"})
+    look.add("AT_WORKSPACE", TellKb(link, lambda ud: kb.Moved(workspace)), {SUCCEEDED: "DETECT"})
+    look.add("DETECT", Detect(link, obj))
+    scan = Iterator(outcomes=("found", "exhausted", FAILED), items_key="scan_poses", item_key="scan_pose", body=look,
+                    continue_outcomes=("not_seen",), output_keys=("detection", "scan_pose"), body_label="POSE")
+
+    def found_from(ud: UserDataView, ctx: Context) -> str:
+        """Note the scan pose the object was seen from."""
+        link.journal.findings.found_from = ud["scan_pose"]
+        return SUCCEEDED
+
+    sm = StateMachine(outcomes=(SUCCEEDED, "not_found", FAILED), output_keys=("detection",))
+    sm.add("LOCALISE", Localise(link), {SUCCEEDED: "GROUND_SCAN_POSES"})
+    sm.add("GROUND_SCAN_POSES", GroundScan(link, obj, workspace, config.profile), {SUCCEEDED: "SCAN"})
+    sm.add("SCAN", scan, {"found": "FOUND", "exhausted": "TELL_NOT_FOUND"})
+    sm.add("FOUND", FunctionState(found_from, (SUCCEEDED,), input_keys=("scan_pose",)), {SUCCEEDED: "TELL_DETECTED"})
+    sm.add("TELL_DETECTED", tell_detected(link, obj, workspace))
+    sm.add("TELL_NOT_FOUND", TellKb(link, lambda ud: kb.NotFound(obj, workspace)), {SUCCEEDED: "not_found"})
+    return sm
+
+
+def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMachine:
+    """move(base, near, Obj) as in Fig. 4.9: ground the grasp region from the KB's location, move into it (or to
+    the exact pose p*, asked for or when the region cannot be entered), detect the object again and tell the KB,
+    then check the reach from here; below the threshold, ground again from the new detection, up to
+    `max_regroundings` times."""
+
+    def reground(ud: UserDataView, ctx: Context) -> str:
+        """Ground again ("again") unless the re-grounding limit is reached ("give_up", with the reason)."""
+        f = link.journal.findings
+        if f.regroundings >= config.max_regroundings:
+            last = f.reach_checks[-1]
+            link.journal.fail(f"{obj} out of reach (R = {last.reach:.2f} < {last.threshold:.2f}) "
+                              f"after {f.regroundings} re-groundings")
+            return "give_up"
+        f.regroundings += 1
+        return "again"
+
+    move = "MOVE" if config.approach == "region" else "MOVE_TO_POSE"
+    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), output_keys=("robot",))
+    sm.add("LOCALISE", Localise(link), {SUCCEEDED: "GROUND_REGION"})
+    sm.add("GROUND_REGION", GroundGrasp(link, obj, config), {SUCCEEDED: move})
+    if config.approach == "region":
+        sm.add("MOVE", NavigateToGrasp(link, "region"), {SUCCEEDED: "DETECT", FAILED: "MOVE_TO_POSE"})
+    sm.add("MOVE_TO_POSE", NavigateToGrasp(link, "pose"), {SUCCEEDED: "DETECT"})
+    sm.add("DETECT", Detect(link, obj), {"found": "TELL_DETECTED", "not_seen": FAILED})
+    sm.add("TELL_DETECTED", tell_detected(link, obj, workspace), {SUCCEEDED: "LOCALISE_HERE"})
+    sm.add("LOCALISE_HERE", Localise(link), {SUCCEEDED: "CHECK_REACH"})
+    sm.add("CHECK_REACH", CheckReach(link, config), {"reachable": SUCCEEDED, "unreachable": "REGROUND"})
+    sm.add("REGROUND", FunctionState(reground, ("again", "give_up")), {"again": "GROUND_REGION", "give_up": FAILED})
+    return sm
+
+
+def grasp(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMachine:
+    """grasp(Obj) from where the approach left the base; on failure ground again, re-approach and retry, up to
+    `max_grasp_attempts` grasps in all, then fail with the last reason."""
+
+    def retry(ud: UserDataView, ctx: Context) -> str:
+        """Re-approach and grasp again ("again") unless the attempts are used up ("give_up", with the reason)."""
+        f = link.journal.findings
+        if f.grasp_attempts >= config.max_grasp_attempts:
+            link.journal.fail(f"no grasp of {obj} after {f.grasp_attempts} attempts; last: {f.reason}")
+            return "give_up"
+        return "again"
+
+    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=("robot",))
+    sm.add("GRASP", Grasp(link, obj), {SUCCEEDED: "TELL_GRASPED", FAILED: "RETRY"})
+    sm.add("RETRY", FunctionState(retry, ("again", "give_up")), {"again": "REAPPROACH", "give_up": FAILED})
+    sm.add("REAPPROACH", approach(link, obj, workspace, config), {SUCCEEDED: "GRASP"})
+    sm.add("TELL_GRASPED", TellKb(link, lambda ud: kb.Grasped(obj)))
+    return sm
+
+
+def put_on_tray(link: Link, obj: str) -> StateMachine:
+    """put_on_tray(Obj), and tell the KB."""
+    sm = StateMachine(outcomes=(SUCCEEDED, FAILED))
+    sm.add("PUT_ON_TRAY", PutOnTray(link), {SUCCEEDED: "TELL_ON_TRAY"})
+    sm.add("TELL_ON_TRAY", TellKb(link, lambda ud: kb.OnTray(obj)))
+    return sm
+
+
+def move_to_user(link: Link, place: str) -> StateMachine:
+    """move(base, near, User): find the user's place in the KB, drive near it, tell the KB."""
+    sm = StateMachine(outcomes=(SUCCEEDED, FAILED))
+    sm.add("FIND_PLACE", FindPlace(link, place), {SUCCEEDED: "MOVE"})
+    sm.add("MOVE", NavigateToPlace(link), {SUCCEEDED: "TELL_MOVED"})
+    sm.add("TELL_MOVED", TellKb(link, lambda ud: kb.Moved(place)))
+    return sm
+
+
+def deliver(link: Link, obj: str, place: str) -> StateMachine:
+    """deliver(Obj) to the user at `place`, and tell the KB."""
+    sm = StateMachine(outcomes=(SUCCEEDED, FAILED))
+    sm.add("DELIVER", Deliver(link, place), {SUCCEEDED: "TELL_DELIVERED"})
+    sm.add("TELL_DELIVERED", TellKb(link, lambda ud: kb.Delivered(obj)))
+    return sm

@@ -1,0 +1,141 @@
+"""Fixtures: every real service in this process on one loopback router (KB on a temp store), a client, the
+coordinator's event stream, and two faults injected into the simulator (a held navigation, refused grasps)."""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import msgspec
+import pytest
+
+from services.coordinator.service import build as coordinator
+from services.grounding.grasp_service import build as grounding_grasp
+from services.grounding.scan_service import build as grounding_scan
+from services.kb.service import build as kb
+from services.planner.service import build as planner
+from services.sim.service import build as sim
+from shared.keys import topic_key
+from shared.messages.coordinator import TaskEvent
+from shared.rpc import Client, RpcError
+from shared.service import ServiceContext
+from shared.testing import rpc_client, running_router, running_service
+
+HOLD_LIMIT_S = 10.0
+
+
+@dataclass
+class SimFaults:
+    """The tests' only injected faults, for what the real simulator cannot be made to do: while `armed`, navigate
+    waits (before moving) until released, since the simulated base otherwise arrives in no wall time; and the next
+    `failing_grasps` grasps are refused as out of reach. Every sim call is counted."""
+
+    armed: threading.Event = field(default_factory=threading.Event)
+    entered: threading.Event = field(default_factory=threading.Event)
+    released: threading.Event = field(default_factory=threading.Event)
+    failing_grasps: int = 0
+    sim_calls: list[str] = field(default_factory=list)
+
+    def arm(self) -> None:
+        self.entered.clear()
+        self.released.clear()
+        self.armed.set()
+
+    def release(self) -> None:
+        self.armed.clear()
+        self.released.set()
+
+    def clear(self) -> None:
+        self.release()
+        self.failing_grasps = 0
+
+    def wrap(self, method: str, handler: Callable[[Any], Any]) -> Callable[[Any], Any]:
+        """Count every sim call; hold navigate while armed; refuse grasps while some are to fail."""
+
+        def faulty(req: Any) -> Any:
+            if method == "navigate" and self.armed.is_set():
+                self.entered.set()
+                self.released.wait(HOLD_LIMIT_S)
+            if method == "grasp" and self.failing_grasps > 0:
+                self.failing_grasps -= 1
+                raise RpcError("unreachable", "injected grasp failure")
+            reply = handler(req)
+            self.sim_calls.append(method)
+            return reply
+
+        return faulty
+
+
+def faulty_sim(faults: SimFaults) -> Callable[[ServiceContext], None]:
+    """The real sim service, its methods registered through the faults."""
+
+    def build(ctx: ServiceContext) -> None:
+        add = ctx.server.add
+        ctx.server.add = lambda name, req, rep, handler: add(name, req, rep, faults.wrap(name, handler))  # type: ignore[method-assign]
+        sim(ctx)
+
+    return build
+
+
+class EventLog:
+    """The coordinator's events as they arrive."""
+
+    def __init__(self) -> None:
+        self.events: list[TaskEvent] = []
+        self._cond = threading.Condition()
+        self._decode = msgspec.json.Decoder(TaskEvent).decode
+
+    def on_sample(self, sample: Any) -> None:
+        with self._cond:
+            self.events.append(self._decode(sample.payload.to_bytes()))
+            self._cond.notify_all()
+
+    def of(self, task_id: str) -> list[TaskEvent]:
+        with self._cond:
+            return [e for e in self.events if e.task_id == task_id]
+
+    def wait_for(self, match: Callable[[TaskEvent], bool], timeout: float = 30.0) -> TaskEvent:
+        """The first event matching, waiting up to `timeout` for it."""
+
+        def first() -> TaskEvent | None:
+            return next((e for e in self.events if match(e)), None)
+
+        with self._cond:
+            event = self._cond.wait_for(first, timeout)
+        assert event is not None, "no matching coordinator event arrived"
+        return event
+
+
+@dataclass
+class System:
+    """A running system for the tests."""
+
+    endpoint: str
+    client: Client
+    events: EventLog
+    faults: SimFaults
+
+
+@pytest.fixture(scope="module")
+def system() -> Iterator[System]:
+    faults = SimFaults()
+    with running_router() as endpoint, contextlib.ExitStack() as stack:
+        for name, build in [("kb", kb), ("planner", planner), ("grounding-grasp", grounding_grasp),
+                            ("grounding-scan", grounding_scan), ("sim", faulty_sim(faults)), ("coordinator", coordinator)]:
+            stack.enter_context(running_service(name, build, endpoint))
+        client = stack.enter_context(rpc_client(endpoint))
+        log = EventLog()
+        subscriber = client.session.declare_subscriber(topic_key("coordinator", "events"), log.on_sample)
+        stack.callback(subscriber.undeclare)
+        stack.callback(faults.release)
+        yield System(endpoint, client, log, faults)
+
+
+@pytest.fixture
+def faults(system: System) -> Iterator[SimFaults]:
+    """The sim's faults, cleared after the test whatever happens."""
+    yield system.faults
+    system.faults.clear()

@@ -1,0 +1,40 @@
+"""`srs fetch` as a user runs it, against the real services: live steps, the summary, the exit code, Ctrl-C."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+
+from services.coordinator.tests.conftest import SimFaults, System
+
+
+def srs_fetch(system: System, *args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "shared.cli", "fetch", *args, "--connect", system.endpoint],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env={**os.environ, "COLUMNS": "200"})
+
+
+def test_fetch_shows_the_steps_and_the_summary_and_exits_0(system: System) -> None:
+    out, _ = srs_fetch(system, "MilkBox0", "--env", "ipa-kitchen", "--scenario", "exp1").communicate(timeout=120)
+    assert "fetch MilkBox0: succeeded" in out, out
+    for shown in ("ground(near, base_region(grasp(MilkBox0)))", "sim.deliver", "sim time", "re-groundings", "time to reach"):
+        assert shown in out, shown
+
+
+def test_fetch_exits_1_with_the_reason_when_the_task_fails(system: System) -> None:
+    proc = srs_fetch(system, "Medicine0", "--env", "ipa-kitchen")
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 1
+    assert "fetch Medicine0: failed" in out and "Medicine0" in out.split("reason", 1)[1]
+
+
+def test_ctrl_c_cancels_the_task(system: System, faults: SimFaults) -> None:
+    faults.arm()
+    proc = srs_fetch(system, "MilkBox0", "--env", "ipa-kitchen", "--scenario", "exp2")
+    assert faults.entered.wait(60.0)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 1
+    assert "fetch MilkBox0: preempted" in out and "cancelled" in out

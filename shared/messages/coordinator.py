@@ -1,0 +1,115 @@
+"""Messages of the coordinator service (srs/v1/coordinator/<method>): start a fetch task, ask its status,
+pause, resume or cancel it, and the events stream srs/v1/coordinator/events. Yaw in degrees."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import msgspec
+
+from shared.environment import Scenario
+from shared.geometry import Point3D, Pose2D
+from shared.messages.grounding import GraspReply, ReachReply
+
+TaskState = Literal["running", "paused", "succeeded", "failed", "preempted"]
+Outcome = Literal["succeeded", "failed", "preempted"]
+Approach = Literal["region", "pose"]
+"""region: drive into the grounded base region (done on entry); pose: drive to the exact optimal pose."""
+
+
+class StartRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Fetch `obj` for the user. With `reset`, sim and KB are first reset for the scenario: `inline`, else the
+    shipped `scenario`, else one made from map `env` (its objects are both truth and belief, robot at home).
+    Without `reset` the running system is used as it is. A higher `priority` preempts the running task."""
+
+    obj: str
+    env: str = ""
+    scenario: str = ""
+    inline: Scenario | None = None
+    reset: bool = True
+    priority: int = 0
+    approach: Approach = "region"
+    max_grasp_attempts: int = 3
+    max_regroundings: int = 2
+    max_replans: int = 5
+    e_nav: float = 0.02
+    e_obj: float = 0.005
+    profile: str = "cob3"
+
+
+class StartReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """The new task's id, and the id of the task it preempted ("" if none)."""
+
+    task_id: str
+    preempted: str = ""
+
+
+class TaskRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Names one task: for status, pause, resume and cancel."""
+
+    task_id: str
+
+
+class StepRecord(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """One call the task made: which skill, which service method, what for, how it ended and its sim time
+    (`duration_s` of simulated time for sim actions, 0 otherwise; `sim_time` the sim clock after it, if known)."""
+
+    index: int
+    path: str
+    call: str
+    detail: str
+    ok: bool
+    reason: str
+    duration_s: float
+    sim_time: float | None
+
+
+class FetchResult(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """What a finished task did, for the user and the experiments: the workspaces searched and their scan poses,
+    where the object was found and seen, every grasp grounding (the first, then each re-grounding), the reach
+    checks, the sim time to reach the grasp region (or pose), the grasp, and the outcome with its reason."""
+
+    obj: str
+    scenario: str
+    outcome: Outcome
+    reason: str
+    workspaces: list[str]
+    scan_poses: list[Pose2D]
+    found_from: Pose2D | None
+    detected: Point3D | None
+    groundings: list[GraspReply]
+    reach_checks: list[ReachReply]
+    regroundings: int
+    grasped_from: Pose2D | None
+    reach_time_s: float
+    grasp_type: str
+    grasp_attempts: int
+    replans: int
+    steps: int
+    sim_time_s: float
+
+
+class TaskStatus(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """A task now: its state, the state-machine path running, the calls so far and, once over, its result."""
+
+    task_id: str
+    obj: str
+    priority: int
+    state: TaskState
+    active: str
+    steps: list[StepRecord]
+    result: FetchResult | None = None
+
+
+class TaskEvent(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Published on `events`, in `seq` order per task: a state entered or left ("enter"/"outcome", with its
+    path and outcome), a call done ("step"), or the task's state changed ("task", with the result once over)."""
+
+    task_id: str
+    seq: int
+    kind: Literal["enter", "outcome", "step", "task"]
+    state: TaskState
+    path: str = ""
+    outcome: str = ""
+    step: StepRecord | None = None
+    result: FetchResult | None = None
