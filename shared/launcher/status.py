@@ -44,8 +44,9 @@ def render(report: dict[str, Any]) -> None:
 
     procs = {p["name"]: p for p in (report["launcher"] or {}).get("processes", [])}
     names = sorted(set(procs) | set(report["alive"]))
-    t = Table(title=f"srs services on {report['endpoint']}")
-    for col in ("service", "alive", "pid", "uptime", "restarts", "records sent", "dropped (recorder: queue+transit)"):
+    t = Table(title=f"srs services on {report['endpoint']}",
+              caption="sent/dropped: exchange records for the recorder (its own row: dropped on its queue + lost in transit)")
+    for col in ("service", "alive", "pid", "uptime", "restarts", "sent", "dropped"):
         t.add_column(col)
     for n in names:
         h, p = report["health"].get(n, {}), procs.get(n, {})

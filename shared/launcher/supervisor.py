@@ -1,7 +1,9 @@
 """`srs up`: a Zenoh router inside this process, then every service as its own OS process, supervised.
 
 A crashed service is restarted with exponential back-off (the restart is logged); stop() sends SIGTERM
-to every child, then SIGKILL to any still alive after a grace period. Children also get SIGTERM from
+to every child, then SIGKILL to any still alive after a grace period. Children run in sessions of their
+own, so a terminal's Ctrl-C reaches only the launcher, which stops them in order and is never left
+restarting services that a stray signal stopped. Children also get SIGTERM from
 the kernel if the launcher itself dies (PR_SET_PDEATHSIG), so nothing is left orphaned.
 """
 
@@ -98,7 +100,8 @@ class Supervisor:
         out = open(self.log_dir / f"{child.spec.name}.log", "ab")
         argv = [sys.executable, "-m", "shared.cli", *child.command[1:]]
         child.proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                      preexec_fn=_die_with_parent, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                                      preexec_fn=_die_with_parent, start_new_session=True,
+                                      env={**os.environ, "PYTHONUNBUFFERED": "1"})
         out.close()
         child.started = time.monotonic()
         log.info("started %s (pid %d)", child.spec.name, child.proc.pid)
