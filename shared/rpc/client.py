@@ -59,8 +59,8 @@ class Client:
                     server_ms = meta.reply_meta_decoder.decode(reply.ok.attachment.to_bytes()).server_ms
                 break
             raw = reply.err.payload.to_bytes()
-            if reply.replier_id is None and raw == b"Timeout":
-                error = CallTimeout(key, timeout)
+            if reply.err.encoding != zenoh.Encoding.APPLICATION_JSON and raw == b"Timeout":
+                error = CallTimeout(key, timeout)  # Zenoh's own (the router's or the session's), not a service's
             else:
                 error = _remote_error(raw)
             break

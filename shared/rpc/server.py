@@ -63,7 +63,8 @@ class Server:
         try:
             self._queue.put_nowait((m, query))
         except queue.Full:
-            query.reply_err(_encode(ErrorReply("unavailable", f"{self.service} is overloaded (backlog full)")))
+            query.reply_err(_encode(ErrorReply("unavailable", f"{self.service} is overloaded (backlog full)")),
+                            encoding=zenoh.Encoding.APPLICATION_JSON)
 
     def _work(self) -> None:
         while (item := self._queue.get()) is not None:
