@@ -5,6 +5,8 @@ need in userdata and what the result reports in the journal's findings."""
 from __future__ import annotations
 
 import abc
+import functools
+import logging
 import math
 from collections.abc import Callable, Iterable
 
@@ -25,6 +27,10 @@ SUCCEEDED = "succeeded"
 FAILED = "failed"
 DELIVERY_RADIUS = 0.5
 """How close to the user the base stops to hand over the tray (inside the sim's 1 m reach)."""
+STOP_TIMEOUT_S = 1.0
+"""How long a preempted move waits for the simulator to stop the base."""
+
+log = logging.getLogger(__name__)
 
 
 def fmt_pose(p: Pose2D) -> str:
@@ -194,7 +200,7 @@ class CheckReach(CallState):
 
 
 class Navigate(CallState):
-    """Drive the base (a subclass says where to)."""
+    """Drive the base (a subclass says where to); preempted on the way, the base is stopped where it is."""
 
     service, method, reply_type = "sim", "navigate", sim.NavigateReply
 
@@ -203,6 +209,31 @@ class Navigate(CallState):
             return f"move to {fmt_pose(request.pose)}"
         assert request.region is not None
         return f"move into the region ({len(request.region.polygon)} vertices)"
+
+    def execute(self, ud: UserDataView, ctx: Context) -> str:
+        """Make the call, with a sim stop registered for the state's pre-emption."""
+        with ctx.on_preempt(functools.partial(self.stop_base, ctx.path)):
+            return super().execute(ud, ctx)
+
+    def stop_base(self, path: str) -> None:
+        """Ask the simulator to stop the base (on the pre-empting thread, before the state ends); logged as a step."""
+        try:
+            reply = self.link.client.call("sim", "stop", sim.StopRequest(), sim.StopReply, STOP_TIMEOUT_S)
+        except RpcError as exc:
+            log.warning("%s: could not stop the base: %s", path, exc)
+            return
+        self.link.journal.step(path, "sim.stop", "stop the base", "", reply)
+
+    def keep(self, ud: UserDataView, reply: sim.NavigateReply) -> str:
+        """A drive stopped short (by someone else's stop) fails; one that arrived goes on."""
+        if reply.outcome == "stopped":
+            self.link.journal.fail(f"the base was stopped at {fmt_pose(reply.pose)} before its goal")
+            return FAILED
+        return self.arrived(ud, reply)
+
+    def arrived(self, ud: UserDataView, reply: sim.NavigateReply) -> str:
+        """Store what an arrival brings; return the outcome."""
+        return SUCCEEDED
 
 
 class NavigateToScanPose(Navigate):
@@ -229,7 +260,7 @@ class NavigateToGrasp(Navigate):
             return sim.NavigateRequest(pose=grounding.pose)
         return sim.NavigateRequest(region=region_goal(grounding))
 
-    def keep(self, ud: UserDataView, reply: sim.NavigateReply) -> str:
+    def arrived(self, ud: UserDataView, reply: sim.NavigateReply) -> str:
         self.link.journal.findings.reach_time_s += reply.duration_s
         return SUCCEEDED
 

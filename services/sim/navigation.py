@@ -2,7 +2,9 @@
 base radius, then line-of-sight smoothing. Pure geometry (numpy, shapely), no PyBullet.
 
 Cells are free (clearance >= radius), soft (a little less: only to leave it when the start is there)
-or hard. A region goal ends on the first path point inside the region ("done on entry").
+or hard. A region goal ends on the first path point inside the region's collision-free part ("done on
+entry"); a region too thin to hold a cell centre is entered by a short straight segment from a free cell
+next to it, to its nearest point.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ from shared.environment import Environment
 RESOLUTION = 0.05
 SOFT_BAND = 0.1
 ENTRY_STEP = 0.01
+ENTRY_REACH = 2 * RESOLUTION
+CLEARANCE_TOL = 1e-3
 MAP_MARGIN = 1.0
 FREE, SOFT, HARD = 0, 1, 2
 NEIGHBOURS = [(dx, dy, math.hypot(dx, dy)) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy]
@@ -37,6 +41,20 @@ class Path:
     def length(self) -> float:
         """Total length in metres."""
         return sum(math.dist(a, b) for a, b in zip(self.points, self.points[1:]))
+
+    def prefix(self, fraction: float) -> Path:
+        """The first `fraction` of the path by length: what has been driven that far into it."""
+        left = min(1.0, max(0.0, fraction)) * self.length
+        out = [self.points[0]]
+        for a, b in zip(self.points, self.points[1:]):
+            d = math.dist(a, b)
+            if d >= left:
+                t = left / d if d > 0 else 0.0
+                out.append((a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t))
+                return Path(out)
+            out.append(b)
+            left -= d
+        return Path(out)
 
 
 def obstacle_shapes(env: Environment) -> list[tuple[str, BaseGeometry]]:
@@ -60,6 +78,8 @@ class NavMap:
         if not env.walls:
             lo_x, lo_y, hi_x, hi_y = lo_x - MAP_MARGIN, lo_y - MAP_MARGIN, hi_x + MAP_MARGIN, hi_y + MAP_MARGIN
         self.bounds = shapely.box(lo_x, lo_y, hi_x, hi_y)
+        self.keepout = self.union.buffer(radius + CLEARANCE_TOL)
+        self.interior = self.bounds.buffer(-CLEARANCE_TOL)
         self.x0, self.y0 = lo_x, lo_y
         self.nx = int(math.ceil((hi_x - lo_x) / resolution))
         self.ny = int(math.ceil((hi_y - lo_y) / resolution))
@@ -135,16 +155,16 @@ class NavMap:
             i = j
         return out
 
-    def _plan(self, start: tuple[float, float], toward: tuple[float, float], done: np.ndarray, end: tuple[float, float] | None = None) -> list[tuple[float, float]]:
-        """A* from the exact start to the first done cell (heading toward `toward`), ending at `end` if
-        given (else at that cell's centre), then smoothing."""
+    def _route(self, start: tuple[float, float], toward: tuple[float, float], done: np.ndarray) -> list[tuple[int, int]]:
+        """A* cells from the exact start to the first done cell (heading toward `toward`); SimFailure if cut off."""
         cells = self._astar(self.cell(*start), self.cell(*toward), done)
         if cells is None:
             raise SimFailure("unreachable", f"no collision-free path from ({start[0]:.2f}, {start[1]:.2f}) to ({toward[0]:.2f}, {toward[1]:.2f})")
-        pts = [start] + [(float(self.cx[c]), float(self.cy[c])) for c in cells[1:]]
-        if end is not None:
-            pts = pts[:-1] + [end] if len(pts) > 1 else [start, end]
-        return self._smooth(pts)
+        return cells
+
+    def _centre(self, cell: tuple[int, int]) -> tuple[float, float]:
+        """The floor point at the centre of a cell."""
+        return float(self.cx[cell]), float(self.cy[cell])
 
     def to_pose(self, start: tuple[float, float], goal: tuple[float, float]) -> Path:
         """Path to an exact location; SimFailure if the goal is off the map or too close to an obstacle."""
@@ -153,25 +173,57 @@ class NavMap:
             raise SimFailure("unreachable", f"target ({goal[0]:.2f}, {goal[1]:.2f}) collides with {hit} (base radius {self.radius:.2f} m, clearance {self.clearance(*goal):.2f} m)")
         done = np.zeros(self.state.shape, dtype=bool)
         done[self.cell(*goal)] = True
-        return Path(self._plan(start, goal, done, goal))
+        cells = self._route(start, goal, done)
+        return Path(self._smooth([start] + [self._centre(c) for c in cells[1:-1]] + [goal]))
 
     def into_region(self, start: tuple[float, float], region: Polygon) -> Path:
-        """Path that ends where it first enters the free part of `region`; SimFailure if that part is empty."""
+        """Path that ends where it first enters the collision-free part of `region` (on the grid to a free cell in
+        or next to that part, then straight to its nearest point); SimFailure if that part is empty or cut off."""
         if region.is_empty or not region.is_valid or region.area <= 0:
             raise SimFailure("bad_request", "the target region is empty or not a valid polygon")
-        inside = shapely.contains_xy(region, self.cx, self.cy) & (self.state == FREE)
-        if not inside.any():
+        free = region.intersection(self.interior).difference(self.keepout)
+        if free.area <= 0:
             raise SimFailure("bad_request", f"the target region (area {region.area:.3f} m2) has no collision-free location for the base")
         if region.contains(Point(start)) and self.blocker(*start) is None:
             return Path([start])
-        goal_idx = np.argwhere(inside)
-        d = np.hypot(self.cx[inside] - start[0], self.cy[inside] - start[1])
-        gi, gj = goal_idx[int(np.argmin(d))]
-        pts = self._plan(start, (float(self.cx[gi, gj]), float(self.cy[gi, gj])), inside)
-        return Path(_until_inside(pts, region))
+        done, entries = self._entry_cells(free)
+        if not done.any():
+            raise SimFailure("unreachable", f"no free grid cell reaches the collision-free part of the target region (area {free.area:.4f} m2)")
+        goal_idx = np.argwhere(done)
+        d = np.hypot(self.cx[done] - start[0], self.cy[done] - start[1])
+        cells = self._route(start, self._centre(tuple(goal_idx[int(np.argmin(d))])), done)
+        pts = [start] + [self._centre(c) for c in (cells[1:] if len(cells) > 1 else cells)]
+        if cells[-1] in entries:
+            pts.append(entries[cells[-1]])
+        return Path(_until_inside(self._smooth(pts), free))
+
+    def _entry_cells(self, free: BaseGeometry) -> tuple[np.ndarray, dict[tuple[int, int], tuple[float, float]]]:
+        """Where a region goal may end: free cells in `free`, and free cells within ENTRY_REACH of it with a clear
+        straight segment to its nearest point, just inside (returned with that point, the path's last one)."""
+        core = free.buffer(-CLEARANCE_TOL)
+        target = free if core.is_empty else core
+        lo_x, lo_y, hi_x, hi_y = free.bounds
+        i0, j0 = self.cell(lo_x - ENTRY_REACH, lo_y - ENTRY_REACH)
+        i1, j1 = self.cell(hi_x + ENTRY_REACH, hi_y + ENTRY_REACH)
+        window = (slice(i0, i1 + 1), slice(j0, j1 + 1))
+        centres = shapely.points(self.cx[window], self.cy[window])
+        dist = shapely.distance(free, centres)
+        near = (self.state[window] == FREE) & (dist <= ENTRY_REACH)
+        outside = np.argwhere(near & (dist > 0))
+        segments = shapely.shortest_line(target, centres[tuple(outside.T)])
+        clear = shapely.distance(self.union, segments) >= self.radius - 1e-9
+        done = np.zeros(self.state.shape, dtype=bool)
+        done[window] = near & (dist == 0)
+        entries = {}
+        for (i, j), segment in zip(outside[clear], segments[clear]):
+            cell = (int(i) + i0, int(j) + j0)
+            done[cell] = True
+            x, y = segment.coords[0]
+            entries[cell] = (float(x), float(y))
+        return done, entries
 
 
-def _until_inside(pts: list[tuple[float, float]], region: Polygon) -> list[tuple[float, float]]:
+def _until_inside(pts: list[tuple[float, float]], region: BaseGeometry) -> list[tuple[float, float]]:
     """The polyline cut at its first point inside the region (sampled every ENTRY_STEP)."""
     out = [pts[0]]
     for a, b in zip(pts, pts[1:]):

@@ -1,5 +1,6 @@
 """The simulator as a service "sim": each core action is an RPC method, and the state is published on
-srs/v1/sim/state after every action. Options: gui=1 opens a PyBullet window, scenario=NAME resets at start."""
+srs/v1/sim/state after every action. Options: gui=1 opens a PyBullet window, scenario=NAME resets at start,
+pace=F drives navigation over wall time at real-time factor F (0, the default: at once) so `stop` can interrupt it."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from shared.service import ServiceContext
 
 def build(ctx: ServiceContext) -> None:
     """Create the simulation and register its methods."""
-    sim = Simulation(gui=ctx.options.get("gui", "0").lower() in ("1", "true", "yes"))
+    sim = Simulation(gui=ctx.options.get("gui", "0").lower() in ("1", "true", "yes"), pace=float(ctx.options.get("pace", "0")))
     ctx.on_close(sim.close)
 
     def serve(method: str, request_type: type, reply_type: type, action: Callable[[Any], Any]) -> None:
@@ -34,6 +35,7 @@ def build(ctx: ServiceContext) -> None:
     serve("reset", m.ResetRequest, m.ResetReply, sim.reset)
     serve("localise", m.LocaliseRequest, m.LocaliseReply, lambda _: sim.localise())
     serve("navigate", m.NavigateRequest, m.NavigateReply, sim.navigate)
+    serve("stop", m.StopRequest, m.StopReply, lambda _: sim.stop())
     serve("detect", m.DetectRequest, m.DetectReply, sim.detect)
     serve("grasp", m.GraspRequest, m.GraspReply, sim.grasp)
     serve("put_on_tray", m.PutOnTrayRequest, m.PutOnTrayReply, lambda _: sim.put_on_tray())

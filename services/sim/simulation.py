@@ -1,14 +1,17 @@
 """The simulator core: one scenario in PyBullet, its clock and the robot's actions (SPEC 8).
 
 Every action is kinematic (no physics stepping) and advances the sim clock by its modelled duration,
-so the simulation runs far faster than wall time. One lock serialises all access: PyBullet is not
-thread-safe. Failures raise SimFailure with an RPC error code and the reason.
+so the simulation runs far faster than wall time; with a pace (real-time factor) navigation instead
+drives its path over wall time in small steps and `stop` can interrupt it. One lock serialises all
+access (PyBullet is not thread-safe); a paced drive takes it per step only, so other calls and `stop`
+are served meanwhile. Failures raise SimFailure with an RPC error code and the reason.
 """
 
 from __future__ import annotations
 
 import math
 import threading
+import time
 
 import numpy as np
 import pybullet as p
@@ -19,7 +22,7 @@ from services.sim.detection import visible
 from services.sim.errors import SimFailure
 from services.sim.grasping import GRASP_TYPES, GraspSolver
 from services.sim.human import HumanWalk
-from services.sim.navigation import NavMap
+from services.sim.navigation import NavMap, Path
 from services.sim.robot import ARM_PARK, BASE_RADIUS
 from services.sim.timing import TimeModel
 from services.sim.world import World
@@ -30,6 +33,10 @@ from shared.messages import sim as m
 YAW_NOISE_DEG = 1.0
 DELIVER_RANGE = 1.0
 TRAY_CLEARANCE = 0.015
+PACE_STEP_S = 0.05
+"""Wall seconds between two moves of a paced base along its path."""
+STOP_WAIT_S = 0.5
+"""How long `stop` waits for the interrupted drive to come to rest (one step is enough)."""
 
 
 def disc(rng: np.random.Generator, radius: float) -> tuple[float, float]:
@@ -40,12 +47,19 @@ def disc(rng: np.random.Generator, radius: float) -> tuple[float, float]:
 
 
 class Simulation:
-    """A running scenario: world, navigation map, noise generator, clock, what is held and on the tray."""
+    """A running scenario: world, navigation map, noise generator, clock, what is held and on the tray.
+    `pace` is the real-time factor of navigation (wall seconds per sim second = 1/pace); 0 is at once."""
 
-    def __init__(self, gui: bool = False, time_model: TimeModel = TimeModel()) -> None:
+    def __init__(self, gui: bool = False, time_model: TimeModel = TimeModel(), pace: float = 0.0) -> None:
+        if not (math.isfinite(pace) and pace >= 0.0):
+            raise ValueError(f"pace must be a finite number >= 0, got {pace}")
         self.gui = gui
         self.time = time_model
+        self.pace = pace
         self.lock = threading.RLock()
+        self.driving = threading.Lock()
+        self.stop_flag = threading.Event()
+        self.moving = False
         self.world: World | None = None
         self.nav: NavMap | None = None
         self.scenario: Scenario | None = None
@@ -72,7 +86,8 @@ class Simulation:
         for obj in scenario.truth:
             if obj.parent not in parents:
                 raise SimFailure("bad_request", f"object {obj.name} stands on unknown furniture {obj.parent!r} of {env.name}")
-        with self.lock:
+        self.stop_flag.set()
+        with self.driving, self.lock:
             self._build(env)
             assert self.world is not None and self.nav is not None
             for obj in scenario.truth:
@@ -112,8 +127,9 @@ class Simulation:
         return duration
 
     def close(self) -> None:
-        """Disconnect PyBullet."""
-        with self.lock:
+        """Stop any drive and disconnect PyBullet."""
+        self.stop_flag.set()
+        with self.driving, self.lock:
             if self.world is not None:
                 self.world.close()
                 self.world = None
@@ -143,28 +159,86 @@ class Simulation:
 
     def navigate(self, req: m.NavigateRequest) -> m.NavigateReply:
         """Drive along a collision-free path to an exact pose, or until entering a region; the base ends
-        within e_nav of the goal (execution error)."""
+        within e_nav of the goal (execution error), or where it got to if `stop` interrupts a paced drive."""
         if (req.pose is None) == (req.region is None):
             raise SimFailure("bad_request", "give exactly one of pose and region")
         values = [req.pose.x, req.pose.y, req.pose.yaw] if req.pose is not None else [c for pt in req.region.polygon for c in pt]  # type: ignore[union-attr]
         if not all(math.isfinite(v) for v in values):
             raise SimFailure("bad_request", "non-finite coordinate in the navigation goal")
+        if not self.driving.acquire(blocking=False):
+            raise SimFailure("unavailable", "the base is already navigating: stop it first")
+        try:
+            with self.lock:
+                world = self._ready()
+                start = world.robot.base_pose()
+                path, goal = self._path(req, start)
+                exact = req.pose is not None
+                turn = wrap_deg(goal.yaw - start.yaw)
+                duration = self.time.travel(path.length, turn, exact)
+                self.stop_flag.clear()
+            driven = self._drive(start, path, turn, duration)
+            with self.lock:
+                if driven < duration:
+                    done = path.prefix(self.time.progress(driven, path.length, turn))
+                    return m.NavigateReply(world.robot.base_pose(), done.points, done.length, exact, driven, self.sim_time, "stopped")
+                self._place_base(goal)
+                return m.NavigateReply(goal, path.points, path.length, exact, duration, self.sim_time)
+        finally:
+            self.driving.release()
+
+    def _path(self, req: m.NavigateRequest, start: Pose2D) -> tuple[Path, Pose2D]:
+        """The planned path of a valid request and its goal pose (a region's heading is set where it is entered)."""
+        assert self.nav is not None
+        if req.pose is not None:
+            return self.nav.to_pose((start.x, start.y), (req.pose.x, req.pose.y)), req.pose
+        assert req.region is not None
+        if len(req.region.polygon) < 3:
+            raise SimFailure("bad_request", f"a region needs at least 3 vertices, got {len(req.region.polygon)}")
+        path = self.nav.into_region((start.x, start.y), Polygon(req.region.polygon))
+        return path, Pose2D(*path.points[-1], self._region_heading(req.region, path.points[-1], start.yaw))
+
+    def _drive(self, start: Pose2D, path: Path, turn: float, duration: float) -> float:
+        """Spend the move's sim time: at once without a pace, else along the path in wall-time steps until done
+        or stopped (the action lock held per step only). Returns the sim time driven."""
+        if self.pace <= 0.0:
+            with self.lock:
+                return self._advance(duration)
+        t0, driven = time.monotonic(), 0.0
+        with self.lock:
+            self.moving = True
+        try:
+            while driven < duration:
+                stopped = self.stop_flag.wait(PACE_STEP_S)
+                with self.lock:
+                    elapsed = min(duration, (time.monotonic() - t0) * self.pace)
+                    driven += self._advance(elapsed - driven)
+                    self._move_along(start, path, turn, driven)
+                if stopped:
+                    break
+        finally:
+            with self.lock:
+                self.moving = False
+        return driven
+
+    def _move_along(self, start: Pose2D, path: Path, turn: float, elapsed: float) -> None:
+        """Put the base where a move has taken it `elapsed` sim seconds in (no noise), carrying what is held."""
+        assert self.world is not None
+        s = self.time.progress(elapsed, path.length, turn)
+        x, y = path.prefix(s).points[-1]
+        self.world.robot.set_base(Pose2D(x, y, wrap_deg(start.yaw + s * turn)))
+        self._carry()
+
+    def stop(self) -> m.StopReply:
+        """Interrupt the paced drive in progress through its stop flag (never waiting on the action lock for the
+        drive to finish); the base stays where it got to. `stopped` says whether a drive was under way."""
+        with self.lock:
+            moving = self.moving
+        self.stop_flag.set()
+        if moving and self.driving.acquire(timeout=STOP_WAIT_S):
+            self.driving.release()
         with self.lock:
             world = self._ready()
-            assert self.nav is not None
-            start = world.robot.base_pose()
-            if req.pose is not None:
-                path = self.nav.to_pose((start.x, start.y), (req.pose.x, req.pose.y))
-                goal = req.pose
-            else:
-                assert req.region is not None
-                if len(req.region.polygon) < 3:
-                    raise SimFailure("bad_request", f"a region needs at least 3 vertices, got {len(req.region.polygon)}")
-                path = self.nav.into_region((start.x, start.y), Polygon(req.region.polygon))
-                goal = Pose2D(*path.points[-1], self._region_heading(req.region, path.points[-1], start.yaw))
-            duration = self._advance(self.time.travel(path.length, wrap_deg(goal.yaw - start.yaw), req.pose is not None))
-            self._place_base(goal)
-            return m.NavigateReply(goal, path.points, path.length, req.pose is not None, duration, self.sim_time)
+            return m.StopReply(moving, world.robot.base_pose(), 0.0, self.sim_time)
 
     @staticmethod
     def _region_heading(region: m.RegionGoal, at: tuple[float, float], current: float) -> float:

@@ -21,9 +21,19 @@ class TimeModel:
     tray_s: float = 5.0
     deliver_s: float = 5.0
 
+    def moving(self, length: float, turn_deg: float) -> float:
+        """Time spent in motion (translation and turn together) for `length` metres and `turn_deg` degrees."""
+        return max(length / self.speed, math.radians(abs(turn_deg)) / self.turn_rate)
+
     def travel(self, length: float, turn_deg: float, exact: bool) -> float:
         """Time to drive `length` metres while turning `turn_deg`; plus the final alignment for an exact pose."""
         if length <= 0.0 and abs(turn_deg) <= 0.0:
             return 0.0
-        moving = max(length / self.speed, math.radians(abs(turn_deg)) / self.turn_rate)
-        return self.startup_s + moving + (self.alignment_s if exact else 0.0)
+        return self.startup_s + self.moving(length, turn_deg) + (self.alignment_s if exact else 0.0)
+
+    def progress(self, elapsed: float, length: float, turn_deg: float) -> float:
+        """Fraction of the path and of the turn done `elapsed` seconds into a move: none during start-up, then evenly."""
+        moving = self.moving(length, turn_deg)
+        if moving <= 0.0:
+            return 1.0
+        return min(1.0, max(0.0, (elapsed - self.startup_s) / moving))

@@ -61,12 +61,26 @@ class NavigateRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
 
 
 class NavigateReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
-    """Where navigation ended (its goal), the path driven and how long it took."""
+    """Where navigation ended (its goal, or where `stop` left the base), the path driven and how long it took."""
 
     pose: Pose2D
     path: list[tuple[float, float]]
     length: float
     exact: bool
+    duration_s: float
+    sim_time: float
+    outcome: Literal["arrived", "stopped"] = "arrived"
+
+
+class StopRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Stop the navigation in progress: the base stays where it got to."""
+
+
+class StopReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """Whether a navigation was interrupted, and where the base is now."""
+
+    stopped: bool
+    pose: Pose2D
     duration_s: float
     sim_time: float
 

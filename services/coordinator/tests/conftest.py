@@ -1,5 +1,6 @@
 """Fixtures: every real service in this process on one loopback router (KB on a temp store), a client, the
-coordinator's event stream, and two faults injected into the simulator (a held navigation, refused grasps)."""
+coordinator's event stream, and two faults injected into the simulator (a held navigation, refused grasps); and
+the same system with a paced simulator (PACE), whose moves take wall time and can be stopped for real."""
 
 from __future__ import annotations
 
@@ -25,6 +26,8 @@ from shared.service import ServiceContext
 from shared.testing import rpc_client, running_router, running_service
 
 HOLD_LIMIT_S = 10.0
+PACE = 2.0
+"""Real-time factor of the paced simulator: a move of a few metres takes a few wall seconds."""
 
 
 @dataclass
@@ -119,19 +122,34 @@ class System:
     faults: SimFaults
 
 
-@pytest.fixture(scope="module")
-def system() -> Iterator[System]:
+@contextlib.contextmanager
+def running_system(sim_options: dict[str, str]) -> Iterator[System]:
+    """Every service on a fresh router, the sim with `sim_options` and registered through its own faults."""
     faults = SimFaults()
     with running_router() as endpoint, contextlib.ExitStack() as stack:
-        for name, build in [("kb", kb), ("planner", planner), ("grounding-grasp", grounding_grasp),
-                            ("grounding-scan", grounding_scan), ("sim", faulty_sim(faults)), ("coordinator", coordinator)]:
-            stack.enter_context(running_service(name, build, endpoint))
+        for name, build, options in [("kb", kb, {}), ("planner", planner, {}), ("grounding-grasp", grounding_grasp, {}),
+                                     ("grounding-scan", grounding_scan, {}), ("sim", faulty_sim(faults), sim_options),
+                                     ("coordinator", coordinator, {})]:
+            stack.enter_context(running_service(name, build, endpoint, options))
         client = stack.enter_context(rpc_client(endpoint))
         log = EventLog()
         subscriber = client.session.declare_subscriber(topic_key("coordinator", "events"), log.on_sample)
         stack.callback(subscriber.undeclare)
         stack.callback(faults.release)
         yield System(endpoint, client, log, faults)
+
+
+@pytest.fixture(scope="module")
+def system() -> Iterator[System]:
+    with running_system({}) as running:
+        yield running
+
+
+@pytest.fixture(scope="module")
+def paced() -> Iterator[System]:
+    """The system with its simulator driving at PACE, so a move can be caught, and stopped, half way."""
+    with running_system({"pace": str(PACE)}) as running:
+        yield running
 
 
 @pytest.fixture

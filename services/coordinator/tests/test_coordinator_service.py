@@ -10,7 +10,7 @@ import time
 import pytest
 
 from services.coordinator.tests.conftest import SimFaults, System
-from shared.environment import GraspableObject, Scenario
+from shared.environment import GraspableObject, Scenario, load_scenario
 from shared.geometry import Pose2D
 from shared.messages import kb, sim
 from shared.messages.coordinator import (
@@ -136,22 +136,49 @@ def test_exact_pose_takes_longer_to_reach_than_the_region(system: System) -> Non
     assert exact.reach_time_s > region.reach_time_s + 10.0
 
 
-def test_cancel_mid_move_preempts_within_a_second_and_the_sim_stops(system: System, faults: SimFaults) -> None:
-    faults.arm()
-    task = start(system, StartRequest("MilkBox0", scenario="exp1"))
-    assert faults.entered.wait(30.0)
-    assert control(system, "status", task).active.endswith("/MOVE")
+def moving_pose(system: System, task_id: str, origin: Pose2D, at_least: float = 0.1) -> Pose2D:
+    """The base's true pose once the task's first move has taken it `at_least` metres from `origin`."""
+    deadline = time.monotonic() + 30.0
+    while not control(system, "status", task_id).active.endswith("/MOVE"):
+        assert time.monotonic() < deadline, "the task never reached its first move"
+        time.sleep(0.02)
+    while True:
+        pose = system.client.call("sim", "state", sim.StateRequest(), sim.SimState).pose
+        if math.dist((pose.x, pose.y), (origin.x, origin.y)) >= at_least:
+            return pose
+        assert time.monotonic() < deadline, "the base never moved"
+        time.sleep(0.02)
+
+
+def test_cancel_mid_move_preempts_within_a_second_and_the_sim_stops(paced: System) -> None:
+    origin = load_scenario("exp1").robot
+    task = start(paced, StartRequest("MilkBox0", scenario="exp1"))
+    moving_pose(paced, task, origin)
     t0 = time.monotonic()
-    status = control(system, "cancel", task)
+    status = control(paced, "cancel", task)
     assert time.monotonic() - t0 < 1.0
     assert status.state == "preempted" and status.result is not None
     assert status.result.outcome == "preempted" and status.result.reason == "cancelled"
-    before = list(faults.sim_calls)
-    faults.release()
+    assert paced.faults.sim_calls.count("stop") == 1 and calls(status)[-1] == "sim.stop"
+    here = paced.client.call("sim", "state", sim.StateRequest(), sim.SimState).pose
+    goal = status.result.scan_poses[0]
+    assert math.dist((here.x, here.y), (origin.x, origin.y)) >= 0.1
+    assert math.dist((here.x, here.y), (goal.x, goal.y)) > 0.1
+    assert math.dist((origin.x, origin.y), (here.x, here.y)) + math.dist((here.x, here.y), (goal.x, goal.y)) \
+        < math.dist((origin.x, origin.y), (goal.x, goal.y)) + 0.1  # on the way there
     time.sleep(0.5)
-    assert faults.sim_calls == before + ["navigate"]
-    assert len(control(system, "status", task).steps) == len(status.steps)
-    assert system.client.call("kb", "location_of", kb.LocationRequest("MilkBox0"), kb.ObjectInfo).status == "on_workspace"
+    assert paced.client.call("sim", "state", sim.StateRequest(), sim.SimState).pose == here
+    assert len(control(paced, "status", task).steps) == len(status.steps)
+    assert paced.client.call("kb", "location_of", kb.LocationRequest("MilkBox0"), kb.ObjectInfo).status == "on_workspace"
+
+
+def test_a_move_stopped_by_someone_else_is_a_failed_move(paced: System) -> None:
+    task = start(paced, StartRequest("MilkBox0", scenario="exp1"))
+    moving_pose(paced, task, load_scenario("exp1").robot)
+    assert paced.client.call("sim", "stop", sim.StopRequest(), sim.StopReply).stopped
+    moved = paced.events.wait_for(lambda e: e.task_id == task and e.kind == "outcome" and e.path.endswith("/MOVE"), 10.0)
+    assert moved.outcome == "failed"
+    assert control(paced, "cancel", task).result is not None
 
 
 def test_pause_holds_the_task_and_resume_finishes_it(system: System, faults: SimFaults) -> None:

@@ -1,17 +1,23 @@
-"""Grid planner: collision-free paths around inflated furniture, typed refusals, region entry, time model."""
+"""Grid planner: collision-free paths around inflated furniture, typed refusals, region entry (also of regions
+too thin to hold a grid-cell centre), path prefixes, time model."""
 
 from __future__ import annotations
 
 import math
 
+import msgspec
+import numpy as np
 import pytest
 import shapely
 
+from services.grounding.answers import answer_grasp
+from services.grounding.scene import scenario_scene
 from services.sim.errors import SimFailure
-from services.sim.navigation import NavMap
+from services.sim.navigation import FREE, NavMap, Path
 from services.sim.robot import BASE_RADIUS
 from services.sim.timing import TimeModel
 from shared.environment import load_environment
+from shared.geometry import Point3D, Pose2D
 
 
 @pytest.fixture(scope="module")
@@ -21,6 +27,11 @@ def kitchen() -> NavMap:
 
 def _clearances(nav: NavMap, points: list[tuple[float, float]]) -> list[float]:
     return [nav.union.distance(shapely.LineString([a, b])) for a, b in zip(points, points[1:])]
+
+
+def _free_centres(nav: NavMap, region: shapely.Geometry) -> int:
+    """How many collision-free grid-cell centres lie inside the region."""
+    return int((shapely.contains_xy(region, nav.cx, nav.cy) & (nav.state == FREE)).sum())
 
 
 def test_path_goes_around_the_table_with_base_clearance(kitchen: NavMap) -> None:
@@ -61,3 +72,61 @@ def test_region_costs_less_time_than_the_exact_pose() -> None:
     region, exact = model.travel(0.17, 0.0, False), model.travel(0.19, 0.0, True)
     assert exact - region >= model.alignment_s
     assert math.isclose(model.travel(0.3, 0.0, False), model.startup_s + 1.0)
+
+
+def test_grounded_thin_region_of_experiment_3_is_entered_at_its_nearest_point() -> None:
+    """Experiment 3's grounded region (the medicine detected 4 mm off, within e_obj) is a strip about 1 cm wide
+    that holds no cell centre: the base still enters it, from the search pose, done on entry."""
+    nav = NavMap(load_environment("milan-home"), BASE_RADIUS)
+    scene = scenario_scene("exp3", "Medicine0")
+    assert scene.object is not None
+    seen = Point3D(scene.object.x + 0.004, scene.object.y, scene.object.z)
+    grounding = answer_grasp(msgspec.structs.replace(scene, robot=Pose2D(7.8, 2.5, 180.0), object=seen))
+    (rings,) = grounding.region.coordinates
+    region = shapely.Polygon(rings[0], rings[1:])
+    assert _free_centres(nav, region) == 0
+    path = nav.into_region((7.8, 2.5), region)
+    end = path.points[-1]
+    assert region.contains(shapely.Point(end)) and nav.blocker(*end) is None
+    assert min(_clearances(nav, path.points)) >= BASE_RADIUS - 1e-6
+    assert path.length < 0.2
+    model = TimeModel()
+    assert model.travel(path.length, 0.0, False) < model.travel(math.dist((7.8, 2.5), (grounding.pose.x, grounding.pose.y)), 0.0, True) - 15.0
+
+
+def test_synthetic_strip_between_cell_centres_is_entered(kitchen: NavMap) -> None:
+    i, _ = kitchen.cell(-2.0, 0.0)
+    x = float(kitchen.cx[i, 0]) + 0.01
+    strip = shapely.box(x, -0.3, x + 0.01, 0.6)
+    assert _free_centres(kitchen, strip) == 0
+    path = kitchen.into_region((0.0, 0.0), strip)
+    end = path.points[-1]
+    assert strip.contains(shapely.Point(end)) and kitchen.blocker(*end) is None
+    assert min(_clearances(kitchen, path.points)) >= BASE_RADIUS - 1e-6
+    assert end[0] > x + 0.005 and strip.exterior.distance(shapely.Point(end)) <= 0.002  # at its near edge
+    assert path.length < math.dist((0.0, 0.0), (x + 0.01, 0.0)) + 0.1
+
+
+def test_strip_inside_the_inflated_furniture_is_refused(kitchen: NavMap) -> None:
+    with pytest.raises(SimFailure) as err:
+        kitchen.into_region((0.0, 0.0), shapely.box(-2.95, 0.0, -2.94, 0.3))
+    assert err.value.code == "bad_request" and "no collision-free" in err.value.message
+
+
+def test_prefix_is_the_driven_part_of_the_path() -> None:
+    path = Path([(0.0, 0.0), (1.0, 0.0), (1.0, 2.0)])
+    assert path.prefix(0.0).points[-1] == (0.0, 0.0)
+    half = path.prefix(0.5)
+    assert half.points == [(0.0, 0.0), (1.0, 0.0), (1.0, 0.5)] and half.length == pytest.approx(1.5)
+    assert path.prefix(1.0).points[-1] == pytest.approx((1.0, 2.0))
+    assert path.prefix(2.0).length == pytest.approx(path.length)
+
+
+def test_progress_waits_for_start_up_then_runs_evenly() -> None:
+    model = TimeModel()
+    length, turn = 0.6, 30.0
+    total = model.travel(length, turn, False)
+    assert model.progress(model.startup_s / 2, length, turn) == 0.0
+    assert model.progress(model.startup_s + (total - model.startup_s) / 2, length, turn) == pytest.approx(0.5)
+    assert model.progress(total, length, turn) == 1.0
+    assert np.all(np.diff([model.progress(t, length, turn) for t in np.linspace(0, total, 20)]) >= 0)

@@ -1,6 +1,10 @@
-"""The sim service over the Zenoh backbone: typed replies, typed errors, the state stream's source."""
+"""The sim service over the Zenoh backbone: typed replies, typed errors, the state stream's source, the pace option
+and stop."""
 
 from __future__ import annotations
+
+import threading
+import time
 
 import pytest
 
@@ -27,3 +31,19 @@ def test_reset_navigate_and_typed_failures_over_the_backbone() -> None:
         with pytest.raises(RpcError) as err:
             client.call("sim", "navigate", m.NavigateRequest(pose=Pose2D(-3.2, 0.159, 0.0)), m.NavigateReply)
         assert err.value.code == "unreachable" and "Dishwasher0" in err.value.message
+
+
+def test_paced_navigation_is_stopped_over_the_backbone() -> None:
+    with running_router() as endpoint, running_service("sim", build, endpoint, {"pace": "5"}), rpc_client(endpoint) as client:
+        client.call("sim", "reset", m.ResetRequest("exp1"), m.ResetReply)
+        replies: list[m.NavigateReply] = []
+        drive = threading.Thread(target=lambda: replies.append(client.call(
+            "sim", "navigate", m.NavigateRequest(pose=Pose2D(-2.3, 0.159, 0.0)), m.NavigateReply)))
+        drive.start()
+        deadline = time.monotonic() + 20.0
+        while client.call("sim", "state", m.StateRequest(), m.SimState).pose.x > -0.1 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        stop = client.call("sim", "stop", m.StopRequest(), m.StopReply)
+        drive.join(10.0)
+        assert stop.stopped and [r.outcome for r in replies] == ["stopped"]
+        assert -2.3 < replies[0].pose.x < -0.1 and replies[0].pose == stop.pose
