@@ -17,7 +17,8 @@ from shared.messages.backbone import Health, HealthRequest
 from shared.messages.record import Exchange
 from shared.recording.emitter import ExchangeEmitter
 from shared.rpc import Client
-from shared.testing import running_router, spawn_service, stop_process, wait_alive
+from shared.liveliness import wait_alive
+from shared.testing import running_router, spawn_service, stop_process
 from shared.zconfig import open_client
 
 REGISTRY = Path(__file__).with_name("loopback.toml")

@@ -10,13 +10,10 @@ import socket
 import subprocess
 import sys
 import tempfile
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
-import zenoh
-
-from shared.keys import ALIVE_PREFIX
+from shared.liveliness import wait_alive
 from shared.rpc import Client
 from shared.service import Build, ServiceContext, open_service
 from shared.zconfig import open_client, open_router
@@ -60,22 +57,6 @@ def rpc_client(endpoint: str, caller: str = "test") -> Iterator[Client]:
         yield Client(session, caller)
     finally:
         session.close()
-
-
-def alive(session: zenoh.Session) -> set[str]:
-    """Names of services whose liveliness tokens are declared now."""
-    return {str(r.ok.key_expr).rsplit("/", 1)[-1] for r in session.liveliness().get(f"{ALIVE_PREFIX}/*", timeout=1.0) if r.ok}
-
-
-def wait_alive(endpoint: str, name: str, timeout: float, session: zenoh.Session | None = None, present: bool = True) -> None:
-    """Wait until service `name` is alive (or, with present=False, gone); TimeoutError otherwise."""
-    with contextlib.ExitStack() as stack:
-        s = session or stack.enter_context(contextlib.closing(open_client(endpoint)))
-        deadline = time.monotonic() + timeout
-        while (name in alive(s)) != present:
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"service {name!r} {'not alive' if present else 'still alive'} after {timeout} s")
-            time.sleep(0.05)
 
 
 def spawn_service(name: str, endpoint: str, options: dict[str, str] | None = None, registry: Path | None = None,

@@ -29,8 +29,10 @@ def compose_document(specs: list[ServiceSpec], task: list[str] | None = None) ->
                             "volumes": [f"srs-{_volume(s.name)}:{DATA}/{_volume(s.name)}"]}
     if task is not None:
         services["task"] = {**image, "command": task, "depends_on": [s.name for s in specs], "restart": "no",
-                            "volumes": ["srs-logs:/data/logs"]}
+                            "volumes": ["srs-logs:/data/logs", "srs-demo:/data/demo"]}
     volumes = {f"srs-{_volume(s.name)}": {} for s in specs}
+    if task is not None:
+        volumes["srs-demo"] = {}  # the task's pictures
     return {"name": "srs", "services": services, "volumes": volumes}
 
 

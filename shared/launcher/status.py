@@ -10,7 +10,7 @@ import zenoh
 from shared.messages.backbone import Health, HealthRequest
 from shared.messages.launcher import LauncherStatus, StatusRequest
 from shared.rpc import Client, RpcError
-from shared.keys import ALIVE_PREFIX
+from shared.liveliness import alive_services
 from shared.zconfig import open_client
 
 
@@ -19,7 +19,7 @@ def collect(endpoint: str, session: zenoh.Session | None = None) -> dict[str, An
     own = session is None
     s = open_client(endpoint, 3000) if own else session
     try:
-        alive = sorted(str(r.ok.key_expr).rsplit("/", 1)[-1] for r in s.liveliness().get(f"{ALIVE_PREFIX}/*", timeout=1.0) if r.ok)
+        alive = sorted(alive_services(s))
         client = Client(s, "srs-status")
         try:
             launcher = msgspec.to_builtins(client.call("launcher", "status", StatusRequest(), LauncherStatus, timeout=1.0))

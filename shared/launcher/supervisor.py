@@ -25,7 +25,7 @@ import zenoh
 from shared.launcher.registry import ServiceSpec
 from shared.messages.launcher import LauncherStatus, ProcessStatus, StatusRequest
 from shared.rpc import Server
-from shared.keys import ALIVE_PREFIX
+from shared.liveliness import alive_services
 from shared.zconfig import open_router
 
 log = logging.getLogger("srs.launcher")
@@ -136,7 +136,7 @@ class Supervisor:
     def alive(self) -> set[str]:
         """Names whose liveliness tokens are declared now."""
         assert self.session is not None
-        return {str(r.ok.key_expr).rsplit("/", 1)[-1] for r in self.session.liveliness().get(f"{ALIVE_PREFIX}/*", timeout=1.0) if r.ok}
+        return alive_services(self.session)
 
     def status(self) -> LauncherStatus:
         now = time.monotonic()

@@ -27,7 +27,7 @@ class Exchange(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     latency_ms: float
     outcome: Outcome
     request: msgspec.Raw
-    reply: msgspec.Raw | None = None
+    reply: msgspec.Raw = msgspec.field(default_factory=lambda: msgspec.Raw(b"null"))  # the reply's JSON, or null
     error: ErrorReply | None = None
     server_ms: float | None = None
     process: str = ""

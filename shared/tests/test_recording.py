@@ -9,9 +9,11 @@ import subprocess
 import sys
 import time
 
+import msgspec
 from mcap.reader import make_reader
 
 from shared.messages.backbone import Health, HealthRequest
+from shared.messages.record import Exchange
 from shared.recording import recorder
 from shared.recording.logfile import recover, summarise
 from shared.rpc import RemoteError
@@ -62,6 +64,8 @@ def test_recorder_pairs_every_request_with_its_reply(router, tmp_path):
     msgs = _messages(log)
     echo = [json.loads(m.data) for s, c, m in msgs if c.topic == "srs/v1/echo/echo"]
     assert len(echo) == n
+    typed = [msgspec.json.decode(m.data, type=Exchange) for s, c, m in msgs if c.topic == "srs/v1/echo/echo"]
+    assert msgspec.json.decode(typed[0].reply, type=Echo) == Echo("r0", 1)  # replies decode with the message type
     assert len({e["id"] for e in echo}) == n
     for e in echo:
         assert e["caller"] == "caller" and e["callee"] == "echo" and e["outcome"] == "ok"
