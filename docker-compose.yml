@@ -63,6 +63,14 @@ services:
     depends_on: [router]
     restart: on-failure
     volumes: ['srs-coordinator:/data/coordinator']
+  task:
+    build: .
+    image: srs-zenoh:latest
+    environment: {SRS_DATA: /data}
+    command: [srs, demo, --experiment, '2', --connect, 'tcp/router:7447']
+    depends_on: [recorder, kb, grounding-grasp, grounding-scan, sim, planner, coordinator]
+    restart: 'no'
+    volumes: ['srs-logs:/data/logs', 'srs-demo:/data/demo']
 volumes:
   srs-logs: {}
   srs-kb: {}
@@ -71,3 +79,4 @@ volumes:
   srs-sim: {}
   srs-planner: {}
   srs-coordinator: {}
+  srs-demo: {}

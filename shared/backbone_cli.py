@@ -10,7 +10,8 @@ import click
 
 from shared.keys import DEFAULT_ENDPOINT
 
-TASK_COMMAND: list[str] | None = None  # the one-shot task client the compose file runs, once the fetch task exists
+# The compose file's one-shot task client: what `make demo` runs, against the compose set's router.
+TASK_COMMAND: list[str] | None = ["srs", "demo", "--experiment", "2", "--connect", "tcp/router:7447"]
 REGISTRY_HELP = "services.toml listing the services (default: the product's services/services.toml)"
 
 

@@ -25,7 +25,7 @@ from services.sim.world import World
 from shared.environment import Environment
 from shared.geometry import Box, Pose2D
 
-SIM_PROFILE = Path(__file__).parent / "profiles" / "sim.json"
+SIM_PROFILE = Path(__file__).parents[1] / "grounding" / "profiles" / "sim.json"
 PROBE_HEIGHT = 0.1
 TABLE_NEAR = 0.40
 TABLE_FAR = 1.6

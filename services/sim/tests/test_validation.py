@@ -1,6 +1,6 @@
-"""Validation of the built sim profile (issue 6): base poses sampled in grounded regions, with navigation
-and detection errors, grasp in the simulator at least 99% of the time on every furniture surface of the
-shipped maps; poses beyond the support ring lose the HDZ-g (some grasp type fails)."""
+"""Validation of the built sim profile as the grounding loads it (issue 6): base poses sampled in grounded
+regions, with navigation and detection errors, grasp in the simulator at least 99% of the time on every
+furniture surface of the shipped maps; poses beyond the support ring lose the HDZ-g (some grasp type fails)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from services.grounding.errors import NoCollisionFreePose, UnreachableAltitude
 from services.grounding.frs import working_heading
 from services.grounding.grasp import ground_grasp
 from services.grounding.obstacles import Obstacles
-from services.sim.frs import load_sim_profile
+from services.grounding.profile import load_profile
 from services.sim.grasping import GRASP_TYPES, GraspSolver
 from services.sim.navigation import NavMap
 from services.sim.robot import BASE_RADIUS
@@ -65,7 +65,7 @@ def validate(env: Environment, rng: np.random.Generator) -> dict[str, int]:
     tried and how many still had the full HDZ-g, spots skipped (no gripper room beside another piece
     or a wall, its altitude is unreachable, or no part of the region lies inside the map), and spots
     whose region also reached behind a wall (those samples are left out)."""
-    profile = load_sim_profile()
+    profile = load_profile("sim")
     obstacles = Obstacles([f.box() for f in env.furniture], env.cylinders, env.walls)
     counts = {"inside": 0, "inside_ok": 0, "outside": 0, "outside_hdz": 0, "outside_any": 0, "skipped": 0, "behind_wall": 0}
     walls = shapely.union_all([shapely.LineString([w.a, w.b]) for w in env.walls])

@@ -1,0 +1,52 @@
+"""The body of `srs demo`: bring up the whole set (or use a running one), run the requested experiments with
+each step shown, print the comparison with the thesis, draw one picture each, and say where log and pictures are."""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from pathlib import Path
+
+from rich.console import Console
+
+from services.coordinator.experiments.comparison import comparison_table
+from services.coordinator.experiments.mission import run_experiment
+from services.coordinator.experiments.picture import draw_experiment
+from services.coordinator.experiments.system import (
+    LiveSystem,
+    connected_system,
+    own_system,
+)
+from services.coordinator.experiments.thesis import EXPERIMENTS
+from shared.keys import DEFAULT_ENDPOINT
+
+
+def experiment_numbers(choice: str) -> list[int]:
+    """The experiments a --experiment value names: one number, or all of them."""
+    return sorted(EXPERIMENTS) if choice == "all" else [int(choice)]
+
+
+def run_demo(numbers: list[int], connect: str | None, listen: str | None, data_root: Path, log: Path | None, out: Path,
+             ready_timeout: float) -> int:
+    """Run the experiments; returns 0 only if every run put its object on the tray."""
+    console = Console()
+    listen = listen or DEFAULT_ENDPOINT
+    log = log or data_root / "logs" / f"demo-{time.strftime('%Y%m%d-%H%M%S')}.mcap"
+    system: contextlib.AbstractContextManager[LiveSystem] = (
+        connected_system(connect, ready_timeout) if connect else own_system(listen, data_root, log, ready_timeout))
+    console.print(f"waiting for every service on {connect or listen} …")
+    with system as live:
+        runs = [run_experiment(live.session, EXPERIMENTS[n], console) for n in numbers]
+        log = live.log
+    out.mkdir(parents=True, exist_ok=True)
+    for run in runs:
+        console.print(comparison_table(run))
+        draw_experiment(run, out / f"exp{run.experiment.number}.png")
+    failed = [r.experiment.number for r in runs if not r.on_tray]
+    console.print(f"log: {log}")
+    console.print(f"pictures: {', '.join(str(out / f'exp{r.experiment.number}.png') for r in runs)}")
+    if failed:
+        console.print(f"[red]object not on the tray in experiment {', '.join(map(str, failed))}[/red]")
+        return 1
+    console.print("[green]every object on the tray[/green]")
+    return 0

@@ -1,0 +1,69 @@
+"""The live system the experiments run against: the whole set started here (the launcher's supervisor, router
+included, recording to a log of its own), or a running one reached through its router."""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import zenoh
+
+from shared.launcher.registry import DEFAULT_REGISTRY, RECORDER, load_registry
+from shared.launcher.supervisor import Supervisor
+from shared.messages.backbone import Health, HealthRequest
+from shared.rpc import Client, RpcError
+from shared.liveliness import wait_alive
+from shared.zconfig import open_client
+
+
+@dataclass(frozen=True)
+class LiveSystem:
+    """A session on the system's router, and the MCAP log its recorder writes."""
+
+    session: zenoh.Session
+    log: Path
+
+
+def log_of(session: zenoh.Session) -> Path:
+    """The file the running recorder writes, from its health report."""
+    try:
+        health = Client(session, "demo").call(RECORDER, "_health", HealthRequest(), Health, timeout=5.0)
+    except RpcError as exc:
+        raise TimeoutError(f"the recorder did not say where it logs: {exc.message}") from exc
+    return Path(health.extra["file"])
+
+
+@contextlib.contextmanager
+def own_system(listen: str, data_root: Path, log: Path, ready_timeout: float) -> Iterator[LiveSystem]:
+    """Start the router and every service of the registry, recording to `log`; stop them all on exit. TimeoutError
+    if some service is not up in time."""
+    sup = Supervisor(load_registry(DEFAULT_REGISTRY), listen, data_root, DEFAULT_REGISTRY, {RECORDER: {"log": str(log)}})
+    sup.start()
+    try:
+        missing = sup.wait_ready(ready_timeout)
+        if missing:
+            raise TimeoutError(f"not ready after {ready_timeout:.0f} s: {', '.join(missing)} (see {data_root / 'logs'})")
+        assert sup.session is not None
+        yield LiveSystem(sup.session, log)
+    finally:
+        sup.stop()
+
+
+@contextlib.contextmanager
+def connected_system(endpoint: str, ready_timeout: float) -> Iterator[LiveSystem]:
+    """Reach a running system and wait until every service of the registry holds its liveliness token (TimeoutError
+    otherwise)."""
+    deadline = time.monotonic() + ready_timeout
+    try:
+        session = open_client(endpoint, int(ready_timeout * 1000))
+    except zenoh.ZError as exc:
+        raise TimeoutError(f"no Zenoh router at {endpoint} after {ready_timeout:.0f} s") from exc
+    try:
+        for spec in load_registry(DEFAULT_REGISTRY):
+            wait_alive(endpoint, spec.name, max(0.0, deadline - time.monotonic()), session)
+        yield LiveSystem(session, log_of(session))
+    finally:
+        session.close()
