@@ -8,6 +8,7 @@ from typing import TypeVar
 
 import click
 import msgspec
+import zenoh
 from rich.console import Console
 from rich.live import Live
 
@@ -29,19 +30,25 @@ POLL_S = 1.0
 T = TypeVar("T")
 
 
+def run_task(session: zenoh.Session, request: StartRequest, console: Console, caller: str = "cli") -> FetchResult:
+    """Start a task on the coordinator and show its steps live until it ends (Ctrl-C cancels it)."""
+    events: queue.Queue[TaskEvent] = queue.Queue()
+    decode = msgspec.json.Decoder(TaskEvent).decode
+    subscriber = session.declare_subscriber(topic_key("coordinator", "events"), lambda s: events.put(decode(s.payload.to_bytes())))
+    client = Client(session, caller)
+    try:
+        return _follow(client, _call(client, "start", request, StartReply).task_id, events, console)
+    finally:
+        subscriber.undeclare()
+
+
 def fetch(endpoint: str | None, request: StartRequest) -> None:
     """Run one fetch task to its end, showing it; exit 1 unless it succeeded."""
     console = Console()
     session = open_client(endpoint or DEFAULT_ENDPOINT)
-    events: queue.Queue[TaskEvent] = queue.Queue()
-    decode = msgspec.json.Decoder(TaskEvent).decode
-    subscriber = session.declare_subscriber(topic_key("coordinator", "events"), lambda s: events.put(decode(s.payload.to_bytes())))
-    client = Client(session, "cli")
     try:
-        task_id = _call(client, "start", request, StartReply).task_id
-        result = _follow(client, task_id, events, console)
+        result = run_task(session, request, console)
     finally:
-        subscriber.undeclare()
         session.close()
     console.print()
     console.print(summary(result))

@@ -3,7 +3,6 @@ to the exact pose (for the time to reach), and the same scene grounded with the 
 
 from __future__ import annotations
 
-import queue
 from dataclasses import dataclass
 
 import msgspec
@@ -13,19 +12,15 @@ from rich.console import Console
 from services.coordinator.experiments.thesis import ThesisExperiment
 from services.coordinator.experiments.trace import CallTrace, Trace
 from services.coordinator.fetch_display import summary
-from services.coordinator.remote_fetch import _call, _follow
+from services.coordinator.remote_fetch import run_task
 from services.grounding.answers import answer_grasp
 from services.grounding.scene import scenario_scene
-from shared.keys import topic_key
 from shared.messages.coordinator import (
     Approach,
     FetchResult,
-    StartReply,
     StartRequest,
-    TaskEvent,
 )
 from shared.messages.grounding import GraspReply
-from shared.rpc import Client
 
 LIVE_PROFILE = "sim"
 """The simulated robot grounds with its own profile, built by `srs frs build`."""
@@ -61,23 +56,13 @@ class ExperimentRun:
         return self.region.on_tray and self.pose.on_tray
 
 
-def fetch_live(session: zenoh.Session, request: StartRequest, console: Console) -> FetchResult:
-    """Start a task on the coordinator and show its steps live until it ends."""
-    events: queue.Queue[TaskEvent] = queue.Queue()
-    decode = msgspec.json.Decoder(TaskEvent).decode
-    subscriber = session.declare_subscriber(topic_key("coordinator", "events"), lambda s: events.put(decode(s.payload.to_bytes())))
-    client = Client(session, "demo")
-    try:
-        return _follow(client, _call(client, "start", request, StartReply).task_id, events, console)
-    finally:
-        subscriber.undeclare()
-
-
 def run_approach(session: zenoh.Session, trace: CallTrace, exp: ThesisExperiment, approach: Approach, console: Console) -> Run:
     """Fetch the experiment's object from its reset scenario, approaching the grasp region or the exact pose."""
     console.rule(f"experiment {exp.number}: get {exp.obj} ({exp.scenario}), approach {approach}")
-    result = fetch_live(session, StartRequest(exp.obj, scenario=exp.scenario, approach=approach, profile=LIVE_PROFILE), console)
+    result = run_task(session, StartRequest(exp.obj, scenario=exp.scenario, approach=approach, profile=LIVE_PROFILE), console, "demo")
     console.print(summary(result))
+    if result.outcome == "preempted":  # the user pressed Ctrl-C and the task was cancelled: stop the demo too
+        raise KeyboardInterrupt
     return Run(approach, result, trace.take(result.steps))
 
 
