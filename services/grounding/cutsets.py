@@ -1,17 +1,23 @@
-"""Cut sets C_lambda = {l : C~(l) >= lambda} around one object, where they matter: its support ring."""
+"""Cut sets C_lambda = {l : C~(l) >= lambda} around one object, where they matter: its support ring.
+
+Base locations are further held to the walls' domain (walls.py): the robot's side of the wall outlines,
+seen from the object.
+"""
 
 from __future__ import annotations
 
+import shapely
 from shapely.geometry.base import BaseGeometry
 
 from services.grounding.obstacles import Obstacles, annulus
 from services.grounding.profile import Layer
+from services.grounding.walls import base_domain
 
 
 class CutSets:
-    """The obstacles near one object's support ring and their grown footprints, each level computed once."""
+    """The obstacles near one object's support ring, the walls' domain and grown footprints, each level computed once."""
 
-    def __init__(self, ox: float, oy: float, layer: Layer, obstacles: Obstacles) -> None:
+    def __init__(self, ox: float, oy: float, layer: Layer, obstacles: Obstacles, robot_xy: tuple[float, float]) -> None:
         self.ox, self.oy = ox, oy
         self.layer = layer
         self.d_max = layer.r_in
@@ -19,12 +25,19 @@ class CutSets:
         self.support = annulus(ox, oy, layer.r_c - layer.support, layer.r_c + layer.support)
         self.clip = self.support.bounds
         self.idx = obstacles.near(self.support, self.d_max + layer.plateau)
+        self.gaps = shapely.distance(obstacles.cores[self.idx], self.support) - obstacles.radii[self.idx]
+        self.domain = base_domain(obstacles.walls, robot_xy, (ox, oy), layer.r_c + 2 * layer.support)
         self._excluded: dict[float, BaseGeometry] = {}
 
+    def within(self, area: BaseGeometry) -> BaseGeometry:
+        """`area` held to the walls' domain."""
+        return area if self.domain is None else area.intersection(self.domain.area)
+
     def excluded(self, grow: float) -> BaseGeometry:
-        """The footprints grown by `grow` metres (C~ < grow / d_max inside), clipped to the support ring's box."""
+        """The footprints grown by `grow` metres (C~ < grow / d_max inside), clipped to the support ring's box;
+        only those that reach the support ring, the others leave every area inside it alone."""
         if grow not in self._excluded:
-            self._excluded[grow] = self.obstacles.grown(self.idx, grow, self.clip)
+            self._excluded[grow] = self.obstacles.grown(self.idx[self.gaps <= grow], grow, self.clip)
         return self._excluded[grow]
 
     def cut(self, area: BaseGeometry, grow: float) -> BaseGeometry:
@@ -33,6 +46,13 @@ class CutSets:
             return area
         return area.difference(self.excluded(grow))
 
+    def hiding(self, area: BaseGeometry) -> list[str]:
+        """Names of the walls that hide part of `area` from the object."""
+        if self.domain is None:
+            return []
+        return [self.obstacles.names[self.obstacles.first_wall + i] for i, h in self.domain.hiding if h.intersects(area)]
+
     def bounding(self, area: BaseGeometry, grow: float) -> list[str]:
-        """Names of the obstacles whose grown footprints reach into `area`."""
-        return [self.obstacles.names[i] for i in self.obstacles.near(area, grow)]
+        """Names of the obstacles whose grown footprints reach into `area` (in the domain) and of the walls hiding part of it."""
+        near = [self.obstacles.names[i] for i in self.obstacles.near(self.within(area), grow)]
+        return near + [name for name in self.hiding(area) if name not in near]

@@ -36,7 +36,7 @@ def ground_grasp(obj: Point3D, robot: Pose2D, obstacles: Obstacles, profile: Rob
     """Ground a grasp of the object at `obj` among `obstacles`, error budget e = e_nav + e_obj."""
     layer = profile.layer_at(obj.z)
     reach_of_margin(e, layer)
-    cuts = CutSets(obj.x, obj.y, layer, obstacles)
+    cuts = CutSets(obj.x, obj.y, layer, obstacles, (robot.x, robot.y))
     pose = optimal_pose(cuts, profile, (robot.x, robot.y))
     return GraspGrounding(layer.name, pose, optimal_region(cuts, pose.c, e))
 

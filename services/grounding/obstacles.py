@@ -62,10 +62,14 @@ class Obstacles:
         corners = [tuple(b.corners()) for b in boxes]
         centres = [((float(c.x), float(c.y)),) for c in cylinders]
         segments = [(tuple(map(float, w.a)), tuple(map(float, w.b))) for w in walls]
+        self.walls: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = tuple(segments)
+        self.first_wall = len(boxes) + len(cylinders)
         self.vertex_lists: list[tuple[tuple[float, float], ...]] = corners + centres + segments
-        cores = [shapely.Polygon(v) for v in corners] + [shapely.Point(v[0]) for v in centres]
-        cores += [shapely.LineString(v) for v in segments]
-        self.cores = np.array(cores, dtype=object)
+        self.cores = np.concatenate([  # built in bulk: one call per kind
+            shapely.polygons(np.array(corners).reshape(-1, 4, 2)),
+            shapely.points(np.array(centres).reshape(-1, 2)),
+            shapely.linestrings(np.array(segments).reshape(-1, 2, 2)),
+        ])
         self.radii = np.array([0.0] * len(boxes) + [c.r for c in cylinders] + [0.0] * len(walls))
         self.max_radius = float(self.radii.max()) if len(self.radii) else 0.0
         self.tree = STRtree(self.cores)
@@ -108,19 +112,6 @@ class Obstacles:
         coords = np.concatenate([b + (self.radii[i] + by) * u for i, (b, u) in zip(idx, templates)])
         rings = shapely.linearrings(coords, indices=np.repeat(np.arange(len(idx)), [len(b) for b, _ in templates]))
         return shapely.union_all(shapely.clip_by_rect(shapely.polygons(rings), *clip))
-
-    def escape_points(self, idx: np.ndarray, by: float, x: float, y: float) -> list[tuple[float, float]]:
-        """For each obstacle, the point of its grown boundary nearest to (x, y) (exact, for refining optima)."""
-        robot = shapely.Point(x, y)
-        points = []
-        for i in idx:
-            near = shapely.get_coordinates(shapely.shortest_line(self.cores[i], robot))[0]
-            dx, dy = x - near[0], y - near[1]
-            norm = math.hypot(dx, dy)
-            if norm > 0:
-                rho = self.radii[i] + by
-                points.append((near[0] + rho * dx / norm, near[1] + rho * dy / norm))
-        return points
 
 
 def annulus(cx: float, cy: float, r_in: float, r_out: float) -> BaseGeometry:

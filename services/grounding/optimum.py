@@ -1,14 +1,14 @@
 """The optimal base pose under fuzzy constraints (thesis 4.1-4.2, Theorem 4.2, eq. 4.30; SPEC 4.3).
 
 Candidate locations are ordered by "depth" t, the largest t with l in
-    S(t) = {l : r_in + e <= d(l) <= r_out - e,  D(l) >= t},   e = max(0, t - d_max),
-d being the distance to the object and D the distance to the nearest footprint. For t <= d_max, S(t) is
-the plateau ring P_R cut at lambda = t / d_max; beyond, it is F = P_R ∩ C_1 eroded by t - d_max (the
-distance to F's boundary is min(d - r_in, r_out - d, D - d_max)). So the deepest t* gives c* =
+    S(t) = {l in W : r_in + e <= d(l) <= r_out - e,  D(l) >= t,  dist(l, W's edge) >= e},   e = max(0, t - d_max),
+d being the distance to the object, D the distance to the nearest footprint and W the walls' domain
+(walls.py). For t <= d_max, S(t) is the plateau ring P_R cut at lambda = t / d_max; beyond, it is
+F = P_R ∩ C_1 ∩ W eroded by t - d_max. So the deepest t* gives c* =
 min(1, t* / d_max) and, when c* = 1, p*'s clearance in F (its maximum inscribed circle). Ties (within
-TIE metres of t*) go to the location nearest the robot, found exactly: the polygon's nearest point
-competes with analytic candidates (the robot itself, the ring circles and the grown footprints towards
-the robot) that pass an exact membership test.
+TIE metres of t*) go to the location of S(t* - TIE) nearest the robot, found exactly: S(t)'s boundary
+lies on the ring circles, circles around the obstacles' vertices, their moved edges and the walls'
+domain edges, so the nearest critical point (critical.py) that passes an exact membership test is it.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
-from shapely.ops import nearest_points
 
+from services.grounding.critical import critical_points
 from services.grounding.cutsets import CutSets
 from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import working_heading
@@ -30,6 +30,7 @@ from services.grounding.profile import RobotProfile
 TIE = 1e-3
 BISECTION_TOL = 2.5e-4
 BRACKET_SAMPLES = 180
+CHUNK = 16
 EPS = 1e-9
 
 
@@ -60,34 +61,66 @@ def _inscribed_radius(area: BaseGeometry, cap: float) -> float:
 
 
 class DepthSets:
-    """The sets S(t) of one object's plateau ring among its cut sets."""
+    """The sets S(t) of one object's plateau ring among its cut sets, held to the walls' domain."""
 
     def __init__(self, cuts: CutSets) -> None:
         self.cuts = cuts
         self.layer = cuts.layer
         self.d_max = cuts.d_max
-        self.ring = annulus(cuts.ox, cuts.oy, self.layer.r_in, self.layer.r_out)
+        self.ring = cuts.within(annulus(cuts.ox, cuts.oy, self.layer.r_in, self.layer.r_out))
+        self.vertices, self.edges = _obstacle_curves(cuts)
+        self.domain_edges = _domain_edges(cuts)
 
     def radii(self, t: float) -> tuple[float, float]:
         """Distance band (a, b) to the object that S(t) keeps."""
         e = max(0.0, t - self.d_max)
         return self.layer.r_in + e, self.layer.r_out - e
 
-    def contains(self, x: float, y: float, t: float) -> bool:
-        """Exact membership of (x, y) in S(t), to EPS."""
+    def members(self, xs: np.ndarray, ys: np.ndarray, t: float) -> np.ndarray:
+        """Exact membership of the points (xs[k], ys[k]) in S(t), to EPS."""
         a, b = self.radii(t)
-        d = math.hypot(x - self.cuts.ox, y - self.cuts.oy)
-        return a - EPS <= d <= b + EPS and self.cuts.obstacles.clearance(x, y, self.cuts.idx) >= t - EPS
+        d = np.hypot(xs - self.cuts.ox, ys - self.cuts.oy)
+        inside = (d >= a - EPS) & (d <= b + EPS)
+        if len(self.cuts.idx) and inside.any():
+            inside[inside] = self.cuts.obstacles.clearances(xs[inside], ys[inside], self.cuts.idx) >= t - EPS
+        if self.cuts.domain is not None and inside.any():
+            pts = shapely.points(xs[inside], ys[inside])
+            ok = shapely.distance(self.cuts.domain.area, pts) <= EPS
+            e = t - self.d_max
+            if e > 0:
+                ok &= shapely.distance(self.cuts.domain.area.boundary, pts) >= e - EPS
+            inside[inside] = ok
+        return inside
 
-    def ties(self) -> tuple[float, float, BaseGeometry]:
-        """t*, the tie level t_tie = t* - TIE (not below d_max when c* = 1, nor below t* / 2) and S(t_tie)."""
+    def curves(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Circles (cx, cy, R) and lines (px, py, ux, uy) holding every piece of S(t)'s boundary."""
+        a, b = self.radii(t)
+        ring = [(self.cuts.ox, self.cuts.oy, a), (self.cuts.ox, self.cuts.oy, b)]
+        circles = [np.array(ring), self.vertices + np.array([0.0, 0.0, t])]
+        lines = [self.edges[:, :4] + np.column_stack([t * self.edges[:, 4:6], np.zeros((len(self.edges), 2))])]
+        e = t - self.d_max
+        if len(self.domain_edges) and e > 0:
+            ends = self.domain_edges[:, :2]
+            circles.append(np.column_stack([ends, np.full(len(ends), e)]))
+            normal = np.column_stack([-self.domain_edges[:, 3], self.domain_edges[:, 2]]) * e
+            zeros = np.zeros_like(normal)
+            lines += [self.domain_edges + np.hstack([normal, zeros]), self.domain_edges - np.hstack([normal, zeros])]
+        elif len(self.domain_edges):
+            lines.append(self.domain_edges)
+        return _meeting_band(np.concatenate(circles), np.concatenate(lines), self.cuts.ox, self.cuts.oy, a, b)
+
+    def ties(self) -> tuple[float, float]:
+        """t* and the tie level t_tie = t* - TIE (not below d_max when c* = 1, nor below t* / 2)."""
+        if self.ring.is_empty:
+            hiding = ", ".join(self.cuts.hiding(annulus(self.cuts.ox, self.cuts.oy, self.layer.r_in, self.layer.r_out)))
+            raise NoCollisionFreePose(
+                f"no base pose on the robot's side of the walls: the plateau ring around ({self.cuts.ox:g}, "
+                f"{self.cuts.oy:g}) lies outside the robot's part of the map or behind walls ({hiding or 'none'})"
+            )
         full = self.cuts.cut(self.ring, self.d_max)
         if not full.is_empty:
-            depth = _inscribed_radius(full, self.layer.plateau)
-            if depth <= TIE:
-                return self.d_max + depth, self.d_max, full
-            core = full.buffer(-(depth - TIE), quad_segs=8)
-            return self.d_max + depth, self.d_max + depth - TIE, core if not core.is_empty else full
+            t_star = self.d_max + _inscribed_radius(full, self.layer.plateau)
+            return t_star, max(self.d_max, t_star - TIE)
         if self.cuts.cut(self.ring, 0.0).is_empty:
             names = ", ".join(self.cuts.obstacles.names[i] for i in self.cuts.idx)
             raise NoCollisionFreePose(
@@ -103,38 +136,89 @@ class DepthSets:
                 hi = mid
             else:
                 lo = mid
-        t_tie = max(lo - TIE, lo / 2)
-        return lo, t_tie, self.cuts.cut(self.ring, t_tie)
+        return lo, max(lo - TIE, lo / 2)
 
     def bracket(self) -> tuple[float, float]:
         """Bounds on t* < d_max from D sampled on three circles of the ring: D is 1-Lipschitz, so the best
-        sample is within `gap` (half the sample spacing, diagonally) of t*; the lower bound backs off by the
-        polygons' tolerance so that S(lo) is non-empty."""
+        sample is within `gap` (half the sample spacing, diagonally) of t*; the lower bound takes the best
+        sample in the domain and backs off by the polygons' tolerance so that S(lo) is non-empty."""
         radii = np.array([self.layer.r_in, self.layer.r_c, self.layer.r_out])
         angles = np.linspace(0.0, 2 * math.pi, BRACKET_SAMPLES, endpoint=False)
         xs = self.cuts.ox + np.outer(radii, np.cos(angles)).ravel()
         ys = self.cuts.oy + np.outer(radii, np.sin(angles)).ravel()
-        best = float(self.cuts.obstacles.clearances(xs, ys, self.cuts.idx).max())
+        clear = self.cuts.obstacles.clearances(xs, ys, self.cuts.idx)
+        if self.cuts.domain is not None:
+            seen = shapely.covers(self.cuts.domain.area, shapely.points(xs, ys))
+            best_seen = float(clear[seen].max()) if seen.any() else 0.0
+        else:
+            best_seen = float(clear.max())
         gap = math.hypot(math.pi * self.layer.r_out / BRACKET_SAMPLES, self.layer.plateau / 2)
-        return max(0.0, best - TIE), min(self.d_max, best + gap)
+        return max(0.0, best_seen - TIE), min(self.d_max, float(clear.max()) + gap)
 
-    def nearest(self, t: float, region: BaseGeometry, rx: float, ry: float) -> tuple[float, float]:
-        """The point of S(t) (approximated by `region`) nearest to the robot at (rx, ry)."""
-        p0, _ = nearest_points(region, shapely.Point(rx, ry))
+    def nearest(self, t: float, rx: float, ry: float) -> tuple[float, float]:
+        """The point of S(t) nearest to the robot at (rx, ry), among the critical points of its boundary."""
+        pts = critical_points(*self.curves(t), rx, ry)
         a, b = self.radii(t)
-        dx, dy = rx - self.cuts.ox, ry - self.cuts.oy
-        norm = math.hypot(dx, dy) or 1.0
-        candidates = [(rx, ry)] + [(self.cuts.ox + r * dx / norm, self.cuts.oy + r * dy / norm) for r in (a, b)]
-        candidates += self.cuts.obstacles.escape_points(self.cuts.idx, t, rx, ry)
-        exact = [q for q in candidates if self.contains(q[0], q[1], t)]
-        return min(exact + [(p0.x, p0.y)], key=lambda q: math.hypot(q[0] - rx, q[1] - ry))
+        d = np.hypot(pts[:, 0] - self.cuts.ox, pts[:, 1] - self.cuts.oy)
+        pts = pts[(d >= a - EPS) & (d <= b + EPS)]
+        pts = pts[np.argsort(np.hypot(pts[:, 0] - rx, pts[:, 1] - ry), kind="stable")]
+        for start in range(0, len(pts), CHUNK):
+            chunk = pts[start:start + CHUNK]
+            hit = np.flatnonzero(self.members(chunk[:, 0], chunk[:, 1], t))
+            if len(hit):
+                return float(chunk[hit[0], 0]), float(chunk[hit[0], 1])
+        raise AssertionError(f"S({t:g}) has no critical point although its polygon is not empty")
+
+
+def _meeting_band(
+    circles: np.ndarray, lines: np.ndarray, ox: float, oy: float, a: float, b: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The circles and lines that come within the band a <= d <= b around (ox, oy): only they bound S(t)."""
+    d = np.hypot(circles[:, 0] - ox, circles[:, 1] - oy)
+    circles = circles[(d - circles[:, 2] <= b + EPS) & (d + circles[:, 2] >= a - EPS)]
+    offset = np.abs((ox - lines[:, 0]) * lines[:, 3] - (oy - lines[:, 1]) * lines[:, 2])
+    return circles, lines[offset <= b + EPS]
+
+
+def _obstacle_curves(cuts: CutSets) -> tuple[np.ndarray, np.ndarray]:
+    """The near obstacles' vertices (x, y, core radius) and outward edge lines (px, py, ux, uy, nx, ny):
+    a footprint grown by g is bounded by circles of radius radius + g at its vertices and by its edges
+    moved g along n."""
+    obstacles = cuts.obstacles
+    vertices, edges = [], []
+    for i in cuts.idx:
+        pts = obstacles.vertex_lists[i]
+        vertices += [(x, y, obstacles.radii[i]) for x, y in pts]
+        if len(pts) == 2:  # a wall: both faces
+            sides = [(pts[0], pts[1]), (pts[1], pts[0])]
+        else:  # a CCW footprint (none for a cylinder's single centre)
+            sides = [(pts[k], pts[(k + 1) % len(pts)]) for k in range(len(pts) if len(pts) > 2 else 0)]
+        for (px, py), (qx, qy) in sides:
+            length = math.hypot(qx - px, qy - py)
+            ux, uy = (qx - px) / length, (qy - py) / length
+            edges.append((px + uy * obstacles.radii[i], py - ux * obstacles.radii[i], ux, uy, uy, -ux))
+    return np.array(vertices).reshape(-1, 3), np.array(edges).reshape(-1, 6)
+
+
+def _domain_edges(cuts: CutSets) -> np.ndarray:
+    """Lines (px, py, ux, uy) through the edges of the walls' domain, starting at their first vertex."""
+    if cuts.domain is None:
+        return np.zeros((0, 4))
+    lines = []
+    for ring in shapely.get_parts(shapely.boundary(cuts.domain.area)):
+        xy = shapely.get_coordinates(ring)
+        step = np.diff(xy, axis=0)
+        length = np.hypot(step[:, 0], step[:, 1])
+        keep = length > 0
+        lines.append(np.column_stack([xy[:-1][keep], step[keep] / length[keep, None]]))
+    return np.concatenate(lines) if lines else np.zeros((0, 4))
 
 
 def optimal_pose(cuts: CutSets, profile: RobotProfile, robot_xy: tuple[float, float]) -> OptimalPose:
     """p* for the object of `cuts`, the robot standing at robot_xy."""
     sets = DepthSets(cuts)
-    t_star, t_tie, region = sets.ties()
-    x, y = sets.nearest(t_tie, region, *robot_xy)
+    t_star, t_tie = sets.ties()
+    x, y = sets.nearest(t_tie, *robot_xy)
     c = cuts.obstacles.constraint(x, y, cuts.d_max)
     yaw = working_heading(x, y, cuts.ox, cuts.oy, profile)
     c_star = max(min(1.0, t_star / cuts.d_max), c)  # p* lies on P_R, so the maximum is at least C~(p*)

@@ -5,7 +5,7 @@ alpha = log_R(L) c, the fuzzy objective is A(l) = R(l)^alpha and
     branch 1 (c >= R(L)):  R* = {l : R(l) > R(L)} ∩ C_c
     branch 2 (c <  R(L)):  R* = {l : R(l)^alpha >= R(L)} ∩ C_c,
 each a band |d - r_c| < h around the object (R(l) >= t  <=>  |d - r_c| <= s - t (s - p)) minus the
-footprints grown by c * d_max.
+footprints grown by c * d_max, held to the walls' domain.
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ def optimal_region(cuts: CutSets, c: float, e: float) -> Region:
     area = annulus(cuts.ox, cuts.oy, *band)
     grow = c * cuts.d_max
     return Region(
-        polygon=cuts.cut(area, grow),
+        polygon=cuts.cut(cuts.within(area), grow),
         centre=(cuts.ox, cuts.oy),
         band=band,
         cut=c,

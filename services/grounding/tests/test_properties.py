@@ -11,15 +11,18 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from services.grounding.answers import answer_grasp
+from services.grounding.cutsets import CutSets
 from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import closeness, reachability
+from services.grounding.obstacles import Obstacles
+from services.grounding.optimum import DepthSets
 from services.grounding.profile import load_profile
 from shared.geometry import Box, Cylinder, Point3D, Pose2D
 from shared.messages.grounding import GraspReply, GraspRequest
 
 COB3 = load_profile("cob3")
-POLYGON_TOL = 5e-3  # R*'s polygon lies inside the true set; thin wedges at p* may be lost
-TIE_SPREAD = 0.02
+POLYGON_TOL = 5e-3  # R*'s polygon lies inside the true set; thin wedges at p* may be lost (seen: 3.8 mm)
+TIE_SPREAD = 0.02  # seen: 13.6 mm in 1200 scenes; see test_result_moves_with_the_scene
 SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -132,8 +135,8 @@ def test_result_moves_with_the_scene(req: GraspRequest, dx: float, dy: float, ph
     ex, ey = tf(a.pose.x, a.pose.y)
     assert (b.c, b.c_star, b.RL) == pytest.approx((a.c, a.c_star, a.RL), abs=2e-3)
     if math.hypot(b.pose.x - ex, b.pose.y - ey) > 5e-3:  # only a tie between equally near optima may differ,
-        # and the tie set (depth within 1 mm of the best) is drawn by polygons good to ~1 mm, which a thin
-        # sliver stretches to ~1 cm along its length
+        # and the tie set's nearest point is exact but its level t* - TIE is not: t* comes from polygons good
+        # to ~1.4 mm, and moving a thin sliver's level by that moves its tip by up to ~1 cm along it
         rx, ry = moved.robot.x, moved.robot.y
         assert math.hypot(b.pose.x - rx, b.pose.y - ry) == pytest.approx(math.hypot(ex - rx, ey - ry), abs=TIE_SPREAD)
     else:
@@ -150,3 +153,14 @@ def test_branch_2_near_a_large_table() -> None:
     assert reply.c_star == pytest.approx((0.835 - 0.5) / 0.76465, abs=1e-3)
     assert reply.branch == 2 and reply.alpha > 1
     assert reply.pose.y > 0 and abs(reply.pose.x) < 0.01
+
+
+def test_the_nearest_tied_point_is_exact_where_the_ring_meets_a_grown_edge() -> None:
+    """S(0.1) is the ring below the long box's edge y = 0.3 grown to y = 0.2: seen from (0, 3), its nearest
+    point is where that line crosses the inner ring circle, exactly (no polygon vertex lies there)."""
+    layer = COB3.layer_at(0.95)
+    wall_box = Box("Long", 0.0, 0.65, 0.0, 6.0, 0.7, 0.8)
+    sets = DepthSets(CutSets(0.0, 0.0, layer, Obstacles([wall_box]), (0.0, 3.0)))
+    x, y = sets.nearest(0.1, 0.0, 3.0)
+    assert y == pytest.approx(0.2, abs=1e-12)
+    assert abs(x) == pytest.approx(math.sqrt(layer.r_in**2 - 0.2**2), abs=1e-12)
