@@ -1,0 +1,85 @@
+"""Base-pose baselines the fuzzy grounding is compared with (`srs bench fetch`): the original SRS code's circle
+search, a naive stand-off from the supporting piece, and a sampling placer in the style of Reuleaux and
+OpenRAVE's inverse reachability. Each gives one exact pose; none gives a region."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from services.grounding.errors import NoCollisionFreePose
+from services.grounding.frs import working_heading, wrap_deg
+from services.grounding.obstacles import Obstacles
+from services.grounding.profile import RobotProfile
+from services.grounding.scan import map_area, rejection
+from shared.geometry import Box, Point3D, Pose2D, Wall
+
+SRS_RADII = (0.75, 0.8)
+"""The original code's circle around the object and its fallback (m)."""
+SRS_CLEARANCE = 0.6
+"""Its crisp inflation of every obstacle (m): the base centre keeps this far from them."""
+SRS_STEP_DEG = 5.0
+"""Its angular step between candidates on the circle."""
+NAIVE_STANDOFF = 0.8
+"""How far out from the supporting piece's nearest edge the naive method stands (m)."""
+SAMPLED_RADII = (0.4, 1.2)
+"""The annulus the sampling placer draws base positions from: beyond the base's own footprint, within the arm's length."""
+DEPTH_TIE = 1e-3
+
+
+def srs_pose(obj: Point3D, robot: Pose2D, obstacles: Obstacles, walls: list[Wall], profile: RobotProfile) -> Pose2D:
+    """The original SRS code's choice: on the 0.75 m circle (else the 0.8 m one) around the object, the first
+    candidate counter-clockwise from the robot's bearing whose base centre keeps 0.6 m from every obstacle
+    and lies on the map; NoCollisionFreePose if none does."""
+    floor = map_area(walls)
+    start = math.degrees(math.atan2(robot.y - obj.y, robot.x - obj.x))
+    for radius in SRS_RADII:
+        for k in range(round(360.0 / SRS_STEP_DEG)):
+            a = math.radians(start + k * SRS_STEP_DEG)
+            x, y = obj.x + radius * math.cos(a), obj.y + radius * math.sin(a)
+            pose = Pose2D(x, y, working_heading(x, y, obj.x, obj.y, profile))
+            if rejection(pose, obstacles, floor, SRS_CLEARANCE) is None:
+                return pose
+    raise NoCollisionFreePose(f"no pose {' or '.join(f'{r:g}' for r in SRS_RADII)} m around the object keeps {SRS_CLEARANCE:g} m from every obstacle")
+
+
+def naive_pose(obj: Point3D, parent: Box, profile: RobotProfile) -> Pose2D:
+    """Stand NAIVE_STANDOFF out from the edge of the supporting piece nearest the object, square to that edge,
+    facing away from the piece (its working direction on it)."""
+    c, s = math.cos(math.radians(parent.yaw)), math.sin(math.radians(parent.yaw))
+    u = c * (obj.x - parent.x) + s * (obj.y - parent.y)
+    v = -s * (obj.x - parent.x) + c * (obj.y - parent.y)
+    hl, hw = parent.l / 2.0, parent.w / 2.0
+    sides = [  # (depth of the object inside that edge, outward normal in the piece's frame, stand point there)
+        (hl - u, 0.0, (hl + NAIVE_STANDOFF, v)),
+        (hw + v, -90.0, (u, -hw - NAIVE_STANDOFF)),
+        (hl + u, 180.0, (-hl - NAIVE_STANDOFF, v)),
+        (hw - v, 90.0, (u, hw + NAIVE_STANDOFF)),
+    ]
+    _, normal, (pu, pv) = min(sides, key=lambda side: side[0])
+    heading = wrap_deg(parent.yaw + normal + 180.0 + profile.working_direction_deg)
+    return Pose2D(parent.x + c * pu - s * pv, parent.y + s * pu + c * pv, heading)
+
+
+def sampled_pose(obj: Point3D, robot: Pose2D, score: Callable[[Pose2D], int], rng: np.random.Generator, samples: int, profile: RobotProfile) -> Pose2D:
+    """The sampling placer: `samples` base positions uniform in the SAMPLED_RADII annulus around the object,
+    each facing it with the working direction and scored by `score` (how many grasp types work from there, 0
+    when the base collides); keep the best score, then the sample farthest from any worse-scored one (the
+    most robust), then the nearest to the robot. NoCollisionFreePose if every sample scores 0."""
+    lo, hi = SAMPLED_RADII
+    r = np.sqrt(rng.uniform(lo * lo, hi * hi, samples))
+    a = rng.uniform(0.0, 2.0 * math.pi, samples)
+    xs, ys = obj.x + r * np.cos(a), obj.y + r * np.sin(a)
+    poses = [Pose2D(float(x), float(y), working_heading(float(x), float(y), obj.x, obj.y, profile)) for x, y in zip(xs, ys, strict=True)]
+    scores = np.array([score(p) for p in poses])
+    best = int(scores.max())
+    if best == 0:
+        raise NoCollisionFreePose(f"none of {samples} sampled base poses reaches the object")
+    top, worse = np.flatnonzero(scores == best), np.flatnonzero(scores < best)
+    depth = np.full(top.size, math.inf)
+    if worse.size:
+        depth = np.hypot(xs[top, None] - xs[None, worse], ys[top, None] - ys[None, worse]).min(axis=1)
+    robust = top[depth >= depth.max() - DEPTH_TIE]
+    return poses[int(min(robust, key=lambda i: math.hypot(xs[i] - robot.x, ys[i] - robot.y)))]

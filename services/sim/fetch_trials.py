@@ -1,0 +1,404 @@
+"""Randomised fetch trials in the simulator, where grounding methods meet reality (`srs bench fetch`, issue 8).
+
+A trial is a milk box placed anywhere reachable on a furniture surface of a shipped map and the KB's estimate
+of it (off by up to 0.15 m). Every method runs every trial from the same seed, so up to its own grounding it
+sees the same world, noise and detection: the robot scans the supporting piece from the scan pose nearest the
+estimate (the scan grounding), detects the object, grounds a base goal from the detection, drives there with
+localisation noise, re-checks the reach (ours, SPEC 4.5, re-grounding below the threshold) and grasps.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from rich.table import Table
+
+from services.grounding.baselines import naive_pose, sampled_pose, srs_pose
+from services.grounding.errors import GroundingError
+from services.grounding.frs import working_heading
+from services.grounding.grasp import ground_grasp, reach_check
+from services.grounding.obstacles import Obstacles
+from services.grounding.profile import RobotProfile, load_profile
+from services.grounding.scan import scan_plan
+from services.sim.detection import visible
+from services.sim.errors import SimFailure
+from services.sim.grasping import GRASP_TYPES, GraspSolver
+from services.sim.robot import ARM_PARK
+from services.sim.simulation import Simulation, disc
+from shared.bench import percentiles
+from shared.environment import (
+    Environment,
+    Furniture,
+    GraspableObject,
+    Scenario,
+    load_environment,
+)
+from shared.geometry import Point3D, Pose2D
+from shared.messages import sim as m
+from shared.messages.coordinator import StartRequest
+
+ENVIRONMENTS = ("ipa-kitchen", "milan-home", "salford-house")
+METHODS = ("ours", "ours-pose", "srs", "naive", "sampling")
+"""ours drives into the grounded region, ours-pose to its exact pose p*; the baselines only give poses."""
+MILK = (0.07, 0.07, 0.2)
+ESTIMATE_OFF = 0.15
+EDGE_INSET = 0.05
+GRIP_ROOM = 0.12
+ORACLE_STEP_DEG = 5.0
+BASELINES = ("srs", "naive", "sampling")
+TARGETS = {"ours_success": 0.98, "grounding_speedup_vs_sampling": 100.0, "region_vs_pose_saving": 0.30}
+DEFAULTS = StartRequest(obj="")
+"""The coordinator's defaults: e_nav, e_obj and how many re-groundings it allows."""
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One randomised fetch: the map, the object's true placement, the KB's estimate and the noise seed."""
+
+    index: int
+    env: str
+    obj: GraspableObject
+    estimate: tuple[float, float]
+    seed: int
+
+    def scenario(self) -> Scenario:
+        """The simulator scenario: the object's truth, the robot at home, the coordinator's sensor errors."""
+        return Scenario(f"fetch-{self.index}", self.env, home(scene(self.env).env), [self.obj],
+                        e_nav=DEFAULTS.e_nav, e_obj=DEFAULTS.e_obj, seed=self.seed)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One method on one trial: whether the grasp worked (else why not), re-groundings, the wall time of each
+    grounding, the sim time spent driving from the scan pose to the grasp (None if it never got there), how
+    often a region could not be entered and the exact pose was used instead, and the detection it grounded from."""
+
+    trial: int
+    env: str
+    method: str
+    success: bool
+    reason: str
+    regroundings: int = 0
+    ground_s: tuple[float, ...] = ()
+    reach_s: float | None = None
+    pose_fallbacks: int = 0
+    detected: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class Goal:
+    """Where a method sends the base: an exact pose, and for ours also the region to enter."""
+
+    pose: Pose2D
+    region: m.RegionGoal | None = None
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A map's data as the grounding sees it: its obstacles for the fuzzy constraints and base checks."""
+
+    env: Environment
+    obstacles: Obstacles
+
+
+@functools.lru_cache(maxsize=len(ENVIRONMENTS))
+def scene(env_name: str) -> Scene:
+    """The (cached) grounding scene of a shipped map."""
+    env = load_environment(env_name)
+    return Scene(env, Obstacles([f.box() for f in env.furniture], env.cylinders, env.walls))
+
+
+def home(env: Environment) -> Pose2D:
+    """Where the robot starts a fetch: the map's home place."""
+    place = env.place("home")
+    return Pose2D(place.x, place.y, place.yaw)
+
+
+def sim_profile() -> RobotProfile:
+    """The simulated robot's own profile (built by its Ch. 3 procedure): what every method grounds with."""
+    return load_profile("sim")
+
+
+def altitude(f: Furniture) -> float:
+    """The milk box's altitude standing on piece f."""
+    return f.h + MILK[2] / 2
+
+
+def gripper_room(env: Environment, f: Furniture, x: float, y: float) -> bool:
+    """Whether no other piece nor a wall comes within GRIP_ROOM of an object at (x, y) on f."""
+    foot = shapely.Point(x, y).buffer(GRIP_ROOM)
+    others = [shapely.Polygon(g.box().corners()) for g in env.furniture if g.name != f.name]
+    return not any(foot.intersects(o) for o in others + [shapely.LineString([w.a, w.b]) for w in env.walls])
+
+
+def scan_poses(trial: Trial, start: Pose2D) -> list[Pose2D]:
+    """The scan grounding's poses for the supporting piece, the one nearest the KB's estimate first."""
+    sc = scene(trial.env)
+    parent = sc.env.piece(trial.obj.parent).box()
+    poses = scan_plan(parent, start, sc.obstacles, sc.env.walls, sim_profile()).poses
+    return sorted(poses, key=lambda p: math.hypot(p.x - trial.estimate[0], p.y - trial.estimate[1]))
+
+
+def grasp_score(sim: Simulation, obj: Point3D) -> Callable[[Pose2D], int]:
+    """The simulator's test of a base pose for grasping the milk box located at `obj` (the sampling placer's
+    score): 0 if the base collides, else how many of the four grasp types its IK and collision check find."""
+    assert sim.world is not None and sim.nav is not None
+    world, nav = sim.world, sim.nav
+    solver = GraspSolver(world.robot, world.names)
+    body = world.objects["MilkBox0"]
+
+    def score(pose: Pose2D) -> int:
+        """Grasp types that work from `pose`."""
+        if nav.blocker(pose.x, pose.y) is not None:
+            return 0
+        world.robot.set_base(pose)
+        return sum(solver.check(t, (obj.x, obj.y, obj.z), body).ok for t in GRASP_TYPES)
+
+    return score
+
+
+def graspable(sim: Simulation, obj: Point3D) -> bool:
+    """Whether the simulator grasps the object with some grasp type from some collision-free base pose on the
+    robot's ring at that altitude (inner plateau edge, centre, outer plateau edge, every ORACLE_STEP_DEG): the
+    physical test of a reachable placement, independent of every method."""
+    profile = sim_profile()
+    layer = profile.layer_at(obj.z)
+    score = grasp_score(sim, obj)
+    for radius in (layer.r_in, layer.r_c, layer.r_out):
+        for k in range(round(360.0 / ORACLE_STEP_DEG)):
+            a = math.radians(k * ORACLE_STEP_DEG)
+            x, y = obj.x + radius * math.cos(a), obj.y + radius * math.sin(a)
+            if score(Pose2D(x, y, working_heading(x, y, obj.x, obj.y, profile))) > 0:
+                return True
+    return False
+
+
+def seen_from_a_scan_pose(sim: Simulation, trial: Trial, obj: Point3D, body: int) -> bool:
+    """Whether the object is in view from at least one of its scan poses."""
+    assert sim.world is not None and sim.scenario is not None
+    for pose in scan_poses(trial, sim.scenario.robot):
+        sim.world.robot.set_base(pose)
+        if visible(sim.world.robot, (obj.x, obj.y, obj.z), body):
+            return True
+    return False
+
+
+def place(sim: Simulation, index: int, env_name: str, rng: np.random.Generator) -> Trial:
+    """A random reachable placement on a random piece whose surface lies in a reachable layer: uniform on
+    the surface (EDGE_INSET inside the edges), with room for the gripper, graspable in the simulator and in
+    view from a scan pose; the KB's estimate is off by up to ESTIMATE_OFF."""
+    env = scene(env_name).env
+    profile = sim_profile()
+    pieces = [f for f in env.furniture if any(layer.reachable and layer.contains(altitude(f)) for layer in profile.layers)]
+    sim.reset(m.ResetRequest(inline=Scenario("placing", env_name, home(env), [])))
+    assert sim.world is not None
+    while True:
+        f = pieces[int(rng.integers(len(pieces)))]
+        u = rng.uniform(-(f.l / 2 - EDGE_INSET), f.l / 2 - EDGE_INSET)
+        v = rng.uniform(-(f.w / 2 - EDGE_INSET), f.w / 2 - EDGE_INSET)
+        c, s = math.cos(math.radians(f.yaw)), math.sin(math.radians(f.yaw))
+        x, y = f.x + c * u - s * v, f.y + s * u + c * v
+        if not gripper_room(env, f, x, y):
+            continue
+        obj = GraspableObject("MilkBox0", "MilkBox", f.name, x, y, *MILK)
+        dx, dy = disc(rng, ESTIMATE_OFF)
+        trial = Trial(index, env_name, obj, (x + dx, y + dy), int(rng.integers(2**31)))
+        body = sim.world.add_object(obj, altitude(f))
+        point = Point3D(x, y, altitude(f))
+        try:
+            if graspable(sim, point) and seen_from_a_scan_pose(sim, trial, point, body):
+                return trial
+        finally:
+            sim.world.remove_object(obj.name)
+
+
+def make_trials(n: int, seed: int, tick: Callable[[], None] = lambda: None) -> list[Trial]:
+    """n trials spread round-robin over the three maps, reproducible from `seed`; tick() after each."""
+    rng = np.random.default_rng(seed)
+    sim = Simulation()
+    try:
+        out = []
+        for k in range(n):
+            out.append(place(sim, k, ENVIRONMENTS[k % len(ENVIRONMENTS)], rng))
+            tick()
+        return out
+    finally:
+        sim.close()
+
+
+def region_goal(region: shapely.Geometry, pose: Pose2D, obj: Point3D, profile: RobotProfile) -> m.RegionGoal:
+    """The part of the region holding p* (else its largest), to enter facing the object with the working direction."""
+    parts = [g for g in shapely.get_parts(region) if isinstance(g, shapely.Polygon) and not g.is_empty]
+    part = next((g for g in parts if g.covers(shapely.Point(pose.x, pose.y))), max(parts, key=lambda g: g.area))
+    ring = [(float(x), float(y)) for x, y in part.exterior.coords[:-1]]
+    return m.RegionGoal(ring, face=(obj.x, obj.y), working_direction_deg=profile.working_direction_deg)
+
+
+def ground(method: str, sim: Simulation, trial: Trial, seen: Point3D, robot: Pose2D, samples: int) -> Goal:
+    """Where `method` sends the base to grasp the object detected at `seen`, the robot believing it is at `robot`."""
+    sc, profile = scene(trial.env), sim_profile()
+    if method in ("ours", "ours-pose"):
+        g = ground_grasp(seen, robot, sc.obstacles, profile, DEFAULTS.e_nav + DEFAULTS.e_obj)
+        pose = Pose2D(g.pose.x, g.pose.y, g.pose.yaw)
+        return Goal(pose, region_goal(g.region.polygon, pose, seen, profile) if method == "ours" else None)
+    if method == "srs":
+        return Goal(srs_pose(seen, robot, sc.obstacles, sc.env.walls, profile))
+    if method == "naive":
+        return Goal(naive_pose(seen, sc.env.piece(trial.obj.parent).box(), profile))
+    if method == "sampling":
+        assert sim.world is not None
+        here = sim.world.robot.base_pose()
+        try:
+            return Goal(sampled_pose(seen, robot, grasp_score(sim, seen), np.random.default_rng(trial.seed), samples, profile))
+        finally:
+            sim.world.robot.set_base(here)
+            sim.world.robot.set_arm(ARM_PARK)
+    raise ValueError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
+
+
+def drive(sim: Simulation, goal: Goal) -> tuple[float, bool]:
+    """Drive to the goal: into its region if it has one, else (or when the region cannot be entered, as the
+    coordinator does) to its exact pose. Returns the sim seconds it took and whether it fell back to the pose."""
+    if goal.region is not None:
+        try:
+            return sim.navigate(m.NavigateRequest(region=goal.region)).duration_s, False
+        except SimFailure:
+            return sim.navigate(m.NavigateRequest(pose=goal.pose)).duration_s, True
+    return sim.navigate(m.NavigateRequest(pose=goal.pose)).duration_s, False
+
+
+def scan(sim: Simulation, trial: Trial) -> Point3D | None:
+    """Drive to the scan poses in turn until the object is detected; its measured location, or None."""
+    assert sim.scenario is not None
+    for pose in scan_poses(trial, sim.scenario.robot):
+        try:
+            sim.navigate(m.NavigateRequest(pose=pose))
+            d = sim.detect(m.DetectRequest(trial.obj.name)).detections
+        except SimFailure:
+            continue
+        seen = next(x for x in d if x.name == trial.obj.name)
+        return Point3D(seen.x, seen.y, seen.z)
+    return None
+
+
+def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outcome:
+    """One method on one trial, as the coordinator runs a fetch: scan and detect, ground, drive, (ours) re-check
+    the reach against the detection and re-ground below the threshold, grasp."""
+    sim.reset(m.ResetRequest(inline=trial.scenario()))
+    seen = scan(sim, trial)
+    if seen is None:
+        return Outcome(trial.index, trial.env, method, False, "not seen from any scan pose")
+    detected = (seen.x, seen.y)
+    times: list[float] = []
+    reach_s, fallbacks, regroundings = 0.0, 0, 0
+    while True:
+        robot = sim.localise().pose
+        t = time.perf_counter()
+        try:
+            goal = ground(method, sim, trial, seen, robot, samples)
+        except GroundingError as exc:
+            times.append(time.perf_counter() - t)
+            return Outcome(trial.index, trial.env, method, False, f"no grounding: {exc}", regroundings, tuple(times), None, fallbacks, detected)
+        times.append(time.perf_counter() - t)
+        try:
+            duration, fell_back = drive(sim, goal)
+        except SimFailure as exc:
+            return Outcome(trial.index, trial.env, method, False, f"cannot drive there: {exc.message}", regroundings, tuple(times), None, fallbacks, detected)
+        reach_s, fallbacks = reach_s + duration, fallbacks + fell_back
+        if method not in ("ours", "ours-pose"):
+            break
+        check = reach_check(sim.localise().pose, seen, sim_profile(), DEFAULTS.e_nav + DEFAULTS.e_obj)
+        if check.grasp_here:
+            break
+        if regroundings >= DEFAULTS.max_regroundings:
+            return Outcome(trial.index, trial.env, method, False, f"out of reach (R = {check.reach:.2f}) after {regroundings} re-groundings",
+                           regroundings, tuple(times), reach_s, fallbacks, detected)
+        regroundings += 1
+    try:
+        sim.grasp(m.GraspRequest(trial.obj.name))
+    except SimFailure as exc:
+        return Outcome(trial.index, trial.env, method, False, f"grasp failed: {exc.message}", regroundings, tuple(times), reach_s, fallbacks, detected)
+    return Outcome(trial.index, trial.env, method, True, "grasped", regroundings, tuple(times), reach_s, fallbacks, detected)
+
+
+def run_trials(trials: Iterable[Trial], methods: Iterable[str] = METHODS, samples: int = 1000, tick: Callable[[], None] = lambda: None) -> list[Outcome]:
+    """Every method on every trial, map by map (one world per map); tick() after each run."""
+    methods = list(methods)
+    sim = Simulation()
+    try:
+        out = []
+        for trial in sorted(trials, key=lambda t: (ENVIRONMENTS.index(t.env), t.index)):
+            for method in methods:
+                out.append(run_trial(sim, trial, method, samples))
+                tick()
+        return out
+    finally:
+        sim.close()
+
+
+def stats(outcomes: list[Outcome]) -> dict:
+    """Success rate, re-groundings per task, grounding wall time, mean time to reach and pose fall-backs of some runs."""
+    reached = [o.reach_s for o in outcomes if o.reach_s is not None]
+    ground_s = [t for o in outcomes for t in o.ground_s]
+    return {
+        "trials": len(outcomes),
+        "success": sum(o.success for o in outcomes) / len(outcomes),
+        "regroundings_per_task": sum(o.regroundings for o in outcomes) / len(outcomes),
+        "grounding": percentiles(ground_s) if ground_s else None,
+        "reach_s": float(np.mean(reached)) if reached else None,
+        "pose_fallbacks": sum(o.pose_fallbacks for o in outcomes),
+    }
+
+
+def saving(outcomes: list[Outcome]) -> float | None:
+    """1 - time to reach the region / time to reach the exact pose (ours), over the trials where both got there."""
+    region = {o.trial: o.reach_s for o in outcomes if o.method == "ours" and o.reach_s is not None}
+    pose = {o.trial: o.reach_s for o in outcomes if o.method == "ours-pose" and o.reach_s is not None}
+    both = region.keys() & pose.keys()
+    return 1.0 - sum(region[k] for k in both) / sum(pose[k] for k in both) if both else None
+
+
+def summarise(outcomes: list[Outcome]) -> dict:
+    """The figures of `srs bench fetch`: per method overall and per map, the region's saving, ours against the
+    sampling placer's grounding time, and the targets with whether each is met."""
+    envs = [e for e in ENVIRONMENTS if any(o.env == e for o in outcomes)]
+    methods = [x for x in METHODS if any(o.method == x for o in outcomes)]
+    by_method = {x: {"all": stats([o for o in outcomes if o.method == x]), **{e: stats([o for o in outcomes if o.method == x and o.env == e]) for e in envs}} for x in methods}
+    savings = {"all": saving(outcomes), **{e: saving([o for o in outcomes if o.env == e]) for e in envs}}
+    figures: dict = {"trials": len({o.trial for o in outcomes}), "methods": by_method, "region_vs_pose_saving": savings, "targets": TARGETS}
+    met: dict = {}
+    if "ours" in by_method:
+        met["ours_success"] = by_method["ours"]["all"]["success"] >= TARGETS["ours_success"]
+        met["ours_no_worse_than_baselines"] = all(by_method["ours"][e]["success"] >= by_method[b][e]["success"] for e in envs for b in BASELINES if b in by_method)
+    if savings["all"] is not None:
+        met["region_vs_pose_saving"] = savings["all"] >= TARGETS["region_vs_pose_saving"]
+    if "ours" in by_method and "sampling" in by_method and by_method["ours"]["all"]["grounding"] and by_method["sampling"]["all"]["grounding"]:
+        ours, sampler = by_method["ours"]["all"]["grounding"], by_method["sampling"]["all"]["grounding"]
+        figures["grounding_speedup_vs_sampling"] = {"p50": sampler["p50_ms"] / ours["p50_ms"], "mean": sampler["mean_ms"] / ours["mean_ms"]}
+        met["grounding_speedup_vs_sampling"] = figures["grounding_speedup_vs_sampling"]["p50"] >= TARGETS["grounding_speedup_vs_sampling"]
+    figures["met"] = met
+    return figures
+
+
+def table(figures: dict) -> Table:
+    """The figures as a table: one row per map and method."""
+    out = Table(title=f"srs bench fetch: {figures['trials']} trials")
+    for col in ("map", "method", "success", "regroundings/task", "grounding p50 ms", "p99 ms", "reach s", "pose fall-backs"):
+        out.add_column(col, justify="left" if col in ("map", "method") else "right")
+    for env in ("all", *ENVIRONMENTS):
+        for method, by_env in figures["methods"].items():
+            if env not in by_env:
+                continue
+            s = by_env[env]
+            g = s["grounding"]
+            out.add_row(env, method, f"{s['success']:.1%} of {s['trials']}", f"{s['regroundings_per_task']:.2f}",
+                        f"{g['p50_ms']:.2f}" if g else "-", f"{g['p99_ms']:.2f}" if g else "-",
+                        f"{s['reach_s']:.1f}" if s["reach_s"] is not None else "-", str(s["pose_fallbacks"]))
+        out.add_section()
+    return out
