@@ -11,7 +11,7 @@ import math
 from collections.abc import Callable, Iterable
 
 import msgspec
-from shapely.geometry import Point, Polygon
+from shapely.geometry import MultiPolygon, Polygon
 
 from services.coordinator.calls import Link, Preempted
 from services.coordinator.statemachine import PREEMPTED, Context, State, UserDataView
@@ -21,6 +21,7 @@ from shared.messages import grounding as g
 from shared.messages import kb, sim
 from shared.messages import planner as pl
 from shared.messages.coordinator import Approach, StartRequest
+from shared.region_goal import region_goal
 from shared.rpc import RpcError
 
 SUCCEEDED = "succeeded"
@@ -258,7 +259,7 @@ class NavigateToGrasp(Navigate):
         grounding: g.GraspReply = ud["grounding"]
         if self.approach == "pose":
             return sim.NavigateRequest(pose=grounding.pose)
-        return sim.NavigateRequest(region=region_goal(grounding))
+        return sim.NavigateRequest(region=grounded_region_goal(grounding))
 
     def arrived(self, ud: UserDataView, reply: sim.NavigateReply) -> str:
         self.link.journal.findings.reach_time_s += reply.duration_s
@@ -278,15 +279,13 @@ class NavigateToPlace(Navigate):
         return sim.NavigateRequest(region=sim.RegionGoal(disc, face=(place.x, place.y), working_direction_deg=0.0))
 
 
-def region_goal(grounding: g.GraspReply) -> sim.RegionGoal:
+def grounded_region_goal(grounding: g.GraspReply) -> sim.RegionGoal:
     """The navigation goal for a grounded region: the outer ring of its part holding p*, facing the object with
     the working direction the grounding used (the heading of p* minus its bearing to the object)."""
     pose = grounding.pose
-    polygons = [Polygon(rings[0], rings[1:]) for rings in grounding.region.coordinates]
-    part = next((poly for poly in polygons if poly.covers(Point(pose.x, pose.y))), max(polygons, key=lambda p: p.area))
+    region = MultiPolygon([Polygon(rings[0], rings[1:]) for rings in grounding.region.coordinates])
     bearing = math.degrees(math.atan2(grounding.centre[1] - pose.y, grounding.centre[0] - pose.x))
-    ring = [(float(x), float(y)) for x, y in part.exterior.coords[:-1]]
-    return sim.RegionGoal(ring, face=grounding.centre, working_direction_deg=(pose.yaw - bearing + 180.0) % 360.0 - 180.0)
+    return region_goal(region, pose, grounding.centre, (pose.yaw - bearing + 180.0) % 360.0 - 180.0)
 
 
 class Detect(CallState):

@@ -32,6 +32,7 @@ from services.sim.grasping import GRASP_TYPES, GraspSolver
 from services.sim.robot import ARM_PARK
 from services.sim.simulation import Simulation, disc
 from shared.bench import percentiles
+from shared.region_goal import region_goal
 from shared.environment import (
     Environment,
     Furniture,
@@ -232,21 +233,13 @@ def make_trials(n: int, seed: int, tick: Callable[[], None] = lambda: None) -> l
         sim.close()
 
 
-def region_goal(region: shapely.Geometry, pose: Pose2D, obj: Point3D, profile: RobotProfile) -> m.RegionGoal:
-    """The part of the region holding p* (else its largest), to enter facing the object with the working direction."""
-    parts = [g for g in shapely.get_parts(region) if isinstance(g, shapely.Polygon) and not g.is_empty]
-    part = next((g for g in parts if g.covers(shapely.Point(pose.x, pose.y))), max(parts, key=lambda g: g.area))
-    ring = [(float(x), float(y)) for x, y in part.exterior.coords[:-1]]
-    return m.RegionGoal(ring, face=(obj.x, obj.y), working_direction_deg=profile.working_direction_deg)
-
-
 def ground(method: str, sim: Simulation, trial: Trial, seen: Point3D, robot: Pose2D, samples: int) -> Goal:
     """Where `method` sends the base to grasp the object detected at `seen`, the robot believing it is at `robot`."""
     sc, profile = scene(trial.env), sim_profile()
     if method in ("ours", "ours-pose"):
         g = ground_grasp(seen, robot, sc.obstacles, profile, DEFAULTS.e_nav + DEFAULTS.e_obj)
         pose = Pose2D(g.pose.x, g.pose.y, g.pose.yaw)
-        return Goal(pose, region_goal(g.region.polygon, pose, seen, profile) if method == "ours" else None)
+        return Goal(pose, region_goal(g.region.polygon, pose, (seen.x, seen.y), profile.working_direction_deg) if method == "ours" else None)
     if method == "srs":
         return Goal(srs_pose(seen, robot, sc.obstacles, sc.env.walls, profile))
     if method == "naive":
