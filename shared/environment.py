@@ -7,10 +7,13 @@ directly. Object altitude is derived (support height plus half the object's heig
 from __future__ import annotations
 
 from importlib import resources
+from typing import TypeVar
 
 import msgspec
 
 from shared.geometry import Box, Cylinder, Point3D, Pose2D, Wall
+
+T = TypeVar("T")
 
 
 class Furniture(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
@@ -108,28 +111,33 @@ class Scenario(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     description: str = ""
 
 
+def _names(folder: str) -> list[str]:
+    root = resources.files("shared") / folder
+    return sorted(p.name.removesuffix(".json") for p in root.iterdir() if p.name.endswith(".json"))
+
+
+def _load(folder: str, kind: str, name: str, tp: type[T]) -> T:
+    path = resources.files("shared") / folder / f"{name}.json"
+    if not path.is_file():
+        raise ValueError(f"unknown {kind} {name!r}; known: {', '.join(_names(folder))}")
+    return msgspec.json.decode(path.read_bytes(), type=tp)
+
+
 def environment_names() -> list[str]:
     """Names of the shipped maps."""
-    root = resources.files("shared") / "environments"
-    return sorted(p.name.removesuffix(".json") for p in root.iterdir() if p.name.endswith(".json"))
+    return _names("environments")
 
 
 def load_environment(name: str) -> Environment:
     """Load a shipped map by name (e.g. 'ipa-kitchen'); ValueError lists the known names."""
-    path = resources.files("shared") / "environments" / f"{name}.json"
-    if not path.is_file():
-        raise ValueError(f"unknown environment {name!r}; known: {', '.join(environment_names())}")
-    return msgspec.json.decode(path.read_bytes(), type=Environment)
+    return _load("environments", "environment", name, Environment)
 
 
 def scenario_names() -> list[str]:
-    root = resources.files("shared") / "scenarios"
-    return sorted(p.name.removesuffix(".json") for p in root.iterdir() if p.name.endswith(".json"))
+    """Names of the shipped scenarios."""
+    return _names("scenarios")
 
 
 def load_scenario(name: str) -> Scenario:
     """Load a shipped scenario by name (e.g. 'exp2'); ValueError lists the known names."""
-    path = resources.files("shared") / "scenarios" / f"{name}.json"
-    if not path.is_file():
-        raise ValueError(f"unknown scenario {name!r}; known: {', '.join(scenario_names())}")
-    return msgspec.json.decode(path.read_bytes(), type=Scenario)
+    return _load("scenarios", "scenario", name, Scenario)
