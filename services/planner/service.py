@@ -28,7 +28,7 @@ def plan_task(ctx: ServiceContext, req: PlanRequest) -> PlanReply:
     except NoPlan as exc:
         raise RpcError("no_solution", f"no plan to fetch {req.obj}: {exc}") from exc
     steps = [FetchStep(name, list(args), symbol(name, args), mental_actions(name, args)) for name, args in found.plan.steps]
-    return PlanReply(req.task, req.obj, steps, found.workspace, req.search, found.plan.expanded, found.plan.seconds * 1e3)
+    return PlanReply(req.task, req.obj, steps, found.workspace, req.search, found.plan.expanded)
 
 
 def solve_text(req: SolveRequest) -> SolveReply:
@@ -45,7 +45,7 @@ def solve_text(req: SolveRequest) -> SolveReply:
         plan = solve(problem, req.search, Limits(req.time_limit_s, req.memory_limit_mb))
     except NoPlan as exc:
         raise RpcError("no_solution", str(exc)) from exc
-    return SolveReply([Step(n, list(a)) for n, a in plan.steps], req.search, plan.expanded, plan.evaluated, plan.seconds * 1e3)
+    return SolveReply([Step(n, list(a)) for n, a in plan.steps], req.search, plan.expanded, plan.evaluated)
 
 
 def build(ctx: ServiceContext) -> None:

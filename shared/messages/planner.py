@@ -36,7 +36,8 @@ class FetchStep(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
 
 
 class PlanReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
-    """The action sequence for the task; `workspace` is the candidate it searches ("" if none)."""
+    """The action sequence for the task; `workspace` is the candidate it searches ("" if none).
+    No timings: replies are deterministic so that a log replays exactly (the recorder keeps the latency)."""
 
     task: str
     obj: str
@@ -44,7 +45,6 @@ class PlanReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     workspace: str
     search: SearchName
     expanded: int
-    planning_ms: float
 
 
 class SolveRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
@@ -71,4 +71,3 @@ class SolveReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     search: SearchName
     expanded: int
     evaluated: int
-    planning_ms: float
