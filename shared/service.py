@@ -94,10 +94,13 @@ class ServiceContext:
             return SchemaReply(message=foxglove_schema(tp), names=[tp.__name__])
         raise RpcError("bad_request", "give a method or a topic")
 
-    def start(self) -> None:
-        """Declare the built-in methods, then the liveliness token: alive means ready."""
+    def serve_builtins(self) -> None:
+        """Declare `_health` and `_schema`, before the build runs: what it publishes can be described at once."""
         self.server.add("_health", HealthRequest, Health, self._health)
         self.server.add("_schema", SchemaRequest, SchemaReply, self._schema)
+
+    def start(self) -> None:
+        """Declare the liveliness token: alive means ready."""
         self._token = self.session.liveliness().declare_token(alive_key(self.name))
 
     def close(self) -> None:
@@ -127,6 +130,7 @@ def open_service(name: str, build: Build, endpoint: str = DEFAULT_ENDPOINT, opti
     session = open_client(endpoint, connect_timeout_ms)
     ctx = ServiceContext(name, session, data_dir, dict(options or {}))
     try:
+        ctx.serve_builtins()
         build(ctx)
         ctx.start()
     except BaseException:

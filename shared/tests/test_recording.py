@@ -122,3 +122,19 @@ def test_sigkilled_recorder_loses_at_most_the_last_second_and_recovers(router, t
                          capture_output=True, text=True, timeout=60)
     info = json.loads(out.stdout)
     assert next(c for c in info["channels"] if c["topic"] == "srs/v1/echo/echo")["count"] == 100
+
+
+def test_a_publication_made_while_a_service_builds_gets_its_real_schema(router, tmp_path):
+    log = tmp_path / "early.mcap"
+
+    def publishes_while_building(ctx):
+        ctx.publish("ticks", Tick(1))  # like the KB loading its map at start-up
+        ctx.server.add("tick", Tick, Tick, lambda r: r)
+
+    with running_service("recorder", recorder.build, router, {"log": str(log)}):
+        with running_service("early", publishes_while_building, router):
+            with rpc_client(router) as c:
+                _wait_recorded(c, 1)
+    ticks = [s for s, c, m in _messages(log) if c.topic == "srs/v1/early/ticks"]
+    assert ticks and ticks[0].name == "srs.early.Tick"
+    assert json.loads(ticks[0].data)["properties"]["count"]["type"] == "integer"
