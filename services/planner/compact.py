@@ -54,24 +54,30 @@ def _positive_form(task: GroundTask) -> tuple[frozenset[Fact], frozenset[Fact], 
     for a in task.actions:
         pre, add, delete = a.pre_pos, a.add, a.delete
         if negated:
-            pre = pre | {complement(x) for x in a.pre_neg}
-            add = add | {complement(x) for x in a.delete if x in negated}
-            delete = delete | {complement(x) for x in a.add if x in negated}
-        ops.append(_Op(a, pre, add - pre, delete))
+            if a.pre_neg:
+                pre = pre | {complement(x) for x in a.pre_neg}
+            if not negated.isdisjoint(a.delete):
+                add = add | {complement(x) for x in a.delete if x in negated}
+            if not negated.isdisjoint(a.add):
+                delete = delete | {complement(x) for x in a.add if x in negated}
+        ops.append(_Op(a, pre, add if add.isdisjoint(pre) else add - pre, delete))
     return init, goal, ops
 
 
 def _reachable(init: frozenset[Fact], ops: list[_Op]) -> list[_Op]:
     """Actions whose preconditions are reachable when delete effects are ignored."""
     reached = set(init)
-    pending = list(ops)
+    pending = ops
     while True:
-        fired = [op for op in pending if op.pre <= reached]
-        if not fired:
+        waiting = []
+        for op in pending:
+            if op.pre <= reached:
+                reached |= op.add
+            else:
+                waiting.append(op)
+        if len(waiting) == len(pending):
             return [op for op in ops if op.pre <= reached]
-        pending = [op for op in pending if not op.pre <= reached]
-        for op in fired:
-            reached |= op.add
+        pending = waiting
 
 
 def _relevant(goal: frozenset[Fact], ops: list[_Op]) -> tuple[set[Fact], list[_Op]]:
@@ -98,22 +104,29 @@ def compile_task(task: GroundTask) -> CompactTask:
     facts = tuple(sorted(relevant, key=repr))
     index = {f: i for i, f in enumerate(facts)}
 
-    def mask(fs: frozenset[Fact] | set[Fact]) -> int:
-        """The bitmask of a set of relevant facts."""
+    def indices(fs: frozenset[Fact] | set[Fact]) -> tuple[int, ...]:
+        """The ascending indices of a set of relevant facts."""
+        return tuple(sorted([index[f] for f in fs]))
+
+    def mask(ids: tuple[int, ...]) -> int:
+        """The bitmask of a set of fact indices."""
         m = 0
-        for f in fs:
-            m |= 1 << index[f]
+        for i in ids:
+            m |= 1 << i
         return m
 
+    pre_facts = tuple([indices(op.pre) for op in ops])
+    add_facts = tuple([indices(op.add) for op in ops])
+    goal_facts = indices(goal)
     return CompactTask(
         facts=facts,
-        init=mask(init & relevant),
-        goal=mask(goal),
-        goal_facts=tuple(sorted(index[f] for f in goal)),
-        pre=tuple(mask(op.pre) for op in ops),
-        add=tuple(mask(op.add) for op in ops),
-        delete=tuple(mask(op.delete) for op in ops),
-        pre_facts=tuple(tuple(sorted(index[f] for f in op.pre)) for op in ops),
-        add_facts=tuple(tuple(sorted(index[f] for f in op.add)) for op in ops),
-        actions=tuple(op.action for op in ops),
+        init=mask(indices(init & relevant)),
+        goal=mask(goal_facts),
+        goal_facts=goal_facts,
+        pre=tuple(map(mask, pre_facts)),
+        add=tuple(map(mask, add_facts)),
+        delete=tuple([mask(indices(op.delete)) for op in ops]),
+        pre_facts=pre_facts,
+        add_facts=add_facts,
+        actions=tuple([op.action for op in ops]),
     )

@@ -21,6 +21,8 @@ class Relaxation:
             for f in pre or (n,):
                 self._pre_of[f].append(op)
         self._pre_count = [len(pre) or 1 for pre in task.pre_facts]
+        self._shift = max(self._pre_count, default=1).bit_length()
+        self._count_mask = (1 << self._shift) - 1
         self._pre_facts = task.pre_facts
         self._add_facts = task.add_facts
         self._goal_facts = task.goal_facts
@@ -29,7 +31,6 @@ class Relaxation:
         for g in task.goal_facts:
             self._is_goal[g] = 1
         self._unreached = [INF] * (n + 1)
-        self._zeros = [0] * len(task.pre_facts)
 
     def hmax(self, state: int, facts: list[int]) -> float:
         """The cost of the most expensive goal fact when every precondition costs its max (admissible)."""
@@ -67,8 +68,9 @@ class Relaxation:
         if not (self._goal & ~state):
             return 0
         pre_of, add_facts, is_goal = self._pre_of, self._add_facts, self._is_goal
-        counter = self._pre_count[:]
-        cost = self._zeros[:]
+        shift, count_mask = self._shift, self._count_mask
+        # Per op, (sum of its preconditions' costs so far) << shift | (preconditions not yet reached).
+        pending = self._pre_count[:]
         dist = self._unreached[:]
         achiever = [-1] * (self._n + 1)
         for f in facts:
@@ -78,6 +80,7 @@ class Relaxation:
         left = len(self._goal_facts)
         k = 0
         while k < len(buckets) and left:
+            step = (k << shift) - 1
             for f in buckets[k]:
                 if dist[f] != k:
                     continue
@@ -86,12 +89,10 @@ class Relaxation:
                     if not left:
                         break
                 for op in pre_of[f]:
-                    c = counter[op] - 1
-                    counter[op] = c
-                    total = cost[op] + k
-                    cost[op] = total
-                    if not c:
-                        nd = total + 1
+                    v = pending[op] + step
+                    pending[op] = v
+                    if not v & count_mask:
+                        nd = (v >> shift) + 1
                         for g in add_facts[op]:
                             if nd < dist[g]:
                                 dist[g] = nd
@@ -107,15 +108,19 @@ class Relaxation:
     def _relaxed_plan_size(self, achiever: list[int]) -> int:
         """Count the distinct achievers needed to support the goal, walking back from it."""
         pre_facts = self._pre_facts
-        plan: set[int] = set()
-        closed = set(self._goal_facts)
+        in_plan = bytearray(len(pre_facts))
+        closed = bytearray(self._n + 1)
+        for g in self._goal_facts:
+            closed[g] = 1
         stack = list(self._goal_facts)
+        size = 0
         while stack:
             op = achiever[stack.pop()]
-            if op >= 0 and op not in plan:
-                plan.add(op)
+            if op >= 0 and not in_plan[op]:
+                in_plan[op] = 1
+                size += 1
                 for p in pre_facts[op]:
-                    if p not in closed:
-                        closed.add(p)
+                    if not closed[p]:
+                        closed[p] = 1
                         stack.append(p)
-        return len(plan)
+        return size

@@ -7,12 +7,14 @@ bound proposes the candidates for the next parameter from an index of the initia
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from operator import itemgetter
 
 from services.planner.model import ActionSchema, Atom, Problem
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class GroundAction:
     """One action instance over fluent atoms; `delete` excludes what `add` re-adds (add wins)."""
 
@@ -36,8 +38,8 @@ class GroundTask:
 
 _EMPTY: frozenset[Atom] = frozenset()
 
-Template = tuple[str, tuple[int, ...]]
-"""An atom as its predicate and, per argument, an index into the binding's value list."""
+Template = Callable[[Sequence[str]], Atom]
+"""An atom as a getter over a binding's value tuple [parameter values..., constants..., predicates...]."""
 
 
 def fluent_predicates(problem: Problem) -> set[str]:
@@ -46,47 +48,47 @@ def fluent_predicates(problem: Problem) -> set[str]:
 
 
 class _Schema:
-    """An action schema with its atoms as templates over [parameter values..., constants...]."""
+    """An action schema with its atoms as templates over [parameter values..., constants..., predicates...]."""
 
-    def __init__(self, schema: ActionSchema, statics: set[str]) -> None:
+    def __init__(self, schema: ActionSchema, statics: set[str], init: frozenset[Atom]) -> None:
         self.schema = schema
         names = [p.name for p in schema.parameters]
         atoms = [lit.atom for lit in schema.precondition] + list(schema.add + schema.delete)
         constants = sorted({t for atom in atoms for t in atom[1:] if not t.startswith("?")})
-        self.constants = constants
-        slot = {n: i for i, n in enumerate(names + constants)}
+        predicates = sorted({atom[0] for atom in atoms})
+        self.fixed = constants + predicates
+        slot = {n: i for i, n in enumerate(names)}
+        slot.update((c, len(names) + i) for i, c in enumerate(constants))
+        pred_slot = {p: len(names) + len(constants) + i for i, p in enumerate(predicates)}
 
         def template(atom: Atom) -> Template:
-            """The atom as a template."""
-            return atom[0], tuple(slot[t] for t in atom[1:])
+            """The atom as a getter (a zero-arity atom is a one-item slice, so values must be a tuple)."""
+            p = pred_slot[atom[0]]
+            return itemgetter(p, *[slot[t] for t in atom[1:]]) if len(atom) > 1 else itemgetter(slice(p, p + 1))
 
         n = len(names)
-        self.static_checks: list[list[tuple[Template, bool]]] = [[] for _ in range(n + 1)]
+        self.static_ok = True
+        self.static_checks: list[list[tuple[Template, bool]]] = [[] for _ in range(n)]
+        self.generators: list[tuple[str, int, tuple[int, ...]] | None] = [None] * n
         self.pre_pos: list[Template] = []
         self.pre_neg: list[Template] = []
         for lit in schema.precondition:
-            t = template(lit.atom)
-            if lit.atom[0] in statics:
-                params = [i for i in t[1] if i < n]
-                self.static_checks[max(params) + 1 if params else 0].append((t, lit.positive))
+            if lit.atom[0] not in statics:
+                (self.pre_pos if lit.positive else self.pre_neg).append(template(lit.atom))
+                continue
+            slots = [slot[t] for t in lit.atom[1:]]
+            params = [i for i in slots if i < n]
+            if not params:
+                self.static_ok &= (lit.atom in init) == lit.positive
+                continue
+            i = max(params)
+            if lit.positive and self.generators[i] is None and slots.count(i) == 1:
+                pos = slots.index(i)
+                self.generators[i] = (lit.atom[0], pos, tuple(slots[:pos] + slots[pos + 1 :]))
             else:
-                (self.pre_pos if lit.positive else self.pre_neg).append(t)
+                self.static_checks[i].append((template(lit.atom), lit.positive))
         self.add = [template(a) for a in schema.add]
         self.delete = [template(a) for a in schema.delete]
-        self.generators: list[tuple[Template, int] | None] = [None] * n
-        for i in range(n):
-            for t, positive in self.static_checks[i + 1]:
-                if positive and t[1].count(i) == 1:
-                    self.generators[i] = (t, t[1].index(i))
-                    break
-
-
-def _ground(t: Template, values: list[str]) -> Atom:
-    """Instantiate a template under a value list."""
-    pred, slots = t
-    if len(slots) == 1:
-        return (pred, values[slots[0]])
-    return (pred, *[values[i] for i in slots])
 
 
 class _StaticIndex:
@@ -94,7 +96,6 @@ class _StaticIndex:
     objects that complete a true atom."""
 
     def __init__(self, init: frozenset[Atom]) -> None:
-        self._init = init
         self._by_pred: dict[str, list[Atom]] = defaultdict(list)
         for atom in sorted(init):
             self._by_pred[atom[0]].append(atom)
@@ -113,34 +114,35 @@ class _StaticIndex:
         return table.get(others, [])
 
 
-def _bindings(s: _Schema, problem: Problem, index: _StaticIndex) -> list[list[str]]:
-    """All type-correct value lists (parameters then constants) satisfying the static preconditions."""
-    params = s.schema.parameters
-    n = len(params)
-    domains = [problem.objects_of(p.types) for p in params]
+def _bindings(s: _Schema, domains: list[list[str]], init: frozenset[Atom], index: _StaticIndex) -> list[tuple[str, ...]]:
+    """All value tuples (parameters, constants, predicates) over `domains` satisfying the static preconditions."""
+    n = len(domains)
     allowed = [set(d) for d in domains]
-    init = problem.init
-    values: list[str] = [""] * n + s.constants
-    out: list[list[str]] = []
+    values: list[str] = [""] * n + s.fixed
+    out: list[tuple[str, ...]] = []
 
     def extend(i: int) -> None:
         """Bind parameter i to each candidate in turn, pruning on the static literals."""
         if i == n:
-            out.append(list(values))
+            out.append(tuple(values))
             return
         gen = s.generators[i]
         if gen is None:
             candidates = domains[i]
         else:
-            (pred, slots), pos = gen
-            others = tuple(values[j] for k, j in enumerate(slots) if k != pos)
-            candidates = [o for o in index.completions(pred, pos, others) if o in allowed[i]]
+            pred, pos, others = gen
+            ok = allowed[i]
+            candidates = [o for o in index.completions(pred, pos, tuple([values[j] for j in others])) if o in ok]
+        checks = s.static_checks[i]
         for obj in candidates:
             values[i] = obj
-            if all((_ground(t, values) in init) == positive for t, positive in s.static_checks[i + 1]):
+            for t, positive in checks:
+                if (t(values) in init) != positive:
+                    break
+            else:
                 extend(i + 1)
 
-    if all((_ground(t, values) in init) == positive for t, positive in s.static_checks[0]):
+    if s.static_ok:
         extend(0)
     return out
 
@@ -150,19 +152,24 @@ def instantiate(problem: Problem) -> GroundTask:
     fluents = fluent_predicates(problem)
     statics = set(problem.domain.predicates) - fluents
     index = _StaticIndex(problem.init)
+    objects: dict[tuple[str, ...], list[str]] = {}
     actions: list[GroundAction] = []
     for schema in problem.domain.actions:
-        s = _Schema(schema, statics)
+        s = _Schema(schema, statics, problem.init)
         n = len(schema.parameters)
-        for values in _bindings(s, problem, index):
-            add = frozenset([_ground(t, values) for t in s.add])
-            delete = frozenset([_ground(t, values) for t in s.delete])
+        for p in schema.parameters:
+            if p.types not in objects:
+                objects[p.types] = problem.objects_of(p.types)
+        domains = [objects[p.types] for p in schema.parameters]
+        for values in _bindings(s, domains, problem.init, index):
+            add = frozenset([t(values) for t in s.add])
+            delete = frozenset([t(values) for t in s.delete])
             actions.append(
                 GroundAction(
                     schema.name,
-                    tuple(values[:n]),
-                    frozenset([_ground(t, values) for t in s.pre_pos]),
-                    frozenset([_ground(t, values) for t in s.pre_neg]) if s.pre_neg else _EMPTY,
+                    values[:n],
+                    frozenset([t(values) for t in s.pre_pos]),
+                    frozenset([t(values) for t in s.pre_neg]) if s.pre_neg else _EMPTY,
                     add,
                     delete if add.isdisjoint(delete) else delete - add,
                 )

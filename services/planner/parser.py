@@ -33,21 +33,22 @@ def _list(item: SList | Sym, what: str) -> SList:
 def _typed_list(items: list[SList | Sym], known_types: set[str] | None) -> list[tuple[str, tuple[str, ...], int]]:
     """Parse `a b - t c - (either u v) d` into (name, types, line); untyped names are 'object'."""
     out: list[tuple[str, tuple[str, ...], int]] = []
-    pending: list[Sym] = []
+    pending: list[tuple[str, int]] = []
     i = 0
     while i < len(items):
         item = items[i]
-        if isinstance(item, Sym) and item.text == "-":
+        name = _sym(item, "a name")
+        if name == "-":
             if i + 1 >= len(items) or not pending:
                 raise PddlError("'-' must sit between names and a type", item.line)
             types = _type_spec(items[i + 1], known_types)
-            out.extend((p.text, types, p.line) for p in pending)
+            out.extend((n, types, line) for n, line in pending)
             pending = []
             i += 2
             continue
-        pending.append(Sym(_sym(item, "a name"), item.line))
+        pending.append((name, item.line))
         i += 1
-    out.extend((p.text, ("object",), p.line) for p in pending)
+    out.extend((n, ("object",), line) for n, line in pending)
     return out
 
 
@@ -89,7 +90,7 @@ def _atom(item: SList | Sym, predicates: dict[str, int], terms: set[str] | None)
         raise _outside("equality '='", lst.line)
     if pred not in predicates:
         raise PddlError(f"unknown predicate {pred!r}", lst.line)
-    args = tuple(_sym(a, "a term") for a in lst.items[1:])
+    args = tuple([_sym(a, "a term") for a in lst.items[1:]])
     if len(args) != predicates[pred]:
         raise PddlError(f"predicate {pred!r} takes {predicates[pred]} arguments, got {len(args)}", lst.line)
     if terms is not None:
@@ -184,6 +185,7 @@ def parse_domain(text: str) -> Domain:
     constants: dict[str, str] = {}
     predicates: dict[str, int] = {}
     actions: list[ActionSchema] = []
+    declared = _type_names(supertype)
     for sec in sections:
         head = sec.head()
         if head == ":requirements":
@@ -194,8 +196,8 @@ def parse_domain(text: str) -> Domain:
                     raise _outside("'either' as a supertype", line)
                 if t != "object":
                     supertype[t] = parents[0]
-        elif head == ":constants":
             declared = _type_names(supertype)
+        elif head == ":constants":
             for c, t, line in _typed_list(sec.items[1:], declared):
                 if len(t) != 1:
                     raise _outside("'either' as the type of a constant", line)
@@ -208,9 +210,9 @@ def parse_domain(text: str) -> Domain:
                     raise PddlError("empty predicate declaration", decl.line)
                 if pname in RESERVED:
                     raise PddlError(f"{pname!r} is reserved and cannot name a predicate", decl.line)
-                predicates[pname] = len(_typed_list(decl.items[1:], _type_names(supertype)))
+                predicates[pname] = len(_typed_list(decl.items[1:], declared))
         elif head == ":action":
-            actions.append(_action(sec, predicates, _type_names(supertype), constants))
+            actions.append(_action(sec, predicates, declared, constants))
         else:
             raise _outside(f"domain section {head or '()'}", sec.line)
     for t, parent in supertype.items():

@@ -16,7 +16,7 @@ class PddlError(Exception):
         self.line = line
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class Sym:
     """A lower-cased PDDL symbol and the line it appears on (PDDL is case-insensitive)."""
 
@@ -39,29 +39,35 @@ class SList:
 def read(text: str) -> SList:
     """Parse one top-level parenthesised expression; comments (';' to end of line) are ignored."""
     stack: list[SList] = []
+    items: list[SList | Sym] | None = None
     top: SList | None = None
     line = 1
-    for tok in _TOKEN.findall(text):
-        if tok == "\n":
-            line += 1
-        elif tok == "(":
-            stack.append(SList([], line))
+    for tok in _TOKEN.findall(text.lower()):
+        if tok == "(":
+            lst = SList([], line)
+            if items is not None:
+                items.append(lst)
+            stack.append(lst)
+            items = lst.items
         elif tok == ")":
             if not stack:
                 raise PddlError("unbalanced ')'", line)
             done = stack.pop()
             if stack:
-                stack[-1].items.append(done)
+                items = stack[-1].items
             elif top is None:
                 top = done
+                items = None
             else:
                 raise PddlError("text after the end of the definition", line)
+        elif tok == "\n":
+            line += 1
         elif tok[0] == ";":
             continue
-        elif not stack:
+        elif items is None:
             raise PddlError(f"symbol {tok!r} outside any parenthesis", line)
         else:
-            stack[-1].items.append(Sym(tok.lower(), line))
+            items.append(Sym(tok, line))
     if stack:
         raise PddlError("unbalanced '(': missing ')'", stack[-1].line)
     if top is None:

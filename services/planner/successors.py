@@ -5,16 +5,14 @@ from __future__ import annotations
 
 from services.planner.compact import CompactTask
 
-_BYTE_BITS = tuple(tuple(j for j in range(8) if b >> j & 1) for b in range(256))
-
 
 def true_facts(state: int) -> list[int]:
     """The indices of the facts set in a state bitmask, ascending."""
     out: list[int] = []
-    for i, byte in enumerate(state.to_bytes((state.bit_length() + 7) // 8, "little")):
-        if byte:
-            base = 8 * i
-            out.extend(base + j for j in _BYTE_BITS[byte])
+    while state:
+        low = state & -state
+        out.append(low.bit_length() - 1)
+        state ^= low
     return out
 
 
