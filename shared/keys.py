@@ -25,11 +25,3 @@ def alive_key(service: str) -> str:
 def record_key(process: str) -> str:
     """Where a process sends its exchange records for the recorder."""
     return f"{RECORD_PREFIX}/{process}"
-
-
-def split_method_key(key: str) -> tuple[str, str]:
-    """(service, method) of a srs/v1/<service>/<method> key."""
-    parts = key.split("/")
-    if len(parts) != 4 or f"{parts[0]}/{parts[1]}" != PREFIX:
-        raise ValueError(f"not a method key: {key!r}")
-    return parts[2], parts[3]

@@ -43,7 +43,6 @@ class ServiceContext:
         self.topics: dict[str, type] = {}
         self.health_extra: Callable[[], dict[str, Any]] | None = None
         self._publishers: dict[str, zenoh.Publisher] = {}
-        self._subscribers: list[zenoh.Subscriber] = []
         self._closers: list[Callable[[], None]] = []
         self._token: zenoh.LivelinessToken | None = None
         self._lock = threading.Lock()
@@ -58,18 +57,6 @@ class ServiceContext:
                     topic_key(self.name, topic), encoding=zenoh.Encoding.APPLICATION_JSON)
                 self.topics[topic] = type(msg)
         pub.put(self._encode(msg))
-
-    def subscribe(self, key: str, msg_type: type, callback: Callable[[Any], None]) -> None:
-        """Call `callback(decoded message)` for each publication on `key` (the callback must not block)."""
-        decoder = msgspec.json.Decoder(msg_type)
-
-        def on_sample(sample: zenoh.Sample) -> None:
-            try:
-                callback(decoder.decode(sample.payload.to_bytes()))
-            except msgspec.DecodeError:
-                log.warning("%s: undecodable %s on %s", self.name, msg_type.__name__, sample.key_expr)
-
-        self._subscribers.append(self.session.declare_subscriber(key, on_sample))
 
     def on_close(self, fn: Callable[[], None]) -> None:
         """Run `fn` when the service shuts down (last registered, first run)."""
@@ -114,8 +101,6 @@ class ServiceContext:
                 fn()
             except Exception:
                 log.exception("%s: close hook failed", self.name)
-        for sub in self._subscribers:
-            sub.undeclare()
         for pub in self._publishers.values():
             pub.undeclare()
         self.emitter.close()

@@ -59,10 +59,6 @@ class Robot:
         for j, v in zip(self.arm_joints, q, strict=True):
             p.resetJointState(self.body, j, v, physicsClientId=self.client)
 
-    def arm(self) -> list[float]:
-        """The current seven arm joint angles."""
-        return [s[0] for s in p.getJointStates(self.body, self.arm_joints, physicsClientId=self.client)]
-
     def link_pose(self, link: int) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
         """World position and quaternion of a link frame, forward kinematics recomputed."""
         state = p.getLinkState(self.body, link, computeForwardKinematics=True, physicsClientId=self.client)
