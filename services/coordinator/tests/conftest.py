@@ -1,6 +1,6 @@
 """Fixtures: every real service in this process on one loopback router (KB on a temp store), a client, the
-coordinator's event stream, and two faults injected into the simulator (a held navigation, refused grasps); and
-the same system with a paced simulator (PACE), whose moves take wall time and can be stopped for real."""
+coordinator's event stream, and the one fault injected into the simulator (refused grasps); and the same system
+with a paced simulator (PACE), whose moves take wall time and can be paused between, preempted and stopped for real."""
 
 from __future__ import annotations
 
@@ -25,43 +25,22 @@ from shared.rpc import Client, RpcError
 from shared.service import ServiceContext
 from shared.testing import rpc_client, running_router, running_service
 
-HOLD_LIMIT_S = 10.0
-PACE = 2.0
+PACE = 5.0
 """Real-time factor of the paced simulator: a move of a few metres takes a few wall seconds."""
 
 
 @dataclass
 class SimFaults:
-    """The tests' only injected faults, for what the real simulator cannot be made to do: while `armed`, navigate
-    waits (before moving) until released, since the simulated base otherwise arrives in no wall time; and the next
-    `failing_grasps` grasps are refused as out of reach. Every sim call is counted."""
+    """The tests' only injected fault, for what the real simulator cannot be made to do: the next `failing_grasps`
+    grasps are refused as out of reach. Every sim call is counted."""
 
-    armed: threading.Event = field(default_factory=threading.Event)
-    entered: threading.Event = field(default_factory=threading.Event)
-    released: threading.Event = field(default_factory=threading.Event)
     failing_grasps: int = 0
     sim_calls: list[str] = field(default_factory=list)
 
-    def arm(self) -> None:
-        self.entered.clear()
-        self.released.clear()
-        self.armed.set()
-
-    def release(self) -> None:
-        self.armed.clear()
-        self.released.set()
-
-    def clear(self) -> None:
-        self.release()
-        self.failing_grasps = 0
-
     def wrap(self, method: str, handler: Callable[[Any], Any]) -> Callable[[Any], Any]:
-        """Count every sim call; hold navigate while armed; refuse grasps while some are to fail."""
+        """Count every sim call; refuse grasps while some are to fail."""
 
         def faulty(req: Any) -> Any:
-            if method == "navigate" and self.armed.is_set():
-                self.entered.set()
-                self.released.wait(HOLD_LIMIT_S)
             if method == "grasp" and self.failing_grasps > 0:
                 self.failing_grasps -= 1
                 raise RpcError("unreachable", "injected grasp failure")
@@ -135,7 +114,6 @@ def running_system(sim_options: dict[str, str]) -> Iterator[System]:
         log = EventLog()
         subscriber = client.session.declare_subscriber(topic_key("coordinator", "events"), log.on_sample)
         stack.callback(subscriber.undeclare)
-        stack.callback(faults.release)
         yield System(endpoint, client, log, faults)
 
 
@@ -156,4 +134,4 @@ def paced() -> Iterator[System]:
 def faults(system: System) -> Iterator[SimFaults]:
     """The sim's faults, cleared after the test whatever happens."""
     yield system.faults
-    system.faults.clear()
+    system.faults.failing_grasps = 0

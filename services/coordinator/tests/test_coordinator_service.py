@@ -154,12 +154,13 @@ def test_cancel_mid_move_preempts_within_a_second_and_the_sim_stops(paced: Syste
     origin = load_scenario("exp1").robot
     task = start(paced, StartRequest("MilkBox0", scenario="exp1"))
     moving_pose(paced, task, origin)
+    stops = paced.faults.sim_calls.count("stop")
     t0 = time.monotonic()
     status = control(paced, "cancel", task)
     assert time.monotonic() - t0 < 1.0
     assert status.state == "preempted" and status.result is not None
     assert status.result.outcome == "preempted" and status.result.reason == "cancelled"
-    assert paced.faults.sim_calls.count("stop") == 1 and calls(status)[-1] == "sim.stop"
+    assert paced.faults.sim_calls.count("stop") == stops + 1 and calls(status)[-1] == "sim.stop"
     here = paced.client.call("sim", "state", sim.StateRequest(), sim.SimState).pose
     goal = status.result.scan_poses[0]
     assert math.dist((here.x, here.y), (origin.x, origin.y)) >= 0.1
@@ -181,37 +182,39 @@ def test_a_move_stopped_by_someone_else_is_a_failed_move(paced: System) -> None:
     assert control(paced, "cancel", task).result is not None
 
 
-def test_pause_holds_the_task_and_resume_finishes_it(system: System, faults: SimFaults) -> None:
-    faults.arm()
-    task = start(system, StartRequest("MilkBox0", scenario="exp2"))
-    assert faults.entered.wait(30.0)
-    assert control(system, "pause", task).state == "paused"
-    faults.release()
-    system.events.wait_for(lambda e: e.task_id == task and e.kind == "step" and e.step is not None
-                           and e.step.call == "sim.navigate")
-    steps = len(control(system, "status", task).steps)
+def test_pause_holds_the_task_between_calls_and_resume_finishes_it(paced: System) -> None:
+    task = start(paced, StartRequest("MilkBox0", scenario="exp2"))
+    moving_pose(paced, task, load_scenario("exp2").robot)
+    assert control(paced, "pause", task).state == "paused"
+    moved = paced.events.wait_for(lambda e: e.task_id == task and e.kind == "step" and e.step is not None
+                                  and e.step.call == "sim.navigate")
+    assert moved.step is not None and moved.step.ok  # the move under way ran to its end
+    steps, sim_calls = len(control(paced, "status", task).steps), len(paced.faults.sim_calls)
     time.sleep(0.5)
-    paused = control(system, "status", task)
-    assert paused.state == "paused" and len(paused.steps) == steps
-    assert control(system, "resume", task).state == "running"
-    r = finished(system, task).result
-    assert r is not None and r.outcome == "succeeded"
-
-
-def test_higher_priority_start_preempts_and_equal_priority_is_refused(system: System, faults: SimFaults) -> None:
-    faults.arm()
-    first = start(system, StartRequest("MilkBox0", scenario="exp1", priority=1))
-    assert faults.entered.wait(30.0)
-    with pytest.raises(RemoteError) as refused:
-        start(system, StartRequest("MilkBox0", scenario="exp2", priority=1))
-    assert refused.value.code == "unavailable"
-    faults.release()
-    reply = system.client.call("coordinator", "start", StartRequest("MilkBox0", scenario="exp2", priority=2), StartReply)
-    assert reply.preempted == first
-    old = control(system, "status", first).result
-    assert old is not None and old.outcome == "preempted" and reply.task_id in old.reason
-    r = finished(system, reply.task_id).result
+    paused = control(paced, "status", task)
+    assert paused.state == "paused" and len(paused.steps) == steps and len(paced.faults.sim_calls) == sim_calls
+    assert control(paced, "resume", task).state == "running"
+    r = finished(paced, task).result
     assert r is not None and r.outcome == "succeeded" and r.workspaces == ["Table0"]
+
+
+def test_higher_priority_start_preempts_and_lower_or_equal_is_refused(paced: System) -> None:
+    first = start(paced, StartRequest("MilkBox0", scenario="exp1", priority=1))
+    moving_pose(paced, first, load_scenario("exp1").robot)
+    for priority in (0, 1):
+        with pytest.raises(RemoteError) as refused:
+            start(paced, StartRequest("MilkBox0", scenario="exp2", priority=priority))
+        assert refused.value.code == "unavailable"
+    assert control(paced, "status", first).state == "running"
+    stops = paced.faults.sim_calls.count("stop")
+    t0 = time.monotonic()
+    reply = paced.client.call("coordinator", "start", StartRequest("MilkBox0", scenario="exp2", priority=2), StartReply)
+    assert time.monotonic() - t0 < 1.0 and reply.preempted == first
+    old = control(paced, "status", first).result
+    assert old is not None and old.outcome == "preempted" and reply.task_id in old.reason
+    assert paced.faults.sim_calls.count("stop") == stops + 1
+    moving_pose(paced, reply.task_id, load_scenario("exp2").robot)  # the robot drives for the new task
+    assert control(paced, "cancel", reply.task_id).state == "preempted"
 
 
 def test_bad_start_requests_are_refused(system: System) -> None:

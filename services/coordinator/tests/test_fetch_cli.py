@@ -7,7 +7,8 @@ import signal
 import subprocess
 import sys
 
-from services.coordinator.tests.conftest import SimFaults, System
+from services.coordinator.tests.conftest import System
+from shared.messages.coordinator import TaskRequest, TaskStatus
 
 
 def srs_fetch(system: System, *args: str) -> subprocess.Popen:
@@ -30,11 +31,13 @@ def test_fetch_exits_1_with_the_reason_when_the_task_fails(system: System) -> No
     assert "fetch Medicine0: failed" in out and "Medicine0" in out.split("reason", 1)[1]
 
 
-def test_ctrl_c_cancels_the_task(system: System, faults: SimFaults) -> None:
-    faults.arm()
-    proc = srs_fetch(system, "MilkBox0", "--env", "ipa-kitchen", "--scenario", "exp2")
-    assert faults.entered.wait(60.0)
+def test_ctrl_c_cancels_the_task(paced: System) -> None:
+    earlier = {e.task_id for e in paced.events.events}
+    proc = srs_fetch(paced, "MilkBox0", "--env", "ipa-kitchen", "--scenario", "exp2")
+    moving = paced.events.wait_for(lambda e: e.task_id not in earlier and e.kind == "enter" and e.path.endswith("/MOVE"), 60.0)
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=30)
     assert proc.returncode == 1
     assert "fetch MilkBox0: preempted" in out and "cancelled" in out
+    r = paced.client.call("coordinator", "status", TaskRequest(moving.task_id), TaskStatus).result
+    assert r is not None and r.outcome == "preempted" and r.reason == "cancelled"
