@@ -6,12 +6,21 @@ seen from the object.
 
 from __future__ import annotations
 
+import functools
+
 import shapely
 from shapely.geometry.base import BaseGeometry
 
 from services.grounding.obstacles import Obstacles, annulus
 from services.grounding.profile import Layer
-from services.grounding.walls import base_domain
+from services.grounding.walls import Domain, base_domain
+
+
+@functools.lru_cache(maxsize=1024)
+def held_annulus(domain: Domain | None, cx: float, cy: float, r_in: float, r_out: float) -> BaseGeometry:
+    """The annulus r_in <= d <= r_out around (cx, cy) held to the walls' domain (cached per domain object)."""
+    area = annulus(cx, cy, r_in, r_out)
+    return area if domain is None else area.intersection(domain.area)
 
 
 class CutSets:
@@ -29,9 +38,9 @@ class CutSets:
         self.domain = base_domain(obstacles.walls, robot_xy, (ox, oy), layer.r_c + 2 * layer.support)
         self._excluded: dict[float, BaseGeometry] = {}
 
-    def within(self, area: BaseGeometry) -> BaseGeometry:
-        """`area` held to the walls' domain."""
-        return area if self.domain is None else area.intersection(self.domain.area)
+    def within(self, r_in: float, r_out: float) -> BaseGeometry:
+        """The annulus r_in <= d <= r_out around the object held to the walls' domain."""
+        return held_annulus(self.domain, self.ox, self.oy, r_in, r_out)
 
     def excluded(self, grow: float) -> BaseGeometry:
         """The footprints grown by `grow` metres (C~ < grow / d_max inside), clipped to the support ring's box;
@@ -52,7 +61,7 @@ class CutSets:
             return []
         return [self.obstacles.names[self.obstacles.first_wall + i] for i, h in self.domain.hiding if h.intersects(area)]
 
-    def bounding(self, area: BaseGeometry, grow: float) -> list[str]:
-        """Names of the obstacles whose grown footprints reach into `area` (in the domain) and of the walls hiding part of it."""
-        near = [self.obstacles.names[i] for i in self.obstacles.near(self.within(area), grow)]
-        return near + [name for name in self.hiding(area) if name not in near]
+    def bounding(self, band: tuple[float, float], grow: float) -> list[str]:
+        """Names of the obstacles whose grown footprints reach into the annulus `band` (in the domain) and of the walls hiding part of it."""
+        near = [self.obstacles.names[i] for i in self.obstacles.near(self.within(*band), grow)]
+        return near + [name for name in self.hiding(annulus(self.ox, self.oy, *band)) if name not in near]

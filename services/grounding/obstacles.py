@@ -79,7 +79,9 @@ class Obstacles:
 
     def near(self, geom: BaseGeometry, within: float) -> np.ndarray:
         """Indices of obstacles closer than `within` to `geom` (footprint distance)."""
-        idx = self.tree.query(geom, predicate="dwithin", distance=within + self.max_radius)
+        xmin, ymin, xmax, ymax = geom.bounds
+        reach = within + self.max_radius
+        idx = self.tree.query(shapely.box(xmin - reach, ymin - reach, xmax + reach, ymax + reach))  # the exact test is below
         if len(idx) == 0:
             return idx
         gaps = shapely.distance(self.cores[idx], geom) - self.radii[idx]
@@ -114,8 +116,9 @@ class Obstacles:
         return shapely.union_all(shapely.clip_by_rect(shapely.polygons(rings), *clip))
 
 
+@functools.lru_cache(maxsize=1024)
 def annulus(cx: float, cy: float, r_in: float, r_out: float) -> BaseGeometry:
-    """Polygon inside the true annulus r_in <= d <= r_out: inscribed outer circle, circumscribed hole."""
+    """Polygon inside the true annulus r_in <= d <= r_out: inscribed outer circle, circumscribed hole (cached)."""
     angles = np.linspace(0.0, 2 * math.pi, CIRCLE_SIDES, endpoint=False)
     unit = np.column_stack([np.cos(angles), np.sin(angles)])
     shell = np.array([cx, cy]) + r_out * unit

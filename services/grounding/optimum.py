@@ -67,9 +67,9 @@ class DepthSets:
         self.cuts = cuts
         self.layer = cuts.layer
         self.d_max = cuts.d_max
-        self.ring = cuts.within(annulus(cuts.ox, cuts.oy, self.layer.r_in, self.layer.r_out))
+        self.ring = cuts.within(self.layer.r_in, self.layer.r_out)
         self.vertices, self.edges = _obstacle_curves(cuts)
-        self.domain_edges = _domain_edges(cuts)
+        self.domain_edges = np.zeros((0, 4)) if cuts.domain is None else cuts.domain.edges
 
     def radii(self, t: float) -> tuple[float, float]:
         """Distance band (a, b) to the object that S(t) keeps."""
@@ -88,7 +88,7 @@ class DepthSets:
             ok = shapely.distance(self.cuts.domain.area, pts) <= EPS
             e = t - self.d_max
             if e > 0:
-                ok &= shapely.distance(self.cuts.domain.area.boundary, pts) >= e - EPS
+                ok &= shapely.distance(self.cuts.domain.boundary, pts) >= e - EPS
             inside[inside] = ok
         return inside
 
@@ -198,20 +198,6 @@ def _obstacle_curves(cuts: CutSets) -> tuple[np.ndarray, np.ndarray]:
             ux, uy = (qx - px) / length, (qy - py) / length
             edges.append((px + uy * obstacles.radii[i], py - ux * obstacles.radii[i], ux, uy, uy, -ux))
     return np.array(vertices).reshape(-1, 3), np.array(edges).reshape(-1, 6)
-
-
-def _domain_edges(cuts: CutSets) -> np.ndarray:
-    """Lines (px, py, ux, uy) through the edges of the walls' domain, starting at their first vertex."""
-    if cuts.domain is None:
-        return np.zeros((0, 4))
-    lines = []
-    for ring in shapely.get_parts(shapely.boundary(cuts.domain.area)):
-        xy = shapely.get_coordinates(ring)
-        step = np.diff(xy, axis=0)
-        length = np.hypot(step[:, 0], step[:, 1])
-        keep = length > 0
-        lines.append(np.column_stack([xy[:-1][keep], step[keep] / length[keep, None]]))
-    return np.concatenate(lines) if lines else np.zeros((0, 4))
 
 
 def optimal_pose(cuts: CutSets, profile: RobotProfile, robot_xy: tuple[float, float]) -> OptimalPose:

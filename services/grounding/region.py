@@ -17,7 +17,6 @@ from shapely.geometry.base import BaseGeometry
 
 from services.grounding.cutsets import CutSets
 from services.grounding.errors import BadScene
-from services.grounding.obstacles import annulus
 from services.grounding.profile import Layer
 
 
@@ -54,14 +53,13 @@ def optimal_region(cuts: CutSets, c: float, e: float) -> Region:
     level = rl if branch == 1 else rl ** (1.0 / alpha)
     half = layer.support - level * (layer.support - layer.plateau)
     band = (layer.r_c - half, layer.r_c + half)
-    area = annulus(cuts.ox, cuts.oy, *band)
     grow = c * cuts.d_max
     return Region(
-        polygon=cuts.cut(cuts.within(area), grow),
+        polygon=cuts.cut(cuts.within(*band), grow),
         centre=(cuts.ox, cuts.oy),
         band=band,
         cut=c,
-        bounded_by=cuts.bounding(area, grow),
+        bounded_by=cuts.bounding(band, grow),
         RL=rl,
         alpha=alpha,
         branch=branch,

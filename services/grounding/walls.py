@@ -15,6 +15,7 @@ import functools
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
@@ -60,12 +61,33 @@ def shadow(ox: float, oy: float, segment: Segment, radius: float) -> BaseGeometr
     return shapely.Polygon([(ax, ay), beyond(ax, ay), *arc, beyond(bx, by), (bx, by)])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Domain:
-    """Where a base may stand near one object: `area` within the clip box, and the walls hiding parts of it."""
+    """Where a base may stand near one object: `area` within the clip box, and the walls hiding parts of it
+    (compared by identity, so that per-domain work can be cached: `visible` hands back the same one)."""
 
     area: BaseGeometry
     hiding: list[tuple[int, BaseGeometry]]
+
+    @functools.cached_property
+    def boundary(self) -> BaseGeometry:
+        """The outline of `area`."""
+        return self.area.boundary
+
+    @functools.cached_property
+    def edges(self) -> np.ndarray:
+        """Lines (px, py, ux, uy) through the edges of `area`, starting at their first vertex."""
+        lines = []
+        for ring in shapely.get_parts(self.boundary):
+            xy = shapely.get_coordinates(ring)
+            step = np.diff(xy, axis=0)
+            length = np.hypot(step[:, 0], step[:, 1])
+            keep = length > 0
+            lines.append(np.column_stack([xy[:-1][keep], step[keep] / length[keep, None]]))
+        return np.concatenate(lines) if lines else np.zeros((0, 4))
+
+
+NOWHERE = Domain(shapely.Polygon(), [])
 
 
 def base_domain(
@@ -75,7 +97,7 @@ def base_domain(
     hold the object; None if no wall matters there."""
     face = robot_face(segments, robot)
     if face is not None and not face.covers(shapely.Point(obj)):
-        return Domain(shapely.Polygon(), [])
+        return NOWHERE
     return visible(segments, obj, half)
 
 
