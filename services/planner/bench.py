@@ -104,9 +104,3 @@ def fetch_latencies(n: int) -> list[float]:
         plan_fetch("MilkBox0", objects, atoms, "astar", Limits())
         samples.append(time.perf_counter() - t0)
     return samples
-
-
-def domains_in(ipc: Path) -> list[str]:
-    """The IPC domains available, sorted."""
-    return sorted(p.name for p in ipc.iterdir() if (p / "domain.pddl").is_file())
-

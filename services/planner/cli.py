@@ -59,12 +59,16 @@ def bench_planner(tasks: int, domains: str, repeat: int, timeout: float, fetch_r
     from rich.table import Table
 
     from services.planner import bench
-    from services.planner.ipc import ipc_dir, task_paths
+    from services.planner.ipc import domains as ipc_domains
+    from services.planner.ipc import task_numbers, task_paths
     from services.planner.planner import SEARCHES
     from shared.bench import emit, percentiles
 
-    chosen = domains.split(",") if domains else bench.domains_in(ipc_dir())
-    cases = [(d, n, s) for d in chosen for n in range(1, tasks + 1) for s in SEARCHES]
+    chosen = domains.split(",") if domains else ipc_domains()
+    unknown = sorted(set(chosen) - set(ipc_domains()))
+    if unknown:
+        raise click.ClickException(f"unknown IPC domain(s) {', '.join(unknown)}; shipped: {', '.join(ipc_domains())}")
+    cases = [(d, n, s) for d in chosen for n in task_numbers(d)[:tasks] for s in SEARCHES]
     table = Table("domain", "task", "search", "pyperplan ms", "ours ms", "ratio", "len py", "len ours")
     results: dict[str, dict[str, dict[str, list]]] = {}
     cut_off: list[str] = []
