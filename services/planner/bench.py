@@ -8,6 +8,8 @@ from __future__ import annotations
 import logging
 import multiprocessing as mp
 import statistics
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -16,9 +18,11 @@ from pathlib import Path
 from pyperplan.planner import HEURISTICS, SEARCHES, search_plan
 
 from services.planner.fetch import fetch_domain, plan_fetch
+from services.planner.ipc import task_paths
 from services.planner.parser import parse_domain, parse_problem
 from services.planner.planner import SearchName, solve
 from services.planner.search import Limits
+from services.planner.sexpr import read_file
 
 PYPERPLAN_SEARCH = {"astar": ("astar", "hmax"), "gbfs": ("gbf", "hff")}
 
@@ -33,8 +37,8 @@ class Run:
 
 def ours(domain_file: Path, problem_file: Path, search: SearchName) -> int:
     """Parse, ground and solve with our planner; the plan length."""
-    domain = parse_domain(domain_file.read_text())
-    problem = parse_problem(problem_file.read_text(), domain)
+    domain = parse_domain(read_file(domain_file))
+    problem = parse_problem(read_file(problem_file), domain)
     return len(solve(problem, search, Limits(time_s=3600.0, memory_mb=1e6)).steps)
 
 
@@ -104,3 +108,19 @@ def fetch_latencies(n: int) -> list[float]:
         plan_fetch("MilkBox0", objects, atoms, "astar", Limits())
         samples.append(time.perf_counter() - t0)
     return samples
+
+
+def startup_overheads(runs: int) -> dict[str, float]:
+    """Median wall milliseconds that `srs plan --help` and a small `srs plan` (gripper task 1)
+    take beyond the bare interpreter, all three started as fresh processes in this run."""
+    srs = [sys.executable, "-m", "shared.cli"]
+    ((dom, prob),) = task_paths("gripper", [1])
+    commands = {"bare": [sys.executable, "-c", "pass"], "plan_help": [*srs, "plan", "--help"], "plan_small": [*srs, "plan", "--domain", str(dom), "--problem", str(prob)]}
+    samples: dict[str, list[float]] = {k: [] for k in commands}
+    for _ in range(runs):
+        for key, argv in commands.items():
+            t0 = time.perf_counter()
+            subprocess.run(argv, check=True, capture_output=True)
+            samples[key].append(time.perf_counter() - t0)
+    bare = statistics.median(samples["bare"])
+    return {"bare_interpreter_ms": bare * 1e3} | {f"{k}_over_bare_ms": (statistics.median(v) - bare) * 1e3 for k, v in samples.items() if k != "bare"}

@@ -15,20 +15,18 @@ SEARCH_CHOICE = click.Choice(["astar", "gbfs"])
 @click.option("--memory-limit", default=2048.0, show_default=True, help="MB of memory growth before giving up.")
 def plan_cmd(domain_file: str, problem_file: str, search: str, time_limit: float, memory_limit: float) -> None:
     """Solve a PDDL domain and problem offline and print the validated plan."""
-    from pathlib import Path
-
     from services.planner.parser import parse_domain, parse_problem
     from services.planner.planner import solve
     from services.planner.search import Limits, NoPlan
-    from services.planner.sexpr import PddlError
+    from services.planner.sexpr import PddlError, read_file
 
     try:
-        domain = parse_domain(Path(domain_file).read_text())
-    except PddlError as exc:
+        domain = parse_domain(read_file(domain_file))
+    except (PddlError, OSError) as exc:
         raise click.ClickException(f"{domain_file}: {exc}") from exc
     try:
-        problem = parse_problem(Path(problem_file).read_text(), domain)
-    except PddlError as exc:
+        problem = parse_problem(read_file(problem_file), domain)
+    except (PddlError, OSError) as exc:
         raise click.ClickException(f"{problem_file}: {exc}") from exc
     try:
         plan = solve(problem, search, Limits(time_limit, memory_limit))  # type: ignore[arg-type]
@@ -50,7 +48,8 @@ def _ms(seconds: float | None) -> str:
 @click.option("--repeat", default=3, show_default=True, help="Timed runs per solver and task (median kept; one when a run takes over 1 s).")
 @click.option("--timeout", default=60.0, show_default=True, help="Seconds per run before a solver is cut off on a task.")
 @click.option("--fetch-runs", default=200, show_default=True, help="Timed plans of the fetch task.")
-def bench_planner(tasks: int, domains: str, repeat: int, timeout: float, fetch_runs: int) -> None:
+@click.option("--startup-runs", default=10, show_default=True, help="Fresh processes timed for the start-up overhead.")
+def bench_planner(tasks: int, domains: str, repeat: int, timeout: float, fetch_runs: int, startup_runs: int) -> None:
     """Ours vs pyperplan on the same tasks and searches: per-domain median time ratios, plan lengths."""
     import statistics
 
@@ -95,7 +94,8 @@ def bench_planner(tasks: int, domains: str, repeat: int, timeout: float, fetch_r
         ratios = [r for by_search in results.values() for r in by_search.get(s, {}).get("ratios", [])]
         overall[s] = statistics.median(ratios) if ratios else None
     fetch = percentiles(bench.fetch_latencies(fetch_runs))
-    emit("planner", {"per_domain": per_domain, "median_ratio": overall, "fetch_plan": fetch, "cut_off": cut_off, "repeat": repeat, "timeout_s": timeout})
+    startup = bench.startup_overheads(startup_runs)
+    emit("planner", {"per_domain": per_domain, "median_ratio": overall, "fetch_plan": fetch, "startup": startup, "cut_off": cut_off, "repeat": repeat, "timeout_s": timeout})
 
 
 commands: list[click.Command] = [plan_cmd]

@@ -13,6 +13,7 @@ from services.planner.model import Domain, Literal, Problem
 from services.planner.parser import parse_domain
 from services.planner.planner import Plan, SearchName, solve
 from services.planner.search import GoalUnreachable, Limits
+from services.planner.sexpr import read_file
 
 DOMAIN_FILE = Path(__file__).parent / "domains" / "fetch" / "domain.pddl"
 TASKS = ("fetch",)
@@ -37,7 +38,7 @@ class FetchPlan:
 @functools.cache
 def fetch_domain() -> Domain:
     """The fetch domain, parsed once per process."""
-    return parse_domain(DOMAIN_FILE.read_text())
+    return parse_domain(read_file(DOMAIN_FILE))
 
 
 def fetch_problem(domain: Domain, item: str, objects: dict[str, list[str]], atoms: list[list[str]]) -> Problem:

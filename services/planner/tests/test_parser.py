@@ -75,7 +75,7 @@ def test_vocabulary_errors_name_the_line() -> None:
 
 
 def test_unbalanced_text_is_reported_where_it_breaks() -> None:
-    with pytest.raises(PddlError, match=r"line 1: unbalanced '\('"):
+    with pytest.raises(PddlError, match=r"line 5: unbalanced '\(': a '\)' is missing in the list opened here \(:action move ...\)"):
         parse_domain(DOMAIN[: DOMAIN.rindex(")")])
     with pytest.raises(PddlError, match=r"line 9: unbalanced '\)'"):
         parse_domain(DOMAIN + ")")

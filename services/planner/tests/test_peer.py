@@ -13,6 +13,7 @@ from pyperplan.planner import HEURISTICS, SEARCHES, _ground, _parse
 from services.planner.ipc import task_paths
 from services.planner.parser import parse_domain, parse_problem
 from services.planner.planner import SearchName, solve
+from services.planner.sexpr import read_file
 
 ASTAR_TASKS = {
     "blocks": [1, 2, 3, 4],
@@ -40,7 +41,7 @@ def test_plan_is_valid_and_astar_length_matches_pyperplan(domain: str, number: i
     theirs = SEARCHES[name](their_task, HEURISTICS[heuristic](their_task))
     assert theirs is not None
 
-    ours = solve(parse_problem(problem_file.read_text(), parse_domain(domain_file.read_text())), search)
+    ours = solve(parse_problem(read_file(problem_file), parse_domain(read_file(domain_file))), search)
 
     operators = {op.name: op for op in their_task.operators}
     state = their_task.initial_state
