@@ -4,6 +4,7 @@ WORKDIR /srs
 COPY pyproject.toml README.md ./
 COPY shared ./shared
 COPY services ./services
+COPY harness ./harness
 RUN pip install --no-cache-dir .
 ENV SRS_DATA=/data
 VOLUME ["/data"]

@@ -1,5 +1,6 @@
 """The one `srs` command. Backbone commands live here; each service adds its own from
-`services/<name>/cli.py`, which exports `commands` (top-level) and `benches` (under `srs bench`).
+`services/<name>/cli.py`, and the harnesses theirs from `harness/cli.py`; each exports `commands` (top-level)
+and `benches` (under `srs bench`).
 
 Service CLI modules import only click at module level so that `srs --help` stays fast.
 """
@@ -25,8 +26,8 @@ def bench() -> None:
 
 
 def _discover() -> None:
-    """Mount the commands every service package contributes."""
-    for mod in ("shared.backbone_cli",) + tuple(
+    """Mount the commands the backbone, every service package and the harnesses contribute."""
+    for mod in ("shared.backbone_cli", "harness.cli") + tuple(
         f"services.{m.name}.cli" for m in pkgutil.iter_modules(services.__path__) if m.ispkg
     ):
         try:

@@ -58,3 +58,13 @@ class Wall(msgspec.Struct, forbid_unknown_fields=True, frozen=True, array_like=T
 
     a: tuple[float, float]
     b: tuple[float, float]
+
+
+def wrap_deg(angle: float) -> float:
+    """An angle in degrees wrapped to (-180, 180]."""
+    a = math.fmod(angle, 360.0)
+    if a <= -180.0:
+        a += 360.0
+    elif a > 180.0:
+        a -= 360.0
+    return a

@@ -13,6 +13,7 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+from shared.launcher.registry import find, load_registry
 from shared.liveliness import wait_alive
 from shared.rpc import Client
 from shared.service import Build, ServiceContext, open_service
@@ -35,6 +36,12 @@ def running_router() -> Iterator[str]:
         yield endpoint
     finally:
         session.close()
+
+
+def registered_build(name: str) -> Build:
+    """The build function of service `name` as the launcher finds it (services/services.toml), so a service's
+    tests can run another service without importing it."""
+    return find(load_registry(), name).load()
 
 
 @contextlib.contextmanager

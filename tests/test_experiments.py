@@ -16,9 +16,9 @@ import shapely
 import zenoh
 from rich.console import Console
 
-from services.coordinator.experiments.mission import ExperimentRun, run_experiment
-from services.coordinator.experiments.thesis import EXPERIMENTS
-from services.grounding.profile import load_profile
+from harness.experiments.mission import ExperimentRun, run_experiment
+from harness.experiments.thesis import EXPERIMENTS
+from shared.profile import load_profile
 from shared.testing import free_port, stop_process, wait_alive
 from tests.conftest import FullSet
 

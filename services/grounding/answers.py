@@ -11,7 +11,7 @@ from shapely.geometry.base import BaseGeometry
 from services.grounding.errors import BadScene
 from services.grounding.grasp import ground_grasp, reach_check
 from services.grounding.obstacles import Obstacles
-from services.grounding.profile import load_profile
+from shared.profile import load_profile
 from services.grounding.scan import scan_plan
 from services.grounding.validation import check_errors, check_finite, check_obstacles
 from shared.geometry import Pose2D

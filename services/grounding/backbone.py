@@ -11,7 +11,7 @@ from typing import TypeVar
 
 import msgspec
 
-from services.grounding.errors import GroundingError
+from shared.errors import DomainError
 from shared.messages.grounding import GraspRequest, ScanRequest
 from shared.messages.kb import (
     LocationRequest,
@@ -29,12 +29,12 @@ Rep = TypeVar("Rep")
 
 
 def typed(answer: Callable[[Req], Rep]) -> Callable[[Req], Rep]:
-    """Wrap a core answer so that a GroundingError becomes the RpcError of its code."""
+    """Wrap a core answer so that a DomainError (grounding or profile) becomes the RpcError of its code."""
 
     def handler(req: Req) -> Rep:
         try:
             return answer(req)
-        except GroundingError as exc:
+        except DomainError as exc:
             raise RpcError(exc.code, str(exc)) from exc
 
     return handler

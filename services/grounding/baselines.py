@@ -10,9 +10,10 @@ from collections.abc import Callable
 import numpy as np
 
 from services.grounding.errors import NoCollisionFreePose
-from services.grounding.frs import working_heading, wrap_deg
+from services.grounding.frs import working_heading
+from shared.geometry import wrap_deg
 from services.grounding.obstacles import Obstacles
-from services.grounding.profile import RobotProfile
+from shared.profile import RobotProfile
 from services.grounding.scan import map_area, rejection
 from shared.geometry import Box, Point3D, Pose2D, Wall
 

@@ -14,7 +14,7 @@ import numpy as np
 from services.grounding.answers import answer_grasp
 from services.grounding.obstacles import Obstacles
 from services.grounding.optimum import TIE
-from services.grounding.profile import load_profile
+from shared.profile import load_profile
 from services.grounding.scene import scenario_scene
 from shared.bench import emit, percentiles, time_calls
 from shared.geometry import Box, Cylinder, Point3D, Pose2D

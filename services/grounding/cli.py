@@ -31,7 +31,7 @@ def scene_options(fn):
 
 def load_scene(scene: Path | None, env: str | None, scenario: str | None, obj: str | None, robot: str):
     """The GraspRequest the options describe."""
-    from services.grounding.errors import GroundingError
+    from shared.errors import DomainError
     from services.grounding.scene import environment_scene, read_scene, scenario_scene
     from shared.geometry import Pose2D
 
@@ -43,17 +43,17 @@ def load_scene(scene: Path | None, env: str | None, scenario: str | None, obj: s
         if scenario is not None:
             return scenario_scene(scenario, obj)
         return environment_scene(env, obj, Pose2D(*_pose(robot)))
-    except (GroundingError, ValueError) as exc:
+    except (DomainError, ValueError) as exc:
         raise click.ClickException(str(exc)) from exc
 
 
 def _run(answer, request):
     """Call a core answer, turning grounding errors into a CLI error with their code."""
-    from services.grounding.errors import GroundingError
+    from shared.errors import DomainError
 
     try:
         return answer(request)
-    except GroundingError as exc:
+    except DomainError as exc:
         raise click.ClickException(f"{exc.code}: {exc}") from exc
 
 

@@ -12,7 +12,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from services.grounding.obstacles import Obstacles, annulus
-from services.grounding.profile import Layer
+from shared.profile import Layer
 from services.grounding.walls import Domain, base_domain
 
 

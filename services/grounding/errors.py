@@ -1,10 +1,12 @@
-"""Why a grounding fails, each with the RPC error code the service layer answers with."""
+"""Why a grounding fails, each with the RPC error code the service layer answers with (shared.errors)."""
 
 from __future__ import annotations
 
+from shared.errors import DomainError
 
-class GroundingError(ValueError):
-    """Base of every grounding failure; `code` is a shared.rpc error code."""
+
+class GroundingError(DomainError):
+    """Base of every grounding failure (robot profile failures are shared.profile's)."""
 
     code = "bad_request"
 
@@ -13,18 +15,6 @@ class BadScene(GroundingError):
     """The input is malformed: non-finite numbers, furniture of no size, unknown names."""
 
     code = "bad_request"
-
-
-class UnknownProfile(GroundingError):
-    """No robot profile of that name ships."""
-
-    code = "not_found"
-
-
-class UnreachableAltitude(GroundingError):
-    """The object's altitude lies in a layer where the FRS is empty (R = 0 everywhere)."""
-
-    code = "unreachable"
 
 
 class NoCollisionFreePose(GroundingError):

@@ -4,17 +4,8 @@ from __future__ import annotations
 
 import math
 
-from services.grounding.profile import Layer, RobotProfile
-
-
-def wrap_deg(angle: float) -> float:
-    """An angle in degrees wrapped to (-180, 180]."""
-    a = math.fmod(angle, 360.0)
-    if a <= -180.0:
-        a += 360.0
-    elif a > 180.0:
-        a -= 360.0
-    return a
+from shared.geometry import wrap_deg
+from shared.profile import Layer, RobotProfile
 
 
 def closeness(d: float, layer: Layer) -> float:

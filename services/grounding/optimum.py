@@ -25,7 +25,7 @@ from services.grounding.cutsets import CutSets
 from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import working_heading
 from services.grounding.obstacles import annulus
-from services.grounding.profile import RobotProfile
+from shared.profile import RobotProfile
 
 TIE = 1e-3
 BISECTION_TOL = 2.5e-4

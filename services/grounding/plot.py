@@ -12,7 +12,7 @@ import shapely
 from services.grounding.answers import answer_grasp
 from services.grounding.frs import closeness
 from services.grounding.obstacles import Obstacles
-from services.grounding.profile import load_profile
+from shared.profile import load_profile
 from shared.messages.grounding import GraspRequest
 
 GRID = 220

@@ -17,7 +17,7 @@ from shapely.geometry.base import BaseGeometry
 
 from services.grounding.cutsets import CutSets
 from services.grounding.errors import BadScene
-from services.grounding.profile import Layer
+from shared.profile import Layer
 
 
 @dataclass(frozen=True)

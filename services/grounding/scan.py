@@ -15,9 +15,9 @@ from dataclasses import dataclass
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from services.grounding.frs import wrap_deg
+from shared.geometry import wrap_deg
 from services.grounding.obstacles import Obstacles
-from services.grounding.profile import RobotProfile, ScanSensor
+from shared.profile import RobotProfile, ScanSensor
 from shared.geometry import Box, Pose2D, Wall
 
 

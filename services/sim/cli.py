@@ -17,7 +17,7 @@ def frs() -> None:
 @click.option("--z-min", default=0.3, show_default=True, help="lowest object altitude tried (m)")
 @click.option("--z-max", default=1.5, show_default=True, help="highest object altitude tried (m)")
 @click.option("--z-step", default=0.05, show_default=True, help="altitude step (m)")
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None, help="profile file [default: services/grounding/profiles/sim.json]")
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None, help="profile file [default: shared/profiles/sim.json]")
 @click.option("--plots", type=click.Path(file_okay=False, path_type=Path), default=Path("var/frs"), show_default=True, help="folder for the pictures")
 def build(resolution: float, z_min: float, z_max: float, z_step: float, out: Path | None, plots: Path) -> None:
     """Run the Ch. 3 grasping simulation, fit the profile, write it and plot workspaces and HDZ-g."""
@@ -56,33 +56,5 @@ def bench_sim(samples: int, runs: int) -> None:
     emit("sim", run(samples, runs))
 
 
-@click.command("fetch")
-@click.option("--trials", default=200, show_default=True, help="randomised fetch trials, spread over the three maps")
-@click.option("--seed", default=0, show_default=True, help="seed of the placements and of each trial's noise")
-@click.option("--samples", default=1000, show_default=True, help="base poses the sampling placer tries per grounding")
-def bench_fetch(trials: int, seed: int, samples: int) -> None:
-    """Grasp success of our grounding against the SRS code's circle, a naive stand-off and a sampling placer."""
-    from rich.console import Console
-    from rich.progress import Progress
-
-    from services.sim.fetch_trials import (
-        METHODS,
-        make_trials,
-        run_trials,
-        summarise,
-        table,
-    )
-    from shared.bench import emit
-
-    with Progress() as progress:
-        placing = progress.add_task("placing objects", total=trials)
-        chosen = make_trials(trials, seed, lambda: progress.advance(placing))
-        running = progress.add_task("running trials", total=trials * len(METHODS))
-        outcomes = run_trials(chosen, METHODS, samples, lambda: progress.advance(running))
-    figures = summarise(outcomes)
-    Console().print(table(figures))
-    emit("fetch", figures)
-
-
 commands: list[click.Command] = [frs]
-benches: list[click.Command] = [bench_sim, bench_fetch]
+benches: list[click.Command] = [bench_sim]

@@ -19,13 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
-from services.grounding.profile import Layer, RobotProfile, decode_profile
+from shared.profile import Layer, RobotProfile, decode_profile
 from services.sim.grasping import GRASP_TYPES, GraspSolver
 from services.sim.world import World
 from shared.environment import Environment
 from shared.geometry import Box, Pose2D
 
-SIM_PROFILE = Path(__file__).parents[1] / "grounding" / "profiles" / "sim.json"
+SIM_PROFILE = Path(__file__).parents[2] / "shared" / "profiles" / "sim.json"
 PROBE_HEIGHT = 0.1
 TABLE_NEAR = 0.40
 TABLE_FAR = 1.6

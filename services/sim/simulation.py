@@ -17,7 +17,7 @@ import numpy as np
 import pybullet as p
 from shapely.geometry import Polygon
 
-from services.grounding.frs import wrap_deg
+from shared.geometry import wrap_deg
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
 from services.sim.grasping import GRASP_TYPES, GraspSolver

@@ -14,16 +14,11 @@ import msgspec
 import pytest
 
 from services.coordinator.service import build as coordinator
-from services.grounding.grasp_service import build as grounding_grasp
-from services.grounding.scan_service import build as grounding_scan
-from services.kb.service import build as kb
-from services.planner.service import build as planner
-from services.sim.service import build as sim
 from shared.keys import topic_key
 from shared.messages.coordinator import TaskEvent
 from shared.rpc import Client, RpcError
 from shared.service import ServiceContext
-from shared.testing import rpc_client, running_router, running_service
+from shared.testing import registered_build, rpc_client, running_router, running_service
 
 PACE = 5.0
 """Real-time factor of the paced simulator: a move of a few metres takes a few wall seconds."""
@@ -57,7 +52,7 @@ def faulty_sim(faults: SimFaults) -> Callable[[ServiceContext], None]:
     def build(ctx: ServiceContext) -> None:
         add = ctx.server.add
         ctx.server.add = lambda name, req, rep, handler: add(name, req, rep, faults.wrap(name, handler))  # type: ignore[method-assign]
-        sim(ctx)
+        registered_build("sim")(ctx)
 
     return build
 
@@ -106,8 +101,10 @@ def running_system(sim_options: dict[str, str]) -> Iterator[System]:
     """Every service on a fresh router, the sim with `sim_options` and registered through its own faults."""
     faults = SimFaults()
     with running_router() as endpoint, contextlib.ExitStack() as stack:
-        for name, build, options in [("kb", kb, {}), ("planner", planner, {}), ("grounding-grasp", grounding_grasp, {}),
-                                     ("grounding-scan", grounding_scan, {}), ("sim", faulty_sim(faults), sim_options),
+        for name, build, options in [("kb", registered_build("kb"), {}), ("planner", registered_build("planner"), {}),
+                                     ("grounding-grasp", registered_build("grounding-grasp"), {}),
+                                     ("grounding-scan", registered_build("grounding-scan"), {}),
+                                     ("sim", faulty_sim(faults), sim_options),
                                      ("coordinator", coordinator, {})]:
             stack.enter_context(running_service(name, build, endpoint, options))
         client = stack.enter_context(rpc_client(endpoint))

@@ -20,7 +20,7 @@ from services.grounding.baselines import (
 from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import working_heading
 from services.grounding.obstacles import Obstacles
-from services.grounding.profile import load_profile
+from shared.profile import load_profile
 from shared.geometry import Box, Point3D, Pose2D
 
 SIM = load_profile("sim")

@@ -6,9 +6,9 @@ import json
 
 import pytest
 
-from services.grounding.errors import BadScene, UnknownProfile, UnreachableAltitude
-from services.grounding.frs import closeness, facing, reachability, working_heading, wrap_deg
-from services.grounding.profile import decode_profile, load_profile, profile_names
+from services.grounding.frs import closeness, facing, reachability, working_heading
+from shared.geometry import wrap_deg
+from shared.profile import BadProfile, UnknownProfile, UnreachableAltitude, decode_profile, load_profile, profile_names
 
 
 @pytest.fixture
@@ -64,9 +64,9 @@ def test_profile_format_is_checked() -> None:
     assert decode_profile(json.dumps(good).encode()).layer_at(3.0).r_c == 0.5
     bad = json.loads(json.dumps(good))
     bad["layers"][0]["support"] = 0.01
-    with pytest.raises(BadScene, match="plateau < support"):
+    with pytest.raises(BadProfile, match="plateau < support"):
         decode_profile(json.dumps(bad).encode())
-    with pytest.raises(BadScene):
+    with pytest.raises(BadProfile):
         decode_profile(b'{"name": "x"}')
     with pytest.raises(UnknownProfile, match="cob3"):
         load_profile("nosuchrobot")

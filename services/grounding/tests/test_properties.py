@@ -16,7 +16,7 @@ from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import closeness, reachability
 from services.grounding.obstacles import Obstacles
 from services.grounding.optimum import DepthSets
-from services.grounding.profile import load_profile
+from shared.profile import load_profile
 from shared.geometry import Box, Cylinder, Point3D, Pose2D
 from shared.messages.grounding import GraspReply, GraspRequest
 

@@ -10,18 +10,17 @@ from services.grounding.answers import answer_grasp
 from services.grounding.grasp_service import build as build_grasp
 from services.grounding.scan_service import build as build_scan
 from services.grounding.scene import environment_scene
-from services.kb.service import build as build_kb
 from shared.geometry import Box, Point3D, Pose2D
 from shared.messages.grounding import GraspReply, GraspRequest, ReachReply, ReachRequest, ScanReply, ScanRequest
 from shared.rpc import Client, RemoteError
-from shared.testing import rpc_client, running_router, running_service
+from shared.testing import registered_build, rpc_client, running_router, running_service
 
 ROBOT = Pose2D(0.0, 0.0, 0.0)
 
 
 @pytest.fixture(scope="module")
 def client() -> Iterator[Client]:
-    with running_router() as endpoint, running_service("kb", build_kb, endpoint, {"map": "ipa-kitchen"}), \
+    with running_router() as endpoint, running_service("kb", registered_build("kb"), endpoint, {"map": "ipa-kitchen"}), \
             running_service("grounding-grasp", build_grasp, endpoint), \
             running_service("grounding-scan", build_scan, endpoint), rpc_client(endpoint) as c:
         yield c

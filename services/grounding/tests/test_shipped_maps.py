@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 
 from services.grounding.answers import answer_grasp
-from services.grounding.errors import GroundingError, UnreachableAltitude
+from shared.errors import DomainError
+from shared.profile import UnreachableAltitude
 from services.grounding.scene import environment_scene
 from shared.environment import environment_names, load_environment
 from shared.geometry import Pose2D
@@ -22,6 +23,6 @@ def test_shipped_object_grounds_or_is_refused_cleanly(env, obj):
         z = load_environment(env).location(obj).z
         assert z < 0.75 or z >= 1.10
         return
-    except GroundingError as exc:
+    except DomainError as exc:
         pytest.fail(f"{env}/{obj} at altitude {load_environment(env).location(obj).z:.2f}: {exc}")
     assert 0.0 < reply.c <= 1.0 and reply.band[0] < reply.band[1]

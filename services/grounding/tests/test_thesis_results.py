@@ -9,7 +9,7 @@ import shapely
 
 from services.grounding.answers import answer_grasp, answer_scan
 from services.grounding.scan import scan_candidates
-from services.grounding.profile import load_profile
+from shared.profile import load_profile
 from services.grounding.scene import scenario_scene
 from shared.environment import load_environment
 from shared.geometry import Point3D, Pose2D

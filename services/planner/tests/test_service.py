@@ -6,12 +6,11 @@ from collections.abc import Iterator
 
 import pytest
 
-from services.kb.service import build as build_kb
 from services.planner.service import build as build_planner
 from shared.messages.kb import FactsReply, FactsRequest, NotFound, UpdateReply, UpdateRequest
 from shared.messages.planner import PlanReply, PlanRequest, SolveReply, SolveRequest
 from shared.rpc import Client, RemoteError
-from shared.testing import rpc_client, running_router, running_service
+from shared.testing import registered_build, rpc_client, running_router, running_service
 
 BLOCKS = """(define (domain b) (:predicates (on ?x ?y) (clear ?x) (table ?x))
  (:action lift :parameters (?x ?y) :precondition (and (on ?x ?y) (clear ?x)) :effect (and (table ?x) (clear ?y) (not (on ?x ?y)))))"""
@@ -20,7 +19,7 @@ BLOCKS = """(define (domain b) (:predicates (on ?x ?y) (clear ?x) (table ?x))
 @pytest.fixture(scope="module")
 def client() -> Iterator[Client]:
     """A client on a router with the KB (IPA kitchen) and the planner running."""
-    with running_router() as endpoint, running_service("kb", build_kb, endpoint), running_service("planner", build_planner, endpoint), rpc_client(endpoint) as c:
+    with running_router() as endpoint, running_service("kb", registered_build("kb"), endpoint), running_service("planner", build_planner, endpoint), rpc_client(endpoint) as c:
         yield c
 
 

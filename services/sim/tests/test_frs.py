@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from services.grounding.profile import decode_profile
+from shared.profile import decode_profile
 from services.sim.cli import frs
 from services.sim.frs import AltitudeResult, BuildGrid, build_altitudes, fit_profile, load_sim_profile
 from services.sim.frs_plot import plot_all

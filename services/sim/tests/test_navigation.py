@@ -10,8 +10,6 @@ import numpy as np
 import pytest
 import shapely
 
-from services.grounding.answers import answer_grasp
-from services.grounding.scene import scenario_scene
 from services.sim.errors import SimFailure
 from services.sim.navigation import FREE, NavMap, Path
 from services.sim.robot import BASE_RADIUS
@@ -72,26 +70,6 @@ def test_region_costs_less_time_than_the_exact_pose() -> None:
     region, exact = model.travel(0.17, 0.0, False), model.travel(0.19, 0.0, True)
     assert exact - region >= model.alignment_s
     assert math.isclose(model.travel(0.3, 0.0, False), model.startup_s + 1.0)
-
-
-def test_grounded_thin_region_of_experiment_3_is_entered_at_its_nearest_point() -> None:
-    """Experiment 3's grounded region (the medicine detected 4 mm off, within e_obj) is a strip about 1 cm wide
-    that holds no cell centre: the base still enters it, from the search pose, done on entry."""
-    nav = NavMap(load_environment("milan-home"), BASE_RADIUS)
-    scene = scenario_scene("exp3", "Medicine0")
-    assert scene.object is not None
-    seen = Point3D(scene.object.x + 0.004, scene.object.y, scene.object.z)
-    grounding = answer_grasp(msgspec.structs.replace(scene, robot=Pose2D(7.8, 2.5, 180.0), object=seen))
-    (rings,) = grounding.region.coordinates
-    region = shapely.Polygon(rings[0], rings[1:])
-    assert _free_centres(nav, region) == 0
-    path = nav.into_region((7.8, 2.5), region)
-    end = path.points[-1]
-    assert region.contains(shapely.Point(end)) and nav.blocker(*end) is None
-    assert min(_clearances(nav, path.points)) >= BASE_RADIUS - 1e-6
-    assert path.length < 0.2
-    model = TimeModel()
-    assert model.travel(path.length, 0.0, False) < model.travel(math.dist((7.8, 2.5), (grounding.pose.x, grounding.pose.y)), 0.0, True) - 15.0
 
 
 def test_synthetic_strip_between_cell_centres_is_entered(kitchen: NavMap) -> None:

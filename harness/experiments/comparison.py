@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from rich.table import Table
 
-from services.coordinator.experiments.mission import ExperimentRun
-from services.coordinator.experiments.thesis import RegionBound
+from harness.experiments.mission import ExperimentRun
+from harness.experiments.thesis import RegionBound
 from shared.geometry import Pose2D
 from shared.messages.grounding import GraspReply
 

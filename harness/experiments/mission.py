@@ -9,8 +9,8 @@ import msgspec
 import zenoh
 from rich.console import Console
 
-from services.coordinator.experiments.thesis import ThesisExperiment
-from services.coordinator.experiments.trace import CallTrace, Trace
+from harness.experiments.thesis import ThesisExperiment
+from harness.experiments.trace import CallTrace, Trace
 from services.coordinator.fetch_display import summary
 from services.coordinator.remote_fetch import run_task
 from services.grounding.answers import answer_grasp

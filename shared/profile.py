@@ -1,6 +1,6 @@
 """Robot profiles: the data that fixes a robot's Fuzzy Reachability Space (thesis Ch. 3, SPEC 4.1).
 
-A profile is a JSON file `services/grounding/profiles/<name>.json`:
+A profile is a JSON file `shared/profiles/<name>.json`:
 
     {
      "name": "cob3",
@@ -27,7 +27,26 @@ from importlib import resources
 
 import msgspec
 
-from services.grounding.errors import BadScene, UnknownProfile, UnreachableAltitude
+from shared.errors import DomainError
+
+
+
+class BadProfile(DomainError):
+    """A profile file that breaks the format: bad numbers, rings out of order."""
+
+    code = "bad_request"
+
+
+class UnknownProfile(DomainError):
+    """No robot profile of that name ships."""
+
+    code = "not_found"
+
+
+class UnreachableAltitude(DomainError):
+    """The object's altitude lies in a layer where the FRS is empty (R = 0 everywhere)."""
+
+    code = "unreachable"
 
 
 class Layer(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
@@ -95,17 +114,17 @@ class RobotProfile(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
 
 def profile_names() -> list[str]:
     """Names of the shipped profiles."""
-    root = resources.files("services.grounding") / "profiles"
+    root = resources.files("shared") / "profiles"
     return sorted(p.name.removesuffix(".json") for p in root.iterdir() if p.name.endswith(".json"))
 
 
 def _check(profile: RobotProfile) -> RobotProfile:
     """Reject rings that cannot form a trapezoid (0 < p < s < r_c) and bad angles."""
     if not (math.isfinite(profile.working_direction_deg) and profile.orientation_tolerance_deg > 0):
-        raise BadScene(f"profile {profile.name!r}: bad working direction or orientation tolerance")
+        raise BadProfile(f"profile {profile.name!r}: bad working direction or orientation tolerance")
     for layer in profile.layers:
         if layer.reachable and not (0 < layer.plateau < layer.support < layer.r_c):
-            raise BadScene(f"profile {profile.name!r} layer {layer.name!r}: need 0 < plateau < support < r_c")
+            raise BadProfile(f"profile {profile.name!r} layer {layer.name!r}: need 0 < plateau < support < r_c")
     return profile
 
 
@@ -114,7 +133,7 @@ def decode_profile(data: bytes) -> RobotProfile:
     try:
         return _check(msgspec.json.decode(data, type=RobotProfile))
     except msgspec.DecodeError as exc:
-        raise BadScene(f"bad profile: {exc}") from exc
+        raise BadProfile(f"bad profile: {exc}") from exc
 
 
 _cache: dict[str, RobotProfile] = {}
@@ -123,7 +142,7 @@ _cache: dict[str, RobotProfile] = {}
 def load_profile(name: str) -> RobotProfile:
     """A shipped profile by name (e.g. 'cob3'); UnknownProfile lists the known names."""
     if name not in _cache:
-        path = resources.files("services.grounding") / "profiles" / f"{name}.json"
+        path = resources.files("shared") / "profiles" / f"{name}.json"
         if not path.is_file():
             raise UnknownProfile(f"unknown robot profile {name!r}; known: {', '.join(profile_names())}")
         _cache[name] = decode_profile(path.read_bytes())

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 import shapely
 
-from services.grounding.errors import NoCollisionFreePose, UnreachableAltitude
+from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import working_heading
 from services.grounding.grasp import ground_grasp
 from services.grounding.obstacles import Obstacles
-from services.grounding.profile import load_profile
+from shared.profile import UnreachableAltitude, load_profile
 from services.sim.grasping import GRASP_TYPES, GraspSolver
 from services.sim.navigation import NavMap
 from services.sim.robot import BASE_RADIUS

@@ -20,11 +20,11 @@ import shapely
 from rich.table import Table
 
 from services.grounding.baselines import naive_pose, sampled_pose, srs_pose
-from services.grounding.errors import GroundingError
+from shared.errors import DomainError
 from services.grounding.frs import working_heading
 from services.grounding.grasp import ground_grasp, reach_check
 from services.grounding.obstacles import Obstacles
-from services.grounding.profile import RobotProfile, load_profile
+from shared.profile import RobotProfile, load_profile
 from services.grounding.scan import scan_plan
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
@@ -295,7 +295,7 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
         t = time.perf_counter()
         try:
             goal = ground(method, sim, trial, seen, robot, samples)
-        except GroundingError as exc:
+        except DomainError as exc:
             times.append(time.perf_counter() - t)
             return Outcome(trial.index, trial.env, method, False, f"no grounding: {exc}", regroundings, tuple(times), None, fallbacks, detected)
         times.append(time.perf_counter() - t)

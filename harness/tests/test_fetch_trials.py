@@ -9,8 +9,8 @@ import math
 import pytest
 from click.testing import CliRunner
 
-from services.sim.cli import bench_fetch
-from services.sim.fetch_trials import (
+from harness.cli import bench_fetch
+from harness.fetch_trials import (
     ENVIRONMENTS,
     METHODS,
     MILK,

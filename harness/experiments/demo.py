@@ -9,15 +9,15 @@ from pathlib import Path
 
 from rich.console import Console
 
-from services.coordinator.experiments.comparison import comparison_table
-from services.coordinator.experiments.mission import run_experiment
-from services.coordinator.experiments.picture import draw_experiment
-from services.coordinator.experiments.system import (
+from harness.experiments.comparison import comparison_table
+from harness.experiments.mission import run_experiment
+from harness.experiments.picture import draw_experiment
+from harness.experiments.system import (
     LiveSystem,
     connected_system,
     own_system,
 )
-from services.coordinator.experiments.thesis import EXPERIMENTS
+from harness.experiments.thesis import EXPERIMENTS
 from shared.keys import DEFAULT_ENDPOINT
 
 

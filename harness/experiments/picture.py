@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from services.coordinator.experiments.mission import ExperimentRun
+from harness.experiments.mission import ExperimentRun
 from shared.environment import load_environment, load_scenario
 from shared.geometry import Pose2D
 

@@ -1,0 +1,1 @@
+"""Harnesses that drive several services at once: the thesis experiments and the randomised fetch trials."""
