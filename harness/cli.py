@@ -11,7 +11,7 @@ import click
 
 @click.command("demo")
 @click.option("--experiment", type=click.Choice(["1", "2", "3", "all"]), default="all", show_default=True,
-              help="Thesis experiment of SPEC 6 to run (1: milk on the dishwasher, 2: on the table, 3: medicine on the shelf).")
+              help="Thesis experiment (Ch. 6) to run (1: milk on the dishwasher, 2: on the table, 3: medicine on the shelf).")
 @click.option("--connect", default=None, help="Use the system running behind this router instead of starting one.")
 @click.option("--listen", default=None, help="Router endpoint of the set started here (default tcp/127.0.0.1:7447).")
 @click.option("--data-root", type=click.Path(file_okay=False, path_type=Path), default=lambda: os.environ.get("SRS_DATA", "var"),

@@ -4,7 +4,7 @@ A trial is a milk box placed anywhere reachable on a furniture surface of a ship
 of it (off by up to 0.15 m). Every method runs every trial from the same seed, so up to its own grounding it
 sees the same world, noise and detection: the robot scans the supporting piece from the scan pose nearest the
 estimate (the scan grounding), detects the object, grounds a base goal from the detection, drives there with
-localisation noise, re-checks the reach (ours, SPEC 4.5, re-grounding below the threshold) and grasps.
+localisation noise, re-checks the reach (ours, thesis eq. 4.4, re-grounding below the threshold) and grasps.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Shipped environments (semantic maps) and scenarios: the one source of truth for geometry.
 
 The KB loads these files into its RDF store; the grounding CLI and the simulator read them
-directly. Object altitude is derived (support height plus half the object's height, SPEC 3).
+directly. Object altitude is derived (support height plus half the object's height, docs/design.md §1).
 """
 
 from __future__ import annotations
@@ -81,7 +81,7 @@ class Environment(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
         raise KeyError(f"no object {name!r} in {self.name}; known: {', '.join(o.name for o in self.objects)}")
 
     def altitude(self, obj: GraspableObject) -> float:
-        """Height of the object's centre: the support surface plus half the object (SPEC 3)."""
+        """Height of the object's centre: the support surface plus half the object (docs/design.md §1)."""
         return self.piece(obj.parent).h + obj.h / 2.0
 
     def location(self, name: str) -> Point3D:

@@ -1,6 +1,6 @@
 """Plain geometric messages shared by every service: poses, oriented boxes, cylinders, walls.
 
-Conventions (SPEC section 3): metres in the world frame, yaw in degrees in messages.
+Conventions (docs/design.md §1): metres in the world frame, yaw in degrees in messages.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Robot profiles: the data that fixes a robot's Fuzzy Reachability Space (thesis Ch. 3, SPEC 4.1).
+"""Robot profiles: the data that fixes a robot's Fuzzy Reachability Space (thesis Ch. 3; docs/design.md §2.1).
 
 A profile is a JSON file `shared/profiles/<name>.json`:
 
@@ -14,7 +14,7 @@ A profile is a JSON file `shared/profiles/<name>.json`:
        "plateau": 0.03535,              # plateau half-width p: C(d) = 1 for |d - r_c| <= p
        "support": 0.0707}               # support half-width s: C(d) > 0 for |d - r_c| < s
      ],
-     "scan": {"d_robot": 0.6, "h_sensor": 1.4, "fov_deg": 45, "clearance": 0.5}   # optional, SPEC 5 values
+     "scan": {"d_robot": 0.6, "h_sensor": 1.4, "fov_deg": 45, "clearance": 0.5}   # optional, thesis §6.1.2 values
     }
 
 Unreachable layers need no ring values. The simulator's derived profile uses the same format.
@@ -82,7 +82,7 @@ class Layer(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
 
 
 class ScanSensor(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
-    """Scan-pose geometry of SPEC 5: stand-off from the edge, sensor height, field of view, base clearance."""
+    """Scan-pose geometry of thesis §6.1.2 (docs/design.md §3): stand-off from the edge, sensor height, field of view, base clearance."""
 
     d_robot: float = 0.6
     h_sensor: float = 1.4

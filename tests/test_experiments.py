@@ -1,4 +1,4 @@
-"""The thesis's three experiments end to end with every process running (SPEC 6): each experiment's outcome
+"""The thesis's three experiments end to end with every process running (thesis Ch. 6): each experiment's outcome
 and the structure of its results, `srs demo` on its own set and against a running one, the demo's log
 replayed with --verify, and a coordinator run with the log standing in for the simulator."""
 
@@ -23,8 +23,8 @@ from shared.testing import free_port, stop_process, wait_alive
 from tests.conftest import FullSet
 
 E = 0.02 + 0.005
-SPEC_BAND_TOLERANCE = 0.015  # the thesis prints its band rounded to the plateau ring r_c ± p; R > R(L) is r_c ± (s − e)
-SPEC_POSE_TOLERANCE = 0.06  # SPEC 4.3: the three Ch. 6 experiments land within 6 cm
+BAND_TOLERANCE = 0.015  # the thesis prints its band rounded to the plateau ring r_c ± p; R > R(L) is r_c ± (s − e)
+POSE_TOLERANCE = 0.06  # docs/design.md §2.3: the three Ch. 6 experiments land within 6 cm
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
@@ -84,8 +84,8 @@ def test_each_experiment_puts_its_object_on_the_tray_as_the_thesis_grounds_it(ru
     assert live.RL == pytest.approx(min(1.0, E / (layer.support - layer.plateau)), abs=1e-3)
     cob3 = run.cob3
     assert cob3 is not None
-    assert cob3.band == pytest.approx(exp.band, abs=SPEC_BAND_TOLERANCE)
-    assert math.dist((cob3.pose.x, cob3.pose.y), (exp.grounded_pose.x, exp.grounded_pose.y)) < SPEC_POSE_TOLERANCE
+    assert cob3.band == pytest.approx(exp.band, abs=BAND_TOLERANCE)
+    assert math.dist((cob3.pose.x, cob3.pose.y), (exp.grounded_pose.x, exp.grounded_pose.y)) < POSE_TOLERANCE
     assert cob3.c == pytest.approx(exp.c, abs=0.01) and cob3.RL == pytest.approx(exp.RL, abs=0.01)
     assert result.reach_time_s < run.pose.result.reach_time_s
     region = shapely.union_all([shapely.Polygon(p[0], p[1:]) for p in live.region.coordinates]).buffer(0.03)

@@ -1,4 +1,5 @@
-"""The thesis's figures for its three Ch. 6 experiments (SPEC 6, region bounds of SPEC 4.4), to print beside ours."""
+"""The thesis's figures for its three Ch. 6 experiments (Figs. 6.12–6.18), to print beside ours; region bounds
+as docs/design.md §2.4 reads them."""
 
 from __future__ import annotations
 

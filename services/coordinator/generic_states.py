@@ -180,7 +180,7 @@ class GroundGrasp(CallState):
 
 
 class CheckReach(CallState):
-    """The re-check after detection (SPEC 4.5): does the current pose reach the detected object?"""
+    """The re-check after detection (thesis eq. 4.4; docs/design.md §2.5): does the current pose reach the detected object?"""
 
     service, method, reply_type = "grounding-grasp", "reach", g.ReachReply
 

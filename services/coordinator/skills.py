@@ -1,5 +1,5 @@
 """The skill layer: the fetch task's reusable skills as nested state machines over generic states — search a
-workspace, approach an object to grasp it (with the reach re-check of SPEC 4.5), grasp (re-grounding and
+workspace, approach an object to grasp it (with the reach re-check of thesis eq. 4.4), grasp (re-grounding and
 retrying on failure), put on the tray, move to the user, deliver — each feeding its results back to the KB."""
 
 from __future__ import annotations

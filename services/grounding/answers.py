@@ -63,7 +63,7 @@ def answer_grasp(req: GraspRequest) -> GraspReply:
 
 
 def answer_reach(req: ReachRequest) -> ReachReply:
-    """The reach re-check after detection (SPEC 4.5)."""
+    """The reach re-check after detection (thesis eq. 4.4; docs/design.md §2.5)."""
     check_finite(req)
     e = check_errors(req.e_nav, req.e_obj)
     r = reach_check(req.pose, req.object, load_profile(req.profile), e)

@@ -1,4 +1,4 @@
-"""The Fuzzy Reachability Space: R(x, y, theta) = min(C(d), O(dtheta)) around an object (thesis Ch. 3, SPEC 4.1)."""
+"""The Fuzzy Reachability Space: R(x, y, theta) = min(C(d), O(dtheta)) around an object (thesis Ch. 3; docs/design.md §2.1)."""
 
 from __future__ import annotations
 

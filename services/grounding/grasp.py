@@ -42,7 +42,7 @@ def ground_grasp(obj: Point3D, robot: Pose2D, obstacles: Obstacles, profile: Rob
 
 
 def reach_check(pose: Pose2D, obj: Point3D, profile: RobotProfile, e: float) -> ReachCheck:
-    """Grasp from `pose` when R(pose) > (e_nav + e_obj) / s (eq. 4.4, SPEC 4.5)."""
+    """Grasp from `pose` when R(pose) > (e_nav + e_obj) / s (thesis eq. 4.4)."""
     layer = profile.layer_at(obj.z)
     reach = reachability(pose.x, pose.y, pose.yaw, obj.x, obj.y, layer, profile)
     threshold = e / layer.support

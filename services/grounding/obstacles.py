@@ -1,4 +1,4 @@
-"""Obstacles and their fuzzy constraints C_i(l) = clip(dist(l, footprint_i) / d_max, 0, 1) (thesis 4.2.1, SPEC 4.2).
+"""Obstacles and their fuzzy constraints C_i(l) = clip(dist(l, footprint_i) / d_max, 0, 1) (thesis §4.2.1, eq. 4.6).
 
 Every obstacle is a convex core plus a radius: a box is its footprint (4 corners, radius 0), a cylinder
 its centre (1 point, radius r), a wall its segment (2 points, radius 0). Distances are exact. A footprint

@@ -1,4 +1,4 @@
-"""The optimal base pose under fuzzy constraints (thesis 4.1-4.2, Theorem 4.2, eq. 4.30; SPEC 4.3).
+"""The optimal base pose under fuzzy constraints (thesis §4.1–4.2, Theorem 4.2, eq. 4.30; docs/design.md §2.3).
 
 Candidate locations are ordered by "depth" t, the largest t with l in
     S(t) = {l in W : r_in + e <= d(l) <= r_out - e,  D(l) >= t,  dist(l, W's edge) >= e},   e = max(0, t - d_max),

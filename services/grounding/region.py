@@ -1,4 +1,4 @@
-"""The optimal base region R* of Theorem 5.1 (thesis Ch. 5, SPEC 4.4).
+"""The optimal base region R* of Theorem 5.1 (thesis Ch. 5; docs/design.md §2.4).
 
 L lies e = e_nav + e_obj inside the support edge, so R(L) = e / (s - p). With c = C~(p*) and
 alpha = log_R(L) c, the fuzzy objective is A(l) = R(l)^alpha and

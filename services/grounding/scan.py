@@ -1,4 +1,4 @@
-"""The scan grounding block's core: base poses covering a workspace surface (thesis 6.1.2, SPEC 5).
+"""The scan grounding block's core: base poses covering a workspace surface (thesis §6.1.2; docs/design.md §3).
 
 Per side of the parent box, n = ceil(side / w) poses evenly spaced at d_robot outside the edge, where
 w = 2 d_scanner tan(fov / 2) and d_scanner = sqrt(d_robot^2 + (h_sensor - h_parent)^2) (eq. 6.3); the

@@ -1,4 +1,4 @@
-"""The simulator core: one scenario in PyBullet, its clock and the robot's actions (SPEC 8).
+"""The simulator core: one scenario in PyBullet, its clock and the robot's actions (docs/design.md §5).
 
 Every action is kinematic (no physics stepping) and advances the sim clock by its modelled duration,
 so the simulation runs far faster than wall time; with a pace (real-time factor) navigation instead

@@ -1,4 +1,4 @@
-"""Messages of the two grounding services (SPEC 4 and 5).
+"""Messages of the two grounding services (thesis Chs. 4–6; docs/design.md §2–3).
 
 grounding-grasp: `ground` (GraspRequest -> GraspReply), ground(near, base_region(grasp(Obj))), and
 `reach` (ReachRequest -> ReachReply), the re-check after detection. grounding-scan: `ground`
@@ -56,7 +56,7 @@ class GraspReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
 
 
 class ReachRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
-    """How well the base `pose` reaches the (detected) object at `object` (SPEC 4.5)."""
+    """How well the base `pose` reaches the (detected) object at `object` (thesis eq. 4.4; docs/design.md §2.5)."""
 
     pose: Pose2D
     object: Point3D

@@ -1,4 +1,4 @@
-"""Messages of the simulator service (srs/v1/sim/<method>, SPEC 8). Every reply carries the simulated
+"""Messages of the simulator service (srs/v1/sim/<method>, docs/design.md §5). Every reply carries the simulated
 time the action took (`duration_s`) and the sim clock after it (`sim_time`)."""
 
 from __future__ import annotations

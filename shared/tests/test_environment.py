@@ -1,4 +1,4 @@
-"""The shipped maps and scenarios: SPEC 6's geometry, derived altitudes, clear errors for unknown names."""
+"""The shipped maps and scenarios: the thesis's Tables 6.1 and 6.2 (docs/design.md §4), derived altitudes, clear errors for unknown names."""
 
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ def test_unknown_names_list_the_known_ones():
 
 
 def test_box_corners_follow_yaw_with_l_along_the_pieces_own_x():
-    shelf = Box("shelf", 8.6, 2.5, 90.0, 1.5, 0.4, 0.8)  # SPEC 6: the long side along y
+    shelf = Box("shelf", 8.6, 2.5, 90.0, 1.5, 0.4, 0.8)  # docs/design.md §4: the long side along y
     xs = [x for x, _ in shelf.corners()]
     ys = [y for _, y in shelf.corners()]
     assert max(xs) - min(xs) == pytest.approx(0.4) and max(ys) - min(ys) == pytest.approx(1.5)

@@ -1,4 +1,4 @@
-"""The thesis's reported groundings (SPEC 4.3-4.4, 5, 6), reproduced from the shipped map data."""
+"""The thesis's reported groundings (thesis Chs. 4–6; docs/design.md §2–4), reproduced from the shipped map data."""
 
 from __future__ import annotations
 
