@@ -11,6 +11,7 @@ from typing import TypeVar
 
 import msgspec
 
+from shared.catalogue import checked_name
 from shared.geometry import Box, Cylinder, Point3D, Pose2D, Wall
 
 T = TypeVar("T")
@@ -117,9 +118,8 @@ def _names(folder: str) -> list[str]:
 
 
 def _load(folder: str, kind: str, name: str, tp: type[T]) -> T:
-    path = resources.files("shared") / folder / f"{name}.json"
-    if not path.is_file():
-        raise ValueError(f"unknown {kind} {name!r}; known: {', '.join(_names(folder))}")
+    """The shipped file `name` of `folder`; UnknownName (a ValueError) unless `name` is in the catalogue."""
+    path = resources.files("shared") / folder / f"{checked_name(kind, name, _names(folder))}.json"
     return msgspec.json.decode(path.read_bytes(), type=tp)
 
 

@@ -2,12 +2,12 @@
 
 Queries run in a child process (services.kb.sparql_worker) on a copy of the store, refreshed
 when the KB's version changes; a query past its deadline is ended by killing that child, which
-the next query replaces. Updates, CONSTRUCT/DESCRIBE and federated SERVICE calls are refused.
+the next query replaces. Updates, CONSTRUCT/DESCRIBE and federated SERVICE calls are refused by
+parsing (services.kb.sparql_check), and the child has no network at all (services.kb.no_network).
 """
 
 from __future__ import annotations
 
-import re
 import select
 import subprocess
 import sys
@@ -15,23 +15,13 @@ import threading
 
 import msgspec
 
+from services.kb.sparql_check import check_query
 from services.kb.sparql_worker import read_frame, write_frame
+from services.kb.vocabulary import PREFIXES
 from shared.messages.kb import SparqlReply
 from shared.rpc.errors import RpcError
 
-_REFUSED = re.compile(
-    r"(?<![\w:?$\-])(INSERT|DELETE|LOAD|CLEAR|CREATE|DROP|COPY|MOVE|ADD|WITH|SERVICE)(?![\w:\-])", re.IGNORECASE
-)
 Snapshot = tuple[int, bytes]
-
-
-def refused_keyword(query: str) -> str | None:
-    """The update or federation keyword `query` uses (outside IRIs, strings and comments), if any."""
-    text = re.sub(r"<[^<>\s]*>", " ", query)
-    text = re.sub(r"\"(?:[^\"\\\n]|\\.)*\"|'(?:[^'\\\n]|\\.)*'", " ", text)
-    text = re.sub(r"#[^\n]*", " ", text)
-    match = _REFUSED.search(text)
-    return match.group(1).upper() if match else None
 
 
 class SparqlSandbox:
@@ -47,7 +37,10 @@ class SparqlSandbox:
     def _start(self) -> subprocess.Popen[bytes]:
         proc = subprocess.Popen([sys.executable, "-m", "services.kb.sparql_worker"],
                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0)
-        read_frame(proc.stdout)
+        if (hello := read_frame(proc.stdout)) != "ready":
+            proc.kill()
+            proc.wait()
+            raise RpcError("internal", f"the query process did not start: {hello}")
         self._proc, self._loaded = proc, None
         return proc
 
@@ -61,9 +54,7 @@ class SparqlSandbox:
 
     def run(self, query: str, max_rows: int, snapshot: Snapshot) -> SparqlReply:
         """Answer `query` against `snapshot` (version, N-Quads); bad_request and timeout as typed errors."""
-        keyword = refused_keyword(query)
-        if keyword is not None:
-            raise RpcError("bad_request", f"the sparql method is read-only: {keyword} is refused (SELECT and ASK only)")
+        check_query(query, PREFIXES)
         if max_rows < 0:
             raise RpcError("bad_request", f"max_rows must be at least 0, got {max_rows}")
         version, data = snapshot

@@ -1,5 +1,6 @@
 """The child process that evaluates read-only SPARQL for the KB (`python -m services.kb.sparql_worker`).
 
+Before anything else it takes the network away from itself (services.kb.no_network).
 It holds an in-memory copy of the store, replaced when the parent sends a new snapshot, and
 talks in length-prefixed msgpack frames on stdin/stdout: [snapshot or None, query, max_rows]
 in; ["ok", SparqlReply] or ["error", code, message] out. The parent kills it at the deadline.
@@ -14,6 +15,7 @@ from typing import BinaryIO
 import msgspec
 from pyoxigraph import QueryBoolean, QuerySolutions, RdfFormat, Store
 
+from services.kb.no_network import forbid_network
 from services.kb.vocabulary import PREFIXES
 from shared.messages.kb import SparqlReply
 
@@ -60,6 +62,11 @@ def evaluate(store: Store, query: str, max_rows: int) -> SparqlReply:
 def main() -> None:
     """Serve queries from stdin until it closes."""
     stdin, stdout = sys.stdin.buffer, sys.stdout.buffer
+    try:
+        forbid_network()
+    except OSError as exc:
+        write_frame(stdout, f"no sandbox: {exc}")  # fail closed: the parent refuses to use this process
+        return
     store = Store()
     write_frame(stdout, "ready")
     while True:

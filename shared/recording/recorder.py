@@ -16,11 +16,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-import msgspec
 import zenoh
 from mcap.writer import CompressionType, Writer
 
 from shared.messages.backbone import SchemaReply, SchemaRequest
+from shared.recording import validate
 from shared.recording.schema import exchange_schema
 from shared.rpc import Client, RpcError
 from shared.keys import PREFIX, RECORD_PREFIX
@@ -29,21 +29,6 @@ from shared.service import ServiceContext
 log = logging.getLogger(__name__)
 SCHEMA_TIMEOUT_S = 1.0
 GENERIC_MESSAGE = {"type": "object", "additionalProperties": True}
-
-
-class _Head(msgspec.Struct):
-    """The fields of an Exchange the recorder needs to file it (the rest is written as received)."""
-
-    callee: str
-    method: str
-    key: str
-    request_ns: int
-    reply_ns: int
-    process: str
-    seq: int
-
-
-_head = msgspec.json.Decoder(_Head)
 
 
 class Recorder:
@@ -56,6 +41,7 @@ class Recorder:
         self.written = 0
         self.dropped = 0
         self.gaps = 0
+        self.refused = 0
         self._last_seq: dict[str, int] = {}
         self._channels: dict[str, int] = {}
         self._queue: queue.Queue[tuple[str, str, bytes, int] | None] = queue.Queue(capacity)
@@ -92,19 +78,31 @@ class Recorder:
                 try:
                     self._write(*item)
                     dirty = True
+                except validate.Refused as exc:
+                    self._refuse(item[0], item[1], str(exc))
                 except Exception:
-                    log.exception("recorder: could not write a %s on %s", item[0], item[1])
+                    log.exception("recorder: could not write a %s on %s", item[0], item[1][:200])
             if dirty and time.monotonic() - last_flush >= self.flush_s:
-                self._writer.flush()
+                try:
+                    self._writer.flush()
+                except Exception:
+                    log.exception("recorder: could not close a chunk")
                 dirty, last_flush = False, time.monotonic()
+
+    def _refuse(self, kind: str, key: str, why: str) -> None:
+        """Count a refused record; log the first ones and then one in a hundred, so a flood cannot fill the disk."""
+        self.refused += 1
+        if self.refused <= 20 or self.refused % 100 == 0:
+            log.warning("recorder: refused a %s on %s (%d refused so far): %s", kind, key[:200], self.refused, why)
 
     def _write(self, kind: str, key: str, data: bytes, recv_ns: int) -> None:
         if kind == "exchange":
-            head = _head.decode(data)
+            head = validate.exchange(key, data, recv_ns)
             self._count_gap(head.process, head.seq)
             channel = self._channel(head.key, lambda: self._method_schema(head.callee, head.method))
             log_time, publish_time = head.reply_ns, head.request_ns
         else:
+            validate.publication(data)
             channel = self._channel(key, lambda: self._topic_schema(key))
             log_time = publish_time = recv_ns
         self._writer.add_message(channel, log_time=log_time, data=data, publish_time=publish_time)
@@ -143,7 +141,7 @@ class Recorder:
 
     def stats(self) -> dict[str, Any]:
         return {"file": str(self.path), "received": self.received, "written": self.written,
-                "dropped": self.dropped, "gaps": self.gaps, "channels": len(self._channels)}
+                "dropped": self.dropped, "gaps": self.gaps, "refused": self.refused, "channels": len(self._channels)}
 
     def close(self) -> None:
         """Write what is queued, the drop counters as metadata, and the summary."""

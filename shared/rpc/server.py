@@ -23,6 +23,7 @@ from shared.keys import method_key
 
 log = logging.getLogger(__name__)
 _encode = msgspec.json.Encoder().encode
+MAX_MESSAGE = 1000
 
 
 @dataclass(frozen=True)
@@ -98,6 +99,8 @@ class Server:
             log.exception("%s.%s failed", self.service, m.name)
             error = ErrorReply("internal", f"{type(exc).__name__}: {exc}")
         server_ms = (time.perf_counter() - start) * 1e3
+        if error is not None and len(error.message) > MAX_MESSAGE:  # never echo a huge input back
+            error = ErrorReply(error.code, error.message[:MAX_MESSAGE] + f"... ({len(error.message)} characters)")
         attachment = meta.encode(meta.ReplyMeta(call.id, call.caller, call.sent_ns, server_ms)) if call else None
         if error is None:
             query.reply(m.key, body, attachment=attachment)

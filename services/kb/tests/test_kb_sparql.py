@@ -54,7 +54,7 @@ def test_keywords_inside_iris_and_strings_are_not_refused(kb: KnowledgeBase) -> 
 
 def test_malformed_queries_get_the_parser_message(kb: KnowledgeBase) -> None:
     err = _refused(kb, "SELECT ?x WHERE { ?x srs:aboveOf }")
-    assert err.code == "bad_request" and "error at 1:" in err.message
+    assert err.code == "bad_request" and "line:1" in err.message
 
 
 def test_construct_is_refused(kb: KnowledgeBase) -> None:
