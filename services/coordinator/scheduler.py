@@ -41,7 +41,7 @@ class Scheduler:
             try:
                 task = Task(uuid.uuid4().hex[:12], req, self.client, self.publish)
             except ValueError as exc:
-                raise RpcError(getattr(exc, "code", "bad_request"), str(exc)) from exc
+                raise RpcError("bad_request", str(exc)) from exc
             if running is not None:
                 running.cancel(f"preempted by task {task.id} of priority {req.priority}", STOP_WAIT_S)
             self._keep(task)

@@ -91,7 +91,7 @@ class KnowledgeBase:
             objects = env.objects if request.objects is None else request.objects
             triples = list(ontology_triples()) + map_triples(env, objects)
         except (KeyError, ValueError) as exc:
-            raise RpcError(getattr(exc, "code", "bad_request"), str(exc).strip('"')) from exc
+            raise RpcError("bad_request", str(exc).strip('"')) from exc
         with self._lock:
             version = self._commit(f"CLEAR ALL ; INSERT DATA {{ {_data_block(triples)} }}", request)
         return ResetReply(map=env.name, furniture=len(env.furniture), objects=len(objects), version=version)

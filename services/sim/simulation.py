@@ -81,7 +81,7 @@ class Simulation:
             scenario = req.inline if req.inline is not None else load_scenario(req.scenario)
             env = load_environment(scenario.env)
         except ValueError as exc:
-            raise SimFailure(getattr(exc, "code", "not_found"), str(exc)) from exc
+            raise SimFailure("not_found", str(exc)) from exc
         parents = {f.name: f.h for f in env.furniture}
         for obj in scenario.truth:
             if obj.parent not in parents:

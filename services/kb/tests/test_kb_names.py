@@ -29,6 +29,6 @@ def test_reset_with_a_path_loads_nothing(tmp_path: Path, name: str, code: str) -
         client.call("kb", "reset", m.Reset("ipa-kitchen"), m.ResetReply)
         with pytest.raises(RemoteError) as err:
             client.call("kb", "reset", m.Reset(name), m.ResetReply, timeout=20)
-        assert err.value.code == ("not_found" if code == "unshipped" else "bad_request")
+        assert err.value.code == "bad_request"  # the KB answers bad_request for every map it will not load
         assert len(err.value.message) < 600
         assert client.call("kb", "places", m.PlacesRequest(), m.PlacesReply).robot_at == "home"
