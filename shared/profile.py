@@ -30,20 +30,25 @@ import msgspec
 from shared.catalogue import UnknownName, checked_name
 from shared.errors import DomainError
 
+
+
 class BadProfile(DomainError):
     """A profile file that breaks the format: bad numbers, rings out of order."""
 
     code = "bad_request"
+
 
 class UnknownProfile(DomainError):
     """No robot profile of that name ships."""
 
     code = "not_found"
 
+
 class UnreachableAltitude(DomainError):
     """The object's altitude lies in a layer where the FRS is empty (R = 0 everywhere)."""
 
     code = "unreachable"
+
 
 class Layer(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     """One height layer of a multi-layer FRS: its altitude interval and, if reachable, its ring."""
@@ -76,6 +81,7 @@ class Layer(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
         hi = "inf" if self.z_max is None else f"{self.z_max:g}"
         return f"[{lo}, {hi})"
 
+
 class ScanSensor(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     """Scan-pose geometry of thesis §6.1.2 (docs/design.md §3): stand-off from the edge, sensor height, field of view, base clearance."""
 
@@ -83,6 +89,7 @@ class ScanSensor(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     h_sensor: float = 1.4
     fov_deg: float = 45.0
     clearance: float = 0.5
+
 
 class RobotProfile(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     """A robot's FRS shape: working direction, orientation tolerance, height layers and scan sensor."""
@@ -105,10 +112,12 @@ class RobotProfile(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
                 return layer
         raise UnreachableAltitude(f"altitude {z:g} m is in no layer of {self.name}")
 
+
 def profile_names() -> list[str]:
     """Names of the shipped profiles."""
     root = resources.files("shared") / "profiles"
     return sorted(p.name.removesuffix(".json") for p in root.iterdir() if p.name.endswith(".json"))
+
 
 def _check(profile: RobotProfile) -> RobotProfile:
     """Reject rings that cannot form a trapezoid (0 < p < s < r_c) and bad angles."""
@@ -119,6 +128,7 @@ def _check(profile: RobotProfile) -> RobotProfile:
             raise BadProfile(f"profile {profile.name!r} layer {layer.name!r}: need 0 < plateau < support < r_c")
     return profile
 
+
 def decode_profile(data: bytes) -> RobotProfile:
     """Parse and check a profile from JSON bytes."""
     try:
@@ -126,7 +136,9 @@ def decode_profile(data: bytes) -> RobotProfile:
     except msgspec.DecodeError as exc:
         raise BadProfile(f"bad profile: {exc}") from exc
 
+
 _cache: dict[str, RobotProfile] = {}
+
 
 def load_profile(name: str) -> RobotProfile:
     """A shipped profile by name (e.g. 'cob3'); UnknownProfile lists the known names."""
