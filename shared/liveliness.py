@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import threading
 import time
 
 import zenoh
@@ -25,3 +26,37 @@ def wait_alive(endpoint: str, name: str, timeout: float, session: zenoh.Session 
             if time.monotonic() > deadline:
                 raise TimeoutError(f"service {name!r} {'not alive' if present else 'still alive'} after {timeout} s")
             time.sleep(0.05)
+
+
+class AliveWatch:
+    """A live view of which services hold their liveliness tokens, kept by one liveliness subscriber.
+
+    The Zenoh callback only updates a set under a condition (no waiting in it); `wait` blocks the caller."""
+
+    def __init__(self, session: zenoh.Session) -> None:
+        self._alive: set[str] = set()
+        self._changed = threading.Condition()
+        self._sub = session.liveliness().declare_subscriber(f"{ALIVE_PREFIX}/*", self._on_sample, history=True)
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        name = str(sample.key_expr).rsplit("/", 1)[-1]
+        with self._changed:
+            if sample.kind == zenoh.SampleKind.PUT:
+                self._alive.add(name)
+            else:
+                self._alive.discard(name)
+            self._changed.notify_all()
+
+    def is_alive(self, name: str) -> bool:
+        """Whether `name` holds its token now, as far as this session has heard."""
+        with self._changed:
+            return name in self._alive
+
+    def wait(self, name: str, timeout: float) -> bool:
+        """Wait up to `timeout` seconds until `name` holds its token; whether it does."""
+        with self._changed:
+            return self._changed.wait_for(lambda: name in self._alive, timeout)
+
+    def close(self) -> None:
+        """Stop watching."""
+        self._sub.undeclare()

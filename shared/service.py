@@ -26,6 +26,7 @@ from shared.zconfig import DEFAULT_ENDPOINT, open_client
 
 log = logging.getLogger(__name__)
 Build = Callable[["ServiceContext"], None]
+RESTART_WAIT_S = 10.0  # how long a service's call waits for a restarting callee to come back
 
 
 class ServiceContext:
@@ -39,7 +40,7 @@ class ServiceContext:
         self.started = time.monotonic()
         self.emitter = ExchangeEmitter(session, name)
         self.server = Server(session, name, workers=workers)
-        self.client = Client(session, name, self.emitter)
+        self.client = Client(session, name, self.emitter, restart_wait_s=RESTART_WAIT_S)
         self.topics: dict[str, type] = {}
         self.health_extra: Callable[[], dict[str, Any]] | None = None
         self._publishers: dict[str, zenoh.Publisher] = {}
@@ -73,7 +74,7 @@ class ServiceContext:
             if m is None:
                 raise RpcError("not_found", f"{self.name} has no method {req.method!r}")
             return SchemaReply(request=foxglove_schema(m.request_type), reply=foxglove_schema(m.reply_type),
-                               names=[m.request_type.__name__, m.reply_type.__name__])
+                               names=[m.request_type.__name__, m.reply_type.__name__], idempotent=m.idempotent)
         if req.topic is not None:
             tp = self.topics.get(req.topic)
             if tp is None:
@@ -83,8 +84,8 @@ class ServiceContext:
 
     def serve_builtins(self) -> None:
         """Declare `_health` and `_schema`, before the build runs: what it publishes can be described at once."""
-        self.server.add("_health", HealthRequest, Health, self._health)
-        self.server.add("_schema", SchemaRequest, SchemaReply, self._schema)
+        self.server.add("_health", HealthRequest, Health, self._health, idempotent=True)
+        self.server.add("_schema", SchemaRequest, SchemaReply, self._schema, idempotent=True)
 
     def start(self) -> None:
         """Declare the liveliness token: alive means ready."""
@@ -96,6 +97,7 @@ class ServiceContext:
             self._token.undeclare()
             self._token = None
         self.server.close()
+        self.client.close()
         for fn in reversed(self._closers):
             try:
                 fn()

@@ -18,5 +18,5 @@ def build(ctx: ServiceContext) -> None:
     def ground(req: GraspRequest) -> GraspReply:
         return answer_grasp(grasp_from_kb(ctx.client, req) if req.object_id else req)
 
-    ctx.server.add("ground", GraspRequest, GraspReply, typed(ground))
-    ctx.server.add("reach", ReachRequest, ReachReply, typed(answer_reach))
+    ctx.server.add("ground", GraspRequest, GraspReply, typed(ground), idempotent=True)
+    ctx.server.add("reach", ReachRequest, ReachReply, typed(answer_reach), idempotent=True)

@@ -18,4 +18,4 @@ def build(ctx: ServiceContext) -> None:
     def ground(req: ScanRequest) -> ScanReply:
         return answer_scan(scan_from_kb(ctx.client, req) if req.object_id else req)
 
-    ctx.server.add("ground", ScanRequest, ScanReply, typed(ground))
+    ctx.server.add("ground", ScanRequest, ScanReply, typed(ground), idempotent=True)

@@ -51,5 +51,5 @@ def solve_text(req: SolveRequest) -> SolveReply:
 def build(ctx: ServiceContext) -> None:
     """Parse the fetch domain up front, then serve `plan` and `solve`."""
     fetch_domain()
-    ctx.server.add("plan", PlanRequest, PlanReply, lambda req: plan_task(ctx, req))
-    ctx.server.add("solve", SolveRequest, SolveReply, solve_text)
+    ctx.server.add("plan", PlanRequest, PlanReply, lambda req: plan_task(ctx, req), idempotent=True)
+    ctx.server.add("solve", SolveRequest, SolveReply, solve_text, idempotent=True)

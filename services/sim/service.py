@@ -19,8 +19,9 @@ def build(ctx: ServiceContext) -> None:
     sim = Simulation(gui=ctx.options.get("gui", "0").lower() in ("1", "true", "yes"), pace=float(ctx.options.get("pace", "0")))
     ctx.on_close(sim.close)
 
-    def serve(method: str, request_type: type, reply_type: type, action: Callable[[Any], Any]) -> None:
-        """Register one method: SimFailure becomes a typed RpcError; the state is published after success."""
+    def serve(method: str, request_type: type, reply_type: type, action: Callable[[Any], Any], idempotent: bool = True) -> None:
+        """Register one method: SimFailure becomes a typed RpcError; the state is published after success.
+        Idempotent unless said otherwise: resets, reads and moves to an absolute goal do the same done twice."""
 
         def handler(req: Any) -> Any:
             try:
@@ -30,17 +31,17 @@ def build(ctx: ServiceContext) -> None:
             ctx.publish("state", sim.state())
             return reply
 
-        ctx.server.add(method, request_type, reply_type, handler)
+        ctx.server.add(method, request_type, reply_type, handler, idempotent)
 
     serve("reset", m.ResetRequest, m.ResetReply, sim.reset)
     serve("localise", m.LocaliseRequest, m.LocaliseReply, lambda _: sim.localise())
     serve("navigate", m.NavigateRequest, m.NavigateReply, sim.navigate)
     serve("stop", m.StopRequest, m.StopReply, lambda _: sim.stop())
     serve("detect", m.DetectRequest, m.DetectReply, sim.detect)
-    serve("grasp", m.GraspRequest, m.GraspReply, sim.grasp)
-    serve("put_on_tray", m.PutOnTrayRequest, m.PutOnTrayReply, lambda _: sim.put_on_tray())
-    serve("deliver", m.DeliverRequest, m.DeliverReply, sim.deliver)
-    serve("walk_human", m.HumanWalkRequest, m.HumanWalkReply, sim.walk_human)
+    serve("grasp", m.GraspRequest, m.GraspReply, sim.grasp, idempotent=False)  # moves an object: twice is not once
+    serve("put_on_tray", m.PutOnTrayRequest, m.PutOnTrayReply, lambda _: sim.put_on_tray(), idempotent=False)
+    serve("deliver", m.DeliverRequest, m.DeliverReply, sim.deliver, idempotent=False)
+    serve("walk_human", m.HumanWalkRequest, m.HumanWalkReply, sim.walk_human, idempotent=False)
     serve("sense_human", m.SenseHumanRequest, m.HumanReply, lambda _: sim.sense_human())
     serve("state", m.StateRequest, m.SimState, lambda _: sim.state())
     if ctx.options.get("scenario"):

@@ -38,3 +38,4 @@ class SchemaReply(msgspec.Struct, forbid_unknown_fields=True):
     reply: dict[str, Any] | None = None
     message: dict[str, Any] | None = None
     names: list[str] = []
+    idempotent: bool | None = None  # for a method: whether calling it twice has the effect of once (clients retry it)

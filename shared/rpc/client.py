@@ -2,6 +2,12 @@
 
 NoService: zero replies (nobody declares the key). CallTimeout: the service exists but did not
 answer in time. RemoteError: the service answered with an ErrorReply. Every call is recorded.
+
+A client made with `restart_wait_s > 0` (every service's own client) rides out a restarting callee:
+when a call finds no service or times out, it waits up to that long for the callee's liveliness token
+and calls once more, if that is safe: the request reached nobody (the callee was already gone when it
+was sent), or the method is declared idempotent (in the callee's `_schema` and every reply's
+attachment). Otherwise, or if the callee does not come back, the first failure is raised as it was.
 """
 
 from __future__ import annotations
@@ -13,24 +19,32 @@ from typing import TypeVar
 import msgspec
 import zenoh
 
+from shared.keys import method_key
+from shared.liveliness import AliveWatch, wait_alive
+from shared.messages.backbone import SchemaReply, SchemaRequest
 from shared.messages.record import Exchange
 from shared.recording.emitter import ExchangeEmitter
 from shared.rpc import meta
 from shared.rpc.errors import CallTimeout, ErrorReply, NoService, RemoteError, RpcError
-from shared.keys import method_key
 
 T = TypeVar("T")
 _encode = msgspec.json.Encoder().encode
 _error_decoder = msgspec.json.Decoder(ErrorReply)
+SCHEMA_ASK_S = 2.0
 
 
 class Client:
     """Calls methods of other services as `caller`, recording each exchange through `emitter`."""
 
-    def __init__(self, session: zenoh.Session, caller: str, emitter: ExchangeEmitter | None = None) -> None:
+    def __init__(self, session: zenoh.Session, caller: str, emitter: ExchangeEmitter | None = None,
+                 restart_wait_s: float = 0.0) -> None:
         self.session = session
         self.caller = caller
         self.emitter = emitter
+        self.restart_wait_s = restart_wait_s
+        self.retries = 0
+        self._alive = AliveWatch(session) if restart_wait_s > 0 else None
+        self._idempotent: dict[str, bool] = {}
         self._decoders: dict[type, msgspec.json.Decoder] = {}
 
     def _decoder(self, reply_type: type) -> msgspec.json.Decoder:
@@ -44,6 +58,53 @@ class Client:
 
     def call_raw(self, service: str, method: str, payload: bytes, reply_type: type[T], timeout: float = 5.0) -> T:
         """As `call`, with an already encoded JSON request (replay re-sends recorded bytes)."""
+        sent_to_someone = self._alive is None or self._alive.is_alive(service)
+        try:
+            return self._attempt(service, method, payload, reply_type, timeout)
+        except (NoService, CallTimeout) as exc:
+            if self._alive is None or (idempotent := self._back(service, method)) is None:
+                raise
+            reached_nobody = isinstance(exc, NoService) and not sent_to_someone
+            if not (reached_nobody or idempotent):
+                raise
+            self.retries += 1
+            return self._attempt(service, method, payload, reply_type, timeout)
+
+    def _back(self, service: str, method: str) -> bool | None:
+        """Wait (bounded) until `service` answers again; then whether it declares `method` idempotent, else None.
+
+        Its token alone does not prove it: the router may still hold the token of the process that just died."""
+        deadline = time.monotonic() + self.restart_wait_s
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                wait_alive("", service, left, session=self.session)
+                return self._declared(service, method, min(SCHEMA_ASK_S, left))
+            except TimeoutError:
+                return None
+            except NoService:
+                time.sleep(0.05)  # the old token, not yet withdrawn
+            except RpcError:
+                return None
+        return None
+
+    def idempotent(self, service: str, method: str) -> bool:
+        """Whether `service` declares `method` safe to call twice: from its replies, else from its `_schema`."""
+        key = method_key(service, method)
+        if key not in self._idempotent:
+            try:
+                return self._declared(service, method, SCHEMA_ASK_S)
+            except RpcError:
+                return False  # unknown: not safe
+        return self._idempotent[key]
+
+    def _declared(self, service: str, method: str, timeout: float) -> bool:
+        """Ask `service`'s `_schema` whether `method` is idempotent (and remember it)."""
+        got = self._attempt(service, "_schema", _encode(SchemaRequest(method=method)), SchemaReply, timeout)
+        self._idempotent[method_key(service, method)] = bool(got.idempotent)
+        return bool(got.idempotent)
+
+    def _attempt(self, service: str, method: str, payload: bytes, reply_type: type[T], timeout: float) -> T:
+        """One query, recorded, its outcome typed."""
         key = method_key(service, method)
         rid = uuid.uuid4().hex
         sent_ns = time.time_ns()
@@ -56,7 +117,9 @@ class Client:
             if reply.ok is not None:
                 body = reply.ok.payload.to_bytes()
                 if reply.ok.attachment is not None:
-                    server_ms = meta.reply_meta_decoder.decode(reply.ok.attachment.to_bytes()).server_ms
+                    back = meta.reply_meta_decoder.decode(reply.ok.attachment.to_bytes())
+                    server_ms = back.server_ms
+                    self._idempotent[key] = back.idempotent
                 break
             raw = reply.err.payload.to_bytes()
             if reply.err.encoding != zenoh.Encoding.APPLICATION_JSON and raw == b"Timeout":
@@ -89,6 +152,11 @@ class Client:
             request=msgspec.Raw(payload or b"null"), reply=msgspec.Raw(body if body is not None else b"null"),
             error=error.to_reply() if error is not None else None, server_ms=server_ms,
         ))
+
+    def close(self) -> None:
+        """Stop watching liveliness (the session is the owner's to close)."""
+        if self._alive is not None:
+            self._alive.close()
 
 
 def _remote_error(raw: bytes) -> RemoteError:

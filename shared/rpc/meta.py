@@ -21,6 +21,7 @@ class ReplyMeta(msgspec.Struct, frozen=True):
     caller: str
     sent_ns: int
     server_ms: float
+    idempotent: bool = False  # the method may be called twice with the same effect (a client may retry it)
 
 
 call_meta_decoder = msgspec.json.Decoder(CallMeta)

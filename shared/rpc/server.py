@@ -36,6 +36,7 @@ class Method:
     reply_type: type
     handler: Callable[[Any], Any]
     decoder: msgspec.json.Decoder
+    idempotent: bool
 
 
 class Server:
@@ -51,11 +52,12 @@ class Server:
         for w in self._workers:
             w.start()
 
-    def add(self, name: str, request_type: type, reply_type: type, handler: Callable[[Any], Any]) -> None:
-        """Serve `handler(request) -> reply` on srs/v1/<service>/<name>."""
+    def add(self, name: str, request_type: type, reply_type: type, handler: Callable[[Any], Any],
+            idempotent: bool = False) -> None:
+        """Serve `handler(request) -> reply` on srs/v1/<service>/<name>; `idempotent`: twice has the effect of once."""
         if name in self.methods:
             raise ValueError(f"{self.service}: method {name!r} declared twice")
-        m = Method(name, method_key(self.service, name), request_type, reply_type, handler, msgspec.json.Decoder(request_type))
+        m = Method(name, method_key(self.service, name), request_type, reply_type, handler, msgspec.json.Decoder(request_type), idempotent)
         self.methods[name] = m
         self._queryables.append(self.session.declare_queryable(m.key, lambda q, m=m: self._enqueue(m, q), complete=True))
 
@@ -101,7 +103,7 @@ class Server:
         server_ms = (time.perf_counter() - start) * 1e3
         if error is not None and len(error.message) > MAX_MESSAGE:  # never echo a huge input back
             error = ErrorReply(error.code, error.message[:MAX_MESSAGE] + f"... ({len(error.message)} characters)")
-        attachment = meta.encode(meta.ReplyMeta(call.id, call.caller, call.sent_ns, server_ms)) if call else None
+        attachment = meta.encode(meta.ReplyMeta(call.id, call.caller, call.sent_ns, server_ms, m.idempotent)) if call else None
         if error is None:
             query.reply(m.key, body, attachment=attachment)
         else:

@@ -21,8 +21,9 @@ class Tick(msgspec.Struct, forbid_unknown_fields=True):
 
 
 def build(ctx: ServiceContext) -> None:
-    """echo returns its input with n+1; missing raises not_found; crash raises; sleep blocks; pid tells who serves."""
-    ctx.server.add("echo", Echo, Echo, echo)
+    """echo returns its input with n+1; missing raises not_found; crash raises; sleep blocks (nap too, but is
+    not declared idempotent); pid tells who serves."""
+    ctx.server.add("echo", Echo, Echo, echo, idempotent=True)
 
     def missing(r: Echo) -> Echo:
         raise RpcError("not_found", f"no such thing: {r.text}")
@@ -40,6 +41,7 @@ def build(ctx: ServiceContext) -> None:
 
     ctx.server.add("missing", Echo, Echo, missing)
     ctx.server.add("crash", Echo, Echo, crash)
-    ctx.server.add("sleep", Sleep, Sleep, sleep)
+    ctx.server.add("sleep", Sleep, Sleep, sleep, idempotent=True)
+    ctx.server.add("nap", Sleep, Sleep, sleep)
     ctx.server.add("tick", Tick, Tick, tick)
     ctx.server.add("pid", Echo, Echo, lambda r: Echo(str(os.getpid())))
