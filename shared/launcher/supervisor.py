@@ -90,7 +90,7 @@ class Supervisor:
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.session = open_router(self.endpoint)
         self._server = Server(self.session, "launcher", workers=1)
-        self._server.add("status", StatusRequest, LauncherStatus, lambda _: self.status())
+        self._server.add("status", StatusRequest, LauncherStatus, lambda _: self.status(), idempotent=True)
         with self._lock:
             for child in self.children:
                 self._spawn(child)
