@@ -8,23 +8,26 @@ from pathlib import Path
 
 import click
 
+from shared.zenoh_cli import ZenohOptions, zenoh_options
+
 
 @click.command("demo")
 @click.option("--experiment", type=click.Choice(["1", "2", "3", "all"]), default="all", show_default=True,
               help="Thesis experiment (Ch. 6) to run (1: milk on the dishwasher, 2: on the table, 3: medicine on the shelf).")
-@click.option("--connect", default=None, help="Use the system running behind this router instead of starting one.")
-@click.option("--listen", default=None, help="Router endpoint of the set started here (default tcp/127.0.0.1:7447).")
+@zenoh_options(listen=True, connect_default=None,
+               connect_help="Use the system running behind this router instead of starting one.",
+               listen_help="Router endpoint of the set started here.")
 @click.option("--data-root", type=click.Path(file_okay=False, path_type=Path), default=lambda: os.environ.get("SRS_DATA", "var"),
               show_default="var", help="Where service state, logs and pictures go.")
 @click.option("--log", "log_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="MCAP log of the set started here (default <data-root>/logs/demo-<time>.mcap).")
 @click.option("--ready-timeout", default=120.0, show_default=True, help="Seconds to wait for every service.")
-def demo(experiment: str, connect: str | None, listen: str | None, data_root: Path, log_file: Path | None, ready_timeout: float) -> None:
+def demo(experiment: str, zenoh: ZenohOptions, connect_given: bool, data_root: Path, log_file: Path | None, ready_timeout: float) -> None:
     """Run thesis experiments end to end, print them beside the thesis, draw them; exit 0 only if every object reached the tray."""
     from harness.experiments.demo import experiment_numbers, run_demo
 
     try:
-        code = run_demo(experiment_numbers(experiment), connect, listen, data_root, log_file, data_root / "demo", ready_timeout)
+        code = run_demo(experiment_numbers(experiment), zenoh, connect_given, data_root, log_file, data_root / "demo", ready_timeout)
     except TimeoutError as exc:
         raise click.ClickException(str(exc)) from exc
     raise SystemExit(code)

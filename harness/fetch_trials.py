@@ -20,11 +20,9 @@ import shapely
 from rich.table import Table
 
 from services.grounding.baselines import naive_pose, sampled_pose, srs_pose
-from shared.errors import DomainError
 from services.grounding.frs import working_heading
 from services.grounding.grasp import ground_grasp, reach_check
 from services.grounding.obstacles import Obstacles
-from shared.profile import RobotProfile, load_profile
 from services.grounding.scan import scan_plan
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
@@ -32,7 +30,6 @@ from services.sim.grasping import GRASP_TYPES, GraspSolver
 from services.sim.robot import ARM_PARK
 from services.sim.simulation import Simulation, disc
 from shared.bench import percentiles
-from shared.region_goal import region_goal
 from shared.environment import (
     Environment,
     Furniture,
@@ -40,9 +37,12 @@ from shared.environment import (
     Scenario,
     load_environment,
 )
+from shared.errors import DomainError
 from shared.geometry import Point3D, Pose2D
 from shared.messages import sim as m
 from shared.messages.coordinator import StartRequest
+from shared.profile import RobotProfile, load_profile
+from shared.region_goal import region_goal
 
 ENVIRONMENTS = ("ipa-kitchen", "milan-home", "salford-house")
 METHODS = ("ours", "ours-pose", "srs", "naive", "sampling")

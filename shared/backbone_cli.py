@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from shared.keys import DEFAULT_ENDPOINT
+from shared.zenoh_cli import ZenohOptions, zenoh_options
 
 # The compose file's one-shot task client: what `make demo` runs, against the compose set's router.
 TASK_COMMAND: list[str] | None = ["srs", "demo", "--experiment", "2", "--connect", "tcp/router:7447"]
@@ -22,27 +22,27 @@ def _registry_path(registry: str | None) -> Path:
 
 
 @click.command()
-@click.option("--listen", default=DEFAULT_ENDPOINT, show_default=True, help="Router endpoint (loopback by default).")
+@zenoh_options(connect=False, listen=True)
 @click.option("--registry", default=None, help=REGISTRY_HELP)
 @click.option("--data-root", default="var", show_default=True, help="Where logs and service state go.")
 @click.option("--log", "log_file", default=None, help="MCAP file to record to (default var/logs/srs-<time>.mcap).")
 @click.option("--ready-timeout", default=60.0, show_default=True, help="Seconds to wait for every service.")
 @click.option("--once", is_flag=True, help="Stop as soon as every service is alive (a health check).")
-def up(listen: str, registry: str | None, data_root: str, log_file: str | None, ready_timeout: float, once: bool) -> None:
+def up(zenoh: ZenohOptions, registry: str | None, data_root: str, log_file: str | None, ready_timeout: float, once: bool) -> None:
     """Start the Zenoh router and every service (plus the recorder), supervise them until Ctrl-C."""
     from shared.launcher.run import run_up
 
-    raise SystemExit(run_up(listen, _registry_path(registry), Path(data_root), log_file, ready_timeout, once))
+    raise SystemExit(run_up(zenoh, _registry_path(registry), Path(data_root), log_file, ready_timeout, once))
 
 
 @click.command()
 @click.argument("name")
-@click.option("--connect", default=DEFAULT_ENDPOINT, show_default=True, help="Router endpoint to connect to.")
+@zenoh_options()
 @click.option("--registry", default=None, help=REGISTRY_HELP)
 @click.option("--data-root", default=lambda: os.environ.get("SRS_DATA", "var"), show_default="var", help="Root of service state.")
 @click.option("--option", "options", multiple=True, metavar="KEY=VALUE", help="A service option (repeatable).")
 @click.option("--connect-timeout", default=10.0, show_default=True, help="Seconds to keep retrying the router (-1: forever).")
-def serve(name: str, connect: str, registry: str | None, data_root: str, options: tuple[str, ...], connect_timeout: float) -> None:
+def serve(name: str, zenoh: ZenohOptions, registry: str | None, data_root: str, options: tuple[str, ...], connect_timeout: float) -> None:
     """Run one service NAME in this process (what the launcher and the compose file run)."""
     from shared.launcher.registry import find, load_registry
     from shared.launcher.serve import serve as run
@@ -57,22 +57,17 @@ def serve(name: str, connect: str, registry: str | None, data_root: str, options
         spec = find(load_registry(_registry_path(registry)), name)
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
-    run(spec, connect, opts, Path(data_root), int(connect_timeout * 1000) if connect_timeout >= 0 else -1)
+    run(spec, zenoh, opts, Path(data_root), int(connect_timeout * 1000) if connect_timeout >= 0 else -1)
 
 
 @click.command()
-@click.option("--connect", default=DEFAULT_ENDPOINT, show_default=True, help="Router endpoint.")
+@zenoh_options()
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
-def status(connect: str, as_json: bool) -> None:
+def status(zenoh: ZenohOptions, as_json: bool) -> None:
     """Which services are alive: pid, uptime, restarts, and what the recorder lost."""
-    import zenoh
-
     from shared.launcher.status import collect, render
 
-    try:
-        report = collect(connect)
-    except zenoh.ZError:
-        raise click.ClickException(f"no Zenoh router at {connect} (is `srs up` running?)") from None
+    report = collect(zenoh)
     if as_json:
         click.echo(json.dumps(report, indent=2))
     else:
@@ -111,19 +106,17 @@ def recover(file: str, output: str | None) -> None:
 
 
 @click.command()
-@click.option("--listen", default=DEFAULT_ENDPOINT, show_default=True, help="Endpoint to listen on.")
-def router(listen: str) -> None:
+@zenoh_options(connect=False, listen=True)
+def router(zenoh: ZenohOptions) -> None:
     """Run only the Zenoh router (what the compose file's router container runs)."""
     import signal
     import threading
 
-    from shared.zconfig import open_router
-
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
-    session = open_router(listen)
-    click.echo(f"router listening on {listen}")
+    session = zenoh.open_router()
+    click.echo(f"router listening on {zenoh.listen}")
     stop.wait()
     session.close()
 
@@ -146,7 +139,7 @@ def compose(registry: str | None, output: str) -> None:
 
 @click.command()
 @click.argument("file", type=click.Path(exists=True, dir_okay=False))
-@click.option("--connect", default=DEFAULT_ENDPOINT, show_default=True, help="Router endpoint.")
+@zenoh_options()
 @click.option("--rate", default=1.0, show_default=True, help="Pace multiplier for re-publishing (0: as fast as possible).")
 @click.option("--topic", "topics", multiple=True, help="Only channels matching this glob (repeatable), e.g. 'srs/v1/kb/*'.")
 @click.option("--start", "start_s", type=float, default=None, help="Skip what was logged before this many seconds in.")
@@ -156,12 +149,12 @@ def compose(registry: str | None, output: str) -> None:
 @click.option("--only", multiple=True, help="With --verify: only these services (repeatable).")
 @click.option("--skip", multiple=True, help="With --verify: not these services (repeatable), e.g. a noisy sim.")
 @click.option("--serve", "serve_name", default=None, help="Stand in for service NAME, answering from the log until Ctrl-C.")
-def replay(file: str, connect: str, rate: float, topics: tuple[str, ...], start_s: float | None, end_s: float | None,
+def replay(file: str, zenoh: ZenohOptions, rate: float, topics: tuple[str, ...], start_s: float | None, end_s: float | None,
            prefix: str, verify: bool, only: tuple[str, ...], skip: tuple[str, ...], serve_name: str | None) -> None:
     """Replay a recorded MCAP log: re-publish it, verify live services against it, or stand in for a service."""
     from shared.replay.commands import run_replay
 
-    raise SystemExit(run_replay(Path(file), connect, rate, topics, start_s, end_s, prefix, verify, only, skip, serve_name))
+    raise SystemExit(run_replay(Path(file), zenoh, rate, topics, start_s, end_s, prefix, verify, only, skip, serve_name))
 
 
 commands = [up, serve, status, log, router, compose, replay]

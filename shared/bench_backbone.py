@@ -12,12 +12,12 @@ from pathlib import Path
 import msgspec
 
 from shared.bench import percentiles, time_calls
+from shared.liveliness import wait_alive
 from shared.loopback import RAW_KEY, Echo
 from shared.messages.backbone import Health, HealthRequest
 from shared.messages.record import Exchange
 from shared.recording.emitter import ExchangeEmitter
 from shared.rpc import Client
-from shared.liveliness import wait_alive
 from shared.testing import running_router, spawn_service, stop_process
 from shared.zconfig import open_client
 

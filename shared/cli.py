@@ -9,13 +9,25 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
+from typing import Any
 
 import click
 
 import services
+from shared.errors import DomainError
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class SrsGroup(click.Group):
+    """The command group that turns a DomainError of any command into a one-line message and exit code 1."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except DomainError as exc:
+            raise click.ClickException(exc.message) from None
+
+
+@click.group(cls=SrsGroup, context_settings={"help_option_names": ["-h", "--help"]})
 def main() -> None:
     """SRS fetch-and-carry over Zenoh: plan, ground, coordinate, simulate, record, replay."""
 

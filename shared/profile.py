@@ -29,25 +29,25 @@ import msgspec
 
 from shared.catalogue import UnknownName, checked_name
 from shared.errors import DomainError
-
+from shared.messages.errors import ErrorCode
 
 
 class BadProfile(DomainError):
     """A profile file that breaks the format: bad numbers, rings out of order."""
 
-    code = "bad_request"
+    code: ErrorCode = "bad_request"
 
 
 class UnknownProfile(DomainError):
     """No robot profile of that name ships."""
 
-    code = "not_found"
+    code: ErrorCode = "not_found"
 
 
 class UnreachableAltitude(DomainError):
     """The object's altitude lies in a layer where the FRS is empty (R = 0 everywhere)."""
 
-    code = "unreachable"
+    code: ErrorCode = "unreachable"
 
 
 class Layer(msgspec.Struct, forbid_unknown_fields=True, frozen=True):

@@ -17,11 +17,11 @@ from typing import Any
 import msgspec
 import zenoh
 
+from shared.keys import alive_key, topic_key
 from shared.messages.backbone import Health, HealthRequest, SchemaReply, SchemaRequest
 from shared.recording.emitter import ExchangeEmitter
 from shared.recording.schema import foxglove_schema
 from shared.rpc import Client, RpcError, Server
-from shared.keys import alive_key, topic_key
 from shared.zconfig import DEFAULT_ENDPOINT, open_client
 
 log = logging.getLogger(__name__)
@@ -110,11 +110,12 @@ class ServiceContext:
 
 
 def open_service(name: str, build: Build, endpoint: str = DEFAULT_ENDPOINT, options: dict[str, str] | None = None,
-                 data_root: Path | None = None, connect_timeout_ms: int = 10_000) -> ServiceContext:
+                 data_root: Path | None = None, connect_timeout_ms: int = 10_000,
+                 zenoh_config: Path | None = None) -> ServiceContext:
     """Connect to the router, build the service and declare it alive."""
     data_dir = (data_root or Path(os.environ.get("SRS_DATA", "var"))) / name
     data_dir.mkdir(parents=True, exist_ok=True)
-    session = open_client(endpoint, connect_timeout_ms)
+    session = open_client(endpoint, connect_timeout_ms, zenoh_config)
     ctx = ServiceContext(name, session, data_dir, dict(options or {}))
     try:
         ctx.serve_builtins()

@@ -1,42 +1,106 @@
-"""Zenoh session configuration: explicit endpoints, multicast scouting off, loopback by default."""
+"""Zenoh session configuration: explicit endpoints, multicast scouting off, loopback by default.
+
+A user's Zenoh configuration file (JSON5, Zenoh's own format) is merged over these defaults key by key,
+so it can add TLS, tune transports or change endpoints without restating what we set.
+"""
 
 from __future__ import annotations
 
 import json
+import re
+from pathlib import Path
+from typing import Any
 
 import zenoh
 
+from shared.errors import BadOptions, CannotListen, NoRouter
 from shared.keys import DEFAULT_ENDPOINT
 
 
-def _config(mode: str, connect: list[str], listen: list[str], connect_timeout_ms: int) -> zenoh.Config:
+class ZenohConfigError(BadOptions):
+    """A Zenoh configuration file, or an endpoint, that cannot be read or that Zenoh rejects."""
+
+
+def _reason(exc: zenoh.ZError) -> str:
+    """Zenoh's message without the source locations it appends ("... at /path/file.rs:61.")."""
+    return re.sub(r"\s+at /\S+\.rs:\d+\.?", "", str(exc)).strip(" .[]")
+
+
+def _file_leaves(data: dict[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
+    """(path, value) for every leaf of a parsed configuration; lists and empty objects are leaves."""
+    leaves: list[tuple[str, Any]] = []
+    for key, value in data.items():
+        path = f"{prefix}{key}"
+        if isinstance(value, dict) and value:
+            leaves += _file_leaves(value, path + "/")
+        else:
+            leaves.append((path, value))
+    return leaves
+
+
+def _merge_file(cfg: zenoh.Config, config_file: Path) -> None:
+    """Insert every leaf of `config_file` over `cfg`; a one-line ZenohConfigError if it is unreadable or rejected."""
+    import json5
+
+    try:
+        data = json5.loads(config_file.read_text())
+    except (OSError, ValueError) as exc:
+        raise ZenohConfigError(f"cannot read Zenoh configuration {config_file}: {exc}") from None
+    if not isinstance(data, dict):
+        raise ZenohConfigError(f"Zenoh configuration {config_file} is not an object")
+    for path, value in _file_leaves(data):
+        try:
+            cfg.insert_json5(path, json.dumps(value))
+        except zenoh.ZError as exc:
+            raise ZenohConfigError(f"Zenoh configuration {config_file}: {path}: {_reason(exc)}") from None
+
+
+def _config(mode: str, connect: list[str], listen: list[str], connect_timeout_ms: int,
+            config_file: Path | None) -> zenoh.Config:
     cfg = zenoh.Config()
     cfg.insert_json5("mode", json.dumps(mode))
-    cfg.insert_json5("connect/endpoints", json.dumps(connect))
-    cfg.insert_json5("listen/endpoints", json.dumps(listen))
+    try:
+        cfg.insert_json5("connect/endpoints", json.dumps(connect))
+        cfg.insert_json5("listen/endpoints", json.dumps(listen))
+    except zenoh.ZError:
+        raise ZenohConfigError(f"not a Zenoh endpoint: {', '.join(connect + listen)} "
+                               "(expected <protocol>/<address>:<port>, e.g. tcp/127.0.0.1:7447)") from None
     cfg.insert_json5("scouting/multicast/enabled", "false")
     cfg.insert_json5("scouting/gossip/enabled", "false")
     if connect:
         cfg.insert_json5("connect/timeout_ms", json.dumps(connect_timeout_ms))
         cfg.insert_json5("connect/exit_on_failure", "true")
+    if config_file is not None:
+        _merge_file(cfg, config_file)
     return cfg
 
 
-def client_config(endpoint: str = DEFAULT_ENDPOINT, connect_timeout_ms: int = 10_000) -> zenoh.Config:
+def client_config(endpoint: str = DEFAULT_ENDPOINT, connect_timeout_ms: int = 10_000,
+                  config_file: Path | None = None) -> zenoh.Config:
     """A client session that connects to the router at `endpoint`, retrying up to the timeout (-1: forever)."""
-    return _config("client", [endpoint], [], connect_timeout_ms)
+    return _config("client", [endpoint], [], connect_timeout_ms, config_file)
 
 
-def router_config(endpoint: str = DEFAULT_ENDPOINT) -> zenoh.Config:
+def router_config(endpoint: str = DEFAULT_ENDPOINT, config_file: Path | None = None) -> zenoh.Config:
     """A router that listens on `endpoint` only."""
-    return _config("router", [], [endpoint], 0)
+    return _config("router", [], [endpoint], 0, config_file)
 
 
-def open_client(endpoint: str = DEFAULT_ENDPOINT, connect_timeout_ms: int = 10_000) -> zenoh.Session:
-    """Open a client session to the router at `endpoint`."""
-    return zenoh.open(client_config(endpoint, connect_timeout_ms))
+def open_client(endpoint: str = DEFAULT_ENDPOINT, connect_timeout_ms: int = 10_000,
+                config_file: Path | None = None) -> zenoh.Session:
+    """Open a client session to the router at `endpoint`; NoRouter if none answers in time."""
+    cfg = client_config(endpoint, connect_timeout_ms, config_file)
+    try:
+        return zenoh.open(cfg)
+    except zenoh.ZError:
+        raise NoRouter(f"no Zenoh router at {endpoint} (is `srs up` running?)") from None
 
 
-def open_router(endpoint: str = DEFAULT_ENDPOINT) -> zenoh.Session:
-    """Run a Zenoh router inside this process (no zenohd needed)."""
-    return zenoh.open(router_config(endpoint))
+def open_router(endpoint: str = DEFAULT_ENDPOINT, config_file: Path | None = None) -> zenoh.Session:
+    """Run a Zenoh router inside this process (no zenohd needed); CannotListen if the endpoint is taken."""
+    cfg = router_config(endpoint, config_file)
+    try:
+        return zenoh.open(cfg)
+    except zenoh.ZError as exc:
+        why = "the port is taken (another `srs up`?)" if "in use" in str(exc) else _reason(exc)
+        raise CannotListen(f"cannot listen on {endpoint}: {why}; choose another endpoint with --listen") from None

@@ -81,12 +81,12 @@ def test_each_experiment_puts_its_object_on_the_tray_as_the_thesis_grounds_it(ru
     live = result.groundings[0]
     layer = load_profile("sim").layer_at(live.object.z)
     assert layer.r_c - layer.support < live.band[0] < live.band[1] < layer.r_c + layer.support  # where the sim robot grasps
-    assert live.RL == pytest.approx(min(1.0, E / (layer.support - layer.plateau)), abs=1e-3)
+    assert pytest.approx(min(1.0, E / (layer.support - layer.plateau)), abs=1e-3) == live.RL
     cob3 = run.cob3
     assert cob3 is not None
     assert cob3.band == pytest.approx(exp.band, abs=BAND_TOLERANCE)
     assert math.dist((cob3.pose.x, cob3.pose.y), (exp.grounded_pose.x, exp.grounded_pose.y)) < POSE_TOLERANCE
-    assert cob3.c == pytest.approx(exp.c, abs=0.01) and cob3.RL == pytest.approx(exp.RL, abs=0.01)
+    assert cob3.c == pytest.approx(exp.c, abs=0.01) and pytest.approx(exp.RL, abs=0.01) == cob3.RL
     assert result.reach_time_s < run.pose.result.reach_time_s
     region = shapely.union_all([shapely.Polygon(p[0], p[1:]) for p in live.region.coordinates]).buffer(0.03)
     assert any(region.contains(shapely.Point(path[-1])) for path in run.region.trace.paths), "no drive ended in the region"

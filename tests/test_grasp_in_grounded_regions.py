@@ -14,7 +14,6 @@ from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import working_heading
 from services.grounding.grasp import ground_grasp
 from services.grounding.obstacles import Obstacles
-from shared.profile import UnreachableAltitude, load_profile
 from services.sim.grasping import GRASP_TYPES, GraspSolver
 from services.sim.navigation import NavMap
 from services.sim.robot import BASE_RADIUS
@@ -22,6 +21,7 @@ from services.sim.simulation import disc
 from services.sim.world import World
 from shared.environment import Environment, Furniture, GraspableObject, environment_names, load_environment
 from shared.geometry import Point3D, Pose2D
+from shared.profile import UnreachableAltitude, load_profile
 
 E_NAV, E_OBJ = 0.02, 0.005
 SAMPLES = 20

@@ -18,7 +18,7 @@ from harness.experiments.system import (
     own_system,
 )
 from harness.experiments.thesis import EXPERIMENTS
-from shared.keys import DEFAULT_ENDPOINT
+from shared.zenoh_cli import ZenohOptions
 
 
 def experiment_numbers(choice: str) -> list[int]:
@@ -26,15 +26,14 @@ def experiment_numbers(choice: str) -> list[int]:
     return sorted(EXPERIMENTS) if choice == "all" else [int(choice)]
 
 
-def run_demo(numbers: list[int], connect: str | None, listen: str | None, data_root: Path, log: Path | None, out: Path,
+def run_demo(numbers: list[int], zenoh: ZenohOptions, connect: bool, data_root: Path, log: Path | None, out: Path,
              ready_timeout: float) -> int:
     """Run the experiments; returns 0 only if every run put its object on the tray."""
     console = Console()
-    listen = listen or DEFAULT_ENDPOINT
     log = log or data_root / "logs" / f"demo-{time.strftime('%Y%m%d-%H%M%S')}.mcap"
     system: contextlib.AbstractContextManager[LiveSystem] = (
-        connected_system(connect, ready_timeout) if connect else own_system(listen, data_root, log, ready_timeout))
-    console.print(f"waiting for every service on {connect or listen} …")
+        connected_system(zenoh, ready_timeout) if connect else own_system(zenoh, data_root, log, ready_timeout))
+    console.print(f"waiting for every service on {zenoh.connect if connect else zenoh.listen} …")
     with system as live:
         runs = [run_experiment(live.session, EXPERIMENTS[n], console) for n in numbers]
         log = live.log

@@ -9,25 +9,25 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-import zenoh
+from zenoh import Session
 
 from shared.launcher.registry import DEFAULT_REGISTRY, RECORDER, load_registry
 from shared.launcher.supervisor import Supervisor
+from shared.liveliness import wait_alive
 from shared.messages.backbone import Health, HealthRequest
 from shared.rpc import Client, RpcError
-from shared.liveliness import wait_alive
-from shared.zconfig import open_client
+from shared.zenoh_cli import ZenohOptions
 
 
 @dataclass(frozen=True)
 class LiveSystem:
     """A session on the system's router, and the MCAP log its recorder writes."""
 
-    session: zenoh.Session
+    session: Session
     log: Path
 
 
-def log_of(session: zenoh.Session) -> Path:
+def log_of(session: Session) -> Path:
     """The file the running recorder writes, from its health report."""
     try:
         health = Client(session, "demo").call(RECORDER, "_health", HealthRequest(), Health, timeout=5.0)
@@ -37,10 +37,10 @@ def log_of(session: zenoh.Session) -> Path:
 
 
 @contextlib.contextmanager
-def own_system(listen: str, data_root: Path, log: Path, ready_timeout: float) -> Iterator[LiveSystem]:
+def own_system(zenoh: ZenohOptions, data_root: Path, log: Path, ready_timeout: float) -> Iterator[LiveSystem]:
     """Start the router and every service of the registry, recording to `log`; stop them all on exit. TimeoutError
     if some service is not up in time."""
-    sup = Supervisor(load_registry(DEFAULT_REGISTRY), listen, data_root, DEFAULT_REGISTRY, {RECORDER: {"log": str(log)}})
+    sup = Supervisor(load_registry(DEFAULT_REGISTRY), zenoh, data_root, DEFAULT_REGISTRY, {RECORDER: {"log": str(log)}})
     sup.start()
     try:
         missing = sup.wait_ready(ready_timeout)
@@ -53,17 +53,14 @@ def own_system(listen: str, data_root: Path, log: Path, ready_timeout: float) ->
 
 
 @contextlib.contextmanager
-def connected_system(endpoint: str, ready_timeout: float) -> Iterator[LiveSystem]:
+def connected_system(zenoh: ZenohOptions, ready_timeout: float) -> Iterator[LiveSystem]:
     """Reach a running system and wait until every service of the registry holds its liveliness token (TimeoutError
     otherwise)."""
     deadline = time.monotonic() + ready_timeout
-    try:
-        session = open_client(endpoint, int(ready_timeout * 1000))
-    except zenoh.ZError as exc:
-        raise TimeoutError(f"no Zenoh router at {endpoint} after {ready_timeout:.0f} s") from exc
+    session = zenoh.open_client()
     try:
         for spec in load_registry(DEFAULT_REGISTRY):
-            wait_alive(endpoint, spec.name, max(0.0, deadline - time.monotonic()), session)
+            wait_alive(zenoh.connect, spec.name, max(0.0, deadline - time.monotonic()), session)
         yield LiveSystem(session, log_of(session))
     finally:
         session.close()

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import click
 
+from shared.zenoh_cli import ZenohOptions, zenoh_options
+
 
 @click.command("fetch")
 @click.argument("obj", metavar="OBJECT")
@@ -14,13 +16,13 @@ import click
 @click.option("--approach", type=click.Choice(["region", "pose"]), default="region", show_default=True,
               help="Drive into the grounded base region, or to the exact optimal pose.")
 @click.option("--priority", default=0, show_default=True, help="A higher priority preempts the running task.")
-@click.option("--connect", default=None, help="Router endpoint (default tcp/127.0.0.1:7447).")
-def fetch(obj: str, env: str, scenario: str, reset: bool, approach: str, priority: int, connect: str | None) -> None:
+@zenoh_options()
+def fetch(obj: str, env: str, scenario: str, reset: bool, approach: str, priority: int, zenoh: ZenohOptions) -> None:
     """Fetch OBJECT for the user: show each step live, then a summary (steps, sim time, outcome); exit 0 only on success."""
     from services.coordinator.remote_fetch import fetch as run_fetch
     from shared.messages.coordinator import StartRequest
 
-    run_fetch(connect, StartRequest(obj, env=env, scenario=scenario, reset=reset, approach=approach, priority=priority))  # type: ignore[arg-type]
+    run_fetch(zenoh, StartRequest(obj, env=env, scenario=scenario, reset=reset, approach=approach, priority=priority))  # type: ignore[arg-type]
 
 
 commands: list[click.Command] = [fetch]

@@ -13,7 +13,7 @@ from rich.console import Console
 from rich.live import Live
 
 from services.coordinator.fetch_display import live_view, summary
-from shared.keys import DEFAULT_ENDPOINT, topic_key
+from shared.keys import topic_key
 from shared.messages.coordinator import (
     FetchResult,
     StartReply,
@@ -24,7 +24,7 @@ from shared.messages.coordinator import (
     TaskStatus,
 )
 from shared.rpc import Client, RpcError
-from shared.zconfig import open_client
+from shared.zenoh_cli import ZenohOptions
 
 POLL_S = 1.0
 T = TypeVar("T")
@@ -42,10 +42,10 @@ def run_task(session: zenoh.Session, request: StartRequest, console: Console, ca
         subscriber.undeclare()
 
 
-def fetch(endpoint: str | None, request: StartRequest) -> None:
+def fetch(zenoh: ZenohOptions, request: StartRequest) -> None:
     """Run one fetch task to its end, showing it; exit 1 unless it succeeded."""
     console = Console()
-    session = open_client(endpoint or DEFAULT_ENDPOINT)
+    session = zenoh.open_client()
     try:
         result = run_task(session, request, console)
     finally:

@@ -11,7 +11,6 @@ from shapely.geometry.base import BaseGeometry
 from services.grounding.errors import BadScene
 from services.grounding.grasp import ground_grasp, reach_check
 from services.grounding.obstacles import Obstacles
-from shared.profile import load_profile
 from services.grounding.scan import scan_plan
 from services.grounding.validation import check_errors, check_finite, check_obstacles
 from shared.geometry import Pose2D
@@ -25,6 +24,7 @@ from shared.messages.grounding import (
     ScanReply,
     ScanRequest,
 )
+from shared.profile import load_profile
 
 
 def multipolygon(geom: BaseGeometry) -> MultiPolygon:

@@ -1,4 +1,4 @@
-"""What both grounding services share on the backbone: asking the KB for geometry, and typed errors.
+"""What both grounding services share on the backbone: asking the KB for geometry.
 
 With an object id they ask the KB as in thesis 6.1.3: get(location_of(Obj), spatial_info_of(furniture))
 for a grasp, get(workspace_of(Obj), spatial_info_of(furniture)) for a search.
@@ -6,12 +6,10 @@ for a grasp, get(workspace_of(Obj), spatial_info_of(furniture)) for a search.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import TypeVar
 
 import msgspec
 
-from shared.errors import DomainError
 from shared.messages.grounding import GraspRequest, ScanRequest
 from shared.messages.kb import (
     LocationRequest,
@@ -26,18 +24,6 @@ from shared.rpc import Client, RpcError
 KB = "kb"
 Req = TypeVar("Req")
 Rep = TypeVar("Rep")
-
-
-def typed(answer: Callable[[Req], Rep]) -> Callable[[Req], Rep]:
-    """Wrap a core answer so that a DomainError (grounding or profile) becomes the RpcError of its code."""
-
-    def handler(req: Req) -> Rep:
-        try:
-            return answer(req)
-        except DomainError as exc:
-            raise RpcError(exc.code, str(exc)) from exc
-
-    return handler
 
 
 def _no_explicit_obstacles(req: GraspRequest | ScanRequest) -> None:

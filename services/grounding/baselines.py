@@ -11,11 +11,10 @@ import numpy as np
 
 from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import working_heading
-from shared.geometry import wrap_deg
 from services.grounding.obstacles import Obstacles
-from shared.profile import RobotProfile
 from services.grounding.scan import map_area, rejection
-from shared.geometry import Box, Point3D, Pose2D, Wall
+from shared.geometry import Box, Point3D, Pose2D, Wall, wrap_deg
+from shared.profile import RobotProfile
 
 SRS_RADII = (0.75, 0.8)
 """The original code's circle around the object and its fallback (m)."""

@@ -14,11 +14,11 @@ import numpy as np
 from services.grounding.answers import answer_grasp
 from services.grounding.obstacles import Obstacles
 from services.grounding.optimum import TIE
-from shared.profile import load_profile
 from services.grounding.scene import scenario_scene
 from shared.bench import emit, percentiles, time_calls
 from shared.geometry import Box, Cylinder, Point3D, Pose2D
 from shared.messages.grounding import GraspReply, GraspRequest, ReachReply, ReachRequest
+from shared.profile import load_profile
 
 GRID_STEP = 0.005
 DENSITY_M2 = 2.0

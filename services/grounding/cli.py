@@ -31,8 +31,8 @@ def scene_options(fn):
 
 def load_scene(scene: Path | None, env: str | None, scenario: str | None, obj: str | None, robot: str):
     """The GraspRequest the options describe."""
-    from shared.errors import DomainError
     from services.grounding.scene import environment_scene, read_scene, scenario_scene
+    from shared.errors import DomainError
     from shared.geometry import Pose2D
 
     try:

@@ -12,8 +12,8 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from services.grounding.obstacles import Obstacles, annulus
-from shared.profile import Layer
 from services.grounding.walls import Domain, base_domain
+from shared.profile import Layer
 
 
 @functools.lru_cache(maxsize=1024)

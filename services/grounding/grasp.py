@@ -8,9 +8,9 @@ from services.grounding.cutsets import CutSets
 from services.grounding.frs import reachability
 from services.grounding.obstacles import Obstacles
 from services.grounding.optimum import OptimalPose, optimal_pose
-from shared.profile import RobotProfile
 from services.grounding.region import Region, optimal_region, reach_of_margin
 from shared.geometry import Point3D, Pose2D
+from shared.profile import RobotProfile
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ ReachReply). A request with an object_id asks the KB for the object's location a
 from __future__ import annotations
 
 from services.grounding.answers import answer_grasp, answer_reach
-from services.grounding.backbone import grasp_from_kb, typed
+from services.grounding.backbone import grasp_from_kb
 from shared.messages.grounding import GraspReply, GraspRequest, ReachReply, ReachRequest
 from shared.service import ServiceContext
 
@@ -18,5 +18,5 @@ def build(ctx: ServiceContext) -> None:
     def ground(req: GraspRequest) -> GraspReply:
         return answer_grasp(grasp_from_kb(ctx.client, req) if req.object_id else req)
 
-    ctx.server.add("ground", GraspRequest, GraspReply, typed(ground), idempotent=True)
-    ctx.server.add("reach", ReachRequest, ReachReply, typed(answer_reach), idempotent=True)
+    ctx.server.add("ground", GraspRequest, GraspReply, ground, idempotent=True)
+    ctx.server.add("reach", ReachRequest, ReachReply, answer_reach, idempotent=True)

@@ -12,8 +12,8 @@ import shapely
 from services.grounding.answers import answer_grasp
 from services.grounding.frs import closeness
 from services.grounding.obstacles import Obstacles
-from shared.profile import load_profile
 from shared.messages.grounding import GraspRequest
+from shared.profile import load_profile
 
 GRID = 220
 

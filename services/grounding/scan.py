@@ -15,10 +15,9 @@ from dataclasses import dataclass
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from shared.geometry import wrap_deg
 from services.grounding.obstacles import Obstacles
+from shared.geometry import Box, Pose2D, Wall, wrap_deg
 from shared.profile import RobotProfile, ScanSensor
-from shared.geometry import Box, Pose2D, Wall
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ asks the KB for the object's candidate workspaces and the obstacles.
 from __future__ import annotations
 
 from services.grounding.answers import answer_scan
-from services.grounding.backbone import scan_from_kb, typed
+from services.grounding.backbone import scan_from_kb
 from shared.messages.grounding import ScanReply, ScanRequest
 from shared.service import ServiceContext
 
@@ -18,4 +18,4 @@ def build(ctx: ServiceContext) -> None:
     def ground(req: ScanRequest) -> ScanReply:
         return answer_scan(scan_from_kb(ctx.client, req) if req.object_id else req)
 
-    ctx.server.add("ground", ScanRequest, ScanReply, typed(ground), idempotent=True)
+    ctx.server.add("ground", ScanRequest, ScanReply, ground, idempotent=True)

@@ -9,9 +9,9 @@ from __future__ import annotations
 from pyoxigraph import Literal, NamedNode, Store, Triple
 
 from services.kb import reads
+from services.kb.errors import UnknownName
 from services.kb.vocabulary import ROBOT_NAME, individual, srs
 from shared.messages.kb import Change, Delivered, Detected, Grasped, Moved, NotFound, OnTray
-from shared.rpc.errors import RpcError
 
 Delta = tuple[list[Triple], list[Triple]]
 _WHERE = ("aboveOf", "heldBy", "onTrayOf", "deliveredTo")
@@ -20,7 +20,7 @@ _POSITION = ("xCoord", "yCoord", "zCoord", "detected")
 
 def _require(store: Store, name: str, kinds: tuple[str, ...], what: str) -> NamedNode:
     if reads.kind_of(store, name) not in kinds:
-        raise RpcError("not_found", f"{name!r} is not a known {what} in map {reads.map_name(store)}")
+        raise UnknownName(f"{name!r} is not a known {what} in map {reads.map_name(store)}")
     return individual(name)
 
 

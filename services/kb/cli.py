@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import click
 
-_CONNECT_HELP = "Router endpoint (default tcp/127.0.0.1:7447)."
+from shared.zenoh_cli import ZenohOptions, zenoh_options
 
 
 @click.group("kb")
@@ -15,23 +15,23 @@ def kb() -> None:
 
 @kb.command()
 @click.argument("query")
-@click.option("--connect", default=None, help=_CONNECT_HELP)
+@zenoh_options()
 @click.option("--max-rows", default=100, show_default=True, help="Rows to return at most.")
-def sparql(query: str, connect: str | None, max_rows: int) -> None:
+def sparql(query: str, zenoh: ZenohOptions, max_rows: int) -> None:
     """Run a read-only SELECT or ASK (prefixes srs:, map:, rdf:, rdfs:, owl:, xsd: are declared)."""
     from services.kb.remote import print_sparql
 
-    print_sparql(connect, query, max_rows)
+    print_sparql(zenoh, query, max_rows)
 
 
 @kb.command()
 @click.argument("map_name", metavar="MAP")
-@click.option("--connect", default=None, help=_CONNECT_HELP)
-def reset(map_name: str, connect: str | None) -> None:
+@zenoh_options()
+def reset(map_name: str, zenoh: ZenohOptions) -> None:
     """Load shipped map MAP (ipa-kitchen, milan-home, salford-house) with its objects, robot at home."""
     from services.kb.remote import print_reset
 
-    print_reset(connect, map_name)
+    print_reset(zenoh, map_name)
 
 
 @click.command("kb")

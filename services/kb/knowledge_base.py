@@ -16,6 +16,7 @@ from pyoxigraph import Literal, RdfFormat, Triple
 
 from services.kb import changes, reads
 from services.kb.durable_store import DurableStore
+from services.kb.errors import KbError
 from services.kb.facts import facts
 from services.kb.semantic_map import map_triples, ontology_triples
 from services.kb.sparql_sandbox import Snapshot, SparqlSandbox
@@ -35,7 +36,6 @@ from shared.messages.kb import (
     UpdateReply,
     WorkspaceReply,
 )
-from shared.rpc.errors import RpcError
 
 
 def _data_block(triples: list[Triple]) -> str:
@@ -91,7 +91,7 @@ class KnowledgeBase:
             objects = env.objects if request.objects is None else request.objects
             triples = list(ontology_triples()) + map_triples(env, objects)
         except (KeyError, ValueError) as exc:
-            raise RpcError("bad_request", str(exc).strip('"')) from exc
+            raise KbError(str(exc).strip('"')) from exc
         with self._lock:
             version = self._commit(f"CLEAR ALL ; INSERT DATA {{ {_data_block(triples)} }}", request)
         return ResetReply(map=env.name, furniture=len(env.furniture), objects=len(objects), version=version)

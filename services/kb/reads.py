@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from pyoxigraph import Literal, NamedNode, Quad, QuerySolution, Store, Variable
 
+from services.kb.errors import NoMap, UnknownName
 from services.kb.vocabulary import KB_NAME, PREFIXES, RDF_TYPE, ROBOT_NAME, individual, local_name, srs
 from shared.environment import Furniture, Place
 from shared.geometry import Cylinder, Point3D, Wall
 from shared.messages.kb import ObjectInfo, ObjectStatus, Workspace
-from shared.rpc.errors import RpcError
 
 Term = NamedNode | Literal
 _NO_MAP = "the KB holds no map yet; call reset(map)"
@@ -48,7 +48,7 @@ def map_name(store: Store) -> str:
     """The name of the loaded map; 'unavailable' if the KB was never reset."""
     for q in store.quads_for_pattern(srs(KB_NAME), srs("mapName"), None):
         return q.object.value
-    raise RpcError("unavailable", _NO_MAP)
+    raise NoMap(_NO_MAP)
 
 
 def kind_of(store: Store, name: str) -> str | None:
@@ -106,7 +106,7 @@ def object_info(store: Store, name: str) -> ObjectInfo:
     """What the KB believes about object `name`; not_found names the known objects."""
     if kind_of(store, name) != "GraspableObject":
         known = ", ".join(i.name for i in objects(store))
-        raise RpcError("not_found", f"no graspable object {name!r} in map {map_name(store)}; known: {known}")
+        raise UnknownName(f"no graspable object {name!r} in map {map_name(store)}; known: {known}")
     node = individual(name)
     return _object(node, _properties(store, node))
 
@@ -123,7 +123,7 @@ def furniture(store: Store, name: str | None = None) -> list[Furniture]:
         return sorted((_furniture(n, _properties(store, n)) for n in _nodes_of(store, "FurniturePiece")), key=lambda f: f.name)
     if kind_of(store, name) != "FurniturePiece":
         known = ", ".join(f.name for f in furniture(store))
-        raise RpcError("not_found", f"no furniture {name!r} in map {map_name(store)}; known: {known}")
+        raise UnknownName(f"no furniture {name!r} in map {map_name(store)}; known: {known}")
     node = individual(name)
     return [_furniture(node, _properties(store, node))]
 
@@ -149,7 +149,7 @@ def robot_at(store: Store) -> str:
     """The place or furniture piece the robot is near."""
     for q in store.quads_for_pattern(individual(ROBOT_NAME), srs("robotAt"), None):
         return local_name(q.object)
-    raise RpcError("unavailable", _NO_MAP)
+    raise NoMap(_NO_MAP)
 
 
 def workspaces(store: Store, info: ObjectInfo, excluded: frozenset[str] = frozenset()) -> list[Workspace]:

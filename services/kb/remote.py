@@ -8,11 +8,11 @@ from rich.table import Table
 
 from shared.messages.kb import Reset, ResetReply, SparqlReply, SparqlRequest
 from shared.rpc import Client, RpcError
-from shared.zconfig import DEFAULT_ENDPOINT, open_client
+from shared.zenoh_cli import ZenohOptions
 
 
-def _call(endpoint: str | None, method: str, request: object, reply_type: type) -> object:
-    session = open_client(endpoint or DEFAULT_ENDPOINT)
+def _call(zenoh: ZenohOptions, method: str, request: object, reply_type: type) -> object:
+    session = zenoh.open_client()
     try:
         return Client(session, "cli").call("kb", method, request, reply_type)
     except RpcError as exc:
@@ -21,9 +21,9 @@ def _call(endpoint: str | None, method: str, request: object, reply_type: type) 
         session.close()
 
 
-def print_sparql(endpoint: str | None, query: str, max_rows: int) -> None:
+def print_sparql(zenoh: ZenohOptions, query: str, max_rows: int) -> None:
     """Run a read-only query on the KB and print the rows as a table (or the ASK answer)."""
-    reply: SparqlReply = _call(endpoint, "sparql", SparqlRequest(query, max_rows), SparqlReply)
+    reply: SparqlReply = _call(zenoh, "sparql", SparqlRequest(query, max_rows), SparqlReply)
     if reply.form == "ask":
         click.echo("yes" if reply.boolean else "no")
         return
@@ -35,7 +35,7 @@ def print_sparql(endpoint: str | None, query: str, max_rows: int) -> None:
         click.echo(f"(truncated at {len(reply.rows)} rows)")
 
 
-def print_reset(endpoint: str | None, map_name: str) -> None:
+def print_reset(zenoh: ZenohOptions, map_name: str) -> None:
     """Load a shipped map into the KB (robot at home) and say what was loaded."""
-    reply: ResetReply = _call(endpoint, "reset", Reset(map_name), ResetReply)
+    reply: ResetReply = _call(zenoh, "reset", Reset(map_name), ResetReply)
     click.echo(f"{reply.map}: {reply.furniture} furniture pieces, {reply.objects} objects (version {reply.version})")

@@ -15,11 +15,11 @@ import threading
 
 import msgspec
 
+from services.kb.errors import KbError, QueryCrashed, QueryTimeout
 from services.kb.sparql_check import check_query
 from services.kb.sparql_worker import read_frame, write_frame
 from services.kb.vocabulary import PREFIXES
 from shared.messages.kb import SparqlReply
-from shared.rpc.errors import RpcError
 
 Snapshot = tuple[int, bytes]
 
@@ -40,7 +40,7 @@ class SparqlSandbox:
         if (hello := read_frame(proc.stdout)) != "ready":
             proc.kill()
             proc.wait()
-            raise RpcError("internal", f"the query process did not start: {hello}")
+            raise QueryCrashed(f"the query process did not start: {hello}")
         self._proc, self._loaded = proc, None
         return proc
 
@@ -56,7 +56,7 @@ class SparqlSandbox:
         """Answer `query` against `snapshot` (version, N-Quads); bad_request and timeout as typed errors."""
         check_query(query, PREFIXES)
         if max_rows < 0:
-            raise RpcError("bad_request", f"max_rows must be at least 0, got {max_rows}")
+            raise KbError(f"max_rows must be at least 0, got {max_rows}")
         version, data = snapshot
         with self._lock:
             proc = self._proc or self._start()
@@ -65,14 +65,14 @@ class SparqlSandbox:
                 ready, _, _ = select.select([proc.stdout], [], [], self.timeout_s)
                 if not ready:
                     self._stop()
-                    raise RpcError("timeout", f"the query ran longer than {self.timeout_s:g} s and was stopped")
+                    raise QueryTimeout(f"the query ran longer than {self.timeout_s:g} s and was stopped")
                 answer = read_frame(proc.stdout)
             except (EOFError, BrokenPipeError):
                 self._stop()
-                raise RpcError("internal", "the query process died; it is restarted for the next query") from None
+                raise QueryCrashed("the query process died; it is restarted for the next query") from None
             self._loaded = version
         if answer[0] == "error":
-            raise RpcError(answer[1], answer[2])
+            raise KbError(answer[2], answer[1])
         return msgspec.convert(answer[1], SparqlReply)
 
     def close(self) -> None:

@@ -14,17 +14,21 @@ from services.planner.parser import parse_domain
 from services.planner.planner import Plan, SearchName, solve
 from services.planner.search import GoalUnreachable, Limits
 from services.planner.sexpr import read_file
+from shared.errors import DomainError
+from shared.messages.errors import ErrorCode
 
 DOMAIN_FILE = Path(__file__).parent / "domains" / "fetch" / "domain.pddl"
 TASKS = ("fetch",)
 
 
-class BadFacts(ValueError):
+class BadFacts(DomainError):
     """The facts are not in the fetch domain's vocabulary (unknown type, predicate or object)."""
 
 
-class UnknownObject(LookupError):
+class UnknownObject(DomainError, LookupError):
     """The object to fetch is not an item the facts know."""
+
+    code: ErrorCode = "not_found"
 
 
 @dataclass(frozen=True, slots=True)

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 from services.planner.compact import CompactTask
 from services.planner.heuristics import INF
 from services.planner.successors import SuccessorGenerator, true_facts
+from shared.errors import DomainError
+from shared.messages.errors import ErrorCode
 
 Heuristic = Callable[[int, list[int]], float]
 NODE_BYTES = 230
@@ -19,8 +21,10 @@ NODE_BYTES = 230
 measured 130-230 on gripper, logistics and depot with A*, so the estimate errs on the safe side."""
 
 
-class NoPlan(Exception):
+class NoPlan(DomainError):
     """The search ended without a plan; the message says why."""
+
+    code: ErrorCode = "no_solution"
 
 
 class GoalUnreachable(NoPlan):

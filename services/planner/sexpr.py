@@ -6,6 +6,8 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from shared.errors import DomainError
+
 _TOKEN = re.compile(r"\n|;[^\n]*|\(|\)|[^\s();]+")
 MAX_DEPTH = 100
 """Deepest nesting of parentheses accepted: real PDDL stays far below it, and it bounds the
@@ -17,7 +19,7 @@ SECTIONS = frozenset(
 earlier list lacks its `)`."""
 
 
-class PddlError(Exception):
+class PddlError(DomainError):
     """A PDDL input the planner rejects, with the line it comes from (1-based; 0 when unknown)."""
 
     def __init__(self, message: str, line: int = 0) -> None:

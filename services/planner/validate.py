@@ -32,7 +32,7 @@ def validate(problem: Problem, plan: Sequence[tuple[str, Sequence[str]]]) -> Non
 
         def bind(atom: Atom) -> Atom:
             """The atom under this step's binding."""
-            return (atom[0], *(binding.get(t, t) for t in atom[1:]))
+            return (atom[0], *(binding.get(t, t) for t in atom[1:]))  # noqa: B023 - used within this iteration
 
         for lit in schema.precondition:
             if (bind(lit.atom) in state) != lit.positive:

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from shared.errors import DomainError
+from shared.messages.errors import ErrorCode
 
-class SimFailure(ValueError):
+
+class SimFailure(DomainError):
     """A refused or failed action: bad input, nothing there, out of reach, no path."""
 
-    def __init__(self, code: str, message: str) -> None:
-        super().__init__(f"{code}: {message}")
-        self.code = code
-        self.message = message
+    def __init__(self, code: ErrorCode, message: str) -> None:
+        super().__init__(message, code)
+
+    def __str__(self) -> str:
+        return f"{self.code}: {self.message}"

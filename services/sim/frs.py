@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from shared.profile import Layer, RobotProfile, decode_profile
 from services.sim.grasping import GRASP_TYPES, GraspSolver
 from services.sim.world import World
 from shared.environment import Environment
 from shared.geometry import Box, Pose2D
+from shared.profile import Layer, RobotProfile, decode_profile
 
 SIM_PROFILE = Path(__file__).parents[2] / "shared" / "profiles" / "sim.json"
 PROBE_HEIGHT = 0.1

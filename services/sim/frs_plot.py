@@ -7,11 +7,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.colors import ListedColormap  # noqa: E402
+import matplotlib.pyplot as plt
+from matplotlib.colors import ListedColormap
 
-from services.sim.frs import AltitudeResult, BuildGrid  # noqa: E402
-from services.sim.grasping import GRASP_TYPES  # noqa: E402
+from services.sim.frs import AltitudeResult, BuildGrid
+from services.sim.grasping import GRASP_TYPES
 
 CELLS = ListedColormap(["#d9534f", "#5cb85c"])
 

@@ -7,10 +7,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from services.sim.errors import SimFailure
 from services.sim.simulation import Simulation
 from shared.messages import sim as m
-from shared.rpc.errors import RpcError
 from shared.service import ServiceContext
 
 
@@ -20,14 +18,11 @@ def build(ctx: ServiceContext) -> None:
     ctx.on_close(sim.close)
 
     def serve(method: str, request_type: type, reply_type: type, action: Callable[[Any], Any], idempotent: bool = True) -> None:
-        """Register one method: SimFailure becomes a typed RpcError; the state is published after success.
+        """Register one method (a SimFailure is answered with its code); the state is published after success.
         Idempotent unless said otherwise: resets, reads and moves to an absolute goal do the same done twice."""
 
         def handler(req: Any) -> Any:
-            try:
-                reply = action(req)
-            except SimFailure as exc:
-                raise RpcError(exc.code, exc.message) from exc  # type: ignore[arg-type]
+            reply = action(req)
             ctx.publish("state", sim.state())
             return reply
 

@@ -17,7 +17,6 @@ import numpy as np
 import pybullet as p
 from shapely.geometry import Polygon
 
-from shared.geometry import wrap_deg
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
 from services.sim.grasping import GRASP_TYPES, GraspSolver
@@ -27,7 +26,7 @@ from services.sim.robot import ARM_PARK, BASE_RADIUS
 from services.sim.timing import TimeModel
 from services.sim.world import World
 from shared.environment import Environment, GraspableObject, Scenario, load_environment, load_scenario
-from shared.geometry import Pose2D
+from shared.geometry import Pose2D, wrap_deg
 from shared.messages import sim as m
 
 YAW_NOISE_DEG = 1.0

@@ -10,9 +10,12 @@ from pathlib import Path
 from shared.launcher.registry import RECORDER, load_registry
 from shared.launcher.status import collect, render
 from shared.launcher.supervisor import Supervisor
+from shared.zenoh_cli import ZenohOptions
+
+log = logging.getLogger("srs.launcher")
 
 
-def run_up(endpoint: str, registry: Path, data_root: Path, log_file: str | None, ready_timeout: float,
+def run_up(zenoh: ZenohOptions, registry: Path, data_root: Path, log_file: str | None, ready_timeout: float,
            once: bool = False) -> int:
     """Run the whole set; with `once`, stop as soon as it is ready (a health check). Returns an exit code."""
     data_root.mkdir(parents=True, exist_ok=True)
@@ -21,7 +24,7 @@ def run_up(endpoint: str, registry: Path, data_root: Path, log_file: str | None,
                         handlers=[logging.StreamHandler(), logging.FileHandler(data_root / "logs" / "launcher.log")])
     specs = load_registry(registry)
     extra = {RECORDER: {"log": log_file}} if log_file else {}
-    sup = Supervisor(specs, endpoint, data_root, registry, extra)
+    sup = Supervisor(specs, zenoh, data_root, registry, extra)
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
@@ -29,13 +32,13 @@ def run_up(endpoint: str, registry: Path, data_root: Path, log_file: str | None,
     try:
         missing = sup.wait_ready(ready_timeout)
         if missing:
-            logging.error("not ready after %.0f s: %s (see %s)", ready_timeout, ", ".join(missing), data_root / "logs")
+            log.error("not ready after %.0f s: %s (see %s)", ready_timeout, ", ".join(missing), data_root / "logs")
             return 1
-        render(collect(endpoint, session=sup.session))
-        logging.info("all %d services alive on %s; Ctrl-C stops them", len(specs), endpoint)
+        render(collect(zenoh, session=sup.session))
+        log.info("all %d services alive on %s; Ctrl-C stops them", len(specs), zenoh.listen)
         if not once:
             stop.wait()
         return 0
     finally:
         sup.stop()
-        logging.info("stopped")
+        log.info("stopped")

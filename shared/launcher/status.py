@@ -7,17 +7,17 @@ from typing import Any
 import msgspec
 import zenoh
 
+from shared.liveliness import alive_services
 from shared.messages.backbone import Health, HealthRequest
 from shared.messages.launcher import LauncherStatus, StatusRequest
 from shared.rpc import Client, RpcError
-from shared.liveliness import alive_services
-from shared.zconfig import open_client
+from shared.zenoh_cli import ZenohOptions
 
 
-def collect(endpoint: str, session: zenoh.Session | None = None) -> dict[str, Any]:
+def collect(options: ZenohOptions, session: zenoh.Session | None = None) -> dict[str, Any]:
     """Everything `srs status` shows, as plain data."""
     own = session is None
-    s = open_client(endpoint, 3000) if own else session
+    s = options.open_client() if session is None else session
     try:
         alive = sorted(alive_services(s))
         client = Client(s, "srs-status")
@@ -31,7 +31,7 @@ def collect(endpoint: str, session: zenoh.Session | None = None) -> dict[str, An
                 health[name] = msgspec.to_builtins(client.call(name, "_health", HealthRequest(), Health, timeout=2.0))
             except RpcError as exc:
                 health[name] = {"error": exc.message}
-        return {"endpoint": endpoint, "alive": alive, "launcher": launcher, "health": health}
+        return {"endpoint": options.listen if session is not None else options.connect, "alive": alive, "launcher": launcher, "health": health}
     finally:
         if own:
             s.close()

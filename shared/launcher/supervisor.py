@@ -23,10 +23,10 @@ from pathlib import Path
 import zenoh
 
 from shared.launcher.registry import ServiceSpec
+from shared.liveliness import alive_services
 from shared.messages.launcher import LauncherStatus, ProcessStatus, StatusRequest
 from shared.rpc import Server
-from shared.liveliness import alive_services
-from shared.zconfig import open_router
+from shared.zenoh_cli import ZenohOptions
 
 log = logging.getLogger("srs.launcher")
 BACKOFF_START_S = 0.5
@@ -35,9 +35,10 @@ STABLE_AFTER_S = 30.0
 STOP_GRACE_S = 5.0
 
 
-def service_command(name: str, endpoint: str, registry: Path | None = None, data_root: Path | None = None) -> list[str]:
+def service_command(name: str, endpoint: str, registry: Path | None = None, data_root: Path | None = None,
+                    zenoh_config: Path | None = None) -> list[str]:
     """The command line that runs one service; the compose file runs the same one."""
-    cmd = ["srs", "serve", name, "--connect", endpoint]
+    cmd = ["srs", "serve", name, *ZenohOptions(connect=endpoint, config_file=zenoh_config).connect_args()]
     if registry is not None:
         cmd += ["--registry", str(registry)]
     if data_root is not None:
@@ -68,14 +69,15 @@ class Child:
 class Supervisor:
     """Runs the router and supervises the service processes."""
 
-    def __init__(self, specs: list[ServiceSpec], endpoint: str, data_root: Path, registry: Path | None = None,
+    def __init__(self, specs: list[ServiceSpec], zenoh: ZenohOptions, data_root: Path, registry: Path | None = None,
                  extra_options: dict[str, dict[str, str]] | None = None) -> None:
-        self.endpoint = endpoint
+        self.zenoh = zenoh
+        self.endpoint = zenoh.listen
         self.data_root = data_root
         self.log_dir = data_root / "logs"
         self.children = []
         for s in specs:
-            cmd = service_command(s.name, endpoint, registry, data_root)
+            cmd = service_command(s.name, zenoh.listen, registry, data_root, zenoh.config_file)
             for k, v in (extra_options or {}).get(s.name, {}).items():
                 cmd += ["--option", f"{k}={v}"]
             self.children.append(Child(s, cmd))
@@ -88,7 +90,7 @@ class Supervisor:
     def start(self) -> None:
         """Open the router, serve the status method, start every child and watch them."""
         self.log_dir.mkdir(parents=True, exist_ok=True)
-        self.session = open_router(self.endpoint)
+        self.session = self.zenoh.open_router()
         self._server = Server(self.session, "launcher", workers=1)
         self._server.add("status", StatusRequest, LauncherStatus, lambda _: self.status(), idempotent=True)
         with self._lock:
@@ -97,7 +99,7 @@ class Supervisor:
         self._thread.start()
 
     def _spawn(self, child: Child) -> None:
-        out = open(self.log_dir / f"{child.spec.name}.log", "ab")
+        out = open(self.log_dir / f"{child.spec.name}.log", "ab")  # noqa: SIM115 - the child inherits it; closed below
         argv = [sys.executable, "-m", "shared.cli", *child.command[1:]]
         child.proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                       preexec_fn=_die_with_parent, start_new_session=True,

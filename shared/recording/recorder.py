@@ -19,11 +19,11 @@ from typing import Any
 import zenoh
 from mcap.writer import CompressionType, Writer
 
+from shared.keys import PREFIX, RECORD_PREFIX
 from shared.messages.backbone import SchemaReply, SchemaRequest
 from shared.recording import validate
 from shared.recording.schema import exchange_schema
 from shared.rpc import Client, RpcError
-from shared.keys import PREFIX, RECORD_PREFIX
 from shared.service import ServiceContext
 
 log = logging.getLogger(__name__)
@@ -47,7 +47,7 @@ class Recorder:
         self._queue: queue.Queue[tuple[str, str, bytes, int] | None] = queue.Queue(capacity)
         self._schemas = Client(session, "recorder")  # not recorded: it would record its own schema look-ups
         path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(path, "wb")
+        self._file = open(path, "wb")  # noqa: SIM115 - held for the recorder's life, closed in close()
         self._writer = Writer(self._file, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
         self._writer.start(profile="srs", library="srs-recorder")
         self._subs = [

@@ -15,18 +15,18 @@ from shared.replay.standin import RecordedAnswers, standin_build
 from shared.replay.verify import verify as run_verify
 from shared.rpc import Client
 from shared.service import open_service
-from shared.zconfig import open_client
+from shared.zenoh_cli import ZenohOptions
 
 
-def run_replay(path: Path, endpoint: str, rate: float, topics: tuple[str, ...], start_s: float | None,
+def run_replay(path: Path, zenoh: ZenohOptions, rate: float, topics: tuple[str, ...], start_s: float | None,
                end_s: float | None, prefix: str, verify: bool, only: tuple[str, ...], skip: tuple[str, ...],
                serve_name: str | None) -> int:
     """Returns the exit code: non-zero on any verify mismatch."""
     console = Console(stderr=True)
     if serve_name:
-        return _stand_in(path, endpoint, serve_name, console)
+        return _stand_in(path, zenoh, serve_name, console)
     messages = list(read(path, topics, start_s, end_s))
-    session = open_client(endpoint)
+    session = zenoh.open_client()
     try:
         with Progress(console=console, transient=True) as progress:
             task = progress.add_task("replaying" if not verify else "verifying", total=len(messages))
@@ -50,7 +50,7 @@ def run_replay(path: Path, endpoint: str, rate: float, topics: tuple[str, ...], 
     return 0 if report.ok else 1
 
 
-def _stand_in(path: Path, endpoint: str, name: str, console: Console) -> int:
+def _stand_in(path: Path, zenoh: ZenohOptions, name: str, console: Console) -> int:
     answers = RecordedAnswers(name, read(path))
     if not answers.methods:
         console.print(f"[red]the log holds no answered calls to {name!r}[/red]")
@@ -58,7 +58,7 @@ def _stand_in(path: Path, endpoint: str, name: str, console: Console) -> int:
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
-    ctx = open_service(name, standin_build(answers), endpoint)
+    ctx = open_service(name, standin_build(answers), zenoh.connect, zenoh_config=zenoh.config_file)
     console.print(f"standing in for {name} from {path}: {', '.join(answers.methods)}; Ctrl-C stops")
     try:
         stop.wait()

@@ -4,4 +4,4 @@ from shared.rpc.client import Client
 from shared.rpc.errors import ERROR_CODES, CallTimeout, ErrorCode, ErrorReply, NoService, RemoteError, RpcError
 from shared.rpc.server import Server
 
-__all__ = ["Client", "Server", "RpcError", "RemoteError", "NoService", "CallTimeout", "ErrorReply", "ErrorCode", "ERROR_CODES"]
+__all__ = ["ERROR_CODES", "CallTimeout", "Client", "ErrorCode", "ErrorReply", "NoService", "RemoteError", "RpcError", "Server"]

@@ -2,18 +2,22 @@
 
 from __future__ import annotations
 
+from shared.errors import DomainError
 from shared.messages.errors import ERROR_CODES, ErrorCode, ErrorReply
 
+__all__ = ["ERROR_CODES", "CallTimeout", "ErrorCode", "ErrorReply", "NoService", "RemoteError", "RpcError"]
 
-class RpcError(Exception):
-    """Base of every RPC failure; handlers raise it to send a typed error reply."""
+
+class RpcError(DomainError):
+    """Base of every RPC failure; a handler may raise it to send a typed error reply, as any DomainError."""
 
     def __init__(self, code: ErrorCode, message: str) -> None:
         if code not in ERROR_CODES:
             raise ValueError(f"unknown error code {code!r}; one of {', '.join(ERROR_CODES)}")
-        super().__init__(f"{code}: {message}")
-        self.code: ErrorCode = code
-        self.message = message
+        super().__init__(message, code)
+
+    def __str__(self) -> str:
+        return f"{self.code}: {self.message}"
 
     def to_reply(self) -> ErrorReply:
         return ErrorReply(self.code, self.message)

@@ -1,7 +1,8 @@
 """Server side of the typed RPC: each method is a complete queryable on srs/v1/<service>/<method>.
 
 The Zenoh callback only enqueues the query; a pool of worker threads decodes, runs the handler and
-replies, so a slow handler never blocks Zenoh. Bad payloads get a `bad_request` naming the field.
+replies, so a slow handler never blocks Zenoh. Bad payloads get a `bad_request` naming the field; a DomainError
+(shared/errors.py) raised by a handler is answered with its code and message.
 """
 
 from __future__ import annotations
@@ -17,9 +18,10 @@ from typing import Any
 import msgspec
 import zenoh
 
-from shared.rpc import meta
-from shared.rpc.errors import ErrorReply, RpcError
+from shared.errors import DomainError
 from shared.keys import method_key
+from shared.messages.errors import ErrorReply
+from shared.rpc import meta
 
 log = logging.getLogger(__name__)
 _encode = msgspec.json.Encoder().encode
@@ -95,8 +97,8 @@ class Server:
             error = ErrorReply("bad_request", f"invalid {m.request_type.__name__}: {exc}")
         except msgspec.DecodeError as exc:
             error = ErrorReply("bad_request", f"malformed JSON payload for {m.request_type.__name__}: {exc}")
-        except RpcError as exc:
-            error = exc.to_reply()
+        except DomainError as exc:
+            error = ErrorReply(exc.code, exc.message)
         except Exception as exc:
             log.exception("%s.%s failed", self.service, m.name)
             error = ErrorReply("internal", f"{type(exc).__name__}: {exc}")

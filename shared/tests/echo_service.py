@@ -7,8 +7,8 @@ import time
 
 import msgspec
 
+from shared.errors import DomainError
 from shared.loopback import Echo, echo
-from shared.rpc import RpcError
 from shared.service import ServiceContext
 
 
@@ -21,12 +21,12 @@ class Tick(msgspec.Struct, forbid_unknown_fields=True):
 
 
 def build(ctx: ServiceContext) -> None:
-    """echo returns its input with n+1; missing raises not_found; crash raises; sleep blocks (nap too, but is
+    """echo returns its input with n+1; missing raises a not_found domain error; crash raises; sleep blocks (nap too, but is
     not declared idempotent); pid tells who serves."""
     ctx.server.add("echo", Echo, Echo, echo, idempotent=True)
 
     def missing(r: Echo) -> Echo:
-        raise RpcError("not_found", f"no such thing: {r.text}")
+        raise DomainError(f"no such thing: {r.text}", "not_found")
 
     def crash(r: Echo) -> Echo:
         raise ValueError("boom")

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import yaml
 
+from shared.backbone_cli import TASK_COMMAND
 from shared.launcher.compose import compose_document, render_yaml
 from shared.launcher.registry import DEFAULT_REGISTRY, load_registry
 from shared.launcher.supervisor import service_command
-from shared.backbone_cli import TASK_COMMAND
 
 ROOT = Path(__file__).resolve().parents[2]
 COMPOSE = ROOT / "docker-compose.yml"
@@ -18,7 +18,7 @@ COMPOSE = ROOT / "docker-compose.yml"
 def _normalise(cmd: list[str]) -> list[str]:
     """A command with the values that differ by deployment (endpoint, data root, retry) taken out."""
     out, skip = [], False
-    for i, word in enumerate(cmd):
+    for word in cmd:
         if skip:
             skip = False
             continue

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from shared.profile import BadProfile, UnknownProfile, load_profile
 from shared.catalogue import UnknownName
 from shared.environment import load_environment, load_scenario
+from shared.profile import BadProfile, UnknownProfile, load_profile
 from shared.text import QUOTE_LIMIT, quote
 
 BAD = ["../../../../tmp/evil/evilmap", "/etc/passwd", "ipa-kitchen/../ipa-kitchen", "..", "a\x00b", "", " ipa-kitchen",

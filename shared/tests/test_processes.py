@@ -11,10 +11,9 @@ import time
 
 import psutil
 
-from shared.testing import free_port, spawn_service, stop_process, wait_alive
+from shared.testing import free_port, rpc_client, spawn_service, stop_process, wait_alive
 from shared.tests.conftest import ECHO_REGISTRY
 from shared.tests.echo_service import Echo
-from shared.testing import rpc_client
 
 
 def test_liveliness_token_gone_after_kill_9(router, tmp_path):
@@ -30,6 +29,8 @@ def test_liveliness_token_gone_after_kill_9(router, tmp_path):
 def _status(endpoint: str) -> dict:
     out = subprocess.run([sys.executable, "-m", "shared.cli", "status", "--connect", endpoint, "--json"],
                          capture_output=True, text=True, timeout=30)
+    if "no Zenoh router" in out.stderr:  # the launcher's router is not listening yet
+        return {}
     return json.loads(out.stdout)
 
 

@@ -10,8 +10,8 @@ import pytest
 
 from shared.rpc import CallTimeout, NoService, RemoteError
 from shared.rpc.meta import CallMeta, ReplyMeta, encode
-from shared.tests.echo_service import Echo, Sleep, build
 from shared.testing import rpc_client, running_service
+from shared.tests.echo_service import Echo, Sleep, build
 from shared.zconfig import open_client
 
 

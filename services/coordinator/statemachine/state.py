@@ -49,7 +49,7 @@ class State(abc.ABC):
     def execute(self, ud: UserDataView, ctx: Context) -> str:
         """Do the work and return an outcome; check `ctx.preempt_requested` or use `ctx.wait` to stay preemptible."""
 
-    def validate(self, path: str) -> None:
+    def validate(self, path: str) -> None:  # noqa: B027 - a leaf has nothing to check; containers override
         """Check the wiring below this state, raising ValidationError naming the state; leaves have none."""
 
 

@@ -56,7 +56,7 @@ def test_happy_path_runs_the_thesis_flow_and_reports_it(system: System) -> None:
     assert r.workspaces == ["Dishwasher0"] and r.found_from is not None
     assert (r.found_from.x, r.found_from.y, r.found_from.yaw) == pytest.approx((-2.3, 0.159, 0.0))
     (grounding,) = r.groundings
-    assert grounding.c == pytest.approx(1.0) and grounding.RL == pytest.approx(0.71, abs=0.01)
+    assert grounding.c == pytest.approx(1.0) and pytest.approx(0.71, abs=0.01) == grounding.RL
     assert r.grasped_from is not None and r.detected is not None
     d = math.dist((r.grasped_from.x, r.grasped_from.y), (r.detected.x, r.detected.y))
     assert grounding.band[0] - 0.03 < d < grounding.band[1] + 0.03

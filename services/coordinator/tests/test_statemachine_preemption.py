@@ -77,7 +77,7 @@ def test_children_created_while_preempting_are_never_missed() -> None:
     for _ in range(50):
         parent = CancelToken()
         children: list[CancelToken] = []
-        maker = threading.Thread(target=lambda: children.extend(parent.child() for _ in range(200)))
+        maker = threading.Thread(target=lambda: children.extend(parent.child() for _ in range(200)))  # noqa: B023
         maker.start()
         parent.preempt()
         maker.join()

@@ -3,8 +3,8 @@
 import threading
 
 from services.coordinator.statemachine import (
-    TIMEOUT,
     PREEMPTED,
+    TIMEOUT,
     Context,
     Event,
     FunctionState,

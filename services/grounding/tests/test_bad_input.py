@@ -8,9 +8,9 @@ import pytest
 
 from services.grounding.answers import answer_grasp, answer_reach, answer_scan
 from services.grounding.errors import BadScene, NoCollisionFreePose
-from shared.profile import UnreachableAltitude
 from shared.geometry import Box, Cylinder, Point3D, Pose2D, Wall
 from shared.messages.grounding import GraspRequest, ReachRequest, ScanRequest
+from shared.profile import UnreachableAltitude
 
 TABLE = Box("Table", 0.0, 0.0, 0.0, 0.9, 0.9, 0.74)
 

@@ -20,8 +20,8 @@ from services.grounding.baselines import (
 from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import working_heading
 from services.grounding.obstacles import Obstacles
-from shared.profile import load_profile
 from shared.geometry import Box, Point3D, Pose2D
+from shared.profile import load_profile
 
 SIM = load_profile("sim")
 TABLE = Box("Table", 0.0, 0.0, 0.0, 1.0, 1.0, 0.74)

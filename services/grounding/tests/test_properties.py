@@ -16,9 +16,9 @@ from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import closeness, reachability
 from services.grounding.obstacles import Obstacles
 from services.grounding.optimum import DepthSets
-from shared.profile import load_profile
 from shared.geometry import Box, Cylinder, Point3D, Pose2D
 from shared.messages.grounding import GraspReply, GraspRequest
+from shared.profile import load_profile
 
 COB3 = load_profile("cob3")
 POLYGON_TOL = 5e-3  # R*'s polygon lies inside the true set; thin wedges at p* may be lost (seen: 3.8 mm)

@@ -5,11 +5,11 @@ from __future__ import annotations
 import pytest
 
 from services.grounding.answers import answer_grasp
-from shared.errors import DomainError
-from shared.profile import UnreachableAltitude
 from services.grounding.scene import environment_scene
 from shared.environment import environment_names, load_environment
+from shared.errors import DomainError
 from shared.geometry import Pose2D
+from shared.profile import UnreachableAltitude
 
 CASES = [(env, o.name) for env in environment_names() for o in load_environment(env).objects]
 

@@ -9,11 +9,11 @@ import shapely
 
 from services.grounding.answers import answer_grasp, answer_scan
 from services.grounding.scan import scan_candidates
-from shared.profile import load_profile
 from services.grounding.scene import scenario_scene
 from shared.environment import load_environment
 from shared.geometry import Point3D, Pose2D
 from shared.messages.grounding import GraspRequest, ScanRequest
+from shared.profile import load_profile
 
 # scenario, object, thesis band (inner, outer), cut: (axis, "min"/"max", value), thesis pose (x, y, yaw)
 CH6 = [
@@ -31,7 +31,7 @@ def _region(reply):
 def test_ch6_regions(scenario: str, obj: str, band: tuple[float, float], cut: tuple, pose: tuple) -> None:
     reply = answer_grasp(scenario_scene(scenario, obj))
     assert reply.c == pytest.approx(1.0, abs=1e-9)
-    assert reply.RL == pytest.approx(0.71, abs=0.005)
+    assert pytest.approx(0.71, abs=0.005) == reply.RL
     assert reply.branch == 1
     assert reply.band[0] == pytest.approx(band[0], abs=0.015)
     assert reply.band[1] == pytest.approx(band[1], abs=0.015)

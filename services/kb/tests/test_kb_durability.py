@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 
 from services.kb.knowledge_base import KnowledgeBase
+from shared.errors import DomainError
 from shared.messages.kb import Change, Detected, Grasped, Moved, NotFound, OnTray, Reset
-from shared.rpc.errors import RpcError
 
 from .conftest import Recorder
 
@@ -79,7 +79,7 @@ def test_concurrent_updates_are_serialised(kb: KnowledgeBase, events: Recorder) 
             for _ in range(10):
                 kb.update(Grasped(obj))
                 kb.update(OnTray(obj))
-        except Exception as exc:  # noqa: BLE001 - any failure fails the test below
+        except Exception as exc:
             errors.append(exc)
 
     threads = [threading.Thread(target=worker, args=(o,)) for o in objects]
@@ -105,7 +105,7 @@ def test_concurrent_updates_are_serialised(kb: KnowledgeBase, events: Recorder) 
 ])
 def test_unknown_individuals_are_refused_and_change_nothing(kb: KnowledgeBase, events: Recorder, change: Change) -> None:
     before = (kb.version, kb.objects(), kb.places(), kb.facts(), len(events.events))
-    with pytest.raises(RpcError) as err:
+    with pytest.raises(DomainError) as err:
         kb.update(change)
     assert err.value.code == "not_found"
     assert (kb.version, kb.objects(), kb.places(), kb.facts(), len(events.events)) == before

@@ -9,8 +9,8 @@ from msgspec.structs import replace
 
 from services.kb.knowledge_base import KnowledgeBase
 from shared.environment import environment_names, load_environment, load_scenario
+from shared.errors import DomainError
 from shared.messages.kb import Reset
-from shared.rpc.errors import RpcError
 
 
 @pytest.mark.parametrize("name", environment_names())
@@ -35,7 +35,7 @@ def test_reset_loads_the_map_as_its_json_says(kb: KnowledgeBase, name: str) -> N
 
 def test_reset_replaces_the_previous_map(kb: KnowledgeBase) -> None:
     kb.reset(Reset("milan-home"))
-    with pytest.raises(RpcError) as err:
+    with pytest.raises(DomainError) as err:
         kb.location_of("MilkBox0")
     assert err.value.code == "not_found" and "Medicine0" in err.value.message
     assert "Table0" not in [f.name for f in kb.spatial_info_of().furniture]
@@ -62,7 +62,7 @@ _MILK = load_scenario("exp1").belief[0]
 ])
 def test_reset_refuses_bad_maps_and_keeps_the_old_one(kb: KnowledgeBase, request_: Reset) -> None:
     before = kb.version
-    with pytest.raises(RpcError) as err:
+    with pytest.raises(DomainError) as err:
         kb.reset(request_)
     assert err.value.code == "bad_request"
     assert kb.version == before and kb.spatial_info_of().map == "ipa-kitchen"
@@ -72,7 +72,7 @@ def test_reset_refuses_bad_maps_and_keeps_the_old_one(kb: KnowledgeBase, request
 def test_spatial_info_of_one_piece_and_unknown_piece(kb: KnowledgeBase) -> None:
     assert [f.name for f in kb.spatial_info_of("Dishwasher0").furniture] == ["Dishwasher0"]
     assert kb.spatial_info_of("Dishwasher0").furniture[0].h == 0.85
-    with pytest.raises(RpcError) as err:
+    with pytest.raises(DomainError) as err:
         kb.spatial_info_of("Piano0")
     assert err.value.code == "not_found" and "Dishwasher0" in err.value.message
 
@@ -81,7 +81,7 @@ def test_fresh_kb_is_empty_and_says_so(tmp_path: Path) -> None:
     fresh = KnowledgeBase(tmp_path / "fresh")
     try:
         assert fresh.is_empty()
-        with pytest.raises(RpcError) as err:
+        with pytest.raises(DomainError) as err:
             fresh.objects()
         assert err.value.code == "unavailable"
     finally:

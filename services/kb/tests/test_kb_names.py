@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import shutil
+from importlib import resources
 from pathlib import Path
 
 import pytest
-from importlib import resources
 
 from services.kb.service import build
 from shared.messages import kb as m

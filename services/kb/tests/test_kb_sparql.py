@@ -5,14 +5,14 @@ from __future__ import annotations
 import pytest
 
 from services.kb.knowledge_base import KnowledgeBase
+from shared.errors import DomainError
 from shared.messages.kb import Detected
-from shared.rpc.errors import RpcError
 
 _RUNAWAY = "SELECT (COUNT(*) AS ?n) WHERE { ?a ?b ?c . ?d ?e ?f . ?g ?h ?i . ?j ?k ?l }"
 
 
-def _refused(kb: KnowledgeBase, query: str) -> RpcError:
-    with pytest.raises(RpcError) as err:
+def _refused(kb: KnowledgeBase, query: str) -> DomainError:
+    with pytest.raises(DomainError) as err:
         kb.sparql(query, 10)
     return err.value
 

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from shared.profile import decode_profile
 from services.sim.cli import frs
 from services.sim.frs import AltitudeResult, BuildGrid, build_altitudes, fit_profile, load_sim_profile
 from services.sim.frs_plot import plot_all
 from services.sim.grasping import GRASP_TYPES
+from shared.profile import decode_profile
 
 GRID = BuildGrid(resolution=0.05)
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 
-import msgspec
 import numpy as np
 import pytest
 import shapely
@@ -15,7 +14,6 @@ from services.sim.navigation import FREE, NavMap, Path
 from services.sim.robot import BASE_RADIUS
 from services.sim.timing import TimeModel
 from shared.environment import load_environment
-from shared.geometry import Point3D, Pose2D
 
 
 @pytest.fixture(scope="module")
