@@ -143,13 +143,14 @@ def bench_record(n: int, data_root: Path) -> dict:
             paced_drops = (after["dropped"] - before["dropped"]) + (after["gaps"] - before["gaps"]) + paced.dropped
             paced_written = after["written"] - before["written"]
 
-            plain, recorded = Client(s, "bench-off"), Client(s, "bench-on", ExchangeEmitter(s, "bench-on"))
+            recorder_emitter = ExchangeEmitter(s, "bench-on")
+            plain, recorded = Client(s, "bench-off"), Client(s, "bench-on", recorder_emitter)
             _typed_latencies(plain, 200), _typed_latencies(recorded, 200)
             off, on = [], []
             for _ in range(10):
                 off += _typed_latencies(plain, 100)
                 on += _typed_latencies(recorded, 100)
-            for e in (emitter, paced, recorded.emitter):
+            for e in (emitter, paced, recorder_emitter):
                 e.close()
         finally:
             s.close()

@@ -25,5 +25,5 @@ def echo(r: Echo) -> Echo:
 def build(ctx: ServiceContext) -> None:
     """Typed `echo` on srs/v1/<name>/echo and the raw twin on srs-bench/raw/echo."""
     ctx.server.add("echo", Echo, Echo, echo)
-    raw = ctx.session.declare_queryable(RAW_KEY, lambda q: q.reply(RAW_KEY, q.payload.to_bytes()), complete=True)
+    raw = ctx.session.declare_queryable(RAW_KEY, lambda q: q.reply(RAW_KEY, q.payload.to_bytes() if q.payload else b""), complete=True)
     ctx.on_close(raw.undeclare)

@@ -9,6 +9,7 @@ import functools
 import logging
 import math
 from collections.abc import Callable, Iterable
+from typing import Generic, TypeVar
 
 import msgspec
 from shapely.geometry import MultiPolygon, Polygon
@@ -39,12 +40,17 @@ def fmt_pose(p: Pose2D) -> str:
     return f"({p.x:.2f}, {p.y:.2f}, {p.yaw:.0f}°)"
 
 
-class CallState(State):
-    """One call to `service.method`: subclasses say what to ask, and what to keep from the reply."""
+Req = TypeVar("Req", bound=msgspec.Struct)
+Rep = TypeVar("Rep", bound=msgspec.Struct)
+
+
+class CallState(State, Generic[Req, Rep]):
+    """One call to `service.method` with a `Req` that answers a `Rep`: subclasses say what to ask, and what to keep
+    from the reply."""
 
     service = ""
     method = ""
-    reply_type: type = msgspec.Struct
+    reply_type: type[Rep]
 
     def __init__(self, link: Link, outcomes: Iterable[str] = (SUCCEEDED, FAILED), input_keys: Iterable[str] = (),
                  output_keys: Iterable[str] = ()) -> None:
@@ -53,14 +59,14 @@ class CallState(State):
         self.link = link
 
     @abc.abstractmethod
-    def request(self, ud: UserDataView) -> msgspec.Struct:
+    def request(self, ud: UserDataView) -> Req:
         """The request to send, from userdata and the state's own settings."""
 
     @abc.abstractmethod
-    def detail(self, request: msgspec.Struct) -> str:
+    def detail(self, request: Req) -> str:
         """What the call is for, in a few words for the user."""
 
-    def keep(self, ud: UserDataView, reply: msgspec.Struct) -> str:
+    def keep(self, ud: UserDataView, reply: Rep) -> str:
         """Store what the reply brings; return the outcome."""
         return SUCCEEDED
 
@@ -80,7 +86,7 @@ class CallState(State):
         return self.keep(ud, reply)
 
 
-class Reset(CallState):
+class Reset(CallState[msgspec.Struct, msgspec.Struct]):
     """Reset a service for the task's scenario: the simulator (the truth) or the KB (the belief)."""
 
     method = "reset"
@@ -96,7 +102,7 @@ class Reset(CallState):
         return f"reset the {self.service} to {self.what}"
 
 
-class Plan(CallState):
+class Plan(CallState[pl.PlanRequest, pl.PlanReply]):
     """Ask the planner for the fetch plan from the KB's current facts."""
 
     service, method, reply_type = "planner", "plan", pl.PlanReply
@@ -116,7 +122,7 @@ class Plan(CallState):
         return SUCCEEDED
 
 
-class Localise(CallState):
+class Localise(CallState[sim.LocaliseRequest, sim.LocaliseReply]):
     """Ask where the base is (getRBP of Fig. 4.9)."""
 
     service, method, reply_type = "sim", "localise", sim.LocaliseReply
@@ -135,7 +141,7 @@ class Localise(CallState):
         return SUCCEEDED
 
 
-class GroundScan(CallState):
+class GroundScan(CallState[g.ScanRequest, g.ScanReply]):
     """ground(near, base_poses(search(workspace_of(Obj)))): the poses to scan `workspace` from."""
 
     service, method, reply_type = "grounding-scan", "ground", g.ScanReply
@@ -157,7 +163,7 @@ class GroundScan(CallState):
         return SUCCEEDED
 
 
-class GroundGrasp(CallState):
+class GroundGrasp(CallState[g.GraspRequest, g.GraspReply]):
     """ground(near, base_region(grasp(Obj))) from the KB's location of the object: optimal pose and region."""
 
     service, method, reply_type = "grounding-grasp", "ground", g.GraspReply
@@ -179,7 +185,7 @@ class GroundGrasp(CallState):
         return SUCCEEDED
 
 
-class CheckReach(CallState):
+class CheckReach(CallState[g.ReachRequest, g.ReachReply]):
     """The re-check after detection (thesis eq. 4.4; docs/design.md §2.5): does the current pose reach the detected object?"""
 
     service, method, reply_type = "grounding-grasp", "reach", g.ReachReply
@@ -200,7 +206,7 @@ class CheckReach(CallState):
         return "reachable" if reply.grasp_here else "unreachable"
 
 
-class Navigate(CallState):
+class Navigate(CallState[sim.NavigateRequest, sim.NavigateReply]):
     """Drive the base (a subclass says where to); preempted on the way, the base is stopped where it is."""
 
     service, method, reply_type = "sim", "navigate", sim.NavigateReply
@@ -288,7 +294,7 @@ def grounded_region_goal(grounding: g.GraspReply) -> sim.RegionGoal:
     return region_goal(region, pose, grounding.centre, (pose.yaw - bearing + 180.0) % 360.0 - 180.0)
 
 
-class Detect(CallState):
+class Detect(CallState[sim.DetectRequest, sim.DetectReply]):
     """Scan from here for the object: found (its measured centre kept) or not seen."""
 
     service, method, reply_type = "sim", "detect", sim.DetectReply
@@ -312,7 +318,7 @@ class Detect(CallState):
         return "not_seen" if error.code == "not_found" else FAILED
 
 
-class Grasp(CallState):
+class Grasp(CallState[sim.GraspRequest, sim.GraspReply]):
     """Grasp the object from where the base is; the simulator picks a grasp type that works."""
 
     service, method, reply_type = "sim", "grasp", sim.GraspReply
@@ -338,7 +344,7 @@ class Grasp(CallState):
         return SUCCEEDED
 
 
-class PutOnTray(CallState):
+class PutOnTray(CallState[sim.PutOnTrayRequest, sim.PutOnTrayReply]):
     """Put the held object on the tray."""
 
     service, method, reply_type = "sim", "put_on_tray", sim.PutOnTrayReply
@@ -350,7 +356,7 @@ class PutOnTray(CallState):
         return "put on the tray"
 
 
-class Deliver(CallState):
+class Deliver(CallState[sim.DeliverRequest, sim.DeliverReply]):
     """Hand the tray's objects to the user at a place."""
 
     service, method, reply_type = "sim", "deliver", sim.DeliverReply
@@ -366,7 +372,7 @@ class Deliver(CallState):
         return f"deliver at {request.place}"
 
 
-class FindPlace(CallState):
+class FindPlace(CallState[kb.PlacesRequest, kb.PlacesReply]):
     """Ask the KB where a named place is."""
 
     service, method, reply_type = "kb", "places", kb.PlacesReply
@@ -390,7 +396,7 @@ class FindPlace(CallState):
         return SUCCEEDED
 
 
-class TellKb(CallState):
+class TellKb(CallState[kb.UpdateRequest, kb.UpdateReply]):
     """Feed one result back to the KB (detected, not found, grasped, on tray, delivered, moved)."""
 
     service, method, reply_type = "kb", "update", kb.UpdateReply

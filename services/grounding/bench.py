@@ -30,7 +30,8 @@ def room(n: int, seed: int = 0) -> GraspRequest:
     rng = np.random.default_rng(seed)
     half = math.sqrt(n * DENSITY_M2) / 2
     table = Box("Table", 0.0, 0.0, 0.0, 0.8, 0.6, 0.8)
-    boxes, cylinders = [table], []
+    boxes: list[Box] = [table]
+    cylinders: list[Cylinder] = []
     while len(boxes) + len(cylinders) < n:
         x, y = (float(v) for v in rng.uniform(-half, half, 2))
         if math.hypot(x, y) < 0.9:
@@ -47,6 +48,7 @@ def room(n: int, seed: int = 0) -> GraspRequest:
 def grid_optimum(req: GraspRequest) -> tuple[float, float, float]:
     """Baseline: (x, y, c*) by sampling the depth t(l) of optimum.py on a polar grid over the plateau ring
     (t = D below d_max, else d_max plus the clearance in F), best within TIE then nearest to the robot."""
+    assert req.object is not None  # the scene is built with one
     layer = load_profile(req.profile).layer_at(req.object.z)
     obstacles = Obstacles(req.furniture, req.cylinders, req.walls)
     radii = np.arange(layer.r_in, layer.r_out + 1e-12, GRID_STEP)
@@ -84,6 +86,7 @@ def _over_zenoh(req: GraspRequest, n: int) -> dict:
     from services.grounding.grasp_service import build
     from shared.testing import rpc_client, running_router, running_service
 
+    assert req.object is not None  # the scene is built with one
     reach = ReachRequest(req.robot, req.object)
     with running_router() as endpoint, running_service("grounding-grasp", build, endpoint), \
             rpc_client(endpoint, caller="bench") as client:

@@ -42,6 +42,7 @@ def load_scene(scene: Path | None, env: str | None, scenario: str | None, obj: s
             raise click.UsageError("give --scene FILE, or exactly one of --env and --scenario (with --object NAME)")
         if scenario is not None:
             return scenario_scene(scenario, obj)
+        assert env is not None  # exactly one of the two was given
         return environment_scene(env, obj, Pose2D(*_pose(robot)))
     except (DomainError, ValueError) as exc:
         raise click.ClickException(str(exc)) from exc

@@ -59,12 +59,12 @@ class Obstacles:
         self.names: list[str] = [b.name for b in boxes]
         self.names += [f"cylinder{i}" for i in range(len(cylinders))]
         self.names += [f"wall{i}" for i in range(len(walls))]
-        corners = [tuple(b.corners()) for b in boxes]
-        centres = [((float(c.x), float(c.y)),) for c in cylinders]
-        segments = [(tuple(map(float, w.a)), tuple(map(float, w.b))) for w in walls]
+        corners: list[tuple[tuple[float, float], ...]] = [tuple(b.corners()) for b in boxes]
+        centres: list[tuple[tuple[float, float], ...]] = [((float(c.x), float(c.y)),) for c in cylinders]
+        segments = [((float(w.a[0]), float(w.a[1])), (float(w.b[0]), float(w.b[1]))) for w in walls]
         self.walls: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = tuple(segments)
         self.first_wall = len(boxes) + len(cylinders)
-        self.vertex_lists: list[tuple[tuple[float, float], ...]] = corners + centres + segments
+        self.vertex_lists: list[tuple[tuple[float, float], ...]] = [*corners, *centres, *segments]
         self.cores = np.concatenate([  # built in bulk: one call per kind
             shapely.polygons(np.array(corners).reshape(-1, 4, 2)),
             shapely.points(np.array(centres).reshape(-1, 2)),
@@ -107,12 +107,12 @@ class Obstacles:
     def grown(self, idx: np.ndarray, by: float, clip: tuple[float, float, float, float]) -> BaseGeometry:
         """Union of the footprints `idx` grown by `by` metres, clipped to the box `clip` (xmin, ymin, xmax, ymax):
         what the cut set at lambda = by / d_max excludes there."""
-        idx = [i for i in idx if len(self.vertex_lists[i]) > 2 or self.radii[i] + by > 1e-9]  # a bare point or wall excludes no area
-        if len(idx) == 0:
+        kept = [i for i in idx if len(self.vertex_lists[i]) > 2 or self.radii[i] + by > 1e-9]  # a bare point or wall excludes no area
+        if len(kept) == 0:
             return EMPTY
-        templates = [offset_template(self.vertex_lists[i]) for i in idx]
-        coords = np.concatenate([b + (self.radii[i] + by) * u for i, (b, u) in zip(idx, templates)])
-        rings = shapely.linearrings(coords, indices=np.repeat(np.arange(len(idx)), [len(b) for b, _ in templates]))
+        templates = [offset_template(self.vertex_lists[i]) for i in kept]
+        coords = np.concatenate([b + (self.radii[i] + by) * u for i, (b, u) in zip(kept, templates)])
+        rings = shapely.linearrings(coords, indices=np.repeat(np.arange(len(kept)), [len(b) for b, _ in templates]))
         return shapely.union_all(shapely.clip_by_rect(shapely.polygons(rings), *clip))
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 import msgspec
 
@@ -15,6 +15,7 @@ def _first_non_finite(value: object, path: str) -> str | None:
     """Path of the first NaN or infinite number inside a builtins tree, or None."""
     if isinstance(value, float):
         return None if math.isfinite(value) else path
+    items: Iterable[tuple[object, object]]
     if isinstance(value, dict):
         items = value.items()
     elif isinstance(value, list | tuple):

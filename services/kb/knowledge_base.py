@@ -20,7 +20,7 @@ from services.kb.errors import KbError
 from services.kb.facts import facts
 from services.kb.semantic_map import map_triples, ontology_triples
 from services.kb.sparql_sandbox import Snapshot, SparqlSandbox
-from services.kb.vocabulary import KB_NAME, srs
+from services.kb.vocabulary import KB_NAME, srs, text
 from shared.environment import load_environment
 from shared.messages.kb import (
     Change,
@@ -58,7 +58,7 @@ class KnowledgeBase:
         self._sandbox = SparqlSandbox(sparql_timeout_s, sparql_row_cap)
         self._snapshot: Snapshot | None = None
         stored = list(self._store.quads_for_pattern(srs(KB_NAME), srs("version"), None))
-        self.version = int(stored[0].object.value) if stored else 0
+        self.version = int(text(stored[0].object)) if stored else 0
 
     def close(self) -> None:
         """Stop the query process and release the store."""
@@ -144,7 +144,9 @@ class KnowledgeBase:
         """(version, N-Quads dump) of the current state, cached until the next change."""
         with self._lock:
             if self._snapshot is None or self._snapshot[0] != self.version:
-                self._snapshot = (self.version, self._store.dump(format=RdfFormat.N_QUADS))
+                dump = self._store.dump(format=RdfFormat.N_QUADS)
+                assert dump is not None  # dump() without an output returns the bytes
+                self._snapshot = (self.version, dump)
             return self._snapshot
 
     def sparql(self, query: str, max_rows: int) -> SparqlReply:

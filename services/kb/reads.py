@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
-from pyoxigraph import Literal, NamedNode, Quad, QuerySolution, Store, Variable
+from pyoxigraph import NamedNode, Quad, QuerySolution, QuerySolutions, Store, Variable
 
 from services.kb.errors import NoMap, UnknownName
-from services.kb.vocabulary import KB_NAME, PREFIXES, RDF_TYPE, ROBOT_NAME, individual, local_name, srs
+from services.kb.vocabulary import KB_NAME, PREFIXES, RDF_TYPE, ROBOT_NAME, AnyTerm, individual, local_name, srs, text
 from shared.environment import Furniture, Place
 from shared.geometry import Cylinder, Point3D, Wall
 from shared.messages.kb import ObjectInfo, ObjectStatus, Workspace
 
-Term = NamedNode | Literal
+Term = AnyTerm
 _NO_MAP = "the KB holds no map yet; call reset(map)"
 _PROLOGUE = "".join(f"PREFIX {k}: <{v}>\n" for k, v in PREFIXES.items())
 
@@ -37,17 +37,19 @@ def _name(solution: QuerySolution, var: str) -> str:
 
 
 def _num(solution: QuerySolution, var: str) -> float:
-    return float(solution[var].value)
+    return float(text(solution[var]))
 
 
 def _select(store: Store, query: str, **bound: NamedNode) -> list[QuerySolution]:
-    return list(store.query(query, substitutions={Variable(k): v for k, v in bound.items()}))
+    solutions = store.query(query, substitutions={Variable(k): v for k, v in bound.items()})
+    assert isinstance(solutions, QuerySolutions), "a SELECT query"
+    return list(solutions)
 
 
 def map_name(store: Store) -> str:
     """The name of the loaded map; 'unavailable' if the KB was never reset."""
     for q in store.quads_for_pattern(srs(KB_NAME), srs("mapName"), None):
-        return q.object.value
+        return text(q.object)
     raise NoMap(_NO_MAP)
 
 
@@ -72,15 +74,17 @@ def _properties(store: Store, node: NamedNode) -> dict[str, list[Term]]:
 
 
 def _nodes_of(store: Store, cls: str) -> list[NamedNode]:
-    return [q.subject for q in store.quads_for_pattern(None, RDF_TYPE, srs(cls))]
+    return [q.subject for q in store.quads_for_pattern(None, RDF_TYPE, srs(cls)) if isinstance(q.subject, NamedNode)]
 
 
 def _one(props: dict[str, list[Term]], key: str) -> float:
-    return float(props[key][0].value)
+    return float(text(props[key][0]))
 
 
 def _status(props: dict[str, list[Term]]) -> ObjectStatus:
-    for key, status in (("deliveredTo", "delivered"), ("onTrayOf", "on_tray"), ("heldBy", "grasped"), ("aboveOf", "on_workspace")):
+    order: tuple[tuple[str, ObjectStatus], ...] = (
+        ("deliveredTo", "delivered"), ("onTrayOf", "on_tray"), ("heldBy", "grasped"), ("aboveOf", "on_workspace"))
+    for key, status in order:
         if key in props:
             return status
     return "unknown"
@@ -92,7 +96,7 @@ def _object(node: NamedNode, props: dict[str, list[Term]]) -> ObjectInfo:
         parent=local_name(props["aboveOf"][0]) if "aboveOf" in props else "",
         location=Point3D(_one(props, "xCoord"), _one(props, "yCoord"), _one(props, "zCoord")),
         l=_one(props, "lengthOfObject"), w=_one(props, "widthOfObject"), h=_one(props, "heightOfObject"),
-        yaw=_one(props, "yawDegrees"), detected=props["detected"][0].value == "true",
+        yaw=_one(props, "yawDegrees"), detected=text(props["detected"][0]) == "true",
         not_found_on=sorted(local_name(t) for t in props.get("notFoundOn", [])),
     )
 

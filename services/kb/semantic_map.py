@@ -7,7 +7,7 @@ from importlib import resources
 
 from pyoxigraph import Literal, NamedNode, RdfFormat, Triple, parse
 
-from services.kb.vocabulary import KB_NAME, RDF_TYPE, ROBOT_NAME, SRS, individual, srs
+from services.kb.vocabulary import KB_NAME, RDF_TYPE, ROBOT_NAME, SRS, individual, srs, text
 from shared.environment import Environment, GraspableObject
 
 SUBCLASS_OF = NamedNode("http://www.w3.org/2000/01/rdf-schema#subClassOf")
@@ -26,8 +26,8 @@ def ontology_triples() -> tuple[Triple, ...]:
 def _parents() -> dict[str, frozenset[str]]:
     parents: dict[str, set[str]] = {}
     for t in ontology_triples():
-        if t.predicate == SUBCLASS_OF and t.subject.value.startswith(SRS):
-            parents.setdefault(t.subject.value[len(SRS):], set()).add(t.object.value[len(SRS):])
+        if t.predicate == SUBCLASS_OF and text(t.subject).startswith(SRS):
+            parents.setdefault(text(t.subject)[len(SRS):], set()).add(text(t.object)[len(SRS):])
     return {c: frozenset(p) for c, p in parents.items()}
 
 

@@ -12,6 +12,7 @@ import select
 import subprocess
 import sys
 import threading
+from typing import IO
 
 import msgspec
 
@@ -22,6 +23,13 @@ from services.kb.vocabulary import PREFIXES
 from shared.messages.kb import SparqlReply
 
 Snapshot = tuple[int, bytes]
+
+
+def _pipes(proc: subprocess.Popen[bytes]) -> tuple[IO[bytes], IO[bytes]]:
+    """The child's stdin and stdout, which Popen was asked to make pipes."""
+    assert proc.stdin is not None and proc.stdout is not None
+    return proc.stdin, proc.stdout
+
 
 
 class SparqlSandbox:
@@ -37,7 +45,7 @@ class SparqlSandbox:
     def _start(self) -> subprocess.Popen[bytes]:
         proc = subprocess.Popen([sys.executable, "-m", "services.kb.sparql_worker"],
                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0)
-        if (hello := read_frame(proc.stdout)) != "ready":
+        if (hello := read_frame(_pipes(proc)[1])) != "ready":
             proc.kill()
             proc.wait()
             raise QueryCrashed(f"the query process did not start: {hello}")
@@ -48,8 +56,8 @@ class SparqlSandbox:
         if self._proc is not None:
             self._proc.kill()
             self._proc.wait()
-            self._proc.stdin.close()
-            self._proc.stdout.close()
+            for pipe in _pipes(self._proc):
+                pipe.close()
         self._proc, self._loaded = None, None
 
     def run(self, query: str, max_rows: int, snapshot: Snapshot) -> SparqlReply:
@@ -59,14 +67,14 @@ class SparqlSandbox:
             raise KbError(f"max_rows must be at least 0, got {max_rows}")
         version, data = snapshot
         with self._lock:
-            proc = self._proc or self._start()
+            to_child, from_child = _pipes(self._proc or self._start())
             try:
-                write_frame(proc.stdin, [data if self._loaded != version else None, query, min(max_rows, self.row_cap)])
-                ready, _, _ = select.select([proc.stdout], [], [], self.timeout_s)
+                write_frame(to_child, [data if self._loaded != version else None, query, min(max_rows, self.row_cap)])
+                ready, _, _ = select.select([from_child], [], [], self.timeout_s)
                 if not ready:
                     self._stop()
                     raise QueryTimeout(f"the query ran longer than {self.timeout_s:g} s and was stopped")
-                answer = read_frame(proc.stdout)
+                answer = read_frame(from_child)
             except (EOFError, BrokenPipeError):
                 self._stop()
                 raise QueryCrashed("the query process died; it is restarted for the next query") from None

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import struct
 import sys
-from typing import BinaryIO
+from typing import IO, Any
 
 import msgspec
 from pyoxigraph import QueryBoolean, QuerySolutions, RdfFormat, Store
@@ -22,14 +22,14 @@ from shared.messages.kb import SparqlReply
 _HEADER = struct.Struct("<I")
 
 
-def write_frame(stream: BinaryIO, payload: object) -> None:
+def write_frame(stream: IO[bytes], payload: object) -> None:
     """Send one msgpack-encoded value."""
     data = msgspec.msgpack.encode(payload)
     stream.write(_HEADER.pack(len(data)) + data)
     stream.flush()
 
 
-def read_frame(stream: BinaryIO) -> object:
+def read_frame(stream: IO[bytes]) -> Any:
     """Receive one value; EOFError when the other side is gone."""
     header = stream.read(_HEADER.size)
     if len(header) < _HEADER.size:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 
-from pyoxigraph import NamedNode
+from pyoxigraph import BlankNode, Literal, NamedNode, Triple
 
 SRS = "http://www.srs-project.eu/ontologies/srs.owl#"
 MAP = "http://www.srs-project.eu/ontologies/map#"
@@ -34,6 +34,17 @@ def individual(name: str) -> NamedNode:
     return NamedNode(MAP + name)
 
 
-def local_name(node: NamedNode) -> str:
+AnyTerm = NamedNode | BlankNode | Literal | Triple
+"""What a pyoxigraph quad may hold in any position."""
+
+
+def text(term: AnyTerm | None) -> str:
+    """The lexical value of a node or literal; the KB stores no quoted triples, so one is a TypeError."""
+    if term is None or isinstance(term, Triple):
+        raise TypeError(f"expected a node or a literal, got {term!r}")
+    return term.value
+
+
+def local_name(node: AnyTerm) -> str:
     """The name after the namespace: 'MilkBox0' for map:MilkBox0, 'Table' for srs:Table."""
-    return node.value.rsplit("#", 1)[1]
+    return text(node).rsplit("#", 1)[1]

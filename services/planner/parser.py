@@ -54,6 +54,7 @@ def _typed_list(items: list[SList | Sym], known_types: set[str] | None) -> list[
 
 def _type_spec(item: SList | Sym, known_types: set[str] | None) -> tuple[str, ...]:
     """A type name or `(either t...)`, checked against the declared types when they are known."""
+    names: tuple[str, ...]
     if isinstance(item, Sym):
         names = (item.text,)
     elif item.head() == "either":
@@ -198,10 +199,10 @@ def parse_domain(text: str) -> Domain:
                     supertype[t] = parents[0]
             declared = _type_names(supertype)
         elif head == ":constants":
-            for c, t, line in _typed_list(sec.items[1:], declared):
-                if len(t) != 1:
+            for c, kinds, line in _typed_list(sec.items[1:], declared):
+                if len(kinds) != 1:
                     raise _outside("'either' as the type of a constant", line)
-                constants[c] = t[0]
+                constants[c] = kinds[0]
         elif head == ":predicates":
             for p in sec.items[1:]:
                 decl = _list(p, "a predicate declaration")

@@ -59,7 +59,7 @@ def planning_latency(sim: Simulation, samples: int, rng: np.random.Generator) ->
     nav = sim.nav
     assert nav is not None
     lo_x, lo_y, hi_x, hi_y = nav.bounds.bounds
-    free = []
+    free: list[tuple[float, float]] = []
     while len(free) < 2 * samples:
         x, y = rng.uniform(lo_x, hi_x), rng.uniform(lo_y, hi_y)
         if nav.blocker(x, y) is None:

@@ -77,7 +77,7 @@ def workspaces_at(world: World, z: float, grid: BuildGrid, tick: Callable[[], No
     table = world.add_box(Box("table", -(TABLE_NEAR + TABLE_FAR) / 2, 0.0, 0.0, TABLE_FAR - TABLE_NEAR, 2 * TABLE_HALF_WIDTH, z - PROBE_HEIGHT / 2))
     solver = GraspSolver(world.robot, world.names)
     xs, ys = grid.axes()
-    out = {t: np.zeros((xs.size, ys.size), dtype=bool) for t in GRASP_TYPES}
+    out: dict[str, np.ndarray] = {t: np.zeros((xs.size, ys.size), dtype=bool) for t in GRASP_TYPES}
     for i, x in enumerate(xs):
         for j, y in enumerate(ys):
             for t in GRASP_TYPES:

@@ -302,7 +302,7 @@ class Simulation:
             raise SimFailure("bad_request", "a walk needs at least 2 waypoints, a positive speed and a non-negative delay")
         with self.lock:
             self._ready()
-            walk = HumanWalk(tuple(tuple(pt) for pt in req.path), req.speed, self.sim_time + req.delay_s)
+            walk = HumanWalk(tuple((float(pt[0]), float(pt[1])) for pt in req.path), req.speed, self.sim_time + req.delay_s)
             self.human = walk
             length = sum(math.dist(a, b) for a, b in zip(walk.path, walk.path[1:]))
             return m.HumanWalkReply(walk.start_time, walk.start_time + length / walk.speed, 0.0, self.sim_time)

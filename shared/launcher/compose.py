@@ -30,7 +30,7 @@ def compose_document(specs: list[ServiceSpec], task: list[str] | None = None) ->
     if task is not None:
         services["task"] = {**image, "command": task, "depends_on": [s.name for s in specs], "restart": "no",
                             "volumes": ["srs-logs:/data/logs", "srs-demo:/data/demo"]}
-    volumes = {f"srs-{_volume(s.name)}": {} for s in specs}
+    volumes: dict[str, dict[str, Any]] = {f"srs-{_volume(s.name)}": {} for s in specs}
     if task is not None:
         volumes["srs-demo"] = {}  # the task's pictures
     return {"name": "srs", "services": services, "volumes": volumes}

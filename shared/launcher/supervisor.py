@@ -69,15 +69,15 @@ class Child:
 class Supervisor:
     """Runs the router and supervises the service processes."""
 
-    def __init__(self, specs: list[ServiceSpec], zenoh: ZenohOptions, data_root: Path, registry: Path | None = None,
+    def __init__(self, specs: list[ServiceSpec], network: ZenohOptions, data_root: Path, registry: Path | None = None,
                  extra_options: dict[str, dict[str, str]] | None = None) -> None:
-        self.zenoh = zenoh
-        self.endpoint = zenoh.listen
+        self.network = network
+        self.endpoint = network.listen
         self.data_root = data_root
         self.log_dir = data_root / "logs"
         self.children = []
         for s in specs:
-            cmd = service_command(s.name, zenoh.listen, registry, data_root, zenoh.config_file)
+            cmd = service_command(s.name, network.listen, registry, data_root, network.config_file)
             for k, v in (extra_options or {}).get(s.name, {}).items():
                 cmd += ["--option", f"{k}={v}"]
             self.children.append(Child(s, cmd))
@@ -90,7 +90,7 @@ class Supervisor:
     def start(self) -> None:
         """Open the router, serve the status method, start every child and watch them."""
         self.log_dir.mkdir(parents=True, exist_ok=True)
-        self.session = self.zenoh.open_router()
+        self.session = self.network.open_router()
         self._server = Server(self.session, "launcher", workers=1)
         self._server.add("status", StatusRequest, LauncherStatus, lambda _: self.status(), idempotent=True)
         with self._lock:

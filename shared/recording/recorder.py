@@ -68,6 +68,7 @@ class Recorder:
         last_flush = time.monotonic()
         dirty = False
         while True:
+            item: tuple[str, str, bytes, int] | tuple[()] | None  # () when nothing came: time to flush
             try:
                 item = self._queue.get(timeout=self.flush_s)
             except queue.Empty:

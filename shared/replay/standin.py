@@ -7,6 +7,7 @@ a `not_found` error that says so.
 
 from __future__ import annotations
 
+import functools
 import json
 import threading
 from collections import defaultdict
@@ -16,7 +17,7 @@ import msgspec
 
 from shared.replay.log_reader import Recorded, canonical
 from shared.rpc import RpcError
-from shared.service import ServiceContext
+from shared.service import Build, ServiceContext
 
 
 class RecordedAnswers:
@@ -51,10 +52,14 @@ class RecordedAnswers:
             raise RpcError(ex["error"]["code"], ex["error"]["message"])
         return msgspec.Raw(json.dumps(ex["reply"]).encode())
 
+    def answer_raw(self, method: str, request: msgspec.Raw) -> msgspec.Raw:
+        """`answer` for a request as the server decodes it."""
+        return self.answer(method, bytes(request))
 
-def standin_build(answers: RecordedAnswers):
+
+def standin_build(answers: RecordedAnswers) -> Build:
     """A build function that serves every recorded method of the service from `answers`."""
     def build(ctx: ServiceContext) -> None:
         for method in answers.methods:
-            ctx.server.add(method, msgspec.Raw, msgspec.Raw, lambda raw, m=method: answers.answer(m, bytes(raw)))
+            ctx.server.add(method, msgspec.Raw, msgspec.Raw, functools.partial(answers.answer_raw, method))
     return build

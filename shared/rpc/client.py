@@ -22,7 +22,7 @@ import zenoh
 from shared.keys import method_key
 from shared.liveliness import AliveWatch, wait_alive
 from shared.messages.backbone import SchemaReply, SchemaRequest
-from shared.messages.record import Exchange
+from shared.messages.record import Exchange, Outcome
 from shared.recording.emitter import ExchangeEmitter
 from shared.rpc import meta
 from shared.rpc.errors import CallTimeout, ErrorReply, NoService, RemoteError, RpcError
@@ -32,6 +32,8 @@ _encode = msgspec.json.Encoder().encode
 _error_decoder = msgspec.json.Decoder(ErrorReply)
 SCHEMA_ASK_S = 2.0
 
+
+_OUTCOMES: dict[type, Outcome] = {NoService: "no_service", CallTimeout: "timeout"}
 
 class Client:
     """Calls methods of other services as `caller`, recording each exchange through `emitter`."""
@@ -121,6 +123,7 @@ class Client:
                     server_ms = back.server_ms
                     self._idempotent[key] = back.idempotent
                 break
+            assert reply.err is not None  # a reply is either ok or err
             raw = reply.err.payload.to_bytes()
             if reply.err.encoding != zenoh.Encoding.APPLICATION_JSON and raw == b"Timeout":
                 error = CallTimeout(key, timeout)  # Zenoh's own (the router's or the session's), not a service's
@@ -145,7 +148,7 @@ class Client:
                 payload: bytes, body: bytes | None, error: RpcError | None, server_ms: float | None) -> None:
         if self.emitter is None:
             return
-        outcome = "ok" if error is None else {NoService: "no_service", CallTimeout: "timeout"}.get(type(error), "error")
+        outcome: Outcome = "ok" if error is None else _OUTCOMES.get(type(error), "error")
         self.emitter.emit(Exchange(
             id=rid, caller=self.caller, callee=service, method=method, key=key,
             request_ns=sent_ns, reply_ns=sent_ns + int(latency_ms * 1e6), latency_ms=latency_ms, outcome=outcome,

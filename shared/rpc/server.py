@@ -7,6 +7,7 @@ replies, so a slow handler never blocks Zenoh. Bad payloads get a `bad_request` 
 
 from __future__ import annotations
 
+import functools
 import logging
 import queue
 import threading
@@ -61,7 +62,7 @@ class Server:
             raise ValueError(f"{self.service}: method {name!r} declared twice")
         m = Method(name, method_key(self.service, name), request_type, reply_type, handler, msgspec.json.Decoder(request_type), idempotent)
         self.methods[name] = m
-        self._queryables.append(self.session.declare_queryable(m.key, lambda q, m=m: self._enqueue(m, q), complete=True))
+        self._queryables.append(self.session.declare_queryable(m.key, functools.partial(self._enqueue, m), complete=True))
 
     def _enqueue(self, m: Method, query: zenoh.Query) -> None:
         """Zenoh callback: never blocks; a full backlog is answered `unavailable` at once."""

@@ -58,7 +58,7 @@ def test_no_router_and_a_taken_port_are_domain_errors(router: str) -> None:
 def test_every_command_that_talks_to_zenoh_has_the_same_options() -> None:
     from shared.cli import main
 
-    def walk(group, prefix=()):  # type: ignore[no-untyped-def]
+    def walk(group, prefix=()):
         for name, cmd in group.commands.items():
             yield from walk(cmd, (*prefix, name)) if hasattr(cmd, "commands") else [((*prefix, name), cmd)]
 

@@ -22,8 +22,8 @@ from shared.messages.coordinator import (
 from shared.rpc import RemoteError
 
 MILK = {"name": "MilkBox0", "cls": "MilkBox", "l": 0.07, "w": 0.07, "h": 0.2}
-ON_DISHWASHER = GraspableObject(parent="Dishwasher0", x=-2.95, y=0.2, **MILK)  # type: ignore[arg-type]
-ON_TABLE = GraspableObject(parent="Table0", x=0.65, y=0.79, **MILK)  # type: ignore[arg-type]
+ON_DISHWASHER = GraspableObject(parent="Dishwasher0", x=-2.95, y=0.2, **MILK)
+ON_TABLE = GraspableObject(parent="Table0", x=0.65, y=0.79, **MILK)
 
 
 def start(system: System, req: StartRequest) -> str:
