@@ -1,22 +1,26 @@
 """What a service process is: a Zenoh session, a Server for its methods, a Client for calling others,
 publishing, a data directory, and a liveliness token held while it runs.
 
-A service module exposes `build(ctx: ServiceContext) -> None`; `open_service` does the rest.
+A service module exposes `build(ctx: ServiceContext) -> None`; `open_service` does the rest. A service with
+options declares them as a msgspec Struct and reads them with `ctx.typed_options(Struct)`: an unknown key or a
+value of the wrong type is a BadOptions naming it, and a service that reads none refuses every option.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import re
 import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import msgspec
 import zenoh
 
+from shared.errors import BadOptions
 from shared.keys import alive_key, topic_key
 from shared.messages.backbone import Health, HealthRequest, SchemaReply, SchemaRequest
 from shared.recording.emitter import ExchangeEmitter
@@ -26,6 +30,22 @@ from shared.zconfig import DEFAULT_ENDPOINT, open_client
 
 log = logging.getLogger(__name__)
 Build = Callable[["ServiceContext"], None]
+O = TypeVar("O", bound=msgspec.Struct)
+
+
+class NoOptions(msgspec.Struct, forbid_unknown_fields=True):
+    """The options of a service that takes none."""
+
+
+def parse_options(service: str, options: dict[str, str], struct: type[O]) -> O:
+    """`options` (KEY=VALUE strings) as `struct`, converting numbers and flags; BadOptions names what is wrong."""
+    try:
+        return msgspec.convert(options, struct, strict=False)
+    except msgspec.ValidationError as exc:
+        why = re.sub(r"Object contains unknown field `(\w+)`", r"unknown option \1", str(exc))
+        why = re.sub(r"(.*) - at `\$\.(\w+)`", r"option \2: \1", why)
+        known = ", ".join(struct.__struct_fields__) or "none"
+        raise BadOptions(f"{service}: {why} (its options: {known})") from None
 RESTART_WAIT_S = 10.0  # how long a service's call waits for a restarting callee to come back
 
 
@@ -35,7 +55,8 @@ class ServiceContext:
     def __init__(self, name: str, session: zenoh.Session, data_dir: Path, options: dict[str, str], workers: int = 4) -> None:
         self.name = name
         self.session = session
-        self.options = options
+        self._options = options
+        self._options_read = False
         self.data_dir = data_dir
         self.started = time.monotonic()
         self.emitter = ExchangeEmitter(session, name)
@@ -48,6 +69,16 @@ class ServiceContext:
         self._token: zenoh.LivelinessToken | None = None
         self._lock = threading.Lock()
         self._encode = msgspec.json.Encoder().encode
+
+    def typed_options(self, struct: type[O]) -> O:
+        """The service's options as `struct` (BadOptions on an unknown key or a bad value)."""
+        self._options_read = True
+        return parse_options(self.name, self._options, struct)
+
+    def refuse_unread_options(self) -> None:
+        """After the build: a service that read no options takes none, so any given is refused."""
+        if not self._options_read:
+            parse_options(self.name, self._options, NoOptions)
 
     def publish(self, topic: str, msg: msgspec.Struct) -> None:
         """Publish `msg` as JSON on srs/v1/<service>/<topic>."""
@@ -120,6 +151,7 @@ def open_service(name: str, build: Build, endpoint: str = DEFAULT_ENDPOINT, opti
     try:
         ctx.serve_builtins()
         build(ctx)
+        ctx.refuse_unread_options()
         ctx.start()
     except BaseException:
         ctx.close()

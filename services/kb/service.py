@@ -1,6 +1,6 @@
 """The kb service on the backbone: the KnowledgeBase core behind the `srs/v1/kb/<method>` queryables.
 
-Options: store (directory; default <data_dir>/store), map (loaded when the store is empty;
+Options (KbOptions): store (directory; default <data_dir>/store), map (loaded when the store is empty;
 default ipa-kitchen), sparql_timeout (seconds, default 2), sparql_rows (row cap, default 10000).
 Every accepted change is published on `srs/v1/kb/events`.
 """
@@ -8,6 +8,8 @@ Every accepted change is published on `srs/v1/kb/events`.
 from __future__ import annotations
 
 from pathlib import Path
+
+import msgspec
 
 from services.kb.knowledge_base import KnowledgeBase
 from shared.messages.kb import (
@@ -33,17 +35,31 @@ from shared.messages.kb import (
 from shared.service import ServiceContext
 
 
+class KbOptions(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
+    """What `--option` may set on the kb service."""
+
+    store: str = ""
+    """Directory of the durable store ('' : <data_dir>/store)."""
+    map: str = "ipa-kitchen"
+    """The map loaded into an empty store."""
+    sparql_timeout: float = 2.0
+    """Seconds a SPARQL query may run."""
+    sparql_rows: int = 10_000
+    """Rows a SPARQL answer holds at most."""
+
+
 def build(ctx: ServiceContext) -> None:
     """Open (or create) the store, load the default map into an empty one, register the methods."""
+    options = ctx.typed_options(KbOptions)
     kb = KnowledgeBase(
-        Path(ctx.options.get("store", ctx.data_dir / "store")),
+        Path(options.store) if options.store else ctx.data_dir / "store",
         on_change=lambda event: ctx.publish("events", event),
-        sparql_timeout_s=float(ctx.options.get("sparql_timeout", "2")),
-        sparql_row_cap=int(ctx.options.get("sparql_rows", "10000")),
+        sparql_timeout_s=options.sparql_timeout,
+        sparql_row_cap=options.sparql_rows,
     )
     ctx.on_close(kb.close)
     if kb.is_empty():
-        kb.reset(Reset(ctx.options.get("map", "ipa-kitchen")))
+        kb.reset(Reset(options.map))
     add = ctx.server.add  # every method is idempotent: reads, and changes that set a state (twice = once)
     add("location_of", LocationRequest, ObjectInfo, lambda r: kb.location_of(r.obj), idempotent=True)
     add("spatial_info_of", SpatialInfoRequest, SpatialInfoReply, lambda r: kb.spatial_info_of(r.furniture), idempotent=True)

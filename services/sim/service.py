@@ -7,14 +7,28 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+import msgspec
+
 from services.sim.simulation import Simulation
 from shared.messages import sim as m
 from shared.service import ServiceContext
 
 
+class SimOptions(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
+    """What `--option` may set on the sim service."""
+
+    gui: bool = False
+    """Open a PyBullet window (gui=1)."""
+    pace: float = 0.0
+    """Simulated seconds per wall second while navigating; 0: as fast as possible."""
+    scenario: str = ""
+    """A shipped scenario to reset to at start."""
+
+
 def build(ctx: ServiceContext) -> None:
     """Create the simulation and register its methods."""
-    sim = Simulation(gui=ctx.options.get("gui", "0").lower() in ("1", "true", "yes"), pace=float(ctx.options.get("pace", "0")))
+    options = ctx.typed_options(SimOptions)
+    sim = Simulation(gui=options.gui, pace=options.pace)
     ctx.on_close(sim.close)
 
     def serve(method: str, request_type: type, reply_type: type, action: Callable[[Any], Any], idempotent: bool = True) -> None:
@@ -39,5 +53,5 @@ def build(ctx: ServiceContext) -> None:
     serve("walk_human", m.HumanWalkRequest, m.HumanWalkReply, sim.walk_human, idempotent=False)
     serve("sense_human", m.SenseHumanRequest, m.HumanReply, lambda _: sim.sense_human())
     serve("state", m.StateRequest, m.SimState, lambda _: sim.state())
-    if ctx.options.get("scenario"):
-        sim.reset(m.ResetRequest(ctx.options["scenario"]))
+    if options.scenario:
+        sim.reset(m.ResetRequest(options.scenario))

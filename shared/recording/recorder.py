@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import msgspec
 import zenoh
 from mcap.writer import CompressionType, Writer
 
@@ -160,9 +161,19 @@ def default_log_path(root: Path) -> Path:
     return root / "logs" / time.strftime("srs-%Y%m%d-%H%M%S.mcap")
 
 
+class RecorderOptions(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
+    """What `--option` may set on the recorder."""
+
+    log: str = ""
+    """The MCAP file to write ('': var/logs/srs-<time>.mcap)."""
+    flush_s: float = 0.5
+    """Longest time between chunk flushes: what a killed recorder loses at most."""
+
+
 def build(ctx: ServiceContext) -> None:
     """The recorder as a service: option `log` names the file (default under var/logs/)."""
-    path = Path(ctx.options["log"]) if "log" in ctx.options else default_log_path(ctx.data_dir.parent)
-    rec = Recorder(ctx.session, path, flush_s=float(ctx.options.get("flush_s", "0.5")))
+    options = ctx.typed_options(RecorderOptions)
+    path = Path(options.log) if options.log else default_log_path(ctx.data_dir.parent)
+    rec = Recorder(ctx.session, path, flush_s=options.flush_s)
     ctx.health_extra = rec.stats
     ctx.on_close(rec.close)
