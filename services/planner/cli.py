@@ -32,9 +32,11 @@ def plan_cmd(domain_file: str, problem_file: str, search: str, time_limit: float
         plan = solve(problem, search, Limits(time_limit, memory_limit))  # type: ignore[arg-type]
     except NoPlan as exc:
         raise click.ClickException(f"no solution: {exc}") from exc
+    except PddlError as exc:
+        raise click.ClickException(f"{problem_file}: {exc}") from exc
     for name, args in plan.steps:
         click.echo(f"({' '.join((name, *args))})")
-    click.echo(f"; {len(plan.steps)} steps, {search}, {plan.expanded} expanded, {plan.seconds * 1e3:.1f} ms")
+    click.echo(f"; {len(plan.steps)} steps, cost {plan.cost}, {search}, {plan.expanded} expanded, {plan.seconds * 1e3:.1f} ms")
 
 
 def _ms(seconds: float | None) -> str:

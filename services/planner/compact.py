@@ -32,6 +32,8 @@ class CompactTask:
     pre_facts: tuple[tuple[int, ...], ...]
     add_facts: tuple[tuple[int, ...], ...]
     actions: tuple[GroundAction, ...]
+    cost: tuple[int, ...]
+    unit_cost: bool
 
 
 @dataclass(slots=True)
@@ -118,6 +120,7 @@ def compile_task(task: GroundTask) -> CompactTask:
     pre_facts = tuple([indices(op.pre) for op in ops])
     add_facts = tuple([indices(op.add) for op in ops])
     goal_facts = indices(goal)
+    cost = tuple([op.action.cost for op in ops])
     return CompactTask(
         facts=facts,
         init=mask(indices(init & relevant)),
@@ -129,4 +132,6 @@ def compile_task(task: GroundTask) -> CompactTask:
         pre_facts=pre_facts,
         add_facts=add_facts,
         actions=tuple([op.action for op in ops]),
+        cost=cost,
+        unit_cost=all(c == 1 for c in cost),
     )

@@ -62,7 +62,7 @@ def fetch_problem(domain: Domain, item: str, objects: dict[str, list[str]], atom
             raise BadFacts(f"atom {atom!r} names unknown objects {unknown}")
     if typed.get(item) != "item":
         raise UnknownObject(f"unknown object {item!r}: not an item of the facts")
-    goal = (Literal(("delivered", item), True),)
+    goal = Literal(("delivered", item), True)
     return Problem(f"fetch-{item}", domain, typed, frozenset(tuple(a) for a in atoms), goal)
 
 

@@ -1,5 +1,7 @@
-"""Delete-relaxation heuristics on int arrays: h_max (admissible, for A*) and h_FF (for greedy
-best-first), both computed by a unit-cost forward exploration from the state's true facts."""
+"""Delete-relaxation heuristics on int arrays: h_max (admissible, for A*; layered when every action
+costs 1, a bucket-queue Dijkstra over action costs otherwise) and h_FF (for greedy best-first; with
+action costs it weighs each action by cost + 1, as Fast Downward's 'plusone', so zero-cost actions
+still count), computed by a forward exploration from the state's true facts."""
 
 from __future__ import annotations
 
@@ -31,6 +33,8 @@ class Relaxation:
         for g in task.goal_facts:
             self._is_goal[g] = 1
         self._unreached = [INF] * (n + 1)
+        self._cost = task.cost
+        self._weight = [1] * len(task.cost) if task.unit_cost else [c + 1 for c in task.cost]
 
     def hmax(self, state: int, facts: list[int]) -> float:
         """The cost of the most expensive goal fact when every precondition costs its max (admissible)."""
@@ -63,11 +67,47 @@ class Relaxation:
             layer = nxt
         return INF
 
+    def hmax_cost(self, state: int, facts: list[int]) -> float:
+        """h_max over action costs: the costliest goal fact, each fact costing its cheapest achiever's
+        cost plus its costliest precondition (admissible)."""
+        if not (self._goal & ~state):
+            return 0
+        pre_of, add_facts, is_goal, cost = self._pre_of, self._add_facts, self._is_goal, self._cost
+        counter = self._pre_count[:]
+        dist = self._unreached[:]
+        for f in facts:
+            dist[f] = 0
+        dist[self._n] = 0
+        buckets: list[list[int]] = [facts + [self._n]]
+        left = len(self._goal_facts)
+        k = 0
+        while k < len(buckets):
+            for f in buckets[k]:
+                if dist[f] != k:
+                    continue
+                if is_goal[f]:
+                    left -= 1
+                    if not left:
+                        return k
+                for op in pre_of[f]:
+                    c = counter[op] - 1
+                    counter[op] = c
+                    if not c:
+                        nd = k + cost[op]
+                        for g in add_facts[op]:
+                            if nd < dist[g]:
+                                dist[g] = nd
+                                while len(buckets) <= nd:
+                                    buckets.append([])
+                                buckets[nd].append(g)
+            k += 1
+        return INF
+
     def hff(self, state: int, facts: list[int]) -> float:
         """The size of a relaxed plan read back from the h_add cheapest achievers (as in FF)."""
         if not (self._goal & ~state):
             return 0
-        pre_of, add_facts, is_goal = self._pre_of, self._add_facts, self._is_goal
+        pre_of, add_facts, is_goal, weight = self._pre_of, self._add_facts, self._is_goal, self._weight
         shift, count_mask = self._shift, self._count_mask
         # Per op, (sum of its preconditions' costs so far) << shift | (preconditions not yet reached).
         pending = self._pre_count[:]
@@ -92,7 +132,7 @@ class Relaxation:
                     v = pending[op] + step
                     pending[op] = v
                     if not v & count_mask:
-                        nd = (v >> shift) + 1
+                        nd = (v >> shift) + weight[op]
                         for g in add_facts[op]:
                             if nd < dist[g]:
                                 dist[g] = nd
@@ -106,8 +146,8 @@ class Relaxation:
         return self._relaxed_plan_size(achiever)
 
     def _relaxed_plan_size(self, achiever: list[int]) -> int:
-        """Count the distinct achievers needed to support the goal, walking back from it."""
-        pre_facts = self._pre_facts
+        """Weigh the distinct achievers needed to support the goal, walking back from it."""
+        pre_facts, weight = self._pre_facts, self._weight
         in_plan = bytearray(len(pre_facts))
         closed = bytearray(self._n + 1)
         for g in self._goal_facts:
@@ -118,7 +158,7 @@ class Relaxation:
             op = achiever[stack.pop()]
             if op >= 0 and not in_plan[op]:
                 in_plan[op] = 1
-                size += 1
+                size += weight[op]
                 for p in pre_facts[op]:
                     if not closed[p]:
                         closed[p] = 1

@@ -1,17 +1,26 @@
 """Instantiate a lifted problem into ground actions, keeping only bindings that satisfy the static
-preconditions (those no action changes), which are then dropped from the actions.
+preconditions (those no action changes; equality is one), which are then dropped from the actions.
 
 Bindings are enumerated parameter by parameter; a static atom whose other arguments are already
-bound proposes the candidates for the next parameter from an index of the initial state."""
+bound proposes the candidates for the next parameter from an index of the initial state.
+Conditional effects are compiled away per ground action: one variant per choice of which
+effects fire, their conditions (or one negated literal of each) joining the precondition."""
 
 from __future__ import annotations
 
+import itertools
+import math
 from collections import defaultdict
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from operator import itemgetter
 
-from services.planner.model import ActionSchema, Atom, Problem
+from services.planner.model import Atom, Literal, Problem
+from services.planner.normalize import CondEffect, StripsSchema, goal_literals, strips_schemas
+from services.planner.sexpr import PddlError
+
+MAX_VARIANTS = 1024
+"""Most STRIPS variants one ground action's conditional effects may compile into."""
 
 
 @dataclass(slots=True)
@@ -24,6 +33,7 @@ class GroundAction:
     pre_neg: frozenset[Atom]
     add: frozenset[Atom]
     delete: frozenset[Atom]
+    cost: int
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,15 +52,15 @@ Template = Callable[[Sequence[str]], Atom]
 """An atom as a getter over a binding's value tuple [parameter values..., constants..., predicates...]."""
 
 
-def fluent_predicates(problem: Problem) -> set[str]:
-    """Predicates some action adds or deletes."""
-    return {atom[0] for a in problem.domain.actions for atom in a.add + a.delete}
+def fluent_predicates(schemas: list[StripsSchema]) -> set[str]:
+    """Predicates some action adds or deletes, conditionally or not."""
+    return {atom[0] for s in schemas for atom in s.add + s.delete} | {c.literal.atom[0] for s in schemas for c in s.conditional}
 
 
 class _Schema:
     """An action schema with its atoms as templates over [parameter values..., constants..., predicates...]."""
 
-    def __init__(self, schema: ActionSchema, statics: set[str], init: frozenset[Atom]) -> None:
+    def __init__(self, schema: StripsSchema, statics: set[str], init: frozenset[Atom]) -> None:
         self.schema = schema
         names = [p.name for p in schema.parameters]
         atoms = [lit.atom for lit in schema.precondition] + list(schema.add + schema.delete)
@@ -147,34 +157,112 @@ def _bindings(s: _Schema, domains: list[list[str]], init: frozenset[Atom], index
     return out
 
 
+def _ground_literal(lit: Literal, binding: dict[str, str]) -> Literal:
+    """The literal with its variables replaced by objects."""
+    return Literal((lit.atom[0], *(binding.get(t, t) for t in lit.atom[1:])), lit.positive)
+
+
+class _Conditional:
+    """Grounds an action's conditional effects, simplified against the static facts and its own
+    precondition, into unconditional effects and groups of effects sharing one condition."""
+
+    def __init__(self, problem: Problem, statics: set[str], init: frozenset[Atom]) -> None:
+        self.problem, self.statics, self.init = problem, statics, init
+
+    def ground(
+        self, effects: tuple[CondEffect, ...], binding: dict[str, str], pre_pos: frozenset[Atom], pre_neg: frozenset[Atom]
+    ) -> tuple[set[Atom], set[Atom], dict[frozenset[Literal], tuple[set[Atom], set[Atom]]]]:
+        """(always added, always deleted, {condition: (added, deleted)})."""
+        add: set[Atom] = set()
+        delete: set[Atom] = set()
+        groups: dict[frozenset[Literal], tuple[set[Atom], set[Atom]]] = {}
+        for effect in effects:
+            names = [v.name for v in effect.variables]
+            for objs in itertools.product(*(self.problem.objects_of(v.types) for v in effect.variables)):
+                b = dict(binding, **dict(zip(names, objs, strict=True)))
+                cond = self._simplify(effect.condition, b, pre_pos, pre_neg)
+                if cond is None:
+                    continue
+                lit = _ground_literal(effect.literal, b)
+                target_add, target_delete = (add, delete) if not cond else groups.setdefault(cond, (set(), set()))
+                (target_add if lit.positive else target_delete).add(lit.atom)
+        return add, delete, groups
+
+    def _simplify(self, condition: tuple[Literal, ...], b: dict[str, str], pre_pos: frozenset[Atom], pre_neg: frozenset[Atom]) -> frozenset[Literal] | None:
+        """The condition's literals left to decide in the state, or None when it can never hold."""
+        left = []
+        for lit in condition:
+            g = _ground_literal(lit, b)
+            if g.atom[0] in self.statics:
+                if (g.atom in self.init) != g.positive:
+                    return None
+            elif g.atom in (pre_pos if g.positive else pre_neg):
+                continue
+            elif g.atom in (pre_neg if g.positive else pre_pos):
+                return None
+            else:
+                left.append(g)
+        return frozenset(left)
+
+
+def _variants(
+    name: str, pre_pos: frozenset[Atom], pre_neg: frozenset[Atom], add: set[Atom], delete: set[Atom], groups: dict[frozenset[Literal], tuple[set[Atom], set[Atom]]]
+) -> Iterator[tuple[frozenset[Atom], frozenset[Atom], frozenset[Atom], frozenset[Atom]]]:
+    """(pre_pos, pre_neg, add, delete) of each STRIPS variant: per condition group, either it holds
+    and its effects happen, or one of its literals is false."""
+    conds = list(groups.items())
+    if math.prod(len(c) + 1 for c, _ in conds) > MAX_VARIANTS:
+        raise PddlError(f"conditional effects of action {name!r} compile into more than {MAX_VARIANTS} variants")
+    options = [[(cond, effects)] + [(frozenset([Literal(lit.atom, not lit.positive)]), None) for lit in cond] for cond, effects in conds]
+    for choice in itertools.product(*options):
+        pos, neg, a, d = set(pre_pos), set(pre_neg), set(add), set(delete)
+        for lits, effects in choice:
+            for lit in lits:
+                (pos if lit.positive else neg).add(lit.atom)
+            if effects is not None:
+                a |= effects[0]
+                d |= effects[1]
+        if pos.isdisjoint(neg):
+            yield frozenset(pos), frozenset(neg), frozenset(a), frozenset(d - a)
+
+
 def instantiate(problem: Problem) -> GroundTask:
-    """Ground every action schema; the initial state keeps the fluents and the atoms the goal mentions."""
-    fluents = fluent_predicates(problem)
-    statics = set(problem.domain.predicates) - fluents
-    index = _StaticIndex(problem.init)
+    """Ground every action variant; the initial state keeps the fluents and the atoms the goal mentions."""
+    goal, goal_schemas = goal_literals(problem)
+    schemas = strips_schemas(problem) + goal_schemas
+    fluents = fluent_predicates(schemas)
+    statics = (set(problem.domain.predicates) | {"="}) - fluents
+    init = problem.init | frozenset(("=", o, o) for o in problem.objects)
+    index = _StaticIndex(init)
+    conditional = _Conditional(problem, statics, init)
     objects: dict[tuple[str, ...], list[str]] = {}
     actions: list[GroundAction] = []
-    for schema in problem.domain.actions:
-        s = _Schema(schema, statics, problem.init)
+    for schema in schemas:
+        s = _Schema(schema, statics, init)
         n = len(schema.parameters)
+        names = [p.name for p in schema.parameters]
         for p in schema.parameters:
             if p.types not in objects:
                 objects[p.types] = problem.objects_of(p.types)
         domains = [objects[p.types] for p in schema.parameters]
-        for values in _bindings(s, domains, problem.init, index):
+        fixed_cost = problem.cost_of(schema.cost, {}) if all(isinstance(t, int) for t in schema.cost) else None
+        for values in _bindings(s, domains, init, index):
+            shown = values[: schema.shown]
+            binding = dict(zip(names, values[:n], strict=True)) if schema.conditional or fixed_cost is None else {}
+            cost = fixed_cost if fixed_cost is not None else problem.cost_of(schema.cost, binding)
+            pre_pos = frozenset([t(values) for t in s.pre_pos])
+            pre_neg = frozenset([t(values) for t in s.pre_neg]) if s.pre_neg else _EMPTY
             add = frozenset([t(values) for t in s.add])
             delete = frozenset([t(values) for t in s.delete])
-            actions.append(
-                GroundAction(
-                    schema.name,
-                    values[:n],
-                    frozenset([t(values) for t in s.pre_pos]),
-                    frozenset([t(values) for t in s.pre_neg]) if s.pre_neg else _EMPTY,
-                    add,
-                    delete if add.isdisjoint(delete) else delete - add,
-                )
-            )
-    goal_pos = frozenset(lit.atom for lit in problem.goal if lit.positive)
-    goal_neg = frozenset(lit.atom for lit in problem.goal if not lit.positive)
+            if not schema.conditional:
+                actions.append(GroundAction(schema.name, shown, pre_pos, pre_neg, add, delete if add.isdisjoint(delete) else delete - add, cost))
+                continue
+            always_add, always_delete, groups = conditional.ground(schema.conditional, binding, pre_pos, pre_neg)
+            for pos, neg, a, d in _variants(schema.name, pre_pos, pre_neg, always_add | add, always_delete | delete, groups):
+                actions.append(GroundAction(schema.name, shown, pos, neg, a, d, cost))
+    if goal is None:
+        goal = (Literal((goal_schemas[0].add[0]), True),)
+    goal_pos = frozenset(lit.atom for lit in goal if lit.positive)
+    goal_neg = frozenset(lit.atom for lit in goal if not lit.positive)
     kept = {a for a in problem.init if a[0] in fluents} | (problem.init & (goal_pos | goal_neg))
     return GroundTask(frozenset(kept), goal_pos, goal_neg, tuple(actions))

@@ -1,11 +1,15 @@
-"""The lifted STRIPS task as parsed from PDDL: types, predicates, action schemas, objects, init, goal."""
+"""The lifted task as parsed from PDDL: types, predicates, action schemas whose preconditions and
+effects may use ADL (or, imply, forall, exists, when, equality) and action costs; objects, init, goal."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Literal as Kind
+
+from services.planner.sexpr import PddlError
 
 Atom = tuple[str, ...]
-"""A predicate name followed by its arguments (variables start with '?')."""
+"""A predicate name followed by its arguments (variables start with '?'); '=' is equality."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -18,33 +22,76 @@ class Literal:
 
 @dataclass(frozen=True, slots=True)
 class Parameter:
-    """An action parameter and the types it may take (more than one for `either`)."""
+    """An action parameter or quantified variable and the types it may take (more than one for `either`)."""
 
     name: str
     types: tuple[str, ...]
 
 
 @dataclass(frozen=True, slots=True)
+class Junction:
+    """`(and ...)` or `(or ...)` of formulas; an empty `and` is true, an empty `or` false."""
+
+    kind: Kind["and", "or"]
+    parts: tuple[Formula, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class Not:
+    """The negation of a formula that is not an atom (a negated atom is a negative Literal)."""
+
+    part: Formula
+
+
+@dataclass(frozen=True, slots=True)
+class Quantified:
+    """`(forall (vars) body)` or `(exists (vars) body)` over the problem's objects of the vars' types."""
+
+    kind: Kind["forall", "exists"]
+    variables: tuple[Parameter, ...]
+    body: Formula
+
+
+Formula = Literal | Junction | Not | Quantified
+TRUE = Junction("and", ())
+
+CostTerm = int | Atom
+"""What `(increase (total-cost) X)` adds: a constant, or a static function term such as (road-length ?a ?b)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Effect:
+    """One literal an action adds (positive) or deletes, for every binding of `variables` (forall)
+    under which `condition` (when) holds in the state the action is applied to."""
+
+    variables: tuple[Parameter, ...]
+    condition: Formula
+    literal: Literal
+
+
+@dataclass(frozen=True, slots=True)
 class ActionSchema:
-    """A STRIPS operator schema: typed parameters, literal preconditions, add and delete lists."""
+    """An operator schema: typed parameters, a precondition formula, effects, and its cost terms."""
 
     name: str
     parameters: tuple[Parameter, ...]
-    precondition: tuple[Literal, ...]
-    add: tuple[Atom, ...]
-    delete: tuple[Atom, ...]
+    precondition: Formula
+    effects: tuple[Effect, ...]
+    cost: tuple[CostTerm, ...]
     line: int
 
 
 @dataclass(frozen=True, slots=True)
 class Domain:
-    """A typed STRIPS domain; `supertype` maps each type to its parent ('object' is the root)."""
+    """A typed domain; `supertype` maps each type to its parent ('object' is the root); `functions`
+    are the static numeric functions action costs may read, with their arity."""
 
     name: str
     supertype: dict[str, str]
     constants: dict[str, str]
     predicates: dict[str, int]
     actions: tuple[ActionSchema, ...]
+    functions: dict[str, int] = field(default_factory=dict)
 
     def action(self, name: str) -> ActionSchema | None:
         """The schema called `name`, if any."""
@@ -61,14 +108,33 @@ class Domain:
 
 @dataclass(frozen=True, slots=True)
 class Problem:
-    """A problem over a domain: every object (domain constants included) with its type, init, goal."""
+    """A problem over a domain: every object (domain constants included) with its type, init, goal;
+    `values` of the static functions, and whether the metric asks to minimise total-cost (else every
+    action costs 1)."""
 
     name: str
     domain: Domain
     objects: dict[str, str]
     init: frozenset[Atom]
-    goal: tuple[Literal, ...]
+    goal: Formula
+    values: dict[Atom, int] = field(default_factory=dict)
+    metric: bool = False
 
     def objects_of(self, types: tuple[str, ...]) -> list[str]:
         """Objects whose type is one of `types` or a subtype of one, in declaration order."""
         return [o for o, t in self.objects.items() if any(self.domain.is_subtype(t, s) for s in types)]
+
+    def cost_of(self, terms: tuple[CostTerm, ...], binding: dict[str, str]) -> int:
+        """The cost of an action under a binding: 1 without a metric, else the sum of its terms."""
+        if not self.metric:
+            return 1
+        total = 0
+        for term in terms:
+            if isinstance(term, int):
+                total += term
+            else:
+                ground = (term[0], *(binding.get(t, t) for t in term[1:]))
+                if ground not in self.values:
+                    raise PddlError(f"no value for ({' '.join(ground)}) in ':init'")
+                total += self.values[ground]
+        return total

@@ -1,14 +1,22 @@
-"""Turn PDDL domain and problem text into the lifted model, rejecting what is outside STRIPS with
-typing and negative preconditions by naming the construct and its line."""
+"""Turn PDDL domain and problem text into the lifted model. Accepted: STRIPS, typing, negative,
+disjunctive and quantified preconditions, equality, conditional effects, action costs; anything else
+(derived predicates, numeric fluents, durative actions ...) is refused naming the construct and line."""
 
 from __future__ import annotations
 
-from services.planner.model import ActionSchema, Atom, Domain, Literal, Parameter, Problem
+from services.planner.model import TRUE, ActionSchema, Atom, CostTerm, Domain, Effect, Formula, Junction, Literal, Not, Parameter, Problem, Quantified
 from services.planner.sexpr import PddlError, SList, Sym, read
 
-FRAGMENT = "STRIPS with typing and negative preconditions"
+FRAGMENT = "the planner's PDDL (STRIPS, typing, ADL conditions and effects, equality, action costs)"
 RESERVED = frozenset({"not", "and", "or", "=", "either", "forall", "exists", "when", "imply"})
-SUPPORTED_REQUIREMENTS = frozenset({":strips", ":typing", ":negative-preconditions"})
+SUPPORTED_REQUIREMENTS = frozenset(
+    {
+        ":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions", ":equality", ":existential-preconditions",
+        ":universal-preconditions", ":quantified-preconditions", ":conditional-effects", ":adl", ":action-costs",
+    }
+)
+NUMERIC = frozenset({"increase", "decrease", "assign", "scale-up", "scale-down", ">", "<", ">=", "<="})
+COST = ("total-cost",)
 
 
 def _outside(construct: str, line: int) -> PddlError:
@@ -82,18 +90,22 @@ def _requirements(section: SList) -> None:
 
 
 def _atom(item: SList | Sym, predicates: dict[str, int], terms: set[str] | None) -> Atom:
-    """A predicate applied to terms; `terms` (when given) are the names allowed as arguments."""
+    """A predicate applied to terms, or an equality `(= a b)`; `terms` (when given) are the names
+    allowed as arguments."""
     lst = _list(item, "an atom")
     if not lst.items:
         raise PddlError("empty atom '()'", lst.line)
     pred = _sym(lst.items[0], "a predicate name")
-    if pred == "=":
-        raise _outside("equality '='", lst.line)
-    if pred not in predicates:
+    if pred in NUMERIC:
+        raise _outside(f"numeric fluents ('{pred}')", lst.line)
+    arity = 2 if pred == "=" else predicates.get(pred)
+    if arity is None:
         raise PddlError(f"unknown predicate {pred!r}", lst.line)
+    if pred == "=" and any(isinstance(a, SList) for a in lst.items[1:]):
+        raise _outside("numeric fluents ('=' on a function)", lst.line)
     args = tuple([_sym(a, "a term") for a in lst.items[1:]])
-    if len(args) != predicates[pred]:
-        raise PddlError(f"predicate {pred!r} takes {predicates[pred]} arguments, got {len(args)}", lst.line)
+    if len(args) != arity:
+        raise PddlError(f"predicate {pred!r} takes {arity} arguments, got {len(args)}", lst.line)
     if terms is not None:
         for a in args:
             if a not in terms:
@@ -102,46 +114,128 @@ def _atom(item: SList | Sym, predicates: dict[str, int], terms: set[str] | None)
     return (pred, *args)
 
 
-def _conjunction(item: SList | Sym, predicates: dict[str, int], terms: set[str] | None, where: str) -> list[Literal]:
-    """A precondition or goal: a literal, or an `and` of literals; anything else is rejected."""
+def _variables(item: SList | Sym, types: set[str]) -> tuple[Parameter, ...]:
+    """A typed variable list `(?a ?b - t)`; every name must start with '?'."""
+    typed = _typed_list(_list(item, "a variable list").items, types)
+    for name, _, line in typed:
+        if not name.startswith("?"):
+            raise PddlError(f"variable {name!r} must start with '?'", line)
+    return tuple(Parameter(n, t) for n, t, _ in typed)
+
+
+def negate(f: Formula) -> Formula:
+    """The negation of a formula: a flipped literal, or `Not`."""
+    return Literal(f.atom, not f.positive) if isinstance(f, Literal) else Not(f)
+
+
+class _Context:
+    """What a formula may refer to: the predicates, the types, and the terms in scope."""
+
+    def __init__(self, predicates: dict[str, int], types: set[str], terms: set[str] | None) -> None:
+        self.predicates, self.types, self.terms = predicates, types, terms
+
+    def scoped(self, variables: tuple[Parameter, ...]) -> _Context:
+        """The context with quantified variables added to the terms in scope."""
+        terms = None if self.terms is None else self.terms | {v.name for v in variables}
+        return _Context(self.predicates, self.types, terms)
+
+
+def _formula(item: SList | Sym, ctx: _Context, where: str) -> Formula:
+    """A precondition, goal or effect condition: literals under and, or, not, imply, forall, exists."""
     lst = _list(item, where)
-    head = lst.head()
     if not lst.items:
-        return []
-    if head == "and":
-        return [lit for sub in lst.items[1:] for lit in _conjunction(sub, predicates, terms, where)]
+        return TRUE
+    head = lst.head()
+    args = lst.items[1:]
+    if head in ("and", "or"):
+        return Junction(head, tuple(_formula(sub, ctx, where) for sub in args))  # type: ignore[arg-type]
     if head == "not":
-        if len(lst.items) != 2:
-            raise PddlError("'not' takes exactly one atom", lst.line)
-        inner = _list(lst.items[1], "an atom under 'not'")
-        if inner.head() in ("and", "or", "not", "imply", "forall", "exists"):
-            raise _outside(f"'{inner.head()}' under 'not' in {where}", inner.line)
-        return [Literal(_atom(inner, predicates, terms), False)]
-    if head in ("or", "imply", "forall", "exists", "when", ">", "<", ">=", "<="):
-        raise _outside(f"'{head}' in {where}", lst.line)
-    return [Literal(_atom(lst, predicates, terms), True)]
+        if len(args) != 1:
+            raise PddlError("'not' takes exactly one formula", lst.line)
+        return negate(_formula(args[0], ctx, where))
+    if head == "imply":
+        if len(args) != 2:
+            raise PddlError("'imply' takes two formulas", lst.line)
+        return Junction("or", (negate(_formula(args[0], ctx, where)), _formula(args[1], ctx, where)))
+    if head in ("forall", "exists"):
+        if len(args) != 2:
+            raise PddlError(f"'{head}' takes a variable list and a formula", lst.line)
+        variables = _variables(args[0], ctx.types)
+        return Quantified(head, variables, _formula(args[1], ctx.scoped(variables), where))  # type: ignore[arg-type]
+    if head == "when":
+        raise PddlError(f"'when' in {where}: it belongs in an effect", lst.line)
+    return Literal(_atom(lst, ctx.predicates, ctx.terms), True)
 
 
-def _effect(item: SList | Sym, predicates: dict[str, int], terms: set[str]) -> tuple[list[Atom], list[Atom]]:
-    """Add and delete lists of an `and` of atoms and negated atoms."""
+def _cost(item: SList | Sym, ctx: _Context, functions: dict[str, int]) -> CostTerm:
+    """The amount of `(increase (total-cost) X)`: a non-negative integer or a static function term."""
+    if isinstance(item, Sym):
+        try:
+            value = float(item.text)
+        except ValueError:
+            raise PddlError(f"action cost {item.text!r} is not a number", item.line) from None
+        if value < 0 or value != int(value):
+            raise PddlError(f"action cost {item.text} must be a non-negative integer", item.line)
+        return int(value)
+    fname = _sym(item.items[0], "a function name") if item.items else ""
+    if fname not in functions or fname == COST[0]:
+        raise _outside(f"numeric expression ({fname} ...) as an action cost", item.line)
+    args = tuple([_sym(a, "a term") for a in item.items[1:]])
+    if len(args) != functions[fname] or (ctx.terms is not None and not set(args) <= ctx.terms):
+        raise PddlError(f"function {fname!r} takes {functions[fname]} arguments in scope", item.line)
+    return (fname, *args)
+
+
+def _effects(item: SList | Sym, ctx: _Context, functions: dict[str, int], variables: tuple[Parameter, ...] = (), condition: Formula = TRUE) -> tuple[list[Effect], list[CostTerm]]:
+    """Flatten an effect (and, forall, when, not, increase of total-cost) into literal effects with
+    their variables and condition, and the action's cost terms."""
     lst = _list(item, "an effect")
-    add: list[Atom] = []
-    delete: list[Atom] = []
-    parts = lst.items[1:] if lst.head() == "and" else ([lst] if lst.items else [])
-    for part in parts:
-        p = _list(part, "an effect")
-        if p.head() in ("forall", "when", "increase", "decrease", "assign", "scale-up", "scale-down", "and", "or"):
-            raise _outside(f"'{p.head()}' in an effect", p.line)
-        if p.head() == "not":
-            if len(p.items) != 2:
-                raise PddlError("'not' takes exactly one atom", p.line)
-            delete.append(_atom(p.items[1], predicates, terms))
-        else:
-            add.append(_atom(p, predicates, terms))
-    return add, delete
+    head = lst.head()
+    args = lst.items[1:]
+    effects: list[Effect] = []
+    costs: list[CostTerm] = []
+    if not lst.items:
+        return effects, costs
+    if head == "and":
+        for part in args:
+            e, c = _effects(part, ctx, functions, variables, condition)
+            effects += e
+            costs += c
+    elif head == "forall":
+        if len(args) != 2:
+            raise PddlError("'forall' takes a variable list and an effect", lst.line)
+        new = _variables(args[0], ctx.types)
+        return _effects(args[1], ctx.scoped(new), functions, variables + new, condition)
+    elif head == "when":
+        if len(args) != 2:
+            raise PddlError("'when' takes a condition and an effect", lst.line)
+        cond = _formula(args[0], ctx, "an effect condition")
+        both = cond if condition == TRUE else Junction("and", (condition, cond))
+        return _effects(args[1], ctx, functions, variables, both)
+    elif head == "increase" and len(args) == 2 and isinstance(args[0], SList) and tuple(s.text for s in args[0].items if isinstance(s, Sym)) == COST:
+        if variables or condition != TRUE:
+            raise _outside("an action cost under 'forall' or 'when'", lst.line)
+        costs.append(_cost(args[1], ctx, functions))
+    elif head in NUMERIC or head in ("or", "exists", "imply"):
+        raise _outside(f"numeric fluents ('{head}')" if head in NUMERIC else f"'{head}' in an effect", lst.line)
+    elif head == "not":
+        if len(args) != 1:
+            raise PddlError("'not' takes exactly one atom", lst.line)
+        effects.append(Effect(variables, condition, Literal(_effect_atom(args[0], ctx), False)))
+    else:
+        effects.append(Effect(variables, condition, Literal(_effect_atom(lst, ctx), True)))
+    return effects, costs
 
 
-def _action(section: SList, predicates: dict[str, int], types: set[str], constants: dict[str, str]) -> ActionSchema:
+def _effect_atom(item: SList | Sym, ctx: _Context) -> Atom:
+    """An atom an effect adds or deletes; equality cannot be changed."""
+    atom = _atom(item, ctx.predicates, ctx.terms)
+    if atom[0] == "=":
+        raise PddlError("an effect cannot change equality '='", item.line)
+    return atom
+
+
+def _action(section: SList, predicates: dict[str, int], types: set[str], constants: dict[str, str], functions: dict[str, int]) -> ActionSchema:
     """Parse `(:action name :parameters (...) :precondition F :effect E)`."""
     if len(section.items) < 2:
         raise PddlError("':action' without a name", section.line)
@@ -155,18 +249,32 @@ def _action(section: SList, predicates: dict[str, int], types: set[str], constan
         fields[k] = value
     if len(rest) % 2:
         raise PddlError(f"action {name!r}: field without a value", rest[-1].line)
-    params_list = _list(fields[":parameters"], "a parameter list").items if ":parameters" in fields else []
-    typed = _typed_list(params_list, types)
-    for pname, _, line in typed:
-        if not pname.startswith("?"):
-            raise PddlError(f"parameter {pname!r} of action {name!r} must start with '?'", line)
-    params = tuple(Parameter(n, t) for n, t, _ in typed)
-    terms = {p.name for p in params} | set(constants)
-    pre = _conjunction(fields[":precondition"], predicates, terms, "a precondition") if ":precondition" in fields else []
+    params = _variables(fields[":parameters"], types) if ":parameters" in fields else ()
+    ctx = _Context(predicates, types, {p.name for p in params} | set(constants))
+    pre = _formula(fields[":precondition"], ctx, "a precondition") if ":precondition" in fields else TRUE
     if ":effect" not in fields:
         raise PddlError(f"action {name!r} has no ':effect'", section.line)
-    add, delete = _effect(fields[":effect"], predicates, terms)
-    return ActionSchema(name, params, tuple(pre), tuple(add), tuple(delete), section.line)
+    effects, cost = _effects(fields[":effect"], ctx, functions)
+    return ActionSchema(name, params, pre, tuple(effects), tuple(cost), section.line)
+
+
+def _functions(section: SList, types: set[str]) -> dict[str, int]:
+    """`(:functions (total-cost) - number (f ?a - t) - number ...)`: names and arities."""
+    out: dict[str, int] = {}
+    items = section.items[1:]
+    i = 0
+    while i < len(items):
+        decl = _list(items[i], "a function declaration")
+        fname = _sym(decl.items[0], "a function name") if decl.items else ""
+        if not fname:
+            raise PddlError("empty function declaration", decl.line)
+        out[fname] = len(_typed_list(decl.items[1:], types))
+        i += 1
+        if i < len(items) and isinstance(items[i], Sym) and items[i].text == "-":
+            if i + 1 >= len(items) or _sym(items[i + 1], "a function type") != "number":
+                raise _outside("a function that is not a number", decl.line)
+            i += 2
+    return out
 
 
 def _define(top: SList, kind: str) -> tuple[str, list[SList]]:
@@ -185,6 +293,7 @@ def parse_domain(text: str) -> Domain:
     supertype: dict[str, str] = {}
     constants: dict[str, str] = {}
     predicates: dict[str, int] = {}
+    functions: dict[str, int] = {}
     actions: list[ActionSchema] = []
     declared = _type_names(supertype)
     for sec in sections:
@@ -212,8 +321,12 @@ def parse_domain(text: str) -> Domain:
                 if pname in RESERVED:
                     raise PddlError(f"{pname!r} is reserved and cannot name a predicate", decl.line)
                 predicates[pname] = len(_typed_list(decl.items[1:], declared))
+        elif head == ":functions":
+            functions.update(_functions(sec, declared))
         elif head == ":action":
-            actions.append(_action(sec, predicates, declared, constants))
+            actions.append(_action(sec, predicates, declared, constants, functions))
+        elif head in UNSUPPORTED_SECTIONS:
+            raise _outside(UNSUPPORTED_SECTIONS[head], sec.line)
         else:
             raise _outside(f"domain section {head or '()'}", sec.line)
     for t, parent in supertype.items():
@@ -223,7 +336,34 @@ def parse_domain(text: str) -> Domain:
                 raise PddlError(f"type {t!r} is its own ancestor")
             seen.add(parent)
             parent = supertype[parent]
-    return Domain(name, supertype, constants, predicates, tuple(actions))
+    return Domain(name, supertype, constants, predicates, tuple(actions), functions)
+
+
+UNSUPPORTED_SECTIONS = {":derived": "derived predicates (':derived')", ":durative-action": "durative actions (':durative-action')"}
+
+
+def _function_value(lst: SList, domain: Domain, objects: set[str]) -> tuple[Atom, int] | None:
+    """An initial `(= (f args) N)`: the ground function term and its value; None for total-cost."""
+    if len(lst.items) != 3 or not isinstance(lst.items[1], SList) or not isinstance(lst.items[2], Sym):
+        raise _outside("'=' in ':init' other than (= (function args) number)", lst.line)
+    term = tuple(_sym(x, "a function term") for x in lst.items[1].items)
+    if not term or term[0] not in domain.functions:
+        raise PddlError(f"unknown function {term[0] if term else '()'!r}", lst.line)
+    if term == COST:
+        return None
+    if len(term) - 1 != domain.functions[term[0]] or not set(term[1:]) <= objects:
+        raise PddlError(f"function {term[0]!r} takes {domain.functions[term[0]]} objects", lst.line)
+    value = _cost(lst.items[2], _Context({}, set(), None), {})
+    assert isinstance(value, int)
+    return term, value
+
+
+def _metric(sec: SList) -> bool:
+    """`(:metric minimize (total-cost))` is the one metric understood."""
+    words = [x.text if isinstance(x, Sym) else tuple(s.text for s in x.items if isinstance(s, Sym)) for x in sec.items[1:]]
+    if words != ["minimize", COST]:
+        raise _outside("a metric other than (:metric minimize (total-cost))", sec.line)
+    return True
 
 
 def parse_problem(text: str, domain: Domain) -> Problem:
@@ -232,7 +372,9 @@ def parse_problem(text: str, domain: Domain) -> Problem:
     name, sections = _define(top, "problem")
     objects = dict(domain.constants)
     init: set[Atom] = set()
-    goal: list[Literal] | None = None
+    values: dict[Atom, int] = {}
+    goal: Formula | None = None
+    metric = False
     declared = _type_names(domain.supertype)
     for sec in sections:
         head = sec.head()
@@ -250,15 +392,22 @@ def parse_problem(text: str, domain: Domain) -> Problem:
         elif head == ":init":
             for item in sec.items[1:]:
                 lst = _list(item, "an initial atom")
-                if lst.head() in ("not", "="):
-                    raise _outside(f"'{lst.head()}' in ':init'", lst.line)
+                if lst.head() == "=":
+                    value = _function_value(lst, domain, set(objects))
+                    if value is not None:
+                        values[value[0]] = value[1]
+                    continue
+                if lst.head() == "not":
+                    raise _outside("'not' in ':init'", lst.line)
                 init.add(_atom(lst, domain.predicates, set(objects)))
         elif head == ":goal":
             if len(sec.items) != 2:
                 raise PddlError("':goal' takes one formula", sec.line)
-            goal = _conjunction(sec.items[1], domain.predicates, set(objects), "the goal")
+            goal = _formula(sec.items[1], _Context(domain.predicates, declared, set(objects)), "the goal")
+        elif head == ":metric":
+            metric = _metric(sec)
         else:
             raise _outside(f"problem section {head or '()'}", sec.line)
     if goal is None:
         raise PddlError("problem has no ':goal'", top.line)
-    return Problem(name, domain, objects, frozenset(init), tuple(goal))
+    return Problem(name, domain, objects, frozenset(init), goal, values, metric)

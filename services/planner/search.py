@@ -92,9 +92,9 @@ def _exhausted(states: int) -> GoalUnreachable:
 
 
 def astar(task: CompactTask, h: Heuristic, limits: Limits) -> SearchResult:
-    """A* ordered by (g + h, h, insertion); with an admissible h the plan is shortest."""
+    """A* ordered by (g + h, h, insertion), g summing action costs; with an admissible h the plan is cheapest."""
     succ = SuccessorGenerator(task)
-    add, delete, goal = task.add, task.delete, task.goal
+    add, delete, goal, cost = task.add, task.delete, task.goal, task.cost
     budget = _Budget(limits, sys.getsizeof(1 << len(task.facts)))
     start = task.init
     h0 = h(start, true_facts(start))
@@ -114,9 +114,9 @@ def astar(task: CompactTask, h: Heuristic, limits: Limits) -> SearchResult:
             return SearchResult(_extract(parent, s), expanded, len(hval))
         expanded += 1
         budget.check(expanded, len(parent))
-        ng = gs + 1
         for op in succ.applicable(s, true_facts(s)):
             t = (s & ~delete[op]) | add[op]
+            ng = gs + cost[op]
             if ng < g.get(t, INF):
                 ht = hval.get(t)
                 if ht is None:

@@ -45,7 +45,9 @@ def solve_text(req: SolveRequest) -> SolveReply:
         plan = solve(problem, req.search, Limits(req.time_limit_s, req.memory_limit_mb))
     except NoPlan as exc:
         raise RpcError("no_solution", str(exc)) from exc
-    return SolveReply([Step(n, list(a)) for n, a in plan.steps], req.search, plan.expanded, plan.evaluated)
+    except PddlError as exc:
+        raise RpcError("bad_request", f"problem: {exc}") from exc
+    return SolveReply([Step(n, list(a)) for n, a in plan.steps], req.search, plan.expanded, plan.evaluated, plan.cost)
 
 
 def build(ctx: ServiceContext) -> None:

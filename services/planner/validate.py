@@ -1,21 +1,43 @@
-"""Check a plan against the lifted problem itself (types, preconditions, effects, goal), independently
-of the grounding and compilation that produced it."""
+"""Check a plan against the lifted problem itself (types, precondition formulas, conditional and
+quantified effects, goal, cost), independently of the normalisation, grounding and compilation
+that produced it."""
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
-from services.planner.model import Atom, Problem
+from services.planner.model import Atom, Formula, Junction, Literal, Not, Problem
+from services.planner.sexpr import PddlError
 
 
 class InvalidPlan(Exception):
     """A plan that does not solve its problem; the message names the first failing step."""
 
 
-def validate(problem: Problem, plan: Sequence[tuple[str, Sequence[str]]]) -> None:
-    """Raise InvalidPlan unless applying `plan` from the initial state reaches the goal."""
+def holds(problem: Problem, f: Formula, state: set[Atom] | frozenset[Atom], binding: dict[str, str]) -> bool:
+    """Whether a formula is true in a state under a binding of its free variables."""
+    if isinstance(f, Literal):
+        atom = (f.atom[0], *(binding.get(t, t) for t in f.atom[1:]))
+        true = atom[1] == atom[2] if atom[0] == "=" else atom in state
+        return true == f.positive
+    if isinstance(f, Not):
+        return not holds(problem, f.part, state, binding)
+    if isinstance(f, Junction):
+        test = all if f.kind == "and" else any
+        return test(holds(problem, p, state, binding) for p in f.parts)
+    names = [v.name for v in f.variables]
+    bindings = (dict(binding, **dict(zip(names, objs, strict=True))) for objs in itertools.product(*(problem.objects_of(v.types) for v in f.variables)))
+    test = all if f.kind == "forall" else any
+    return test(holds(problem, f.body, state, b) for b in bindings)
+
+
+def validate(problem: Problem, plan: Sequence[tuple[str, Sequence[str]]]) -> int:
+    """The plan's cost (its length without a total-cost metric); InvalidPlan unless applying `plan`
+    from the initial state reaches the goal."""
     domain = problem.domain
     state: set[Atom] = set(problem.init)
+    total = 0
     for step, (name, args) in enumerate(plan, start=1):
         schema = domain.action(name)
         where = f"step {step} ({name} {' '.join(args)})"
@@ -29,16 +51,23 @@ def validate(problem: Problem, plan: Sequence[tuple[str, Sequence[str]]]) -> Non
             if kind is None or not any(domain.is_subtype(kind, t) for t in param.types):
                 raise InvalidPlan(f"{where}: {arg!r} is not of type {' or '.join(param.types)}")
             binding[param.name] = arg
-
-        def bind(atom: Atom) -> Atom:
-            """The atom under this step's binding."""
-            return (atom[0], *(binding.get(t, t) for t in atom[1:]))  # noqa: B023 - used within this iteration
-
-        for lit in schema.precondition:
-            if (bind(lit.atom) in state) != lit.positive:
-                raise InvalidPlan(f"{where}: precondition {'' if lit.positive else 'not '}{bind(lit.atom)} fails")
-        state.difference_update(bind(a) for a in schema.delete)
-        state.update(bind(a) for a in schema.add)
-    for lit in problem.goal:
-        if (lit.atom in state) != lit.positive:
-            raise InvalidPlan(f"goal {'' if lit.positive else 'not '}{lit.atom} does not hold at the end")
+        if not holds(problem, schema.precondition, state, binding):
+            raise InvalidPlan(f"{where}: precondition fails")
+        add: set[Atom] = set()
+        delete: set[Atom] = set()
+        for effect in schema.effects:
+            names = [v.name for v in effect.variables]
+            for objs in itertools.product(*(problem.objects_of(v.types) for v in effect.variables)):
+                b = dict(binding, **dict(zip(names, objs, strict=True)))
+                if holds(problem, effect.condition, state, b):
+                    atom = (effect.literal.atom[0], *(b.get(t, t) for t in effect.literal.atom[1:]))
+                    (add if effect.literal.positive else delete).add(atom)
+        state.difference_update(delete)
+        state.update(add)
+        try:
+            total += problem.cost_of(schema.cost, binding)
+        except PddlError as exc:
+            raise InvalidPlan(f"{where}: {exc}") from exc
+    if not holds(problem, problem.goal, state, {}):
+        raise InvalidPlan("the goal does not hold at the end")
+    return total

@@ -71,3 +71,5 @@ class SolveReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     search: SearchName
     expanded: int
     evaluated: int
+    cost: int = 0
+    """The plan's total-cost under the problem's metric, or its length when it has none."""

@@ -24,15 +24,15 @@ def test_plan_prints_the_fetch_plan(tmp_path: Path) -> None:
     lines = result.output.splitlines()
     assert lines[0] == "(move-to-workspace milkbox0 table0 home)"
     assert lines[6] == "(deliver milkbox0 order)"
-    assert lines[7].startswith("; 7 steps, astar")
+    assert lines[7].startswith("; 7 steps, cost 7, astar")
 
 
 def test_plan_reports_errors_with_file_and_line(tmp_path: Path) -> None:
     problem = tmp_path / "bad.pddl"
-    problem.write_text(PROBLEM.replace("(delivered MilkBox0)", "(exists (?i - item) (delivered ?i))"))
+    problem.write_text(PROBLEM.replace("(delivered MilkBox0)", "(> (battery) 0)"))
     result = CliRunner().invoke(plan_cmd, ["--domain", str(DOMAIN_FILE), "--problem", str(problem)])
     assert result.exit_code == 1
-    assert f"{problem}: line 4: 'exists' in the goal is outside STRIPS" in result.output
+    assert f"{problem}: line 4: numeric fluents ('>') is outside the planner's PDDL" in result.output
     problem.write_text(PROBLEM.replace("(candidate MilkBox0 Table0)", ""))
     result = CliRunner().invoke(plan_cmd, ["--domain", str(DOMAIN_FILE), "--problem", str(problem)])
     assert result.exit_code == 1 and "no solution: goal unreachable" in result.output

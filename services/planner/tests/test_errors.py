@@ -12,6 +12,7 @@ from click.testing import CliRunner
 
 from services.planner.cli import plan_cmd
 from services.planner.ipc import domain_file
+from services.planner.model import Junction, Literal
 from services.planner.parser import parse_domain, parse_problem
 from services.planner.sexpr import MAX_DEPTH, PddlError, read_file
 
@@ -66,7 +67,11 @@ def test_deep_nesting_is_a_clear_error_not_a_crash() -> None:
         parse_problem(f"(define (problem t) (:domain toy) (:init (p)) (:goal {deep}))", domain)
     just_inside = "(and " * (MAX_DEPTH - 4) + "(q)" + ")" * (MAX_DEPTH - 4)
     problem = parse_problem(f"(define (problem t) (:domain toy) (:init (p)) (:goal {just_inside}))", domain)
-    assert [str(g.atom) for g in problem.goal] == ["('q',)"]
+    goal = problem.goal
+    for _ in range(MAX_DEPTH - 5):
+        assert isinstance(goal, Junction)
+        (goal,) = goal.parts
+    assert goal == Junction("and", (Literal(("q",), True),))
 
 
 def test_missing_paren_is_reported_where_the_unclosed_list_opens() -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from services.planner.model import Literal
+from services.planner.model import TRUE, Junction, Literal
 from services.planner.parser import parse_domain, parse_problem
 from services.planner.sexpr import PddlError
 
@@ -27,8 +27,8 @@ def _with(action_body: str) -> str:
 def test_supported_fragment_parses_with_types_and_negative_preconditions() -> None:
     domain = parse_domain(DOMAIN)
     (move,) = domain.actions
-    assert move.precondition == (Literal(("free", "?a"), True), Literal(("on", "?a", "?b"), False))
-    assert move.add == (("on", "?a", "?b"),) and move.delete == (("free", "?a"),)
+    assert move.precondition == Junction("and", (Literal(("free", "?a"), True), Literal(("on", "?a", "?b"), False)))
+    assert [(e.literal, e.variables, e.condition) for e in move.effects] == [(Literal(("on", "?a", "?b"), True), (), TRUE), (Literal(("free", "?a"), False), (), TRUE)]
     assert domain.is_subtype("block", "object") and not domain.is_subtype("object", "block")
 
 
@@ -42,25 +42,29 @@ def test_keywords_and_names_are_case_insensitive() -> None:
 @pytest.mark.parametrize(
     ("body", "construct", "line"),
     [
-        (":precondition (forall (?b - block) (free ?b))\n:effect (done)", "forall", 10),
-        (":precondition (or (free ?a) (done))\n:effect (done)", "or", 10),
-        (":precondition (free ?a)\n:effect (when (free ?a) (done))", "when", 11),
-        (":precondition (= ?a ?a)\n:effect (done)", "=", 10),
-        (":precondition (free ?a)\n:effect (increase (total-cost) 1)", "increase", 11),
+        (":precondition (> (fuel ?a) 1)\n:effect (done)", "numeric fluents ('>')", 10),
+        (":precondition (free ?a)\n:effect (increase (fuel ?a) 1)", "numeric fluents ('increase')", 11),
+        (":precondition (free ?a)\n:effect (assign (fuel ?a) 1)", "numeric fluents ('assign')", 11),
+        (":precondition (free ?a)\n:effect (or (free ?a) (done))", "'or' in an effect", 11),
+        (":precondition (and)\n:effect (when (free ?a) (= ?a ?a))", "an effect cannot change equality", 11),
     ],
 )
 def test_constructs_outside_the_fragment_are_named_with_their_line(body: str, construct: str, line: int) -> None:
     with pytest.raises(PddlError) as err:
         parse_domain(_with(body))
     assert err.value.line == line
-    assert construct in str(err.value) and "outside STRIPS" in str(err.value)
+    assert construct in str(err.value)
 
 
 def test_unsupported_requirement_and_section_are_rejected() -> None:
-    with pytest.raises(PddlError, match=r"line 2: requirement :adl is outside"):
-        parse_domain(DOMAIN.replace(":negative-preconditions", ":adl"))
-    with pytest.raises(PddlError, match=r"line 5: domain section :functions is outside"):
-        parse_domain(DOMAIN.replace("  (:action move", "  (:functions (total-cost))\n  (:action move"))
+    with pytest.raises(PddlError, match=r"line 2: requirement :derived-predicates is outside the planner's PDDL"):
+        parse_domain(DOMAIN.replace(":negative-preconditions", ":derived-predicates"))
+    with pytest.raises(PddlError, match=r"line 2: requirement :durative-actions is outside"):
+        parse_domain(DOMAIN.replace(":negative-preconditions", ":durative-actions"))
+    with pytest.raises(PddlError, match=r"line 5: derived predicates \(':derived'\) is outside"):
+        parse_domain(DOMAIN.replace("  (:action move", "  (:derived (done) (free ?a))\n  (:action move"))
+    with pytest.raises(PddlError, match=r"line 5: durative actions \(':durative-action'\) is outside"):
+        parse_domain(DOMAIN.replace("  (:action move", "  (:durative-action m :parameters () :duration (= ?duration 1))\n  (:action move"))
 
 
 def test_vocabulary_errors_name_the_line() -> None:
@@ -86,12 +90,12 @@ def test_problem_errors_name_the_line() -> None:
     text = "(define (problem p) (:domain toy)\n (:objects a b - block)\n (:init (free a) (free c))\n (:goal (on a b)))"
     with pytest.raises(PddlError, match=r"line 3: unknown object or constant 'c'"):
         parse_problem(text, domain)
-    with pytest.raises(PddlError, match=r"line 4: 'or' in the goal"):
-        parse_problem(text.replace("(free c)", "").replace("(on a b)", "(or (on a b) (done))"), domain)
+    with pytest.raises(PddlError, match=r"line 4: a metric other than \(:metric minimize \(total-cost\)\) is outside"):
+        parse_problem(text.replace("(free c)", "").replace(" (:goal", " (:metric maximize (total-cost))\n (:goal"), domain)
     with pytest.raises(PddlError, match=r"line 1: problem is for domain 'other'"):
         parse_problem(text.replace(":domain toy", ":domain other"), domain)
-    with pytest.raises(PddlError, match=r"line 3: problem section :metric is outside"):
-        parse_problem(text.replace(" (:init", " (:metric minimize (total-cost))\n (:init").replace("(free c)", ""), domain)
+    with pytest.raises(PddlError, match=r"line 3: problem section :constraints is outside"):
+        parse_problem(text.replace(" (:init", " (:constraints (done))\n (:init").replace("(free c)", ""), domain)
 
 
 def test_either_types_are_supported() -> None:

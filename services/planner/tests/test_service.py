@@ -67,8 +67,8 @@ def test_solve_pddl_text(client: Client) -> None:
     reply = client.call("planner", "solve", SolveRequest(BLOCKS, problem), SolveReply)
     assert [(s.name, s.args) for s in reply.steps] == [("lift", ["a", "b"]), ("lift", ["b", "c"])]
     with pytest.raises(RemoteError) as err:
-        client.call("planner", "solve", SolveRequest(BLOCKS, problem.replace("(table b)", "(or (table b) (table a))")), SolveReply)
-    assert err.value.code == "bad_request" and "problem: line 1: 'or' in the goal is outside" in err.value.message
+        client.call("planner", "solve", SolveRequest(BLOCKS, problem.replace("(table b)", "(> (height b) 1)")), SolveReply)
+    assert err.value.code == "bad_request" and "problem: line 1: numeric fluents ('>') is outside" in err.value.message
     with pytest.raises(RemoteError) as err:
         client.call("planner", "solve", SolveRequest(BLOCKS, problem.replace("(on b c)", "")), SolveReply)
     assert err.value.code == "no_solution" and "goal unreachable" in err.value.message
