@@ -9,7 +9,7 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass
 
-from services.planner.model import Atom, CostTerm, Formula, Junction, Literal, Not, Parameter, Problem, Quantified
+from services.planner.model import Atom, CostTerm, Formula, Junction, Literal, Not, Parameter, Problem
 from services.planner.sexpr import PddlError
 
 MAX_DISJUNCTS = 4096

@@ -4,7 +4,21 @@ disjunctive and quantified preconditions, equality, conditional effects, action 
 
 from __future__ import annotations
 
-from services.planner.model import TRUE, ActionSchema, Atom, CostTerm, Domain, Effect, Formula, Junction, Literal, Not, Parameter, Problem, Quantified
+from services.planner.model import (
+    TRUE,
+    ActionSchema,
+    Atom,
+    CostTerm,
+    Domain,
+    Effect,
+    Formula,
+    Junction,
+    Literal,
+    Not,
+    Parameter,
+    Problem,
+    Quantified,
+)
 from services.planner.sexpr import PddlError, SList, Sym, read
 
 FRAGMENT = "the planner's PDDL (STRIPS, typing, ADL conditions and effects, equality, action costs)"
@@ -270,7 +284,8 @@ def _functions(section: SList, types: set[str]) -> dict[str, int]:
             raise PddlError("empty function declaration", decl.line)
         out[fname] = len(_typed_list(decl.items[1:], types))
         i += 1
-        if i < len(items) and isinstance(items[i], Sym) and items[i].text == "-":
+        dash = items[i] if i < len(items) else None
+        if isinstance(dash, Sym) and dash.text == "-":
             if i + 1 >= len(items) or _sym(items[i + 1], "a function type") != "number":
                 raise _outside("a function that is not a number", decl.line)
             i += 2
