@@ -77,16 +77,22 @@ class GraspSolver:
     def __init__(self, robot: Robot, names: dict[int, str]) -> None:
         self.robot = robot
         self.names = names
-        self.ranges = [h - lo for lo, h in zip(robot.lower, robot.upper, strict=True)]
+        fingers = [0.0, 0.0]
+        self.lower = robot.lower + fingers
+        self.upper = robot.upper + [robot.finger_travel] * 2
+        self.ranges = [h - lo for lo, h in zip(self.lower, self.upper, strict=True)]
 
-    def _ik(self, pos: tuple[float, float, float], orn: tuple[float, float, float, float]) -> tuple[list[float], float, float]:
-        """Arm configuration reaching the gripper pose, with its position (m) and angle (rad) errors."""
+    def ik(self, pos: tuple[float, float, float], orn: tuple[float, float, float, float], seed: tuple[float, ...] = ARM_READY, rounds: int = IK_ROUNDS) -> tuple[tuple[float, ...], float, float]:
+        """Arm configuration reaching the gripper pose from `seed` (its rest pose too, so that nearby targets give
+        nearby configurations), with its position (m) and angle (rad) errors; leaves the arm there, fingers open."""
         r, c = self.robot, self.robot.client
-        r.set_arm(ARM_READY)
-        q: list[float] = list(ARM_READY)
+        r.set_arm(seed)
+        r.set_fingers(0.0)
+        q: tuple[float, ...] = tuple(seed)
         err = ang = math.inf
-        for _ in range(IK_ROUNDS):
-            q = list(p.calculateInverseKinematics(r.body, r.gripper, pos, orn, r.lower, r.upper, self.ranges, list(ARM_READY), maxNumIterations=60, residualThreshold=1e-4, physicsClientId=c))
+        rest = list(seed) + [0.0, 0.0]
+        for _ in range(rounds):
+            q = tuple(p.calculateInverseKinematics(r.body, r.gripper, pos, orn, self.lower, self.upper, self.ranges, rest, maxNumIterations=60, residualThreshold=1e-4, physicsClientId=c))[:7]
             r.set_arm(q)
             got_pos, got_orn = r.link_pose(r.gripper)
             err = float(np.linalg.norm(np.subtract(got_pos, pos)))
@@ -96,13 +102,18 @@ class GraspSolver:
                 break
         return q, err, ang
 
-    def collision(self, ignore: frozenset[int] = frozenset()) -> str | None:
-        """Name of what the arm penetrates in the current configuration (itself included), else None."""
+    def within_limits(self, q: tuple[float, ...]) -> bool:
+        """Whether an arm configuration respects the joint limits."""
+        return all(lo - 1e-6 <= v <= hi + 1e-6 for v, lo, hi in zip(q, self.robot.lower, self.robot.upper, strict=True))
+
+    def collision(self, ignore: frozenset[int] = frozenset(), held: int | None = None) -> str | None:
+        """Name of what the arm penetrates in the current configuration (itself included), else None; `held`
+        (the object being grasped) may touch the fingers only."""
         r, c = self.robot, self.robot.client
         p.performCollisionDetection(physicsClientId=c)
         for cp in p.getContactPoints(bodyA=r.body, physicsClientId=c):
             other, la, lb, depth = cp[2], cp[3], cp[4], cp[8]
-            if depth > PENETRATION or other in ignore:
+            if depth > PENETRATION or other in ignore or (other == held and la in r.fingers):
                 continue
             if other == r.body:
                 if max(la, lb) < r.first_arm_link or (min(la, lb) >= r.first_arm_link and abs(la - lb) <= 1):
@@ -113,13 +124,15 @@ class GraspSolver:
         return None
 
     def check(self, grasp_type: GraspType, obj: tuple[float, float, float], target: int | None = None) -> GraspCheck:
-        """Whether the arm reaches the object at `obj` with this grasp type, collision-free; leaves the arm there."""
+        """Whether the arm reaches the object at `obj` with this grasp type, collision-free against everything but
+        the target (the final configuration only, as the thesis's Ch. 3 grasping simulation checks it; the grasp
+        itself is a motion, grasp_motion.py); leaves the arm there."""
         base = self.robot.base_pose()
         orn = grasp_orientation(grasp_type, obj, (base.x, base.y))
-        q, err, ang = self._ik(obj, orn)
+        q, err, ang = self.ik(obj, orn)
         if err >= POSITION_TOL or ang >= ANGLE_TOL:
             return GraspCheck(grasp_type, False, f"no IK solution (gripper {err * 100:.1f} cm, {math.degrees(ang):.0f} deg off)")
-        if any(not (lo - 1e-6 <= v <= hi + 1e-6) for v, lo, hi in zip(q, self.robot.lower, self.robot.upper, strict=True)):
+        if not self.within_limits(q):
             return GraspCheck(grasp_type, False, "IK solution beyond joint limits")
         hit = self.collision(frozenset() if target is None else frozenset({target}))
         if hit is not None:

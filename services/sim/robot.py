@@ -15,6 +15,11 @@ URDF = Path(__file__).parent / "robot" / "cob_sim.urdf"
 BASE_RADIUS = 0.3
 ARM_READY = (0.0, 0.5, 0.0, -1.9, 0.0, 1.0, 0.0)
 ARM_PARK = (-1.57, 2.0, 0.0, -2.0, 0.0, 0.0, 0.0)
+"""Folded at the side for driving and looking (out of the camera's view behind the base)."""
+ARM_UP = (0.0,) * 7
+"""Straight up over the arm's mount, inside the base's footprint."""
+ARM_CARRY = (0.0, -0.2, 0.0, -2.1, 0.0, 1.5, 0.0)
+"""Over the back of the base, gripper down at 0.96 m: where a grasp starts from and carries the object back to."""
 
 
 def _link_indices(body: int, client: int) -> dict[str, int]:
@@ -35,6 +40,8 @@ class Robot:
             self.body = p.loadURDF(str(path), useFixedBase=True, flags=flags, physicsClientId=client)
         links = _link_indices(self.body, client)
         self.arm_joints = [j for j in range(p.getNumJoints(self.body, physicsClientId=client)) if p.getJointInfo(self.body, j, physicsClientId=client)[2] == p.JOINT_REVOLUTE]
+        self.fingers = [links["finger_left"], links["finger_right"]]
+        self.hand = links["hand"]
         self.gripper = links["gripper_frame"]
         self.sensor = links["sensor"]
         self.tray = links["tray"]
@@ -42,7 +49,9 @@ class Robot:
         info = [p.getJointInfo(self.body, j, physicsClientId=client) for j in self.arm_joints]
         self.lower = [i[8] for i in info]
         self.upper = [i[9] for i in info]
+        self.finger_travel = p.getJointInfo(self.body, self.fingers[0], physicsClientId=client)[9]
         self.set_arm(ARM_PARK)
+        self.set_fingers(0.0)
 
     def set_base(self, pose: Pose2D) -> None:
         """Put the base at a floor pose (kinematic: no dynamics)."""
@@ -58,6 +67,15 @@ class Robot:
         """Reset the seven arm joints to q."""
         for j, v in zip(self.arm_joints, q, strict=True):
             p.resetJointState(self.body, j, v, physicsClientId=self.client)
+
+    def set_fingers(self, closed: float) -> None:
+        """Reset both fingers to `closed` metres in from fully open (0 = open)."""
+        for j in self.fingers:
+            p.resetJointState(self.body, j, closed, physicsClientId=self.client)
+
+    def arm(self) -> tuple[float, ...]:
+        """The seven arm joint positions now."""
+        return tuple(s[0] for s in p.getJointStates(self.body, self.arm_joints, physicsClientId=self.client))
 
     def link_pose(self, link: int) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
         """World position and quaternion of a link frame, forward kinematics recomputed."""

@@ -19,7 +19,8 @@ from shapely.geometry import Polygon
 
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
-from services.sim.grasping import GRASP_TYPES, GraspSolver
+from services.sim.grasp_motion import Failed, GraspMotion
+from services.sim.grasping import GRASP_TYPES
 from services.sim.human import HumanWalk
 from services.sim.navigation import NavMap, Path
 from services.sim.robot import ARM_PARK, BASE_RADIUS
@@ -310,31 +311,35 @@ class Simulation:
     # ---- manipulation -------------------------------------------------------------------------
 
     def grasp(self, req: m.GraspRequest) -> m.GraspReply:
-        """IK for the requested grasp type (or the first of front, top, left, right that works), collision
-        check against everything but the target, then attach the object to the gripper."""
+        """Plan the grasp motion for the requested grasp type (or the first of front, top, left, right whose
+        motion is collision-free), run it with physics for the close, lift and retreat, and keep the object in
+        the gripper if it held. Each plan tried costs plan_s; a failed run costs the phases it got through."""
         with self.lock:
             world = self._ready()
             if self.holding is not None:
                 raise SimFailure("bad_request", f"the gripper already holds {self.holding}")
             if req.object not in world.objects or req.object in self.tray:
                 raise SimFailure("not_found", f"no object {req.object!r} to grasp")
-            body = world.objects[req.object]
+            motion = GraspMotion(world.robot, world.names, world.objects[req.object], self.truth[req.object].h)
             pos = world.object_position(req.object)
-            solver = GraspSolver(world.robot, world.names)
             reasons = []
             for gtype in (req.grasp_type,) if req.grasp_type else GRASP_TYPES:
-                check = solver.check(gtype, (pos.x, pos.y, pos.z), body)
-                if check.ok:
-                    grip_pos, grip_orn = world.robot.link_pose(world.robot.gripper)
-                    obj_pos, obj_orn = p.getBasePositionAndOrientation(body, physicsClientId=world.client)
-                    inv = p.invertTransform(grip_pos, grip_orn)
-                    self.grip = p.multiplyTransforms(*inv, obj_pos, obj_orn)
-                    self.holding = req.object
-                    duration = self._advance(self.time.grasp_s)
-                    return m.GraspReply(req.object, gtype, list(check.joints), duration, self.sim_time)
-                reasons.append(f"{gtype}: {check.reason}")
-            world.robot.set_arm(ARM_PARK)
-            duration = self._advance(self.time.grasp_s)
+                self._advance(self.time.plan_s)
+                try:
+                    plan = motion.plan(gtype)
+                except Failed as exc:
+                    reasons.append(str(exc))
+                    continue
+                try:
+                    phases, self.grip = motion.run(plan, self.time)
+                except Failed as exc:
+                    self._advance(sum(ph.duration_s for ph in exc.done))
+                    raise SimFailure("unreachable", f"{req.object} not grasped: {exc}") from exc
+                self.holding = req.object
+                self._advance(sum(ph.duration_s for ph in phases))
+                planned = m.GraspPhase("plan", self.time.plan_s * (len(reasons) + 1), "; ".join(reasons + [f"{gtype}: collision-free"]))
+                done = [planned] + [m.GraspPhase(ph.name, ph.duration_s, ph.detail) for ph in phases]
+                return m.GraspReply(req.object, gtype, list(plan.approach[-1]), sum(ph.duration_s for ph in done), self.sim_time, done)
             base = world.robot.base_pose()
             d = math.hypot(pos.x - base.x, pos.y - base.y)
             raise SimFailure("unreachable", f"{req.object} out of reach from ({base.x:.2f}, {base.y:.2f}, {base.yaw:.0f} deg), {d:.2f} m away: " + "; ".join(reasons))
@@ -348,9 +353,11 @@ class Simulation:
             obj = self.truth[self.holding]
             tray_pos, tray_orn = world.robot.link_pose(world.robot.tray)
             world.move_object(self.holding, (tray_pos[0], tray_pos[1], tray_pos[2] + obj.h / 2 + TRAY_CLEARANCE), tray_orn)
+            world.fix_object(self.holding)
             self.tray.append(self.holding)
             name, self.holding, self.grip = self.holding, None, None
             world.robot.set_arm(ARM_PARK)
+            world.robot.set_fingers(0.0)
             duration = self._advance(self.time.tray_s)
             return m.PutOnTrayReply(name, list(self.tray), duration, self.sim_time)
 

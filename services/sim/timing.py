@@ -17,7 +17,13 @@ class TimeModel:
     alignment_s: float = 20.0
     localise_s: float = 0.5
     detect_s: float = 2.0
-    grasp_s: float = 10.0
+    arm_speed: float = 0.6
+    """The arm's fastest joint (rad/s) on joint-space moves."""
+    line_speed: float = 0.05
+    """The gripper's speed (m/s) on straight lines: approach, lift, the start of the retreat."""
+    close_s: float = 1.5
+    plan_s: float = 0.5
+    """Planning and checking one grasp type's motion."""
     tray_s: float = 5.0
     deliver_s: float = 5.0
 
@@ -30,6 +36,14 @@ class TimeModel:
         if length <= 0.0 and abs(turn_deg) <= 0.0:
             return 0.0
         return self.startup_s + self.moving(length, turn_deg) + (self.alignment_s if exact else 0.0)
+
+    def arm_move(self, travel_rad: float) -> float:
+        """Time of a joint-space arm move whose most-travelled joint turns `travel_rad`."""
+        return travel_rad / self.arm_speed
+
+    def arm_line(self, length: float) -> float:
+        """Time of a straight gripper line of `length` metres."""
+        return length / self.line_speed
 
     def progress(self, elapsed: float, length: float, turn_deg: float) -> float:
         """Fraction of the path and of the turn done `elapsed` seconds into a move: none during start-up, then evenly."""

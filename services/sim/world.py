@@ -6,6 +6,7 @@ import math
 
 import pybullet as p
 
+from services.sim.materials import FINGER_PAD_FRICTION, PAD_SPIN, SURFACE_FRICTION, material
 from services.sim.robot import Robot
 from shared.environment import Environment, GraspableObject
 from shared.geometry import Box, Point3D
@@ -35,6 +36,8 @@ class World:
             body = p.createMultiBody(0, shape, basePosition=(c.x, c.y, CYLINDER_HEIGHT / 2), physicsClientId=self.client)
             self.names[body] = f"cylinder{i}"
         self.robot = Robot(self.client)
+        for finger in self.robot.fingers:
+            p.changeDynamics(self.robot.body, finger, lateralFriction=FINGER_PAD_FRICTION, spinningFriction=PAD_SPIN, physicsClientId=self.client)
         self.names[self.robot.body] = "robot"
 
     def add_box(self, box: Box, base_z: float = 0.0) -> int:
@@ -44,16 +47,19 @@ class World:
         visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=(0.7, 0.55, 0.35, 1), physicsClientId=self.client)
         orn = p.getQuaternionFromEuler((0, 0, math.radians(box.yaw)))
         body = p.createMultiBody(0, shape, visual, (box.x, box.y, (box.h + base_z) / 2), orn, physicsClientId=self.client)
+        p.changeDynamics(body, -1, lateralFriction=SURFACE_FRICTION, physicsClientId=self.client)
         self.names[body] = box.name
         return body
 
     def add_object(self, obj: GraspableObject, z: float) -> int:
-        """An object box centred at altitude z (a dynamic body so that contacts with it are reported)."""
+        """An object box centred at altitude z: a dynamic body of its class's mass and friction (materials.py)."""
         half = (obj.l / 2, obj.w / 2, obj.h / 2)
         shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=self.client)
         visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=(0.9, 0.9, 1.0, 1), physicsClientId=self.client)
         orn = p.getQuaternionFromEuler((0, 0, math.radians(obj.yaw)))
-        body = p.createMultiBody(0.2, shape, visual, (obj.x, obj.y, z), orn, physicsClientId=self.client)
+        stuff = material(obj.cls)
+        body = p.createMultiBody(stuff.mass, shape, visual, (obj.x, obj.y, z), orn, physicsClientId=self.client)
+        p.changeDynamics(body, -1, lateralFriction=stuff.friction, physicsClientId=self.client)
         self.names[body] = obj.name
         self.objects[obj.name] = body
         return body
@@ -66,6 +72,10 @@ class World:
     def move_object(self, name: str, pos: tuple[float, float, float], orn: tuple[float, float, float, float] = (0, 0, 0, 1)) -> None:
         """Teleport an object (carried in the gripper, put on the tray)."""
         p.resetBasePositionAndOrientation(self.objects[name], pos, orn, physicsClientId=self.client)
+
+    def fix_object(self, name: str) -> None:
+        """Make an object static (mass 0): what rides on the tray stays put when the physics is stepped."""
+        p.changeDynamics(self.objects[name], -1, mass=0.0, physicsClientId=self.client)
 
     def remove_object(self, name: str) -> None:
         """Take an object out of the world (handed over to the user)."""

@@ -116,14 +116,24 @@ class GraspRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     grasp_type: GraspTypeName | None = None
 
 
+class GraspPhase(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """One phase of a grasp motion (to pre-grasp, approach, close, lift, retreat): its sim time and what happened."""
+
+    name: str
+    duration_s: float
+    detail: str
+
+
 class GraspReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
-    """The grasp done: its type and arm configuration."""
+    """The grasp done: its type, the arm configuration it grasped in and its phases (their durations add up
+    to `duration_s`); the arm is back in the carry pose holding the object."""
 
     object: str
     grasp_type: GraspTypeName
     joints: list[float]
     duration_s: float
     sim_time: float
+    phases: list[GraspPhase] = []
 
 
 class PutOnTrayRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):

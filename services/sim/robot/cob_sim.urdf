@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- Care-O-bot-like robot: omnidirectional base (0.6 m), torso, tray, sensor head at 1.4 m looking back-down, a kuka_iiwa arm mounted over the back with a two-finger gripper. Meshes: pybullet_data/kuka_iiwa (resolved at load). -->
+<!-- Care-O-bot-like robot: omnidirectional base (0.6 m), torso, tray, sensor head at 1.4 m looking back-down, a kuka_iiwa arm mounted over the back with a two-finger parallel gripper (prismatic fingers, 0.12 m open). Meshes: pybullet_data/kuka_iiwa (resolved at load). -->
 <robot name="cob_sim">
 <link name="base_link"><inertial><mass value="0"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
     <visual><origin xyz="0 0 0.175"/><geometry><cylinder radius="0.3" length="0.35"/></geometry><material name="b"><color rgba="0.3 0.3 0.35 1"/></material></visual>
@@ -97,10 +97,10 @@
 <joint name="hand_joint" type="fixed"><parent link="lbr_iiwa_link_7"/><child link="hand"/><origin xyz="0 0 0.045" rpy="0 0 0"/></joint>
 <link name="finger_left"><inertial><mass value="0.05"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial><visual><origin xyz="0 0 0.04"/><geometry><box size="0.02 0.012 0.08"/></geometry><material name="m"><color rgba="0.2 0.2 0.2 1"/></material></visual>
     <collision><origin xyz="0 0 0.04"/><geometry><box size="0.02 0.012 0.08"/></geometry></collision></link>
-<joint name="finger_left_joint" type="fixed"><parent link="hand"/><child link="finger_left"/><origin xyz="0 0.045 0.06" rpy="0 0 0"/></joint>
+<joint name="finger_left_joint" type="prismatic"><parent link="hand"/><child link="finger_left"/><origin xyz="0 0.066 0.06" rpy="0 0 0"/><axis xyz="0 -1 0"/><limit effort="40" lower="0" upper="0.06" velocity="0.2"/></joint>
 <link name="finger_right"><inertial><mass value="0.05"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial><visual><origin xyz="0 0 0.04"/><geometry><box size="0.02 0.012 0.08"/></geometry><material name="m"><color rgba="0.2 0.2 0.2 1"/></material></visual>
     <collision><origin xyz="0 0 0.04"/><geometry><box size="0.02 0.012 0.08"/></geometry></collision></link>
-<joint name="finger_right_joint" type="fixed"><parent link="hand"/><child link="finger_right"/><origin xyz="0 -0.045 0.06" rpy="0 0 0"/></joint>
+<joint name="finger_right_joint" type="prismatic"><parent link="hand"/><child link="finger_right"/><origin xyz="0 -0.066 0.06" rpy="0 0 0"/><axis xyz="0 1 0"/><limit effort="40" lower="0" upper="0.06" velocity="0.2"/></joint>
 <link name="gripper_frame"><inertial><mass value="0.01"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
 <joint name="gripper_frame_joint" type="fixed"><parent link="hand"/><child link="gripper_frame"/><origin xyz="0 0 0.115" rpy="0 0 0"/></joint>
 </robot>
