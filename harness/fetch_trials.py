@@ -26,7 +26,8 @@ from services.grounding.obstacles import Obstacles
 from services.grounding.scan import scan_plan
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
-from services.sim.grasping import GRASP_TYPES, GraspSolver
+from services.sim.grasp_motion import Failed, GraspMotion
+from services.sim.grasping import GRASP_TYPES, GraspType
 from services.sim.robot import ARM_PARK
 from services.sim.simulation import Simulation, disc
 from shared.bench import percentiles
@@ -148,18 +149,25 @@ def scan_poses(trial: Trial, start: Pose2D) -> list[Pose2D]:
 
 def grasp_score(sim: Simulation, obj: Point3D) -> Callable[[Pose2D], int]:
     """The simulator's test of a base pose for grasping the milk box located at `obj` (the sampling placer's
-    score): 0 if the base collides, else how many of the four grasp types its IK and collision check find."""
+    score, the physical grasp check the simulator runs): 0 if the base collides, else for how many of the four
+    grasp types the whole grasp motion plans collision-free (grasp_motion.py, without its physics)."""
     assert sim.world is not None and sim.nav is not None
     world, nav = sim.world, sim.nav
-    solver = GraspSolver(world.robot, world.names)
-    body = world.objects["MilkBox0"]
+    motion = GraspMotion(world.robot, world.names, world.objects["MilkBox0"], MILK[2])
+
+    def plans(grasp_type: GraspType) -> bool:
+        try:
+            motion.plan(grasp_type, (obj.x, obj.y, obj.z))
+        except Failed:
+            return False
+        return True
 
     def score(pose: Pose2D) -> int:
         """Grasp types that work from `pose`."""
         if nav.blocker(pose.x, pose.y) is not None:
             return 0
         world.robot.set_base(pose)
-        return sum(solver.check(t, (obj.x, obj.y, obj.z), body).ok for t in GRASP_TYPES)
+        return sum(plans(t) for t in GRASP_TYPES)
 
     return score
 

@@ -1,5 +1,6 @@
-"""`srs bench sim`: grasp check and path planning latency in the IPA kitchen, and the ratio of simulated
-to wall time of a full navigate-detect-grasp-deliver sequence (experiment 1)."""
+"""`srs bench sim`: grasp check and path planning latency in the IPA kitchen, the wall time of a whole grasp
+motion (planned, checked and run with physics), and the ratio of simulated to wall time of a full
+navigate-detect-grasp-deliver sequence (experiment 1)."""
 
 from __future__ import annotations
 
@@ -72,20 +73,22 @@ def planning_latency(sim: Simulation, samples: int, rng: np.random.Generator) ->
     return times
 
 
-def sequence(sim: Simulation, band: tuple[float, float]) -> tuple[float, float]:
-    """One full experiment-1 fetch: (simulated seconds, wall seconds)."""
+def sequence(sim: Simulation, band: tuple[float, float]) -> tuple[float, float, float]:
+    """One full experiment-1 fetch: (simulated seconds, wall seconds, wall seconds of the grasp motion)."""
     t = time.perf_counter()
     sim.reset(m.ResetRequest("exp1"))
     sim.navigate(m.NavigateRequest(pose=SEARCH_POSE))
     sim.detect(m.DetectRequest("MilkBox0"))
     sim.navigate(m.NavigateRequest(region=m.RegionGoal(exp1_region(band), face=OBJECT)))
+    g = time.perf_counter()
     sim.grasp(m.GraspRequest("MilkBox0"))
+    grasp_s = time.perf_counter() - g
     sim.put_on_tray()
     assert sim.world is not None
     order = sim.world.env.place("order")
     sim.navigate(m.NavigateRequest(pose=Pose2D(order.x + 0.5, order.y, 180.0)))
     sim.deliver(m.DeliverRequest("order"))
-    return sim.sim_time, time.perf_counter() - t
+    return sim.sim_time, time.perf_counter() - t, grasp_s
 
 
 def run(samples: int, runs: int) -> dict:
@@ -100,10 +103,11 @@ def run(samples: int, runs: int) -> dict:
         seqs = [sequence(sim, band) for _ in range(runs)]
     finally:
         sim.close()
-    sim_s = float(np.mean([s for s, _ in seqs]))
-    wall_s = float(np.mean([w for _, w in seqs]))
+    sim_s = float(np.mean([s for s, _, _ in seqs]))
+    wall_s = float(np.mean([w for _, w, _ in seqs]))
     return {
         "grasp_check": grasp,
+        "grasp_motion": percentiles([g for _, _, g in seqs]),
         "path_planning": plan,
         "sequence_sim_s": sim_s,
         "sequence_wall_s": wall_s,

@@ -95,8 +95,9 @@ def approach_axis(orn: tuple[float, float, float, float]) -> np.ndarray:
 class GraspMotion:
     """Plans and runs grasp motions of one robot on one target body."""
 
-    def __init__(self, robot: Robot, names: dict[int, str], body: int, height: float, carry: Config = ARM_CARRY) -> None:
+    def __init__(self, robot: Robot, names: dict[int, str], body: int, height: float, carry: Config = ARM_CARRY, grip_force: float = GRIP_FORCE) -> None:
         self.robot = robot
+        self.grip_force = grip_force
         self.solver = GraspSolver(robot, names)
         self.paths = ArmPaths(self.solver)
         self.body = body
@@ -108,14 +109,15 @@ class GraspMotion:
         pos, orn = p.getBasePositionAndOrientation(self.body, physicsClientId=self.robot.client)
         return tuple(pos), tuple(orn)  # type: ignore[return-value]
 
-    def plan(self, grasp_type: GraspType) -> Plan:
-        """Plan and check every segment of a grasp of the target with this type; Failed names the phase.
-        Leaves the arm and the object where they were."""
+    def plan(self, grasp_type: GraspType, at: tuple[float, float, float] | None = None) -> Plan:
+        """Plan and check every segment of a grasp of the target with this type, the object taken to be `at`
+        (default: where it is); Failed names the phase. Leaves the arm and the object where they were."""
         obj_pos, obj_orn = self._object_pose()
         start = self.robot.arm()
         base = self.robot.base_pose()
-        orn = grasp_orientation(grasp_type, obj_pos, (base.x, base.y))
-        target = grasp_point(grasp_type, obj_pos, self.height)
+        centre = obj_pos if at is None else at
+        orn = grasp_orientation(grasp_type, centre, (base.x, base.y))
+        target = grasp_point(grasp_type, centre, self.height)
         axis = approach_axis(orn)
         try:
             q_grasp, err, ang = self.solver.ik(target, orn)
@@ -252,7 +254,7 @@ class GraspMotion:
         r.set_fingers(0.0)
         p.setGravity(0.0, 0.0, -9.81, physicsClientId=c)
         for f in r.fingers:
-            p.setJointMotorControl2(r.body, f, p.POSITION_CONTROL, targetPosition=r.finger_travel, force=GRIP_FORCE, maxVelocity=FINGER_SPEED, physicsClientId=c)
+            p.setJointMotorControl2(r.body, f, p.POSITION_CONTROL, targetPosition=r.finger_travel, force=self.grip_force, maxVelocity=FINGER_SPEED, physicsClientId=c)
         try:
             self._hold(grasp_q, CLOSE_STEPS)
             touching = self._contacts()
@@ -280,7 +282,7 @@ class GraspMotion:
             r.set_arm(self.carry)
             r.set_fingers(0.0)
             for f in r.fingers:
-                p.setJointMotorControl2(r.body, f, p.POSITION_CONTROL, targetPosition=0.0, force=GRIP_FORCE, physicsClientId=c)
+                p.setJointMotorControl2(r.body, f, p.POSITION_CONTROL, targetPosition=0.0, force=self.grip_force, physicsClientId=c)
             raise
         finally:
             p.setJointMotorControlArray(r.body, r.arm_joints, p.VELOCITY_CONTROL, targetVelocities=[0.0] * 7, forces=[0.0] * 7, physicsClientId=c)
