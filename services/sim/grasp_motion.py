@@ -11,7 +11,7 @@ retreat. A failure names its phase and why (Failed).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -87,6 +87,12 @@ def grasp_point(grasp_type: GraspType, centre: tuple[float, float, float], heigh
     return centre
 
 
+def along(point: tuple[float, float, float], axis: np.ndarray, distance: float) -> tuple[float, float, float]:
+    """The point `distance` metres from `point` along a unit axis."""
+    x, y, z = (float(v) for v in np.asarray(point) + distance * axis)
+    return x, y, z
+
+
 def approach_axis(orn: tuple[float, float, float, float]) -> np.ndarray:
     """The gripper's approach direction (its z axis) for an orientation."""
     return np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)[:, 2]
@@ -107,7 +113,7 @@ class GraspMotion:
     def _object_pose(self) -> Transform:
         """The target's pose now."""
         pos, orn = p.getBasePositionAndOrientation(self.body, physicsClientId=self.robot.client)
-        return tuple(pos), tuple(orn)  # type: ignore[return-value]
+        return pos, orn
 
     def plan(self, grasp_type: GraspType, at: tuple[float, float, float] | None = None) -> Plan:
         """Plan and check every segment of a grasp of the target with this type, the object taken to be `at`
@@ -129,17 +135,17 @@ class GraspMotion:
             if hit is not None:
                 raise Failed(grasp_type, "grasp pose", f"the arm collides with {hit} at the grasp")
             backwards, distance = self._approach(grasp_type, q_grasp, target, orn, axis)
-            pre = tuple(float(v) for v in np.array(target) - distance * axis)
+            pre = along(target, axis, -distance)
             plan = Plan(grasp_type, target, orn, distance, [], backwards[-2::-1] + [q_grasp])
             plan.to_pregrasp = self._segment(grasp_type, "to pre-grasp", lambda: self._to_pregrasp(start, backwards[-1], pre, orn))
             self.robot.set_arm(q_grasp)
             gripper = self.robot.link_pose(self.robot.gripper)
-            held = Carried(self.body, p.multiplyTransforms(*p.invertTransform(*gripper), obj_pos, obj_orn))  # type: ignore[arg-type]
+            held = Carried(self.body, p.multiplyTransforms(*p.invertTransform(*gripper), obj_pos, obj_orn))
             up = (target[0], target[1], target[2] + LIFT)
             plan.lift = self._segment(grasp_type, "lift", lambda: self.paths.line(q_grasp, up, orn, carried=held))
-            back = tuple(float(v) for v in np.array(up) - distance * axis)
-            plan.back = self._segment(grasp_type, "retreat", lambda: self.paths.line(plan.lift[-1], back, orn, carried=held))  # type: ignore[arg-type]
-            plan.retreat = self._segment(grasp_type, "retreat", lambda: self._to_carry(plan.back[-1], back, orn, held))  # type: ignore[arg-type]
+            back = along(up, axis, -distance)
+            plan.back = self._segment(grasp_type, "retreat", lambda: self.paths.line(plan.lift[-1], back, orn, carried=held))
+            plan.retreat = self._segment(grasp_type, "retreat", lambda: self._to_carry(plan.back[-1], back, orn, held))
             return plan
         finally:
             p.resetBasePositionAndOrientation(self.body, obj_pos, obj_orn, physicsClientId=self.robot.client)
@@ -151,9 +157,9 @@ class GraspMotion:
         distance of PREGRASPS whose line is free, and that distance; Failed with the first distance's reason."""
         first: Failed | None = None
         for distance in PREGRASPS:
-            pre = tuple(float(v) for v in np.array(target) - distance * axis)
+            pre = along(target, axis, -distance)
             try:
-                return self._segment(grasp_type, "approach", lambda: self.paths.line(q_grasp, pre, orn)), distance  # type: ignore[arg-type]  # noqa: B023
+                return self._segment(grasp_type, "approach", lambda: self.paths.line(q_grasp, pre, orn)), distance  # noqa: B023
             except Failed as exc:
                 first = first or exc
         assert first is not None
@@ -209,10 +215,10 @@ class GraspMotion:
                 raise direct from None
 
     @staticmethod
-    def _segment(grasp_type: GraspType, phase: str, make: object) -> list[Config]:
+    def _segment(grasp_type: GraspType, phase: str, make: Callable[[], list[Config]]) -> list[Config]:
         """Run one segment's planner, turning Blocked into Failed for the phase."""
         try:
-            return make()  # type: ignore[operator, no-any-return]
+            return make()
         except Blocked as exc:
             what = exc.what if exc.what.startswith(("no IK", "the arm would", "the carried")) else f"the arm collides with {exc.what}"
             raise Failed(grasp_type, phase, f"{what} {exc.where}") from exc
@@ -239,7 +245,7 @@ class GraspMotion:
     def _in_gripper(self) -> Transform:
         """The target's pose in the gripper frame now."""
         gripper = self.robot.link_pose(self.robot.gripper)
-        return p.multiplyTransforms(*p.invertTransform(*gripper), *self._object_pose())  # type: ignore[arg-type, return-value]
+        return p.multiplyTransforms(*p.invertTransform(*gripper), *self._object_pose())
 
     def run(self, plan: Plan, time: TimeModel) -> tuple[list[Phase], Transform]:
         """Execute a checked plan; the phases done and the object's pose in the gripper, or Failed (object left
