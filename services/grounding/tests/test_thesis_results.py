@@ -11,7 +11,7 @@ from services.grounding.answers import answer_grasp, answer_scan
 from services.grounding.scan import scan_candidates
 from services.grounding.scene import scenario_scene
 from shared.environment import load_environment
-from shared.geometry import Point3D, Pose2D
+from shared.geometry import Box, Cylinder, Point3D, Pose2D
 from shared.messages.grounding import GraspRequest, ScanRequest
 from shared.profile import load_profile
 
@@ -110,3 +110,22 @@ def test_scan_filter_shelf_drops_the_wall_side() -> None:
     kept = _as_set(reply.poses, 3)
     assert {(7.8, 2.0, 180.0), (7.8, 2.5, 180.0), (7.8, 3.0, 180.0)} <= kept
     assert all(abs(r.x - 9.4) < 1e-9 and r.reason.startswith("meets wall") for r in reply.rejected)
+
+
+def _ch4_constrained(table_yaw: float) -> tuple[float, float, float]:
+    """Thesis 4.2.4: the table at (-2.65, 0.25), 1.5 x 1.0, with `table_yaw`; a cylinder of radius 0.1 at
+    (-1.75, 0.0); the object estimated at (-2.2, 0.25); the robot at the origin. p* as (x, y, yaw)."""
+    table = Box("table", -2.65, 0.25, table_yaw, 1.5, 1.0, 0.9)
+    reply = answer_grasp(GraspRequest(robot=Pose2D(0, 0, 0), object=Point3D(-2.2, 0.25, 0.95), furniture=[table], cylinders=[Cylinder(-1.75, 0.0, 0.1)]))
+    return reply.pose.x, reply.pose.y, reply.pose.yaw
+
+
+def test_ch4_constrained_simulation_with_the_long_side_along_y() -> None:
+    """Thesis 4.2.4 gives p* = (-1.51, 0.65, 30.01°). Its table's 1.5 m side runs along the world y axis (the
+    thesis's own convention at yaw 0: its Milan shelf and its scan poses read the same way); with it we land
+    within 6 cm, and with the long side along x we do not."""
+    x, y, yaw = _ch4_constrained(90.0)
+    assert math.hypot(x + 1.51, y - 0.65) < 0.06
+    assert abs(yaw - 30.01) < 4.0
+    x, y, _ = _ch4_constrained(0.0)
+    assert math.hypot(x + 1.51, y - 0.65) > 0.15
