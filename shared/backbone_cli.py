@@ -42,7 +42,9 @@ def up(zenoh: ZenohOptions, registry: str | None, data_root: str, log_file: str 
 @click.option("--data-root", default=lambda: os.environ.get("SRS_DATA", "var"), show_default="var", help="Root of service state.")
 @click.option("--option", "options", multiple=True, metavar="KEY=VALUE", help="A service option (repeatable).")
 @click.option("--connect-timeout", default=10.0, show_default=True, help="Seconds to keep retrying the router (-1: forever).")
-def serve(name: str, zenoh: ZenohOptions, registry: str | None, data_root: str, options: tuple[str, ...], connect_timeout: float) -> None:
+@click.option("--instance", default=None, help="This replica's id among the service's instances (default: a random one).")
+def serve(name: str, zenoh: ZenohOptions, registry: str | None, data_root: str, options: tuple[str, ...], connect_timeout: float,
+          instance: str | None) -> None:
     """Run one service NAME in this process (what the launcher and the compose file run)."""
     from shared.launcher.registry import find, load_registry
     from shared.launcher.serve import serve as run
@@ -57,7 +59,7 @@ def serve(name: str, zenoh: ZenohOptions, registry: str | None, data_root: str, 
         spec = find(load_registry(_registry_path(registry)), name)
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
-    run(spec, zenoh, opts, Path(data_root), int(connect_timeout * 1000) if connect_timeout >= 0 else -1)
+    run(spec, zenoh, opts, Path(data_root), int(connect_timeout * 1000) if connect_timeout >= 0 else -1, instance)
 
 
 @click.command()

@@ -1,5 +1,6 @@
 """What a service process is: a Zenoh session, a Server for its methods, a Client for calling others,
-publishing, a data directory, and a liveliness token held while it runs.
+publishing, a data directory, and liveliness tokens held while it runs: one for the service (any of
+its instances) and one for this instance, so that callers can spread over replicas.
 
 A service module exposes `build(ctx: ServiceContext) -> None`; `open_service` does the rest. A service with
 options declares them as a msgspec Struct and reads them with `ctx.typed_options(Struct)`: an unknown key or a
@@ -13,6 +14,7 @@ import os
 import re
 import threading
 import time
+import uuid
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
@@ -21,7 +23,7 @@ import msgspec
 import zenoh
 
 from shared.errors import BadOptions
-from shared.keys import alive_key, topic_key
+from shared.keys import alive_key, instance_alive_key, topic_key
 from shared.messages.backbone import Health, HealthRequest, SchemaReply, SchemaRequest
 from shared.recording.emitter import ExchangeEmitter
 from shared.recording.schema import foxglove_schema
@@ -52,21 +54,23 @@ RESTART_WAIT_S = 10.0  # how long a service's call waits for a restarting callee
 class ServiceContext:
     """Everything a service's build function and handlers need."""
 
-    def __init__(self, name: str, session: zenoh.Session, data_dir: Path, options: dict[str, str], workers: int = 4) -> None:
+    def __init__(self, name: str, session: zenoh.Session, data_dir: Path, options: dict[str, str], workers: int = 4,
+                 instance: str | None = None) -> None:
         self.name = name
+        self.instance = instance or uuid.uuid4().hex[:8]
         self.session = session
         self._options = options
         self._options_read = False
         self.data_dir = data_dir
         self.started = time.monotonic()
         self.emitter = ExchangeEmitter(session, name)
-        self.server = Server(session, name, workers=workers)
+        self.server = Server(session, name, workers=workers, instance=self.instance)
         self.client = Client(session, name, self.emitter, restart_wait_s=RESTART_WAIT_S)
         self.topics: dict[str, type] = {}
         self.health_extra: Callable[[], dict[str, Any]] | None = None
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._closers: list[Callable[[], None]] = []
-        self._token: zenoh.LivelinessToken | None = None
+        self._tokens: list[zenoh.LivelinessToken] = []
         self._lock = threading.Lock()
         self._encode = msgspec.json.Encoder().encode
 
@@ -97,7 +101,7 @@ class ServiceContext:
     def _health(self, _: HealthRequest) -> Health:
         return Health(self.name, os.getpid(), time.monotonic() - self.started, sorted(self.server.methods),
                       sorted(self.topics), self.emitter.sent, self.emitter.dropped,
-                      self.health_extra() if self.health_extra else {})
+                      self.health_extra() if self.health_extra else {}, self.instance)
 
     def _schema(self, req: SchemaRequest) -> SchemaReply:
         if req.method is not None:
@@ -119,14 +123,15 @@ class ServiceContext:
         self.server.add("_schema", SchemaRequest, SchemaReply, self._schema, idempotent=True)
 
     def start(self) -> None:
-        """Declare the liveliness token: alive means ready."""
-        self._token = self.session.liveliness().declare_token(alive_key(self.name))
+        """Declare the liveliness tokens: alive means ready."""
+        self._tokens = [self.session.liveliness().declare_token(k)
+                        for k in (alive_key(self.name), instance_alive_key(self.name, self.instance))]
 
     def close(self) -> None:
         """Drop the token first (so nobody calls a dying service), then stop serving and clean up."""
-        if self._token is not None:
-            self._token.undeclare()
-            self._token = None
+        for token in self._tokens:
+            token.undeclare()
+        self._tokens.clear()
         self.server.close()
         self.client.close()
         for fn in reversed(self._closers):
@@ -142,12 +147,12 @@ class ServiceContext:
 
 def open_service(name: str, build: Build, endpoint: str = DEFAULT_ENDPOINT, options: dict[str, str] | None = None,
                  data_root: Path | None = None, connect_timeout_ms: int = 10_000,
-                 zenoh_config: Path | None = None) -> ServiceContext:
-    """Connect to the router, build the service and declare it alive."""
+                 zenoh_config: Path | None = None, instance: str | None = None) -> ServiceContext:
+    """Connect to the router, build the service and declare it alive (as `instance`, random by default)."""
     data_dir = (data_root or Path(os.environ.get("SRS_DATA", "var"))) / name
     data_dir.mkdir(parents=True, exist_ok=True)
     session = open_client(endpoint, connect_timeout_ms, zenoh_config)
-    ctx = ServiceContext(name, session, data_dir, dict(options or {}))
+    ctx = ServiceContext(name, session, data_dir, dict(options or {}), instance=instance)
     try:
         ctx.serve_builtins()
         build(ctx)

@@ -67,9 +67,11 @@ def rpc_client(endpoint: str, caller: str = "test") -> Iterator[Client]:
 
 
 def spawn_service(name: str, endpoint: str, options: dict[str, str] | None = None, registry: Path | None = None,
-                  data_root: Path | None = None) -> subprocess.Popen:
+                  data_root: Path | None = None, instance: str | None = None) -> subprocess.Popen:
     """`srs serve NAME` as a child process (its own process group), connected to `endpoint`."""
     cmd = [sys.executable, "-m", "shared.cli", "serve", name, "--connect", endpoint]
+    if instance is not None:
+        cmd += ["--instance", instance]
     if registry is not None:
         cmd += ["--registry", str(registry)]
     if data_root is not None:

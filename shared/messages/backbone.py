@@ -22,6 +22,7 @@ class Health(msgspec.Struct, forbid_unknown_fields=True):
     records_sent: int
     records_dropped: int
     extra: dict[str, Any] = {}
+    instance: str = ""  # which replica answered (services hold one instance token each)
 
 
 class SchemaRequest(msgspec.Struct, forbid_unknown_fields=True):

@@ -32,3 +32,4 @@ class Exchange(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     server_ms: float | None = None
     process: str = ""
     seq: int = 0
+    instance: str = ""  # which replica of the callee was asked ("" when Zenoh chose, on the shared key)

@@ -8,6 +8,10 @@ when a call finds no service or times out, it waits up to that long for the call
 and calls once more, if that is safe: the request reached nobody (the callee was already gone when it
 was sent), or the method is declared idempotent (in the callee's `_schema` and every reply's
 attachment). Otherwise, or if the callee does not come back, the first failure is raised as it was.
+
+A call goes to the live instance (replica) of the service that this process keeps least busy, or,
+while none is known yet, to the shared key, where Zenoh picks one. An instance that just failed to
+answer is passed over, so the retry goes to another replica while the dead one's token lingers.
 """
 
 from __future__ import annotations
@@ -19,13 +23,14 @@ from typing import TypeVar
 import msgspec
 import zenoh
 
-from shared.keys import method_key
+from shared.keys import instance_method_key, method_key
 from shared.liveliness import AliveWatch, wait_alive
 from shared.messages.backbone import SchemaReply, SchemaRequest
 from shared.messages.record import Exchange, Outcome
 from shared.recording.emitter import ExchangeEmitter
 from shared.rpc import meta
 from shared.rpc.errors import CallTimeout, ErrorReply, NoService, RemoteError, RpcError
+from shared.rpc.instances import Instances
 
 T = TypeVar("T")
 _encode = msgspec.json.Encoder().encode
@@ -39,10 +44,11 @@ class Client:
     """Calls methods of other services as `caller`, recording each exchange through `emitter`."""
 
     def __init__(self, session: zenoh.Session, caller: str, emitter: ExchangeEmitter | None = None,
-                 restart_wait_s: float = 0.0) -> None:
+                 restart_wait_s: float = 0.0, instances: Instances | None = None) -> None:
         self.session = session
         self.caller = caller
         self.emitter = emitter
+        self.instances = instances or Instances(session)
         self.restart_wait_s = restart_wait_s
         self.retries = 0
         self._alive = AliveWatch(session) if restart_wait_s > 0 else None
@@ -107,7 +113,7 @@ class Client:
 
     def _attempt(self, service: str, method: str, payload: bytes, reply_type: type[T], timeout: float) -> T:
         """One query, recorded, its outcome typed."""
-        key = method_key(service, method)
+        logical = method_key(service, method)
         rid = uuid.uuid4().hex
         sent_ns = time.time_ns()
         start = time.perf_counter()
@@ -115,23 +121,27 @@ class Client:
         body: bytes | None = None
         error: RpcError | None = None
         server_ms: float | None = None
-        for reply in self.session.get(key, payload=payload, attachment=attachment, timeout=timeout):
-            if reply.ok is not None:
-                body = reply.ok.payload.to_bytes()
-                if reply.ok.attachment is not None:
-                    back = meta.reply_meta_decoder.decode(reply.ok.attachment.to_bytes())
-                    server_ms = back.server_ms
-                    self._idempotent[key] = back.idempotent
+        with self.instances.calling(service) as instance:
+            key = logical if instance is None else instance_method_key(service, instance, method)
+            for reply in self.session.get(key, payload=payload, attachment=attachment, timeout=timeout):
+                if reply.ok is not None:
+                    body = reply.ok.payload.to_bytes()
+                    if reply.ok.attachment is not None:
+                        back = meta.reply_meta_decoder.decode(reply.ok.attachment.to_bytes())
+                        server_ms = back.server_ms
+                        self._idempotent[logical] = back.idempotent
+                    break
+                assert reply.err is not None  # a reply is either ok or err
+                raw = reply.err.payload.to_bytes()
+                if reply.err.encoding != zenoh.Encoding.APPLICATION_JSON and raw == b"Timeout":
+                    error = CallTimeout(key, timeout)  # Zenoh's own (the router's or the session's), not a service's
+                else:
+                    error = _remote_error(raw)
                 break
-            assert reply.err is not None  # a reply is either ok or err
-            raw = reply.err.payload.to_bytes()
-            if reply.err.encoding != zenoh.Encoding.APPLICATION_JSON and raw == b"Timeout":
-                error = CallTimeout(key, timeout)  # Zenoh's own (the router's or the session's), not a service's
             else:
-                error = _remote_error(raw)
-            break
-        else:
-            error = NoService(key)
+                error = NoService(key)
+        if instance is not None and isinstance(error, (NoService, CallTimeout)):
+            self.instances.suspect(service, instance)
         latency_ms = (time.perf_counter() - start) * 1e3
         result: T | None = None
         if body is not None:
@@ -139,18 +149,18 @@ class Client:
                 result = self._decoder(reply_type).decode(body)
             except msgspec.DecodeError as exc:
                 error = RemoteError("internal", f"{key} replied with an invalid {reply_type.__name__}: {exc}")
-        self._record(rid, service, method, key, sent_ns, latency_ms, payload, body, error, server_ms)
+        self._record(rid, service, method, instance or "", sent_ns, latency_ms, payload, body, error, server_ms)
         if error is not None:
             raise error
         return result  # type: ignore[return-value]
 
-    def _record(self, rid: str, service: str, method: str, key: str, sent_ns: int, latency_ms: float,
+    def _record(self, rid: str, service: str, method: str, instance: str, sent_ns: int, latency_ms: float,
                 payload: bytes, body: bytes | None, error: RpcError | None, server_ms: float | None) -> None:
         if self.emitter is None:
             return
         outcome: Outcome = "ok" if error is None else _OUTCOMES.get(type(error), "error")
         self.emitter.emit(Exchange(
-            id=rid, caller=self.caller, callee=service, method=method, key=key,
+            id=rid, caller=self.caller, callee=service, method=method, key=method_key(service, method), instance=instance,
             request_ns=sent_ns, reply_ns=sent_ns + int(latency_ms * 1e6), latency_ms=latency_ms, outcome=outcome,
             request=msgspec.Raw(payload or b"null"), reply=msgspec.Raw(body if body is not None else b"null"),
             error=error.to_reply() if error is not None else None, server_ms=server_ms,

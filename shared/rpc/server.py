@@ -1,5 +1,9 @@
 """Server side of the typed RPC: each method is a complete queryable on srs/v1/<service>/<method>.
 
+Every replica of a service declares that same key (Zenoh routes an unaddressed get to one of them),
+and, given an instance id, also srs/v1/<service>/@<instance>/<method>, so callers can spread their
+calls over the replicas they see alive (shared/rpc/instances.py).
+
 The Zenoh callback only enqueues the query; a pool of worker threads decodes, runs the handler and
 replies, so a slow handler never blocks Zenoh. Bad payloads get a `bad_request` naming the field; a DomainError
 (shared/errors.py) raised by a handler is answered with its code and message.
@@ -20,7 +24,7 @@ import msgspec
 import zenoh
 
 from shared.errors import DomainError
-from shared.keys import method_key
+from shared.keys import instance_method_key, method_key
 from shared.messages.errors import ErrorReply
 from shared.rpc import meta
 
@@ -45,9 +49,11 @@ class Method:
 class Server:
     """Serves the methods of one service from a worker pool."""
 
-    def __init__(self, session: zenoh.Session, service: str, workers: int = 4, backlog: int = 1024) -> None:
+    def __init__(self, session: zenoh.Session, service: str, workers: int = 4, backlog: int = 1024,
+                 instance: str | None = None) -> None:
         self.session = session
         self.service = service
+        self.instance = instance
         self.methods: dict[str, Method] = {}
         self._queryables: list[zenoh.Queryable] = []
         self._queue: queue.Queue[tuple[Method, zenoh.Query] | None] = queue.Queue(backlog)
@@ -62,7 +68,9 @@ class Server:
             raise ValueError(f"{self.service}: method {name!r} declared twice")
         m = Method(name, method_key(self.service, name), request_type, reply_type, handler, msgspec.json.Decoder(request_type), idempotent)
         self.methods[name] = m
-        self._queryables.append(self.session.declare_queryable(m.key, functools.partial(self._enqueue, m), complete=True))
+        keys = [m.key] + ([instance_method_key(self.service, self.instance, name)] if self.instance else [])
+        for key in keys:
+            self._queryables.append(self.session.declare_queryable(key, functools.partial(self._enqueue, m), complete=True))
 
     def _enqueue(self, m: Method, query: zenoh.Query) -> None:
         """Zenoh callback: never blocks; a full backlog is answered `unavailable` at once."""
@@ -108,7 +116,7 @@ class Server:
             error = ErrorReply(error.code, error.message[:MAX_MESSAGE] + f"... ({len(error.message)} characters)")
         attachment = meta.encode(meta.ReplyMeta(call.id, call.caller, call.sent_ns, server_ms, m.idempotent)) if call else None
         if error is None:
-            query.reply(m.key, body, attachment=attachment)
+            query.reply(query.key_expr, body, attachment=attachment)
         else:
             query.reply_err(_encode(error), encoding=zenoh.Encoding.APPLICATION_JSON)
 
