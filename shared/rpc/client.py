@@ -170,6 +170,7 @@ class Client:
         """Stop watching liveliness (the session is the owner's to close)."""
         if self._alive is not None:
             self._alive.close()
+        self.instances.close()
 
 
 def _remote_error(raw: bytes) -> RemoteError:
