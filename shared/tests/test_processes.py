@@ -76,7 +76,7 @@ def test_sigterm_to_the_launcher_alone_stops_every_child(tmp_path):
     up = subprocess.Popen([sys.executable, "-m", "shared.cli", "up", "--listen", endpoint, "--registry", str(ECHO_REGISTRY),
                            "--data-root", str(tmp_path)], stdin=subprocess.DEVNULL, start_new_session=True)
     try:
-        _wait(lambda: set(_status(endpoint)["alive"]) >= {"echo", "echo2", "recorder"}, 60, "all alive")
+        _wait(lambda: set(_status(endpoint).get("alive", ())) >= {"echo", "echo2", "recorder"}, 60, "all alive")
         children = [p.pid for p in psutil.Process(up.pid).children(recursive=True)]
         up.send_signal(signal.SIGTERM)
         assert up.wait(30) == 0
