@@ -8,6 +8,7 @@ from pathlib import Path
 
 import click
 
+from shared.launcher.roles import ROLES, Role
 from shared.zenoh_cli import ZenohOptions, zenoh_options
 
 # The compose file's one-shot task client: what `make demo` runs, against the compose set's router.
@@ -21,6 +22,11 @@ def _registry_path(registry: str | None) -> Path:
     return Path(registry) if registry else DEFAULT_REGISTRY
 
 
+ROLE_HELP = ("Which host this is when the robot and the server are two: `robot` runs the services whose registry "
+             "host is robot (sim, coordinator), `server` the rest and the recorder; connect the two with --peer-router.")
+REPLICAS_HELP = "Instances of stateless services, e.g. grounding-grasp=3,planner=2 (callers spread over them)."
+
+
 @click.command()
 @zenoh_options(connect=False, listen=True)
 @click.option("--registry", default=None, help=REGISTRY_HELP)
@@ -28,11 +34,14 @@ def _registry_path(registry: str | None) -> Path:
 @click.option("--log", "log_file", default=None, help="MCAP file to record to (default var/logs/srs-<time>.mcap).")
 @click.option("--ready-timeout", default=60.0, show_default=True, help="Seconds to wait for every service.")
 @click.option("--once", is_flag=True, help="Stop as soon as every service is alive (a health check).")
-def up(zenoh: ZenohOptions, registry: str | None, data_root: str, log_file: str | None, ready_timeout: float, once: bool) -> None:
+@click.option("--role", type=click.Choice(ROLES), default="all", show_default=True, help=ROLE_HELP)
+@click.option("--replicas", default="", metavar="NAME=N,...", help=REPLICAS_HELP)
+def up(zenoh: ZenohOptions, registry: str | None, data_root: str, log_file: str | None, ready_timeout: float, once: bool,
+       role: Role, replicas: str) -> None:
     """Start the Zenoh router and every service (plus the recorder), supervise them until Ctrl-C."""
     from shared.launcher.run import run_up
 
-    raise SystemExit(run_up(zenoh, _registry_path(registry), Path(data_root), log_file, ready_timeout, once))
+    raise SystemExit(run_up(zenoh, _registry_path(registry), Path(data_root), log_file, ready_timeout, once, role, replicas))
 
 
 @click.command()
@@ -126,12 +135,19 @@ def router(zenoh: ZenohOptions) -> None:
 @click.command()
 @click.option("--registry", default=None, help=REGISTRY_HELP)
 @click.option("-o", "--output", default="docker-compose.yml", show_default=True, help="Where to write it ('-' for stdout).")
-def compose(registry: str | None, output: str) -> None:
+@click.option("--role", type=click.Choice(ROLES), default="all", show_default=True,
+              help="One host's file of a robot + server deployment (the committed ones are deploy/robot.yml, deploy/server.yml).")
+@click.option("--replicas", default="", metavar="NAME=N,...", help=REPLICAS_HELP)
+def compose(registry: str | None, output: str, role: Role, replicas: str) -> None:
     """Write docker-compose.yml from the registry: the same services and commands as `srs up`."""
     from shared.launcher.compose import compose_document, render_yaml
+    from shared.launcher.deployment import parse_replicas
     from shared.launcher.registry import load_registry
 
-    text = render_yaml(compose_document(load_registry(_registry_path(registry)), task=TASK_COMMAND))
+    specs = load_registry(_registry_path(registry))
+    doc = compose_document(specs, task=TASK_COMMAND if role == "all" else None, role=role,
+                           replicas=parse_replicas(replicas, specs))
+    text = render_yaml(doc)
     if output == "-":
         click.echo(text, nl=False)
     else:

@@ -8,13 +8,23 @@ import time
 
 import zenoh
 
-from shared.keys import ALIVE_PREFIX
+from shared.keys import ALIVE_PREFIX, INSTANCE_PREFIX
 from shared.zconfig import open_client
 
 
 def alive_services(session: zenoh.Session) -> set[str]:
     """Names of the services whose liveliness tokens are declared now."""
     return {str(r.ok.key_expr).rsplit("/", 1)[-1] for r in session.liveliness().get(f"{ALIVE_PREFIX}/*", timeout=1.0) if r.ok}
+
+
+def alive_instances(session: zenoh.Session) -> set[tuple[str, str]]:
+    """(service, instance) of every instance whose token (@srs/v1/instance/<service>/<instance>) is declared now."""
+    found = set()
+    for r in session.liveliness().get(f"{INSTANCE_PREFIX}/**", timeout=1.0):
+        if r.ok:
+            service, _, instance = str(r.ok.key_expr)[len(INSTANCE_PREFIX) + 1:].rpartition("/")
+            found.add((service, instance))
+    return found
 
 
 def wait_alive(endpoint: str, name: str, timeout: float, session: zenoh.Session | None = None, present: bool = True) -> None:

@@ -56,7 +56,7 @@ def _merge_file(cfg: zenoh.Config, config_file: Path) -> None:
 
 
 def _config(mode: str, connect: list[str], listen: list[str], connect_timeout_ms: int,
-            config_file: Path | None) -> zenoh.Config:
+            config_file: Path | None, exit_on_failure: bool = True) -> zenoh.Config:
     cfg = zenoh.Config()
     cfg.insert_json5("mode", json.dumps(mode))
     try:
@@ -69,7 +69,7 @@ def _config(mode: str, connect: list[str], listen: list[str], connect_timeout_ms
     cfg.insert_json5("scouting/gossip/enabled", "false")
     if connect:
         cfg.insert_json5("connect/timeout_ms", json.dumps(connect_timeout_ms))
-        cfg.insert_json5("connect/exit_on_failure", "true")
+        cfg.insert_json5("connect/exit_on_failure", json.dumps(exit_on_failure))
     if config_file is not None:
         _merge_file(cfg, config_file)
     return cfg
@@ -81,9 +81,11 @@ def client_config(endpoint: str = DEFAULT_ENDPOINT, connect_timeout_ms: int = 10
     return _config("client", [endpoint], [], connect_timeout_ms, config_file)
 
 
-def router_config(endpoint: str = DEFAULT_ENDPOINT, config_file: Path | None = None) -> zenoh.Config:
-    """A router that listens on `endpoint` only."""
-    return _config("router", [], [endpoint], 0, config_file)
+def router_config(endpoint: str = DEFAULT_ENDPOINT, config_file: Path | None = None,
+                  peers: tuple[str, ...] = ()) -> zenoh.Config:
+    """A router that listens on `endpoint` and keeps connecting, in the background and forever, to the routers
+    `peers` (router to router: the robot's and the server's routers form one Zenoh network)."""
+    return _config("router", list(peers), [endpoint], -1, config_file, exit_on_failure=False)
 
 
 def open_client(endpoint: str = DEFAULT_ENDPOINT, connect_timeout_ms: int = 10_000,
@@ -96,9 +98,10 @@ def open_client(endpoint: str = DEFAULT_ENDPOINT, connect_timeout_ms: int = 10_0
         raise NoRouter(f"no Zenoh router at {endpoint} (is `srs up` running?)") from None
 
 
-def open_router(endpoint: str = DEFAULT_ENDPOINT, config_file: Path | None = None) -> zenoh.Session:
+def open_router(endpoint: str = DEFAULT_ENDPOINT, config_file: Path | None = None,
+                peers: tuple[str, ...] = ()) -> zenoh.Session:
     """Run a Zenoh router inside this process (no zenohd needed); CannotListen if the endpoint is taken."""
-    cfg = router_config(endpoint, config_file)
+    cfg = router_config(endpoint, config_file, peers)
     try:
         return zenoh.open(cfg)
     except zenoh.ZError as exc:

@@ -1,14 +1,22 @@
 """The compose file is derived from the same registry and command builder as the launcher, so the two
-cannot drift: `srs compose` writes docker-compose.yml and a test checks the committed file against it."""
+cannot drift: `srs compose` writes docker-compose.yml and a test checks the committed file against it.
+
+`--role robot|server` writes one host's file of a two-host deployment (deploy/): the services of that host
+and a router that, on the robot, connects to the server's router; replicas are `deploy.replicas`, each
+container taking a random instance id of its own."""
 
 from __future__ import annotations
 
 from typing import Any
 
+from shared.launcher.deployment import for_role
 from shared.launcher.registry import RECORDER, ServiceSpec
+from shared.launcher.roles import Role
 from shared.launcher.supervisor import service_command
 
 ROUTER_ENDPOINT = "tcp/router:7447"
+# The robot host's router reaches the server's through this; `docker compose` refuses to start without it.
+SERVER_ROUTER = "tcp/${SRS_SERVER_HOST:?set SRS_SERVER_HOST to the server host's address}:7447"
 DATA = "/data"
 
 
@@ -17,16 +25,24 @@ def _volume(service: str) -> str:
     return "logs" if service == RECORDER else service
 
 
-def compose_document(specs: list[ServiceSpec], task: list[str] | None = None) -> dict[str, Any]:
-    """A router container, one container per service (the launcher's command), optional one-shot task client."""
+def compose_document(specs: list[ServiceSpec], task: list[str] | None = None, role: Role = "all",
+                     replicas: dict[str, int] | None = None) -> dict[str, Any]:
+    """A router container, one container per service (the launcher's command), optional one-shot task client.
+
+    With a `role`, only that host's services; the server's router listens on every interface of its host
+    (the robot connects to it), the robot's connects to SERVER_ROUTER."""
     image = {"build": ".", "image": "srs-zenoh:latest", "environment": {"SRS_DATA": DATA}}
+    router = ["srs", "router", "--listen", "tcp/0.0.0.0:7447"] + (["--peer-router", SERVER_ROUTER] if role == "robot" else [])
     services: dict[str, Any] = {
-        "router": {**image, "command": ["srs", "router", "--listen", "tcp/0.0.0.0:7447"], "ports": ["127.0.0.1:7447:7447"]},
+        "router": {**image, "command": router, "ports": ["7447:7447" if role == "server" else "127.0.0.1:7447:7447"]},
     }
+    specs = for_role(specs, role)
     for s in specs:
         cmd = service_command(s.name, ROUTER_ENDPOINT, data_root=None) + ["--data-root", DATA, "--connect-timeout", "-1"]
         services[s.name] = {**image, "command": cmd, "depends_on": ["router"], "restart": "on-failure",
                             "volumes": [f"srs-{_volume(s.name)}:{DATA}/{_volume(s.name)}"]}
+        if (n := (replicas or {}).get(s.name, 1)) > 1:
+            services[s.name]["deploy"] = {"replicas": n}
     if task is not None:
         services["task"] = {**image, "command": task, "depends_on": [s.name for s in specs], "restart": "no",
                             "volumes": ["srs-logs:/data/logs", "srs-demo:/data/demo"]}

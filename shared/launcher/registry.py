@@ -11,15 +11,19 @@ from shared.service import Build
 
 DEFAULT_REGISTRY = Path(__file__).resolve().parents[2] / "services" / "services.toml"
 RECORDER = "recorder"
+HOSTS = ("robot", "server")  # where a service runs when the robot and the server are two hosts
 
 
 @dataclass(frozen=True)
 class ServiceSpec:
-    """One service process: its name, its build function (module:function) and fixed options."""
+    """One service: its name, its build function (module:function), fixed options, whether it keeps no state
+    (so it may run as several replicas) and which host of a robot + server deployment runs it."""
 
     name: str
     target: str
     options: dict[str, str] = field(default_factory=dict)
+    stateless: bool = False
+    host: str = "server"
 
     def load(self) -> Build:
         """Import the build function."""
@@ -30,8 +34,11 @@ class ServiceSpec:
 def load_registry(path: Path = DEFAULT_REGISTRY, with_recorder: bool = True) -> list[ServiceSpec]:
     """The services of a registry file, the recorder first."""
     data = tomllib.loads(path.read_text())
-    specs = [ServiceSpec(s["name"], s["target"], {k: str(v) for k, v in s.get("options", {}).items()})
+    specs = [ServiceSpec(s["name"], s["target"], {k: str(v) for k, v in s.get("options", {}).items()},
+                         bool(s.get("stateless", False)), str(s.get("host", "server")))
              for s in data.get("service", [])]
+    if bad := [s.name for s in specs if s.host not in HOSTS]:
+        raise ValueError(f"{path}: host must be one of {', '.join(HOSTS)} (services {', '.join(bad)})")
     names = [s.name for s in specs]
     if len(set(names)) != len(names):
         raise ValueError(f"{path}: duplicate service names in {names}")

@@ -7,7 +7,9 @@ import signal
 import threading
 from pathlib import Path
 
+from shared.launcher.deployment import for_role, parse_replicas
 from shared.launcher.registry import RECORDER, load_registry
+from shared.launcher.roles import Role
 from shared.launcher.status import collect, render
 from shared.launcher.supervisor import Supervisor
 from shared.zenoh_cli import ZenohOptions
@@ -16,15 +18,17 @@ log = logging.getLogger("srs.launcher")
 
 
 def run_up(zenoh: ZenohOptions, registry: Path, data_root: Path, log_file: str | None, ready_timeout: float,
-           once: bool = False) -> int:
-    """Run the whole set; with `once`, stop as soon as it is ready (a health check). Returns an exit code."""
+           once: bool = False, role: Role = "all", replicas: str = "") -> int:
+    """Run the set of `role` (every service, or one host's) with `replicas`; with `once`, stop as soon as it is
+    ready (a health check). Returns an exit code."""
     data_root.mkdir(parents=True, exist_ok=True)
     (data_root / "logs").mkdir(exist_ok=True)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s launcher %(levelname)s %(message)s",
                         handlers=[logging.StreamHandler(), logging.FileHandler(data_root / "logs" / "launcher.log")])
-    specs = load_registry(registry)
+    specs = for_role(load_registry(registry), role)
+    counts = parse_replicas(replicas, specs)
     extra = {RECORDER: {"log": log_file}} if log_file else {}
-    sup = Supervisor(specs, zenoh, data_root, registry, extra)
+    sup = Supervisor(specs, zenoh, data_root, registry, extra, counts)
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
@@ -35,7 +39,8 @@ def run_up(zenoh: ZenohOptions, registry: Path, data_root: Path, log_file: str |
             log.error("not ready after %.0f s: %s (see %s)", ready_timeout, ", ".join(missing), data_root / "logs")
             return 1
         render(collect(zenoh, session=sup.session))
-        log.info("all %d services alive on %s; Ctrl-C stops them", len(specs), zenoh.listen)
+        log.info("all %d processes alive on %s%s; Ctrl-C stops them", len(sup.children), zenoh.listen,
+                 f" (peer routers {', '.join(zenoh.peers)})" if zenoh.peers else "")
         if not once:
             stop.wait()
         return 0

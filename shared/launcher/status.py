@@ -7,7 +7,7 @@ from typing import Any
 import msgspec
 import zenoh
 
-from shared.liveliness import alive_services
+from shared.liveliness import alive_instances, alive_services
 from shared.messages.backbone import Health, HealthRequest
 from shared.messages.launcher import LauncherStatus, StatusRequest
 from shared.rpc import Client, RpcError
@@ -20,6 +20,7 @@ def collect(options: ZenohOptions, session: zenoh.Session | None = None) -> dict
     s = options.open_client() if session is None else session
     try:
         alive = sorted(alive_services(s))
+        instances = sorted(f"{name}#{i}" for name, i in alive_instances(s))
         client = Client(s, "srs-status")
         try:
             launcher = msgspec.to_builtins(client.call("launcher", "status", StatusRequest(), LauncherStatus, timeout=1.0))
@@ -31,7 +32,8 @@ def collect(options: ZenohOptions, session: zenoh.Session | None = None) -> dict
                 health[name] = msgspec.to_builtins(client.call(name, "_health", HealthRequest(), Health, timeout=2.0))
             except RpcError as exc:
                 health[name] = {"error": exc.message}
-        return {"endpoint": options.listen if session is not None else options.connect, "alive": alive, "launcher": launcher, "health": health}
+        return {"endpoint": options.listen if session is not None else options.connect, "alive": alive, "instances": instances,
+                "launcher": launcher, "health": health}
     finally:
         if own:
             s.close()
@@ -43,17 +45,19 @@ def render(report: dict[str, Any]) -> None:
     from rich.table import Table
 
     procs = {p["name"]: p for p in (report["launcher"] or {}).get("processes", [])}
-    names = sorted(set(procs) | set(report["alive"]))
+    replicated = {n.split("#")[0] for n in procs if "#" in n}  # one row per replica, named service#instance
+    names = sorted(set(procs) | (set(report["alive"]) - replicated))
+    instances = set(report.get("instances", ()))
     t = Table(title=f"srs services on {report['endpoint']}",
               caption="sent/dropped: exchange records for the recorder (its own row: dropped on its queue + lost in transit)")
     for col in ("service", "alive", "pid", "uptime", "restarts", "sent", "dropped"):
         t.add_column(col)
     for n in names:
-        h, p = report["health"].get(n, {}), procs.get(n, {})
+        h, p = ({} if "#" in n else report["health"].get(n, {})), procs.get(n, {})
         dropped = h.get("records_dropped", "")
         if n == "recorder" and "extra" in h:
             dropped = f"{h['extra'].get('dropped', 0)}+{h['extra'].get('gaps', 0)}"  # queue full + lost in transit
-        t.add_row(n, "yes" if n in report["alive"] else "[red]no[/red]", str(h.get("pid", p.get("pid", ""))),
+        t.add_row(n, "yes" if n in report["alive"] or n in instances else "[red]no[/red]", str(h.get("pid", p.get("pid", ""))),
                   f"{h['uptime_s']:.1f} s" if "uptime_s" in h else "", str(p.get("restarts", "")),
                   str(h.get("records_sent", "")), str(dropped))
     Console().print(t)

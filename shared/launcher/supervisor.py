@@ -23,7 +23,8 @@ from pathlib import Path
 import zenoh
 
 from shared.launcher.registry import ServiceSpec
-from shared.liveliness import alive_services
+from shared.launcher.deployment import Instance, instances
+from shared.liveliness import alive_instances, alive_services
 from shared.messages.launcher import LauncherStatus, ProcessStatus, StatusRequest
 from shared.rpc import Server
 from shared.zenoh_cli import ZenohOptions
@@ -36,9 +37,11 @@ STOP_GRACE_S = 5.0
 
 
 def service_command(name: str, endpoint: str, registry: Path | None = None, data_root: Path | None = None,
-                    zenoh_config: Path | None = None) -> list[str]:
-    """The command line that runs one service; the compose file runs the same one."""
+                    zenoh_config: Path | None = None, instance: str | None = None) -> list[str]:
+    """The command line that runs one service (one instance of it); the compose file runs the same one."""
     cmd = ["srs", "serve", name, *ZenohOptions(connect=endpoint, config_file=zenoh_config).connect_args()]
+    if instance is not None:
+        cmd += ["--instance", instance]
     if registry is not None:
         cmd += ["--registry", str(registry)]
     if data_root is not None:
@@ -57,6 +60,7 @@ class Child:
 
     spec: ServiceSpec
     command: list[str]
+    instance: Instance
     proc: subprocess.Popen | None = None
     started: float = 0.0
     restarts: int = 0
@@ -70,17 +74,18 @@ class Supervisor:
     """Runs the router and supervises the service processes."""
 
     def __init__(self, specs: list[ServiceSpec], network: ZenohOptions, data_root: Path, registry: Path | None = None,
-                 extra_options: dict[str, dict[str, str]] | None = None) -> None:
+                 extra_options: dict[str, dict[str, str]] | None = None, replicas: dict[str, int] | None = None) -> None:
         self.network = network
         self.endpoint = network.listen
         self.data_root = data_root
         self.log_dir = data_root / "logs"
         self.children = []
-        for s in specs:
-            cmd = service_command(s.name, network.listen, registry, data_root, network.config_file)
+        for inst in instances(specs, replicas):
+            s = inst.spec
+            cmd = service_command(s.name, network.listen, registry, data_root, network.config_file, inst.instance)
             for k, v in (extra_options or {}).get(s.name, {}).items():
                 cmd += ["--option", f"{k}={v}"]
-            self.children.append(Child(s, cmd))
+            self.children.append(Child(s, cmd, inst))
         self.session: zenoh.Session | None = None
         self._server: Server | None = None
         self._stopping = threading.Event()
@@ -99,14 +104,14 @@ class Supervisor:
         self._thread.start()
 
     def _spawn(self, child: Child) -> None:
-        out = open(self.log_dir / f"{child.spec.name}.log", "ab")  # noqa: SIM115 - the child inherits it; closed below
+        out = open(self.log_dir / f"{child.instance.label}.log", "ab")  # noqa: SIM115 - the child inherits it; closed below
         argv = [sys.executable, "-m", "shared.cli", *child.command[1:]]
         child.proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                       preexec_fn=_die_with_parent, start_new_session=True,
                                       env={**os.environ, "PYTHONUNBUFFERED": "1"})
         out.close()
         child.started = time.monotonic()
-        log.info("started %s (pid %d)", child.spec.name, child.proc.pid)
+        log.info("started %s (pid %d)", child.instance.label, child.proc.pid)
 
     def _watch(self) -> None:
         while not self._stopping.wait(0.2):
@@ -119,20 +124,21 @@ class Supervisor:
                         delay = min(BACKOFF_MAX_S, BACKOFF_START_S * 2 ** max(0, child.failures - 1))
                         child.last_exit, child.proc, child.next_start = code, None, now + delay
                         log.warning("%s exited with %s after %.1f s; restarting in %.1f s",
-                                    child.spec.name, code, lived, delay)
+                                    child.instance.label, code, lived, delay)
                     elif child.proc is None and now >= child.next_start and not self._stopping.is_set():
                         child.restarts += 1
                         self._spawn(child)
-                        log.warning("restarted %s (restart %d)", child.spec.name, child.restarts)
+                        log.warning("restarted %s (restart %d)", child.instance.label, child.restarts)
 
     def wait_ready(self, timeout: float) -> list[str]:
-        """Wait until every service's liveliness token is seen; return the names still missing."""
-        wanted = {c.spec.name for c in self.children}
+        """Wait until every instance's liveliness token is seen; return the labels of those still missing."""
+        assert self.session is not None
+        wanted = {(c.spec.name, c.instance.instance): c.instance.label for c in self.children}
         deadline = time.monotonic() + timeout
         while True:
-            missing = wanted - self.alive()
+            missing = set(wanted) - alive_instances(self.session)
             if not missing or time.monotonic() >= deadline:
-                return sorted(missing)
+                return sorted(wanted[m] for m in missing)
             time.sleep(0.1)
 
     def alive(self) -> set[str]:
@@ -143,7 +149,7 @@ class Supervisor:
     def status(self) -> LauncherStatus:
         now = time.monotonic()
         with self._lock:
-            procs = [ProcessStatus(c.spec.name, c.proc.pid if c.proc else None,
+            procs = [ProcessStatus(c.instance.label, c.proc.pid if c.proc else None,
                                    "stopped" if self._stopping.is_set() and c.proc is None else
                                    ("running" if c.proc else "backoff"),
                                    now - c.started if c.proc else 0.0, c.restarts, c.last_exit) for c in self.children]

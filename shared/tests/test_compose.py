@@ -56,3 +56,39 @@ def test_every_service_keeps_its_state_on_a_named_volume():
     for name, c in doc["services"].items():
         for v in c.get("volumes", []):
             assert v.split(":")[0] in declared, f"{name} mounts undeclared volume {v}"
+
+
+DEPLOY = {"robot": (ROOT / "deploy" / "robot.yml", ""), "server": (ROOT / "deploy" / "server.yml", "grounding-grasp=2,planner=2")}
+
+
+def test_the_two_host_files_are_the_generated_ones_and_split_the_services():
+    from shared.launcher.deployment import parse_replicas
+
+    specs = load_registry(DEFAULT_REGISTRY)
+    seen: set[str] = set()
+    for role, (path, replicas) in DEPLOY.items():
+        doc = compose_document(specs, role=role, replicas=parse_replicas(replicas, specs))  # type: ignore[arg-type]
+        assert path.read_text() == render_yaml(doc), f"{path} is stale: run `srs compose --role {role}`"
+        names = set(doc["services"]) - {"router"}
+        assert names and not names & seen
+        seen |= names
+    assert seen == {s.name for s in specs}
+    robot = yaml.safe_load(DEPLOY["robot"][0].read_text())["services"]
+    assert set(robot) == {"router", "sim", "coordinator"}
+    assert "--peer-router" in robot["router"]["command"]  # router to router, robot to server
+    server = yaml.safe_load(DEPLOY["server"][0].read_text())["services"]
+    assert server["grounding-grasp"]["deploy"] == {"replicas": 2} and "deploy" not in server["kb"]
+
+
+def test_replicas_of_a_stateful_service_are_refused_in_one_line():
+    import pytest
+
+    from shared.errors import BadOptions
+    from shared.launcher.deployment import parse_replicas
+
+    specs = load_registry(DEFAULT_REGISTRY)
+    assert parse_replicas("grounding-grasp=3, planner=2", specs) == {"grounding-grasp": 3, "planner": 2}
+    for bad, why in [("kb=2", "single writer"), ("sim=2", "single writer"), ("nope=2", "unknown"), ("planner=0", "N >= 1"),
+                     ("planner", "N >= 1")]:
+        with pytest.raises(BadOptions, match=why):
+            parse_replicas(bad, specs)

@@ -78,3 +78,67 @@ def test_a_replica_that_dies_mid_call_is_passed_over_at_once(router, tmp_path):
     finally:
         for p in procs:
             stop_process(p)
+
+
+def test_launcher_replicas_and_kill_9_of_one_under_load_fails_no_call(tmp_path):
+    """`srs up --replicas echo=3`: three processes; kill -9 of one while 8 callers call an idempotent method
+    fails no call (the retry goes to a live replica) and the launcher brings the killed one back."""
+    import subprocess
+    import sys
+    import threading
+
+    import psutil
+
+    from shared.liveliness import alive_instances
+    from shared.rpc import RpcError
+    from shared.testing import free_port
+    from shared.zconfig import open_client
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    up = subprocess.Popen([sys.executable, "-m", "shared.cli", "up", "--listen", endpoint, "--registry", str(ECHO_REGISTRY),
+                           "--data-root", str(tmp_path), "--replicas", "echo=3"], stdin=subprocess.DEVNULL, start_new_session=True)
+    session = None
+    try:
+        deadline = time.monotonic() + 60
+        while session is None:
+            try:
+                session = open_client(endpoint, 1000)
+            except Exception:
+                assert time.monotonic() < deadline, "launcher's router never listened"
+        from shared.rpc import Client
+        client = Client(session, "test", restart_wait_s=10.0)
+        _wait_instances(client.instances, "echo", 3, 60)
+        failures: list[str] = []
+        calls = [0]
+        stop = threading.Event()
+
+        def caller() -> None:
+            while not stop.is_set():
+                try:
+                    client.call("echo", "sleep", Sleep(0.05), Sleep, 5.0)
+                    calls[0] += 1
+                except RpcError as exc:
+                    failures.append(str(exc))
+
+        threads = [threading.Thread(target=caller) for _ in range(8)]
+        for t in threads:
+            t.start()
+        time.sleep(1.0)
+        victims = [c for c in psutil.Process(up.pid).children() if "--instance" in c.cmdline()
+                   and c.cmdline()[c.cmdline().index("--instance") + 1] == "2"]
+        assert len(victims) == 1
+        victims[0].kill()
+        time.sleep(2.0)
+        stop.set()
+        for t in threads:
+            t.join(30)
+        assert failures == [] and calls[0] > 50 and client.retries >= 1
+        deadline = time.monotonic() + 60
+        while ("echo", "2") not in alive_instances(session):
+            assert time.monotonic() < deadline, "the killed replica was not restarted"
+            time.sleep(0.2)
+        assert (tmp_path / "logs" / "echo#2.log").exists()
+    finally:
+        if session is not None:
+            session.close()
+        stop_process(up)
