@@ -68,6 +68,7 @@ class ServiceContext:
         self.client = Client(session, name, self.emitter, restart_wait_s=RESTART_WAIT_S)
         self.topics: dict[str, type] = {}
         self.health_extra: Callable[[], dict[str, Any]] | None = None
+        self.health_problem: Callable[[], str | None] | None = None  # why the service is unhealthy, or None
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._closers: list[Callable[[], None]] = []
         self._tokens: list[zenoh.LivelinessToken] = []
@@ -99,9 +100,11 @@ class ServiceContext:
         self._closers.append(fn)
 
     def _health(self, _: HealthRequest) -> Health:
+        problem = self.health_problem() if self.health_problem else None
         return Health(self.name, os.getpid(), time.monotonic() - self.started, sorted(self.server.methods),
                       sorted(self.topics), self.emitter.sent, self.emitter.dropped,
-                      self.health_extra() if self.health_extra else {}, self.instance)
+                      self.health_extra() if self.health_extra else {}, self.instance, problem is None,
+                      problem or "", self.emitter.waiting)
 
     def _schema(self, req: SchemaRequest) -> SchemaReply:
         if req.method is not None:

@@ -23,6 +23,9 @@ class Health(msgspec.Struct, forbid_unknown_fields=True):
     records_dropped: int
     extra: dict[str, Any] = {}
     instance: str = ""  # which replica answered (services hold one instance token each)
+    healthy: bool = True
+    problem: str = ""  # why it is not healthy (it cannot write its data, ...)
+    records_waiting: int = 0  # held until a recorder listens
 
 
 class SchemaRequest(msgspec.Struct, forbid_unknown_fields=True):

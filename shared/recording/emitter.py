@@ -2,8 +2,10 @@
 
 `emit` is an append to a bounded deque (no lock, no wake-up); a background thread drains it every few
 milliseconds, stamps each record with the process name and a sequence number, and publishes it with
-congestion control BLOCK (only this thread waits, never the caller). A full deque drops the record and counts it; the recorder sees the gap in
-`seq` as well, so what is lost anywhere on the way is counted.
+congestion control BLOCK (only this thread waits, never the caller). While no recorder subscribes
+(it is restarting), records wait in the deque and go out when one is back. A full deque drops the
+record and counts it; the recorder sees the gap in `seq` as well, so what is lost anywhere on the
+way is counted; so is what is still waiting when the process closes.
 """
 
 from __future__ import annotations
@@ -38,6 +40,11 @@ class ExchangeEmitter:
         self._thread = threading.Thread(target=self._run, name=f"{process}-rec-emitter", daemon=True)
         self._thread.start()
 
+    @property
+    def waiting(self) -> int:
+        """Records queued and not yet sent (waiting for a recorder, or for the next drain)."""
+        return len(self._pending)
+
     def emit(self, record: Exchange) -> None:
         """Queue a record for the recorder; drop (and count) it if the queue is full."""
         if len(self._pending) >= self.capacity:
@@ -47,7 +54,7 @@ class ExchangeEmitter:
         self._pending.append(record)
 
     def _drain(self) -> None:
-        while self._pending:
+        while self._pending and self._publisher.matching_status.matching:
             record = self._pending.popleft()
             self._seq += 1
             try:
@@ -62,7 +69,9 @@ class ExchangeEmitter:
         self._drain()
 
     def close(self, timeout: float = 2.0) -> None:
-        """Send what is queued (up to `timeout`), then stop."""
+        """Send what is queued (up to `timeout`), count what no recorder took as dropped, then stop."""
         self._stop.set()
         self._thread.join(timeout)
+        self.dropped += len(self._pending)
+        self._pending.clear()
         self._publisher.undeclare()

@@ -4,6 +4,10 @@ Zenoh callbacks only enqueue. One writer thread owns the file: it creates a chan
 JSON Schema asked of the service that owns the key), writes messages and closes a chunk at least
 every `flush_s` seconds, so a SIGKILL loses at most about that much. Drops are counted two ways:
 records the writer queue could not take, and gaps in each process's `seq` (lost before arriving).
+An existing log is never overwritten: a restarted recorder continues in `<stem>-2.mcap` (and says so, in
+its log, its `_health` and the new file's `continues` metadata). A file that cannot be written (full
+disk) makes the recorder unhealthy; it retries every second in a new file, rewriting first what had not
+reached the disk, and is healthy again once that works.
 """
 
 from __future__ import annotations
@@ -30,33 +34,83 @@ from shared.service import ServiceContext
 log = logging.getLogger(__name__)
 SCHEMA_TIMEOUT_S = 1.0
 GENERIC_MESSAGE = {"type": "object", "additionalProperties": True}
+MAX_SEQ_RATE = 1_000_000  # records a second no process can exceed: a faster jump in `seq` is forged
+MAX_BURST = 20_000  # an emitter's whole queue (10,000), twice
+
+
+class _File:
+    """One MCAP file being written, opened for creation only (an existing log is never overwritten)."""
+
+    def __init__(self, path: Path, continues: Path | None) -> None:
+        self.path = path
+        self.channels: dict[str, int] = {}
+        self.file = open(path, "xb")  # noqa: SIM115 - held while the file is written, closed by abandon/finish
+        try:
+            self.writer = Writer(self.file, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
+            self.writer.start(profile="srs", library="srs-recorder")
+            if continues is not None:
+                self.writer.add_metadata("continues", {"from": str(continues)})
+        except BaseException:
+            self.abandon()
+            raise
+
+    def flush(self) -> None:
+        """Close the open chunk and hand it to the OS (where a full disk shows)."""
+        self.writer.flush()
+        self.file.flush()
+
+    def abandon(self, remove: bool = False) -> None:
+        """Close without finishing (the file cannot be written); `srs log recover` reads what it holds."""
+        try:
+            self.file.close()
+        except OSError:
+            pass
+        if remove:
+            self.path.unlink(missing_ok=True)
+
+
+def next_free(path: Path) -> Path:
+    """`path` if nothing is there yet, else the first free `<stem>-N<suffix>` beside it (N = 2, 3, ...)."""
+    candidate, n = path, 1
+    while candidate.exists():
+        n += 1
+        candidate = path.with_name(f"{path.stem}-{n}{path.suffix}")
+    return candidate
 
 
 class Recorder:
     """Writes what arrives to an MCAP file; see the module docstring."""
 
     def __init__(self, session: zenoh.Session, path: Path, flush_s: float = 0.5, capacity: int = 100_000) -> None:
-        self.path = path
         self.flush_s = flush_s
         self.received = 0
         self.written = 0
         self.dropped = 0
         self.gaps = 0
         self.refused = 0
-        self._last_seq: dict[str, int] = {}
-        self._channels: dict[str, int] = {}
+        self.problem: str | None = None
+        self._last_seq: dict[str, tuple[int, int]] = {}  # process -> (seq, when it arrived, ns)
+        self._unflushed: list[tuple[str, str, bytes, int]] = []  # written since the last chunk reached the OS
         self._queue: queue.Queue[tuple[str, str, bytes, int] | None] = queue.Queue(capacity)
         self._schemas = Client(session, "recorder")  # not recorded: it would record its own schema look-ups
         path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(path, "wb")  # noqa: SIM115 - held for the recorder's life, closed in close()
-        self._writer = Writer(self._file, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
-        self._writer.start(profile="srs", library="srs-recorder")
+        self.first = path
+        actual = next_free(path)
+        if actual != path:
+            log.warning("recorder: %s holds an earlier recorder's log; continuing in %s", path, actual)
+        self._out = _File(actual, path if actual != path else None)
+        self._stopping = threading.Event()
         self._subs = [
             session.declare_subscriber(f"{RECORD_PREFIX}/**", lambda s: self._enqueue("exchange", s)),
             session.declare_subscriber(f"{PREFIX}/**", lambda s: self._enqueue("publication", s)),
         ]
         self._thread = threading.Thread(target=self._run, name="recorder-writer", daemon=True)
         self._thread.start()
+
+    @property
+    def path(self) -> Path:
+        """The file being written now."""
+        return self._out.path
 
     def _enqueue(self, kind: str, sample: zenoh.Sample) -> None:
         self.received += 1
@@ -67,29 +121,68 @@ class Recorder:
 
     def _run(self) -> None:
         last_flush = time.monotonic()
-        dirty = False
         while True:
             item: tuple[str, str, bytes, int] | tuple[()] | None  # () when nothing came: time to flush
             try:
                 item = self._queue.get(timeout=self.flush_s)
             except queue.Empty:
                 item = ()
-            if item is None:
+            if item is None or (self._stopping.is_set() and self.problem):
                 break
-            if item:
-                try:
+            try:
+                if item:
+                    self._put(item)
+                if self._unflushed and time.monotonic() - last_flush >= self.flush_s:
+                    self._out.flush()
+                    self._unflushed.clear()
+                    last_flush = time.monotonic()
+            except OSError as exc:
+                self._continue_elsewhere(exc)
+                last_flush = time.monotonic()
+
+    def _put(self, item: tuple[str, str, bytes, int]) -> None:
+        """Write one record (refusing a bad one); an OSError is the file's, left to the caller."""
+        try:
+            self._write(*item)
+        except validate.Refused as exc:
+            self._refuse(item[0], item[1], str(exc))
+            return
+        except OSError:
+            raise
+        except Exception:
+            log.exception("recorder: could not write a %s on %s", item[0], item[1][:200])
+            return
+        self._unflushed.append(item)
+
+    def _continue_elsewhere(self, exc: OSError) -> None:
+        """The file cannot be written (disk full, ...): unhealthy until a new file takes every record not yet on
+        disk; retried every second, while what arrives meanwhile waits in the queue (or is dropped, counted)."""
+        self.problem = f"cannot write {self._out.path}: {exc}"
+        log.error("recorder: %s; records wait until a new file can be written", self.problem)
+        pending, self._unflushed = self._unflushed, []
+        broken = self._out
+        broken.abandon()
+        self.written -= len(pending)
+        while not self._stopping.wait(1.0):
+            written = self.written
+            try:
+                attempt = _File(next_free(self.first), broken.path)
+            except OSError as again:
+                self.problem = f"cannot start a new log beside {broken.path}: {again}"
+                continue
+            self._out = attempt
+            try:
+                for item in pending:
                     self._write(*item)
-                    dirty = True
-                except validate.Refused as exc:
-                    self._refuse(item[0], item[1], str(exc))
-                except Exception:
-                    log.exception("recorder: could not write a %s on %s", item[0], item[1][:200])
-            if dirty and time.monotonic() - last_flush >= self.flush_s:
-                try:
-                    self._writer.flush()
-                except Exception:
-                    log.exception("recorder: could not close a chunk")
-                dirty, last_flush = False, time.monotonic()
+                attempt.flush()
+            except OSError as again:
+                attempt.abandon(remove=True)
+                self.written = written
+                self.problem = f"cannot write {attempt.path}: {again}"
+                continue
+            log.warning("recorder: continuing in %s after %s", attempt.path, broken.path)
+            self.problem = None
+            return
 
     def _refuse(self, kind: str, key: str, why: str) -> None:
         """Count a refused record; log the first ones and then one in a hundred, so a flood cannot fill the disk."""
@@ -100,27 +193,38 @@ class Recorder:
     def _write(self, kind: str, key: str, data: bytes, recv_ns: int) -> None:
         if kind == "exchange":
             head = validate.exchange(key, data, recv_ns)
-            self._count_gap(head.process, head.seq)
+            self._count_gap(head.process, head.seq, recv_ns)
             channel = self._channel(head.key, lambda: self._method_schema(head.callee, head.method))
             log_time, publish_time = head.reply_ns, head.request_ns
         else:
             validate.publication(data)
             channel = self._channel(key, lambda: self._topic_schema(key))
             log_time = publish_time = recv_ns
-        self._writer.add_message(channel, log_time=log_time, data=data, publish_time=publish_time)
+        self._out.writer.add_message(channel, log_time=log_time, data=data, publish_time=publish_time)
         self.written += 1
 
-    def _count_gap(self, process: str, seq: int) -> None:
-        last = self._last_seq.get(process, 0)
-        if seq > last + 1:
-            self.gaps += seq - last - 1
-        self._last_seq[process] = seq  # a restarted process starts again at 1
+    def _count_gap(self, process: str, seq: int, recv_ns: int) -> None:
+        """Count the records lost between two of a process's records. The first one this recorder sees is where
+        it joined, not a loss; a process that restarts starts again at 1; a jump faster than any process can send
+        is forged and refused (it would count a billion losses and hide real ones)."""
+        if (last := self._last_seq.get(process)) is None:
+            self._last_seq[process] = (seq, recv_ns)
+            return
+        last_seq, last_ns = last
+        if seq <= last_seq:
+            self.gaps += seq - 1  # restarted: what it sent before this one went missing
+        elif seq - last_seq - 1 > MAX_SEQ_RATE * max(recv_ns - last_ns, 0) / 1e9 + MAX_BURST:
+            raise validate.Refused(f"seq jumps from {last_seq} to {seq}")
+        else:
+            self.gaps += seq - last_seq - 1
+        self._last_seq[process] = (seq, recv_ns)
 
     def _channel(self, topic: str, schema: Any) -> int:
-        if (cid := self._channels.get(topic)) is None:
+        channels = self._out.channels
+        if (cid := channels.get(topic)) is None:
             name, body = schema()
-            sid = self._writer.register_schema(name, "jsonschema", json.dumps(body).encode())
-            cid = self._channels[topic] = self._writer.register_channel(topic, "json", sid)
+            sid = self._out.writer.register_schema(name, "jsonschema", json.dumps(body).encode())
+            cid = channels[topic] = self._out.writer.register_channel(topic, "json", sid)
         return cid
 
     def _ask(self, service: str, req: SchemaRequest) -> SchemaReply | None:
@@ -142,18 +246,27 @@ class Recorder:
         return f"srs.{service}.{name}", (got.message if got and got.message else GENERIC_MESSAGE)
 
     def stats(self) -> dict[str, Any]:
-        return {"file": str(self.path), "received": self.received, "written": self.written,
-                "dropped": self.dropped, "gaps": self.gaps, "refused": self.refused, "channels": len(self._channels)}
+        return {"file": str(self.path), "first_file": str(self.first), "received": self.received,
+                "written": self.written, "dropped": self.dropped, "gaps": self.gaps, "refused": self.refused,
+                "channels": len(self._out.channels)}
 
     def close(self) -> None:
         """Write what is queued, the drop counters as metadata, and the summary."""
         for sub in self._subs:
             sub.undeclare()
-        self._queue.put(None)
+        self._stopping.set()
+        try:
+            self._queue.put(None, timeout=1.0)
+        except queue.Full:
+            pass  # the writer is stuck on a full disk and sees `_stopping`
         self._thread.join(timeout=10)
-        self._writer.add_metadata("recorder", {k: str(v) for k, v in self.stats().items()})
-        self._writer.finish()
-        self._file.close()
+        try:
+            self._out.writer.add_metadata("recorder", {k: str(v) for k, v in self.stats().items()})
+            self._out.writer.finish()
+            self._out.file.close()
+        except OSError:
+            log.exception("recorder: could not finish %s; `srs log recover` reads what it holds", self.path)
+            self._out.abandon()
 
 
 def default_log_path(root: Path) -> Path:
@@ -176,4 +289,5 @@ def build(ctx: ServiceContext) -> None:
     path = Path(options.log) if options.log else default_log_path(ctx.data_dir.parent)
     rec = Recorder(ctx.session, path, flush_s=options.flush_s)
     ctx.health_extra = rec.stats
+    ctx.health_problem = lambda: rec.problem
     ctx.on_close(rec.close)

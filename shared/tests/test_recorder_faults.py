@@ -1,0 +1,172 @@
+"""The recorder under faults, with real processes: a restart continues in a new file (the old log stays),
+records made while no recorder runs wait and arrive, the counters count what is lost and only that, a
+forged `seq` is refused, and a full disk makes it unhealthy until space is back, losing nothing."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import time
+import uuid
+from pathlib import Path
+
+import msgspec
+import pytest
+from mcap.reader import make_reader
+
+from shared.keys import record_key
+from shared.messages.backbone import Health, HealthRequest
+from shared.messages.record import Exchange
+from shared.recording import recorder
+from shared.recording.emitter import ExchangeEmitter
+from shared.recording.logfile import recover
+from shared.testing import rpc_client, running_service, spawn_service, stop_process, wait_alive
+from shared.tests.conftest import ECHO_REGISTRY
+from shared.tests.echo_service import Echo, build
+from shared.zconfig import open_client
+
+
+def _health(router: str) -> Health:
+    with rpc_client(router) as c:
+        return c.call("recorder", "_health", HealthRequest(), Health)
+
+
+def _until(pred, timeout: float = 20.0, what: str = "condition"):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if got := pred():
+            return got
+        time.sleep(0.1)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def _echo_ns(path: Path) -> list[int]:
+    """The request numbers of the echo exchanges in a log, recovering it first if it was cut short."""
+    fixed = path.with_name(path.stem + ".fixed.mcap")
+    recover(path, fixed)
+    with open(fixed, "rb") as f:
+        return sorted(json.loads(m.data)["request"]["n"] for _, c, m in make_reader(f).iter_messages()
+                      if c.topic == "srs/v1/echo/echo")
+
+
+def _spawn_recorder(router: str, log: Path, root: Path) -> subprocess.Popen:
+    proc = spawn_service("recorder", router, {"log": str(log), "flush_s": "0.2"}, registry=ECHO_REGISTRY, data_root=root)
+    wait_alive(router, "recorder", 30)
+    return proc
+
+
+def test_a_restarted_recorder_keeps_the_old_log_and_nothing_made_meanwhile_is_lost(router, tmp_path):
+    log = tmp_path / "run.mcap"
+    first = _spawn_recorder(router, log, tmp_path)
+    second = None
+    try:
+        with running_service("echo", build, router), running_service("caller", lambda ctx: None, router) as caller:
+            for i in range(20):
+                caller.client.call("echo", "echo", Echo("x", i), Echo)
+            _until(lambda: _health(router).extra["written"] >= 20, what="20 written")
+            time.sleep(0.5)  # on disk: flushed more than a flush period ago
+            os.kill(first.pid, signal.SIGKILL)
+            first.wait(10)
+            wait_alive(router, "recorder", 10, present=False)
+            for i in range(20, 26):  # no recorder runs: these wait in the caller's emitter
+                caller.client.call("echo", "echo", Echo("x", i), Echo)
+            assert caller.emitter.waiting >= 6 and caller.emitter.dropped == 0
+            second = _spawn_recorder(router, log, tmp_path)
+            for i in range(26, 30):
+                caller.client.call("echo", "echo", Echo("x", i), Echo)
+            h = _until(lambda: (h := _health(router)).extra["written"] >= 10 and h, what="the rest written")
+        assert h.extra["file"] == str(tmp_path / "run-2.mcap") and h.extra["first_file"] == str(log)
+        assert h.extra["gaps"] == 0 and h.extra["dropped"] == 0
+    finally:
+        stop_process(first)
+        if second is not None:
+            stop_process(second)
+    assert _echo_ns(log) == list(range(20))
+    assert _echo_ns(tmp_path / "run-2.mcap") == list(range(20, 30))
+    with open(tmp_path / "run-2.mcap", "rb") as f:
+        meta = {m.name: dict(m.metadata) for m in make_reader(f).iter_metadata()}
+    assert meta["continues"] == {"from": str(log)}
+
+
+def _forged(process: str, seq: int) -> bytes:
+    now = time.time_ns()
+    return msgspec.json.encode(Exchange(id=uuid.uuid4().hex, caller=process, callee="echo", method="echo",
+                                        key="srs/v1/echo/echo", request_ns=now, reply_ns=now, latency_ms=0.1,
+                                        outcome="ok", request=msgspec.Raw(b"{}"), process=process, seq=seq))
+
+
+def test_gaps_count_lost_records_and_a_forged_seq_is_refused(router, tmp_path):
+    with running_service("recorder", recorder.build, router, {"log": str(tmp_path / "g.mcap")}):
+        s = open_client(router)
+        try:
+            pub = s.declare_publisher(record_key("forger"))
+            for seq in (1, 2, 5, 999_999_999, 6):  # 3 and 4 are lost; the jump to a billion is forged
+                pub.put(_forged("forger", seq))
+                time.sleep(0.05)
+            h = _until(lambda: (h := _health(router)).extra["written"] + h.extra["refused"] >= 5 and h)
+        finally:
+            s.close()
+    assert (h.extra["gaps"], h.extra["refused"], h.extra["written"]) == (2, 1, 4)
+
+
+def test_records_no_recorder_ever_takes_count_as_dropped(router):
+    s = open_client(router)
+    try:
+        em = ExchangeEmitter(s, "lonely")
+        for _ in range(3):
+            em.emit(msgspec.json.decode(_forged("lonely", 0), type=Exchange))
+        time.sleep(0.1)
+        assert (em.sent, em.waiting, em.dropped) == (0, 3, 0)
+        em.close(timeout=0.2)
+        assert (em.sent, em.dropped) == (0, 3)
+    finally:
+        s.close()
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 4 MB tmpfs of our own (root is available), unmounted afterwards."""
+    mnt = tmp_path / "disk"
+    mnt.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(mnt)], capture_output=True).returncode:
+        pytest.skip("cannot mount a tmpfs here")
+    try:
+        yield mnt
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)], check=False)
+
+
+def _fill(disk: Path) -> Path:
+    filler = disk / "filler"
+    with contextlib.suppress(OSError), open(filler, "wb") as f:
+        while True:
+            f.write(b"\0" * 65536)
+            f.flush()
+    return filler
+
+
+def test_a_full_disk_makes_the_recorder_unhealthy_until_space_is_back_and_loses_nothing(router, tmp_path, small_disk):
+    log = small_disk / "full.mcap"
+    proc = _spawn_recorder(router, log, tmp_path)
+    try:
+        with running_service("echo", build, router), running_service("caller", lambda ctx: None, router) as caller:
+            for i in range(10):
+                caller.client.call("echo", "echo", Echo("x", i), Echo)
+            _until(lambda: _health(router).extra["written"] >= 10)
+            filler = _fill(small_disk)
+            for i in range(10, 200):
+                caller.client.call("echo", "echo", Echo("y" * 200, i), Echo)
+            sick = _until(lambda: (h := _health(router)) and not h.healthy and h, what="unhealthy")
+            assert "No space left" in sick.problem
+            filler.unlink()
+            well = _until(lambda: (h := _health(router)).healthy and h.extra["written"] >= 200 and h, what="healthy")
+            assert well.extra["file"] == str(small_disk / "full-2.mcap") and well.extra["dropped"] == 0
+            time.sleep(0.5)
+        assert proc.poll() is None
+    finally:
+        stop_process(proc)
+    got = _echo_ns(log) + _echo_ns(small_disk / "full-2.mcap")
+    assert sorted(got) == list(range(200))
