@@ -54,7 +54,7 @@ class ExchangeEmitter:
         self._pending.append(record)
 
     def _drain(self) -> None:
-        while self._pending and self._publisher.matching_status.matching:
+        while self._pending and self._publisher.matching_status.matching:  # type: ignore[attr-defined]  # the stub says bool; it is a MatchingStatus
             record = self._pending.popleft()
             self._seq += 1
             try:
