@@ -73,17 +73,22 @@ def serve(name: str, zenoh: ZenohOptions, registry: str | None, data_root: str, 
 
 @click.command()
 @zenoh_options()
+@click.option("--registry", default=None, help=REGISTRY_HELP)
+@click.option("--service", "services", multiple=True, metavar="NAME",
+              help="Only these services are expected (repeatable): a container's health check.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
-def status(zenoh: ZenohOptions, as_json: bool) -> None:
-    """Which services are alive: pid, uptime, restarts, and what the recorder lost."""
+def status(zenoh: ZenohOptions, registry: str | None, services: tuple[str, ...], as_json: bool) -> None:
+    """Which services are alive: pid, uptime, restarts, and what the recorder lost; exit 1 if any expected is not."""
+    from shared.launcher.registry import load_registry
     from shared.launcher.status import collect, render
 
-    report = collect(zenoh)
+    expected = list(services) or [s.name for s in load_registry(_registry_path(registry))]
+    report = collect(zenoh, expected=expected)
     if as_json:
         click.echo(json.dumps(report, indent=2))
     else:
         render(report)
-    raise SystemExit(0 if report["alive"] else 1)
+    raise SystemExit(1 if report["missing"] else 0)
 
 
 @click.group()

@@ -18,13 +18,16 @@ from shared.errors import DomainError
 
 
 class SrsGroup(click.Group):
-    """The command group that turns a DomainError of any command into a one-line message and exit code 1."""
+    """The command group that turns a DomainError of any command, or a file it cannot open or write, into a
+    one-line message and exit code 1."""
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
             return super().invoke(ctx)
         except DomainError as exc:
             raise click.ClickException(exc.message) from None
+        except (FileNotFoundError, PermissionError, IsADirectoryError, NotADirectoryError) as exc:
+            raise click.ClickException(f"{exc.strerror}: {exc.filename}") from None
 
 
 @click.group(cls=SrsGroup, context_settings={"help_option_names": ["-h", "--help"]})

@@ -34,8 +34,19 @@ def wait_alive(endpoint: str, name: str, timeout: float, session: zenoh.Session 
         deadline = time.monotonic() + timeout
         while (name in alive_services(s)) != present:
             if time.monotonic() > deadline:
-                raise TimeoutError(f"service {name!r} {'not alive' if present else 'still alive'} after {timeout} s")
+                raise TimeoutError(f"service {name!r} {'not alive' if present else 'still alive'} after {timeout:.3g} s")
             time.sleep(0.05)
+
+
+def missing_after(session: zenoh.Session, names: list[str], timeout: float) -> list[str]:
+    """Wait up to `timeout` seconds until every one of `names` is alive; those still missing then, in order."""
+    deadline = time.monotonic() + timeout
+    while True:
+        alive = alive_services(session)
+        missing = [n for n in names if n not in alive]
+        if not missing or time.monotonic() >= deadline:
+            return missing
+        time.sleep(0.1)
 
 
 class AliveWatch:

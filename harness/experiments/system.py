@@ -4,7 +4,6 @@ included, recording to a log of its own), or a running one reached through its r
 from __future__ import annotations
 
 import contextlib
-import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,7 +12,7 @@ from zenoh import Session
 
 from shared.launcher.registry import DEFAULT_REGISTRY, RECORDER, load_registry
 from shared.launcher.supervisor import Supervisor
-from shared.liveliness import wait_alive
+from shared.liveliness import missing_after
 from shared.messages.backbone import Health, HealthRequest
 from shared.rpc import Client, RpcError
 from shared.zenoh_cli import ZenohOptions
@@ -56,11 +55,11 @@ def own_system(zenoh: ZenohOptions, data_root: Path, log: Path, ready_timeout: f
 def connected_system(zenoh: ZenohOptions, ready_timeout: float) -> Iterator[LiveSystem]:
     """Reach a running system and wait until every service of the registry holds its liveliness token (TimeoutError
     otherwise)."""
-    deadline = time.monotonic() + ready_timeout
     session = zenoh.open_client()
     try:
-        for spec in load_registry(DEFAULT_REGISTRY):
-            wait_alive(zenoh.connect, spec.name, max(0.0, deadline - time.monotonic()), session)
+        missing = missing_after(session, [spec.name for spec in load_registry(DEFAULT_REGISTRY)], ready_timeout)
+        if missing:
+            raise TimeoutError(f"not alive after {ready_timeout:.0f} s behind {zenoh.connect}: {', '.join(missing)}")
         yield LiveSystem(session, log_of(session))
     finally:
         session.close()

@@ -38,7 +38,7 @@ def run_up(zenoh: ZenohOptions, registry: Path, data_root: Path, log_file: str |
         if missing:
             log.error("not ready after %.0f s: %s (see %s)", ready_timeout, ", ".join(missing), data_root / "logs")
             return 1
-        render(collect(zenoh, session=sup.session))
+        render(collect(zenoh, session=sup.session, expected=[s.name for s in specs]))
         log.info("all %d processes alive on %s%s; Ctrl-C stops them", len(sup.children), zenoh.listen,
                  f" (peer routers {', '.join(zenoh.peers)})" if zenoh.peers else "")
         if not once:

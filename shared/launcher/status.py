@@ -14,8 +14,9 @@ from shared.rpc import Client, RpcError
 from shared.zenoh_cli import ZenohOptions
 
 
-def collect(options: ZenohOptions, session: zenoh.Session | None = None) -> dict[str, Any]:
-    """Everything `srs status` shows, as plain data."""
+def collect(options: ZenohOptions, session: zenoh.Session | None = None, expected: list[str] | None = None) -> dict[str, Any]:
+    """Everything `srs status` shows, as plain data; `expected` are the services that should be alive (listed
+    even when they are not) and `missing` those of them that are not."""
     own = session is None
     s = options.open_client() if session is None else session
     try:
@@ -32,8 +33,9 @@ def collect(options: ZenohOptions, session: zenoh.Session | None = None) -> dict
                 health[name] = msgspec.to_builtins(client.call(name, "_health", HealthRequest(), Health, timeout=2.0))
             except RpcError as exc:
                 health[name] = {"error": exc.message}
+        missing = [n for n in expected or [] if n not in alive]
         return {"endpoint": options.listen if session is not None else options.connect, "alive": alive, "instances": instances,
-                "launcher": launcher, "health": health}
+                "expected": list(expected or []), "missing": missing, "launcher": launcher, "health": health}
     finally:
         if own:
             s.close()
@@ -46,7 +48,7 @@ def render(report: dict[str, Any]) -> None:
 
     procs = {p["name"]: p for p in (report["launcher"] or {}).get("processes", [])}
     replicated = {n.split("#")[0] for n in procs if "#" in n}  # one row per replica, named service#instance
-    names = sorted(set(procs) | (set(report["alive"]) - replicated))
+    names = sorted(set(procs) | ((set(report["alive"]) | set(report.get("expected", []))) - replicated))
     instances = set(report.get("instances", ()))
     t = Table(title=f"srs services on {report['endpoint']}",
               caption="sent/dropped: exchange records for the recorder (its own row: dropped on its queue + lost in transit)")

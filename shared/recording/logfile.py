@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
+import shutil
+import tempfile
 from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -13,6 +16,8 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
+
+from shared.recording.logcheck import BadLog, check_log, check_mcap_start, reading
 
 
 @dataclass
@@ -28,9 +33,10 @@ class ChannelInfo:
 
 def summarise(path: Path) -> dict[str, Any]:
     """Channels with counts and per-method latency p50/p99, time range, and the recorder's metadata."""
+    check_log(path)
     channels: dict[int, ChannelInfo] = {}
     start = end = None
-    with open(path, "rb") as f:
+    with reading(path), open(path, "rb") as f:
         reader = make_reader(f)
         for schema, channel, message in reader.iter_messages():
             info = channels.get(channel.id)
@@ -57,11 +63,29 @@ def summarise(path: Path) -> dict[str, Any]:
 
 
 def recover(src: Path, dst: Path) -> dict[str, int]:
-    """Copy every complete record of a (possibly truncated) MCAP file into a valid, indexed one."""
+    """Copy every complete record of a (possibly truncated) MCAP file into a valid, indexed one. The copy is
+    written beside `dst` and renamed onto it at the end, so `dst` may be `src` and a failure loses nothing."""
+    check_mcap_start(src)
+    if not dst.parent.is_dir():
+        raise BadLog(f"cannot write {dst}: there is no folder {dst.parent}")
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{dst.name}.", suffix=".tmp", dir=dst.parent)
+    tmp = Path(tmp_name)
+    try:
+        with os.fdopen(fd, "wb") as fout:
+            counts = _copy_complete(src, fout)
+        shutil.copymode(src, tmp)  # mkstemp made it private; the copy is as readable as the log it comes from
+        os.replace(tmp, dst)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return counts
+
+
+def _copy_complete(src: Path, fout: BinaryIO) -> dict[str, int]:
+    """Write every complete record of `src` to `fout` as a new, indexed MCAP file; the counts of what was copied."""
     counts = {"schemas": 0, "channels": 0, "messages": 0, "metadata": 0}
     schema_ids: dict[int, int] = {}
     channel_ids: dict[int, int] = {}
-    with open(src, "rb") as fin, open(dst, "wb") as fout:
+    with open(src, "rb") as fin:
         writer = Writer(fout, compression=CompressionType.ZSTD)
         writer.start(profile="srs", library="srs-recover")
         for record in _complete_records(fin):

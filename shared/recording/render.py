@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
 
@@ -17,7 +18,8 @@ def render_summary(summary: dict[str, Any]) -> None:
         t.add_row(c["topic"], c["schema"], str(c["count"]), f"{c['p50_ms']:.2f}" if "p50_ms" in c else "",
                   f"{c['p99_ms']:.2f}" if "p99_ms" in c else "",
                   ", ".join(f"{k} {v}" for k, v in c.get("outcomes", {}).items()))
-    con = Console()
+    # In a pipe or CI, Rich would fit the table to 80 columns and cut the topics: print whole lines instead.
+    con = Console() if sys.stdout.isatty() else Console(width=100_000)
     con.print(t)
     if summary["start_ns"] is not None:
         con.print(f"{summary['messages']} messages over {(summary['end_ns'] - summary['start_ns']) / 1e9:.3f} s")

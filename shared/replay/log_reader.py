@@ -11,6 +11,8 @@ from typing import Any
 
 from mcap.reader import make_reader
 
+from shared.recording.logcheck import check_log, reading
+
 
 @dataclass(frozen=True)
 class Recorded:
@@ -31,8 +33,10 @@ class Recorded:
 
 
 def read(path: Path, topics: tuple[str, ...] = (), start_s: float | None = None, end_s: float | None = None) -> Iterator[Recorded]:
-    """Messages of `path` in log-time order; `topics` are glob patterns; times are seconds from the first message."""
-    with open(path, "rb") as f:
+    """Messages of `path` in log-time order; `topics` are glob patterns; times are seconds from the first message.
+    BadLog if `path` is not a complete MCAP log."""
+    check_log(path)
+    with reading(path), open(path, "rb") as f:
         reader = make_reader(f)
         first: int | None = None
         for schema, channel, message in reader.iter_messages(log_time_order=True):

@@ -67,7 +67,7 @@ def test_the_two_host_files_are_the_generated_ones_and_split_the_services():
     specs = load_registry(DEFAULT_REGISTRY)
     seen: set[str] = set()
     for role, (path, replicas) in DEPLOY.items():
-        doc = compose_document(specs, role=role, replicas=parse_replicas(replicas, specs))  # type: ignore[arg-type]
+        doc = compose_document(specs, role=role, replicas=parse_replicas(replicas, specs))
         assert path.read_text() == render_yaml(doc), f"{path} is stale: run `srs compose --role {role}`"
         names = set(doc["services"]) - {"router"}
         assert names and not names & seen

@@ -30,7 +30,7 @@ def _status(endpoint: str) -> dict:
     out = subprocess.run([sys.executable, "-m", "shared.cli", "status", "--connect", endpoint, "--json"],
                          capture_output=True, text=True, timeout=30)
     if "no Zenoh router" in out.stderr:  # the launcher's router is not listening yet
-        return {}
+        return {"alive": []}
     return json.loads(out.stdout)
 
 

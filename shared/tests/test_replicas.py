@@ -9,7 +9,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 from shared.keys import method_key
 from shared.rpc.instances import Instances
-from shared.testing import rpc_client, spawn_service, stop_process, wait_alive
+from shared.testing import rpc_client, spawn_service, stop_process
 from shared.tests.conftest import ECHO_REGISTRY
 from shared.tests.echo_service import Echo, Sleep
 
