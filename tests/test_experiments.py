@@ -60,9 +60,11 @@ def demo_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return logs[0]
 
 
-def test_the_demo_log_replays_with_no_mismatch_on_the_deterministic_services(full_set: FullSet, demo_log: Path) -> None:
-    """First in the module: the KB's version counter goes on across resets, so the replies match a KB with the
-    demo's history, a fresh one."""
+def test_the_demo_log_replays_with_no_mismatch_on_the_deterministic_services(full_set: FullSet, demo_log: Path,
+                                                                             runs: dict[int, ExperimentRun]) -> None:
+    """Against a set that ran six fetches before (`runs`): its KB's version counter is far past the demo's, and
+    verify compares versions relative to each service's first, so the log still matches."""
+    assert runs  # the live KB has a history of its own
     done = srs("replay", str(demo_log), "--verify", "--skip", "sim", "--skip", "coordinator", "--connect", full_set.endpoint)
     verdicts = [line for line in done.stderr.splitlines() if line.startswith(("ok ", "MISMATCH ")) or "mismatches" in line]
     assert done.returncode == 0 and ", 0 mismatches" in done.stderr, "\n".join(verdicts) or done.stderr

@@ -2,6 +2,11 @@
 
 Requests are re-sent in recorded order, so a service whose state the log changed (the KB) walks
 through the same states. Only calls that reached a service (reply or remote error) are re-sent.
+
+One field depends on history rather than on the requests: a reply's `version` (the KB counts every change
+since its store was created, across resets). Versions are therefore compared relative to the first one each
+service answers in the run: recorded v - recorded v0 against live v - live v0. So a log verifies against a
+system that ran other tasks before, not only against a fresh one.
 """
 
 from __future__ import annotations
@@ -43,10 +48,37 @@ def _outcome(reply: Any, error: dict | None) -> Any:
     return {"error": {"code": error["code"], "message": error["message"]}} if error else {"reply": reply}
 
 
+class VersionBases:
+    """The first `version` each service answered, recorded and live: what later versions are counted from."""
+
+    def __init__(self) -> None:
+        self._bases: dict[str, tuple[int, int]] = {}
+
+    def relative(self, service: str, recorded: Any, live: Any) -> tuple[Any, Any]:
+        """Both outcomes with a reply's `version` made relative to the service's first one (others unchanged)."""
+        rec, liv = _version(recorded), _version(live)
+        if rec is None or liv is None:
+            return recorded, live
+        base_rec, base_live = self._bases.setdefault(service, (rec, liv))
+        return _with_version(recorded, rec - base_rec), _with_version(live, liv - base_live)
+
+
+def _version(outcome: Any) -> int | None:
+    reply = outcome.get("reply") if isinstance(outcome, dict) else None
+    version = reply.get("version") if isinstance(reply, dict) else None
+    return version if isinstance(version, int) else None
+
+
+def _with_version(outcome: dict[str, Any], version: int) -> dict[str, Any]:
+    return {**outcome, "reply": {**outcome["reply"], "version": version}}
+
+
 def verify(client: Client, messages: Iterable[Recorded], services: Callable[[str], bool], timeout: float = 10.0,
            on_checked: Callable[[str, bool], None] = lambda key, ok: None) -> VerifyReport:
-    """Re-issue the recorded requests of the services `services(name)` accepts and compare replies exactly."""
+    """Re-issue the recorded requests of the services `services(name)` accepts and compare replies exactly (a
+    `version` relative to the service's first, see the module docstring)."""
     report = VerifyReport()
+    bases = VersionBases()
     for m in messages:
         if not m.is_exchange:
             continue
@@ -61,6 +93,7 @@ def verify(client: Client, messages: Iterable[Recorded], services: Callable[[str
             live = _outcome(None, {"code": exc.code, "message": exc.message})
         except RpcError as exc:
             live = {"unreachable": exc.message}
+        recorded, live = bases.relative(ex["callee"], recorded, live)
         same = live == recorded
         report.checked[ex["key"]] = report.checked.get(ex["key"], 0) + 1
         if not same:

@@ -98,3 +98,19 @@ def test_republish_keeps_order_filters_topics_and_honours_rate(router, recorded)
         session.close()
     late = list(read(recorded, start_s=span / 2))
     assert 0 < len(late) < len(all_msgs)
+
+
+def test_versions_are_compared_from_each_services_first() -> None:
+    """A KB that counted 40 changes before the log was made still verifies; a version that moves differently
+    does not."""
+    from shared.replay.verify import VersionBases
+
+    bases = VersionBases()
+    first = bases.relative("kb", {"reply": {"map": "m", "version": 3}}, {"reply": {"map": "m", "version": 43}})
+    assert first[0] == first[1] == {"reply": {"map": "m", "version": 0}}
+    later = bases.relative("kb", {"reply": {"version": 5}}, {"reply": {"version": 45}})
+    assert later[0] == later[1]
+    skipped = bases.relative("kb", {"reply": {"version": 6}}, {"reply": {"version": 48}})
+    assert skipped[0] != skipped[1]
+    error = {"error": {"code": "not_found", "message": "x"}}
+    assert bases.relative("kb", error, error) == (error, error)
