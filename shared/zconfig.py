@@ -15,6 +15,7 @@ import zenoh
 
 from shared.errors import BadOptions, CannotListen, NoRouter
 from shared.keys import DEFAULT_ENDPOINT
+from shared.secure.profile import tls_endpoint, zenoh_settings
 
 
 class ZenohConfigError(BadOptions):
@@ -57,6 +58,9 @@ def _merge_file(cfg: zenoh.Config, config_file: Path) -> None:
 
 def _config(mode: str, connect: list[str], listen: list[str], connect_timeout_ms: int,
             config_file: Path | None, exit_on_failure: bool = True) -> zenoh.Config:
+    secure = zenoh_settings(router=mode == "router")
+    if secure is not None:
+        connect, listen = [tls_endpoint(e) for e in connect], [tls_endpoint(e) for e in listen]
     cfg = zenoh.Config()
     cfg.insert_json5("mode", json.dumps(mode))
     try:
@@ -72,6 +76,8 @@ def _config(mode: str, connect: list[str], listen: list[str], connect_timeout_ms
         cfg.insert_json5("connect/exit_on_failure", json.dumps(exit_on_failure))
     if config_file is not None:
         _merge_file(cfg, config_file)
+    for path, value in (secure or {}).items():  # after the file: a file cannot switch the secure profile off
+        cfg.insert_json5(path, json.dumps(value))
     return cfg
 
 

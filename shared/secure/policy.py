@@ -1,0 +1,91 @@
+"""The router's access control, generated from one table (shared/secure/policy.toml): default deny;
+each identity (certificate common name) gets exactly the message kinds and keys its row lists.
+
+What a row's verbs mean in Zenoh messages, seen at the router (ingress: from that identity's session,
+egress: towards it); each verb also lets through the declarations and replies its exchange needs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+POLICY_FILE = Path(__file__).with_name("policy.toml")
+VERBS = ("serve", "call", "publish", "subscribe", "alive", "watch")
+# verb -> [(flow, messages)]
+_MESSAGES: dict[str, list[tuple[str, list[str]]]] = {
+    "serve": [("ingress", ["declare_queryable", "reply"]), ("egress", ["query"])],
+    "call": [("ingress", ["query"]), ("egress", ["reply", "declare_queryable"])],
+    "publish": [("ingress", ["put", "delete"]), ("egress", ["declare_subscriber"])],
+    "subscribe": [("ingress", ["declare_subscriber"]), ("egress", ["put", "delete"])],
+    "alive": [("ingress", ["liveliness_token"])],
+    "watch": [("ingress", ["declare_liveliness_subscriber", "liveliness_query"]), ("egress", ["liveliness_token", "reply"])],
+}
+
+
+@dataclass(frozen=True)
+class Row:
+    """What one identity may do: verb -> key expressions."""
+
+    name: str
+    kind: str
+    grants: dict[str, list[str]]
+
+
+def load(path: Path = POLICY_FILE) -> list[Row]:
+    """The table's rows, service defaults merged in and `{name}` filled."""
+    data = tomllib.loads(path.read_text())
+    defaults = data.get("service", {})
+    rows = []
+    for name, spec in data["identity"].items():
+        kind = spec.get("kind", "client")
+        grants = {}
+        for verb in VERBS:
+            keys = (defaults.get(verb, []) if kind == "service" else []) + spec.get(verb, [])
+            if keys:
+                grants[verb] = [k.replace("{name}", name) for k in keys]
+        rows.append(Row(name, kind, grants))
+    return rows
+
+
+def digest(path: Path = POLICY_FILE) -> str:
+    """SHA-256 of the table file: what the MCAP metadata records, so a log says which policy ran."""
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def access_control(rows: list[Row]) -> dict[str, Any]:
+    """The Zenoh `access_control` section: default deny, one subject per identity, one rule per grant."""
+    rules, subjects, policies = [], [], []
+    for row in rows:
+        subjects.append({"id": f"cn:{row.name}", "cert_common_names": [row.name]})
+        ids = []
+        for verb, keys in row.grants.items():
+            for flow, messages in _MESSAGES[verb]:
+                rid = f"{row.name}:{verb}:{flow}"
+                rules.append({"id": rid, "permission": "allow", "flows": [flow], "messages": messages, "key_exprs": keys})
+                ids.append(rid)
+        policies.append({"id": f"policy:{row.name}", "rules": ids, "subjects": [f"cn:{row.name}"]})
+    return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects, "policies": policies}
+
+
+def identities(rows: list[Row]) -> list[str]:
+    """Every identity the table names (those `srs secure init` makes credentials for), router first."""
+    return ["router", *(r.name for r in rows)]
+
+
+def markdown(rows: list[Row]) -> str:
+    """The table as the README shows it."""
+    lines = ["| identity (CN) | " + " | ".join(VERBS) + " |", "|---|" + "---|" * len(VERBS)]
+    for r in rows:
+        cells = ["<br>".join(f"`{k}`" for k in r.grants.get(v, [])) for v in VERBS]
+        lines.append(f"| `{r.name}` | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def as_json(rows: list[Row]) -> str:
+    """The generated access_control section as JSON (for `srs secure table --zenoh` and a compose router)."""
+    return json.dumps(access_control(rows), indent=2)
