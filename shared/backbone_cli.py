@@ -9,6 +9,7 @@ from pathlib import Path
 import click
 
 from shared.launcher.roles import ROLES, Role
+from shared.secure.cli import SECURE_HELP
 from shared.zenoh_cli import ZenohOptions, zenoh_options
 
 # The compose file's one-shot task client: what `make demo` runs, against the compose set's router.
@@ -36,10 +37,17 @@ REPLICAS_HELP = "Instances of stateless services, e.g. grounding-grasp=3,planner
 @click.option("--once", is_flag=True, help="Stop as soon as every service is alive (a health check).")
 @click.option("--role", type=click.Choice(ROLES), default="all", show_default=True, help=ROLE_HELP)
 @click.option("--replicas", default="", metavar="NAME=N,...", help=REPLICAS_HELP)
+@click.option("--secure", "secure_dir", metavar="DIR", default=None, type=click.Path(file_okay=False, path_type=Path),
+              help=SECURE_HELP)
+@click.option("--insecure", is_flag=True, help="Allow a non-loopback --listen without --secure (with a warning).")
 def up(zenoh: ZenohOptions, registry: str | None, data_root: str, log_file: str | None, ready_timeout: float, once: bool,
-       role: Role, replicas: str) -> None:
+       role: Role, replicas: str, secure_dir: Path | None, insecure: bool) -> None:
     """Start the Zenoh router and every service (plus the recorder), supervise them until Ctrl-C."""
     from shared.launcher.run import run_up
+    from shared.secure.cli import check_exposure, use_secure
+
+    use_secure(secure_dir)
+    check_exposure(zenoh.listen, insecure)
 
     raise SystemExit(run_up(zenoh, _registry_path(registry), Path(data_root), log_file, ready_timeout, once, role, replicas))
 
@@ -123,10 +131,18 @@ def recover(file: str, output: str | None) -> None:
 
 @click.command()
 @zenoh_options(connect=False, listen=True)
-def router(zenoh: ZenohOptions) -> None:
+@click.option("--secure", "secure_dir", metavar="DIR", default=None, type=click.Path(file_okay=False, path_type=Path),
+              help=SECURE_HELP)
+@click.option("--insecure", is_flag=True, help="Allow a non-loopback --listen without --secure (with a warning).")
+def router(zenoh: ZenohOptions, secure_dir: Path | None, insecure: bool) -> None:
     """Run only the Zenoh router (what the compose file's router container runs)."""
     import signal
     import threading
+
+    from shared.secure.cli import check_exposure, use_secure
+
+    use_secure(secure_dir)
+    check_exposure(zenoh.listen, insecure)
 
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
+from pathlib import Path
 from typing import Any
 
 import click
@@ -31,8 +32,14 @@ class SrsGroup(click.Group):
 
 
 @click.group(cls=SrsGroup, context_settings={"help_option_names": ["-h", "--help"]})
-def main() -> None:
+@click.option("--secure", "secure_dir", metavar="DIR", default=None, type=click.Path(file_okay=False, path_type=Path),
+              help="Credentials directory: talk to a secure `srs up` over TLS (also env SRS_SECURE).")
+@click.option("--identity", default=None, help="Whose certificate to use with --secure (default: operator).")
+def main(secure_dir: Path | None, identity: str | None) -> None:
     """SRS fetch-and-carry over Zenoh: plan, ground, coordinate, simulate, record, replay."""
+    from shared.secure.cli import use_secure
+
+    use_secure(secure_dir, identity)
 
 
 @main.group()
@@ -42,7 +49,7 @@ def bench() -> None:
 
 def _discover() -> None:
     """Mount the commands the backbone, every service package and the harnesses contribute."""
-    for mod in ("shared.backbone_cli", "harness.cli") + tuple(
+    for mod in ("shared.backbone_cli", "shared.secure.cli", "harness.cli") + tuple(
         f"services.{m.name}.cli" for m in pkgutil.iter_modules(services.__path__) if m.ispkg
     ):
         try:

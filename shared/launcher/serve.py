@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import logging
+import os
 import signal
 import threading
 from pathlib import Path
 
 from shared.launcher.registry import ServiceSpec
+from shared.secure.profile import ENV_IDENTITY
 from shared.service import open_service
 from shared.zenoh_cli import ZenohOptions
 
@@ -16,6 +18,7 @@ def serve(spec: ServiceSpec, zenoh: ZenohOptions, options: dict[str, str], data_
           instance: str | None = None) -> None:
     """Open the service, hold it until a stop signal, close it cleanly."""
     logging.basicConfig(level=logging.INFO, format=f"%(asctime)s {spec.name} %(levelname)s %(message)s")
+    os.environ.setdefault(ENV_IDENTITY, spec.name)  # the secure profile's certificate: the service's own
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())

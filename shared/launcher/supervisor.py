@@ -25,6 +25,7 @@ import zenoh
 from shared.launcher.deployment import Instance, instances
 from shared.launcher.registry import ServiceSpec
 from shared.liveliness import alive_instances, alive_services
+from shared.secure.profile import ENV_IDENTITY
 from shared.messages.launcher import LauncherStatus, ProcessStatus, StatusRequest
 from shared.rpc import Server
 from shared.zenoh_cli import ZenohOptions
@@ -108,7 +109,7 @@ class Supervisor:
         argv = [sys.executable, "-m", "shared.cli", *child.command[1:]]
         child.proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                       preexec_fn=_die_with_parent, start_new_session=True,
-                                      env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                                      env={**os.environ, "PYTHONUNBUFFERED": "1", ENV_IDENTITY: child.spec.name})
         out.close()
         child.started = time.monotonic()
         log.info("started %s (pid %d)", child.instance.label, child.proc.pid)

@@ -27,6 +27,7 @@ from mcap.writer import CompressionType, Writer
 from shared.keys import PREFIX, RECORD_PREFIX
 from shared.messages.backbone import SchemaReply, SchemaRequest
 from shared.recording import validate
+from shared.secure.profile import security_metadata
 from shared.recording.schema import exchange_schema
 from shared.rpc import Client, RpcError
 from shared.service import ServiceContext
@@ -48,6 +49,7 @@ class _File:
         try:
             self.writer = Writer(self.file, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
             self.writer.start(profile="srs", library="srs-recorder")
+            self.writer.add_metadata("security", security_metadata())
             if continues is not None:
                 self.writer.add_metadata("continues", {"from": str(continues)})
         except BaseException:

@@ -17,6 +17,7 @@ from contextlib import contextmanager
 
 import zenoh
 
+from shared.secure.profile import secure_dir
 from shared.keys import INSTANCE_PREFIX
 
 SUSPECT_S = 2.0  # how long an instance that gave no answer is passed over
@@ -34,6 +35,7 @@ class Instances:
         self._in_flight: dict[tuple[str, str], int] = {}
         self._suspect: dict[tuple[str, str], float] = {}
         self._turn = itertools.count()
+        self._shared_only = secure_dir() is not None
 
     def _watch(self, service: str) -> None:
         """Subscribe to the tokens of `service`'s instances the first time it is called (never under _lock,
@@ -81,7 +83,12 @@ class Instances:
     @contextmanager
     def calling(self, service: str) -> Iterator[str | None]:
         """Pick the instance for one call and count the call in flight to it for as long as it lasts; None
-        when no instance is known yet (then the caller uses the shared key and Zenoh chooses)."""
+        when no instance is known yet (then the caller uses the shared key and Zenoh chooses). Always None under
+        the secure profile: an instance key's verbatim @chunk matches no access-control wildcard, so the router
+        would drop the call (README, Security)."""
+        if self._shared_only:
+            yield None
+            return
         self._watch(service)
         with self._lock:
             instance = self._pick(service)

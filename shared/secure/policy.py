@@ -20,7 +20,7 @@ VERBS = ("serve", "call", "publish", "subscribe", "alive", "watch")
 _MESSAGES: dict[str, list[tuple[str, list[str]]]] = {
     "serve": [("ingress", ["declare_queryable", "reply"]), ("egress", ["query"])],
     "call": [("ingress", ["query"]), ("egress", ["reply", "declare_queryable"])],
-    "publish": [("ingress", ["put", "delete"]), ("egress", ["declare_subscriber"])],
+    "publish": [("ingress", ["put", "delete"])],
     "subscribe": [("ingress", ["declare_subscriber"]), ("egress", ["put", "delete"])],
     "alive": [("ingress", ["liveliness_token"])],
     "watch": [("ingress", ["declare_liveliness_subscriber", "liveliness_query"]), ("egress", ["liveliness_token", "reply"])],
@@ -68,6 +68,15 @@ def access_control(rows: list[Row]) -> dict[str, Any]:
                 rid = f"{row.name}:{verb}:{flow}"
                 rules.append({"id": rid, "permission": "allow", "flows": [flow], "messages": messages, "key_exprs": keys})
                 ids.append(rid)
+        # A publisher must see the subscriptions that match its keys, or it sends nothing (Zenoh filters writes at the
+        # source). The router checks a forwarded declaration by inclusion: `srs-rec/v1/kb` does not include the
+        # recorder's `srs-rec/v1/**`, so a grant on the publisher's own keys would hide it. Seeing any subscription's
+        # key is harmless (it carries no data), so publishers may see them all.
+        if "publish" in row.grants:
+            rid = f"{row.name}:publish:matching"
+            rules.append({"id": rid, "permission": "allow", "flows": ["egress"], "messages": ["declare_subscriber"],
+                          "key_exprs": ["**"]})
+            ids.append(rid)
         policies.append({"id": f"policy:{row.name}", "rules": ids, "subjects": [f"cn:{row.name}"]})
     return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects, "policies": policies}
 

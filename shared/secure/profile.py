@@ -54,3 +54,8 @@ def zenoh_settings(router: bool) -> dict[str, Any] | None:
     if router:
         out["access_control"] = policy.access_control(policy.load())
     return out
+
+
+def security_metadata() -> dict[str, str]:
+    """What the log records about the profile it was made under: on or off, and the policy table's hash."""
+    return {"profile": "secure" if secure_dir() is not None else "insecure", "policy_sha256": policy.digest()}
