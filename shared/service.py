@@ -112,7 +112,7 @@ class ServiceContext:
             if m is None:
                 raise RpcError("not_found", f"{self.name} has no method {req.method!r}")
             return SchemaReply(request=foxglove_schema(m.request_type), reply=foxglove_schema(m.reply_type),
-                               names=[m.request_type.__name__, m.reply_type.__name__], idempotent=m.idempotent)
+                               names=[m.request_type.__name__, m.reply_type.__name__], idempotent=m.idempotent, max_bytes=m.max_bytes)
         if req.topic is not None:
             tp = self.topics.get(req.topic)
             if tp is None:

@@ -34,6 +34,8 @@ from shared.messages.kb import (
 )
 from shared.service import ServiceContext
 
+SPARQL_BACKLOG = 4  # SPARQL calls that may wait for the query process; more are refused `unavailable`
+
 
 class KbOptions(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
     """What `--option` may set on the kb service."""
@@ -68,5 +70,6 @@ def build(ctx: ServiceContext) -> None:
     add("places", PlacesRequest, PlacesReply, lambda r: kb.places(), idempotent=True)
     add("facts", FactsRequest, FactsReply, lambda r: kb.facts(r.obj), idempotent=True)
     add("update", UpdateRequest, UpdateReply, lambda r: kb.update(r.change), idempotent=True)
-    add("sparql", SparqlRequest, SparqlReply, lambda r: kb.sparql(r.query, r.max_rows), idempotent=True)
+    ctx.server.add_lane("sparql", workers=1, backlog=SPARQL_BACKLOG)  # one query process: location reads never wait on it
+    add("sparql", SparqlRequest, SparqlReply, lambda r: kb.sparql(r.query, r.max_rows), idempotent=True, lane="sparql")
     add("reset", Reset, ResetReply, kb.reset, idempotent=True)

@@ -31,14 +31,24 @@ def write_frame(stream: IO[bytes], payload: object) -> None:
 
 def read_frame(stream: IO[bytes]) -> Any:
     """Receive one value; EOFError when the other side is gone."""
-    header = stream.read(_HEADER.size)
+    header = _read_exactly(stream, _HEADER.size)
     if len(header) < _HEADER.size:
         raise EOFError("the other side closed the pipe")
     (size,) = _HEADER.unpack(header)
-    data = stream.read(size)
+    data = _read_exactly(stream, size)
     if len(data) < size:
         raise EOFError("the other side closed the pipe mid-frame")
     return msgspec.msgpack.decode(data)
+
+
+def _read_exactly(stream: IO[bytes], size: int) -> bytes:
+    """`size` bytes, or fewer only at end of stream: an unbuffered pipe returns what it holds (64 KB at most)."""
+    parts: list[bytes] = []
+    left = size
+    while left > 0 and (part := stream.read(left)):
+        parts.append(part)
+        left -= len(part)
+    return b"".join(parts)
 
 
 def evaluate(store: Store, query: str, max_rows: int) -> SparqlReply:

@@ -43,3 +43,4 @@ class SchemaReply(msgspec.Struct, forbid_unknown_fields=True):
     message: dict[str, Any] | None = None
     names: list[str] = []
     idempotent: bool | None = None  # for a method: whether calling it twice has the effect of once (clients retry it)
+    max_bytes: int | None = None  # for a method: the largest request it takes (larger: bad_request)

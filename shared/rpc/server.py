@@ -31,6 +31,7 @@ from shared.rpc import meta
 log = logging.getLogger(__name__)
 _encode = msgspec.json.Encoder().encode
 MAX_MESSAGE = 1000
+MAX_REQUEST_BYTES = 1 << 20  # what a method takes unless it says otherwise (published in its _schema)
 
 
 @dataclass(frozen=True)
@@ -44,10 +45,31 @@ class Method:
     handler: Callable[[Any], Any]
     decoder: msgspec.json.Decoder
     idempotent: bool
+    lane: _Lane
+    max_bytes: int
+
+
+class _Lane:
+    """A bounded queue and the worker threads that serve it."""
+
+    def __init__(self, server: Server, name: str, workers: int, backlog: int) -> None:
+        self.name = name
+        self.queue: queue.Queue[tuple[Method, zenoh.Query] | None] = queue.Queue(backlog)
+        self.workers = [threading.Thread(target=server._work, args=(self.queue,), name=f"{server.service}-{name}-{i}",
+                                         daemon=True) for i in range(workers)]
+        for w in self.workers:
+            w.start()
+
+    def close(self) -> None:
+        for _ in self.workers:
+            self.queue.put(None)
+        for w in self.workers:
+            w.join(timeout=5)
 
 
 class Server:
-    """Serves the methods of one service from a worker pool."""
+    """Serves the methods of one service from a worker pool (the `rpc` lane), or from a lane of their own, so that
+    a slow kind of call (the KB's SPARQL) waits only for its own kind and is refused when its lane is full."""
 
     def __init__(self, session: zenoh.Session, service: str, workers: int = 4, backlog: int = 1024,
                  instance: str | None = None) -> None:
@@ -56,17 +78,22 @@ class Server:
         self.instance = instance
         self.methods: dict[str, Method] = {}
         self._queryables: list[zenoh.Queryable] = []
-        self._queue: queue.Queue[tuple[Method, zenoh.Query] | None] = queue.Queue(backlog)
-        self._workers = [threading.Thread(target=self._work, name=f"{service}-rpc-{i}", daemon=True) for i in range(workers)]
-        for w in self._workers:
-            w.start()
+        self._lanes = {"rpc": _Lane(self, "rpc", workers, backlog)}
+
+    def add_lane(self, name: str, workers: int, backlog: int) -> None:
+        """A lane of `workers` threads and a queue of `backlog` calls, for the methods added with lane=name."""
+        if name in self._lanes:
+            raise ValueError(f"{self.service}: lane {name!r} declared twice")
+        self._lanes[name] = _Lane(self, name, workers, backlog)
 
     def add(self, name: str, request_type: type, reply_type: type, handler: Callable[[Any], Any],
-            idempotent: bool = False) -> None:
-        """Serve `handler(request) -> reply` on srs/v1/<service>/<name>; `idempotent`: twice has the effect of once."""
+            idempotent: bool = False, lane: str = "rpc", max_bytes: int = MAX_REQUEST_BYTES) -> None:
+        """Serve `handler(request) -> reply` on srs/v1/<service>/<name>; `idempotent`: twice has the effect of once;
+        a request over `max_bytes` is refused (bad_request) before it is decoded."""
         if name in self.methods:
             raise ValueError(f"{self.service}: method {name!r} declared twice")
-        m = Method(name, method_key(self.service, name), request_type, reply_type, handler, msgspec.json.Decoder(request_type), idempotent)
+        m = Method(name, method_key(self.service, name), request_type, reply_type, handler,
+                   msgspec.json.Decoder(request_type), idempotent, self._lanes[lane], max_bytes)
         self.methods[name] = m
         keys = [m.key] + ([instance_method_key(self.service, self.instance, name)] if self.instance else [])
         for key in keys:
@@ -75,13 +102,14 @@ class Server:
     def _enqueue(self, m: Method, query: zenoh.Query) -> None:
         """Zenoh callback: never blocks; a full backlog is answered `unavailable` at once."""
         try:
-            self._queue.put_nowait((m, query))
+            m.lane.queue.put_nowait((m, query))
         except queue.Full:
-            query.reply_err(_encode(ErrorReply("unavailable", f"{self.service} is overloaded (backlog full)")),
+            what = self.service if m.lane.name == "rpc" else f"{self.service}'s {m.lane.name} lane"
+            query.reply_err(_encode(ErrorReply("unavailable", f"{what} is overloaded (backlog full)")),
                             encoding=zenoh.Encoding.APPLICATION_JSON)
 
-    def _work(self) -> None:
-        while (item := self._queue.get()) is not None:
+    def _work(self, lane: queue.Queue[tuple[Method, zenoh.Query] | None]) -> None:
+        while (item := lane.get()) is not None:
             m, query = item
             try:
                 self._serve(m, query)
@@ -97,7 +125,10 @@ class Server:
         except msgspec.DecodeError:
             call = None
         try:
-            request = m.decoder.decode(query.payload.to_bytes() if query.payload else b"")
+            payload = query.payload.to_bytes() if query.payload else b""
+            if len(payload) > m.max_bytes:
+                raise DomainError(f"a request of {len(payload)} bytes; {m.name} takes at most {m.max_bytes}")
+            request = m.decoder.decode(payload)
             reply = m.handler(request)
             if not isinstance(reply, m.reply_type):
                 raise TypeError(f"handler returned {type(reply).__name__}, expected {m.reply_type.__name__}")
@@ -108,6 +139,8 @@ class Server:
             error = ErrorReply("bad_request", f"malformed JSON payload for {m.request_type.__name__}: {exc}")
         except DomainError as exc:
             error = ErrorReply(exc.code, exc.message)
+        except RecursionError:
+            error = ErrorReply("bad_request", f"{m.request_type.__name__} nested too deeply")
         except Exception as exc:
             log.exception("%s.%s failed", self.service, m.name)
             error = ErrorReply("internal", f"{type(exc).__name__}: {exc}")
@@ -125,7 +158,5 @@ class Server:
         for q in self._queryables:
             q.undeclare()
         self._queryables.clear()
-        for _ in self._workers:
-            self._queue.put(None)
-        for w in self._workers:
-            w.join(timeout=5)
+        for lane in self._lanes.values():
+            lane.close()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import threading
 import time
+from typing import Any
 
 import msgspec
 import pytest
@@ -126,3 +127,22 @@ def test_zenoh_callback_thread_is_never_used_for_handlers(router):
     with running_service("probe", build_probe, router), rpc_client(router) as c:
         c.call("probe", "who", Echo("x"), Echo)
     assert seen and seen[0].startswith("probe-rpc-")
+
+
+class Bag(msgspec.Struct, forbid_unknown_fields=True):
+    items: dict[str, Any]
+
+
+@pytest.mark.parametrize("payload, words", [
+    (b'{"items": {"a": ' + b"[" * 10_000 + b"]" * 10_000 + b"}}", "nested too deeply"),
+    (b'{"items": {"a": "' + b"x" * (2 << 20) + b'"}}', "takes at most"),
+])
+def test_deep_nesting_and_oversized_requests_are_bad_requests(router, payload, words):
+    def build_bag(ctx):
+        ctx.server.add("bag", Bag, Bag, lambda r: r)
+
+    with running_service("bag", build_bag, router), rpc_client(router) as c:
+        with pytest.raises(RemoteError) as e:
+            c.call_raw("bag", "bag", payload, Bag)
+        assert e.value.code == "bad_request" and words in e.value.message
+        assert c.call("bag", "bag", Bag({"a": [1]}), Bag) == Bag({"a": [1]})

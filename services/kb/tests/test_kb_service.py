@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import queue
 import signal
+import threading
+import time
 from collections.abc import Callable
 from contextlib import AbstractContextManager
 from pathlib import Path
@@ -93,3 +95,27 @@ def test_an_acknowledged_update_survives_kill_9(tmp_path: Path) -> None:
             assert _detect(client, 50.0) == versions[-1] + 1
         finally:
             stop_process(proc)
+
+
+def test_sparql_load_never_starves_location_reads(tmp_path: Path) -> None:
+    runaway = "SELECT (COUNT(*) AS ?n) WHERE { ?a ?b ?c . ?d ?e ?f . ?g ?h ?i . ?j ?k ?l }"
+    codes: list[str] = []
+    stop = threading.Event()
+    with running_router() as endpoint, _served(tmp_path, endpoint):
+        def flood() -> None:
+            with rpc_client(endpoint) as c:
+                while not stop.is_set():
+                    codes.append(_code(lambda: c.call("kb", "sparql", m.SparqlRequest(runaway), m.SparqlReply, timeout=30)))
+        threads = [threading.Thread(target=flood) for _ in range(12)]
+        for t in threads:
+            t.start()
+        try:
+            time.sleep(1.0)
+            with rpc_client(endpoint) as c:
+                for _ in range(20):  # each within a short timeout, though every SPARQL slot is busy for a second
+                    assert c.call("kb", "location_of", m.LocationRequest("MilkBox0"), m.ObjectInfo, timeout=1.0).name == "MilkBox0"
+        finally:
+            stop.set()
+            for t in threads:
+                t.join()
+    assert "unavailable" in codes and "timeout" in codes

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import msgspec
 import pytest
 
 from services.kb.knowledge_base import KnowledgeBase
 from shared.errors import DomainError
-from shared.messages.kb import Detected
+from shared.messages.kb import Detected, Reset
 
 _RUNAWAY = "SELECT (COUNT(*) AS ?n) WHERE { ?a ?b ?c . ?d ?e ?f . ?g ?h ?i . ?j ?k ?l }"
 
@@ -71,3 +72,15 @@ def test_a_runaway_query_times_out_and_the_kb_keeps_serving(kb: KnowledgeBase) -
     assert _refused(kb, _RUNAWAY).code == "timeout"
     assert kb.sparql("ASK { map:Table0 a srs:Table }", 1).boolean is True
     assert kb.location_of("MilkBox0").parent == "Table0"
+
+
+def test_a_result_far_over_a_pipe_buffer_arrives_whole(tmp_path) -> None:
+    big = KnowledgeBase(tmp_path / "big", sparql_timeout_s=10.0, sparql_row_cap=100_000)
+    try:
+        big.reset(Reset("ipa-kitchen"))
+        n = int(big.sparql("SELECT (COUNT(*) AS ?n) WHERE { ?s ?p ?o }", 1).rows[0][0].split('"')[1])
+        every = big.sparql("SELECT * WHERE { ?s ?p ?o . VALUES ?k { 1 2 3 4 5 6 } }", 100_000)
+        assert len(every.rows) == 6 * n and not every.truncated
+        assert len(msgspec.json.encode(every)) > 4 * 65536
+    finally:
+        big.close()
