@@ -4,71 +4,141 @@ services:
   router:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, router, --listen, 'tcp/0.0.0.0:7447']
-    ports: ['127.0.0.1:7447:7447']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/127.0.0.1:7447', --service, router, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
   recorder:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, serve, recorder, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
-    depends_on: [router]
+    depends_on:
+      router: {condition: service_healthy}
     restart: on-failure
     volumes: ['srs-logs:/data/logs']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/router:7447', --service, recorder, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
   kb:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, serve, kb, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
-    depends_on: [router]
+    depends_on:
+      router: {condition: service_healthy}
     restart: on-failure
     volumes: ['srs-kb:/data/kb']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/router:7447', --service, kb, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
   grounding-grasp:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, serve, grounding-grasp, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
-    depends_on: [router]
+    depends_on:
+      router: {condition: service_healthy}
     restart: on-failure
     volumes: ['srs-grounding-grasp:/data/grounding-grasp']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/router:7447', --service, grounding-grasp, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
   grounding-scan:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, serve, grounding-scan, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
-    depends_on: [router]
+    depends_on:
+      router: {condition: service_healthy}
     restart: on-failure
     volumes: ['srs-grounding-scan:/data/grounding-scan']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/router:7447', --service, grounding-scan, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
   sim:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, serve, sim, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
-    depends_on: [router]
+    depends_on:
+      router: {condition: service_healthy}
     restart: on-failure
     volumes: ['srs-sim:/data/sim']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/router:7447', --service, sim, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
   planner:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, serve, planner, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
-    depends_on: [router]
+    depends_on:
+      router: {condition: service_healthy}
     restart: on-failure
     volumes: ['srs-planner:/data/planner']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/router:7447', --service, planner, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
   coordinator:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, serve, coordinator, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
-    depends_on: [router]
+    depends_on:
+      router: {condition: service_healthy}
     restart: on-failure
     volumes: ['srs-coordinator:/data/coordinator']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/router:7447', --service, coordinator, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
   task:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, demo, --experiment, '2', --connect, 'tcp/router:7447']
-    depends_on: [recorder, kb, grounding-grasp, grounding-scan, sim, planner, coordinator]
+    depends_on:
+      recorder: {condition: service_healthy}
+      kb: {condition: service_healthy}
+      grounding-grasp: {condition: service_healthy}
+      grounding-scan: {condition: service_healthy}
+      sim: {condition: service_healthy}
+      planner: {condition: service_healthy}
+      coordinator: {condition: service_healthy}
     restart: 'no'
     volumes: ['srs-logs:/data/logs', 'srs-demo:/data/demo']
 volumes:

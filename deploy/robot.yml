@@ -4,26 +4,48 @@ services:
   router:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, router, --listen, 'tcp/0.0.0.0:7447', --peer-router, 'tcp/${SRS_SERVER_HOST:?set SRS_SERVER_HOST to the
         server host''s address}:7447']
-    ports: ['127.0.0.1:7447:7447']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/127.0.0.1:7447', --service, router, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
   sim:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, serve, sim, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
-    depends_on: [router]
+    depends_on:
+      router: {condition: service_healthy}
     restart: on-failure
     volumes: ['srs-sim:/data/sim']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/router:7447', --service, sim, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
   coordinator:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, serve, coordinator, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
-    depends_on: [router]
+    depends_on:
+      router: {condition: service_healthy}
     restart: on-failure
     volumes: ['srs-coordinator:/data/coordinator']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/router:7447', --service, coordinator, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
 volumes:
   srs-sim: {}
   srs-coordinator: {}

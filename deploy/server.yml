@@ -4,50 +4,97 @@ services:
   router:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, router, --listen, 'tcp/0.0.0.0:7447']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/127.0.0.1:7447', --service, router, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
     ports: ['7447:7447']
   recorder:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, serve, recorder, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
-    depends_on: [router]
+    depends_on:
+      router: {condition: service_healthy}
     restart: on-failure
     volumes: ['srs-logs:/data/logs']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/router:7447', --service, recorder, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
   kb:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, serve, kb, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
-    depends_on: [router]
+    depends_on:
+      router: {condition: service_healthy}
     restart: on-failure
     volumes: ['srs-kb:/data/kb']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/router:7447', --service, kb, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
   grounding-grasp:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, serve, grounding-grasp, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
-    depends_on: [router]
+    depends_on:
+      router: {condition: service_healthy}
     restart: on-failure
     volumes: ['srs-grounding-grasp:/data/grounding-grasp']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/router:7447', --service, grounding-grasp, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
     deploy: {replicas: 2}
   grounding-scan:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, serve, grounding-scan, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
-    depends_on: [router]
+    depends_on:
+      router: {condition: service_healthy}
     restart: on-failure
     volumes: ['srs-grounding-scan:/data/grounding-scan']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/router:7447', --service, grounding-scan, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
   planner:
     build: .
     image: srs-zenoh:latest
+    pull_policy: build
     environment: {SRS_DATA: /data}
     command: [srs, serve, planner, --connect, 'tcp/router:7447', --data-root, /data, --connect-timeout, '-1']
-    depends_on: [router]
+    depends_on:
+      router: {condition: service_healthy}
     restart: on-failure
     volumes: ['srs-planner:/data/planner']
+    healthcheck:
+      test: [CMD, srs, status, --connect, 'tcp/router:7447', --service, planner, --json]
+      interval: 5s
+      timeout: 10s
+      retries: 12
+      start_period: 120s
     deploy: {replicas: 2}
 volumes:
   srs-logs: {}

@@ -135,10 +135,12 @@ def recover(file: str, output: str | None) -> None:
               help=SECURE_HELP)
 @click.option("--insecure", is_flag=True, help="Allow a non-loopback --listen without --secure (with a warning).")
 def router(zenoh: ZenohOptions, secure_dir: Path | None, insecure: bool) -> None:
-    """Run only the Zenoh router (what the compose file's router container runs)."""
+    """Run only the Zenoh router (what the compose file's router container runs); it holds the liveliness token
+    of `router`, so `srs status --service router` is its health check."""
     import signal
     import threading
 
+    from shared.keys import alive_key
     from shared.secure.cli import check_exposure, use_secure
 
     use_secure(secure_dir)
@@ -148,8 +150,10 @@ def router(zenoh: ZenohOptions, secure_dir: Path | None, insecure: bool) -> None
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
     session = zenoh.open_router()
+    token = session.liveliness().declare_token(alive_key("router"))
     click.echo(f"router listening on {zenoh.listen}")
     stop.wait()
+    token.undeclare()
     session.close()
 
 
@@ -160,8 +164,9 @@ def router(zenoh: ZenohOptions, secure_dir: Path | None, insecure: bool) -> None
               help="One host's file of a robot + server deployment (the committed ones are deploy/robot.yml, deploy/server.yml).")
 @click.option("--replicas", default="", metavar="NAME=N,...", help=REPLICAS_HELP)
 def compose(registry: str | None, output: str, role: Role, replicas: str) -> None:
-    """Write docker-compose.yml from the registry: the same services and commands as `srs up`."""
-    from shared.launcher.compose import compose_document, render_yaml
+    """Write docker-compose.yml from the registry: the same services and commands as `srs up` (and, beside it, the
+    override docker-compose.publish.yml that publishes the router's port)."""
+    from shared.launcher.compose import PUBLISH_FILE, compose_document, publish_document, render_yaml
     from shared.launcher.deployment import parse_replicas
     from shared.launcher.registry import load_registry
 
@@ -174,6 +179,10 @@ def compose(registry: str | None, output: str, role: Role, replicas: str) -> Non
     else:
         Path(output).write_text(text)
         click.echo(f"wrote {output}")
+        if role == "all":
+            override = Path(output).with_name(PUBLISH_FILE)
+            override.write_text(render_yaml(publish_document()))
+            click.echo(f"wrote {override}")
 
 
 @click.command()

@@ -3,7 +3,13 @@ cannot drift: `srs compose` writes docker-compose.yml and a test checks the comm
 
 `--role robot|server` writes one host's file of a two-host deployment (deploy/): the services of that host
 and a router that, on the robot, connects to the server's router; replicas are `deploy.replicas`, each
-container taking a random instance id of its own."""
+container taking a random instance id of its own.
+
+Every container runs the one image, rebuilt by `up` (pull_policy: build, so nothing is pulled and a code change
+is never run stale); each holds its state on a named volume; each says it is healthy once `srs status` sees it
+alive, and a container starts only when those it depends on are healthy. The router's port is published only
+by the override file PUBLISH_FILE (`docker compose -f docker-compose.yml -f docker-compose.publish.yml up`),
+so a local `srs up` on 7447 does not collide with it."""
 
 from __future__ import annotations
 
@@ -18,6 +24,20 @@ ROUTER_ENDPOINT = "tcp/router:7447"
 # The robot host's router reaches the server's through this; `docker compose` refuses to start without it.
 SERVER_ROUTER = "tcp/${SRS_SERVER_HOST:?set SRS_SERVER_HOST to the server host's address}:7447"
 DATA = "/data"
+PUBLISH_FILE = "docker-compose.publish.yml"
+# The host port the override publishes the router on; SRS_ROUTER_PORT changes it.
+PUBLISHED_PORT = "127.0.0.1:${SRS_ROUTER_PORT:-7447}:7447"
+HEALTH_TIMING = {"interval": "5s", "timeout": "10s", "retries": 12, "start_period": "120s"}
+
+
+def _healthcheck(name: str, endpoint: str) -> dict[str, Any]:
+    """Healthy while `srs status` sees `name` alive behind `endpoint` (it exits 1 otherwise)."""
+    return {"test": ["CMD", "srs", "status", "--connect", endpoint, "--service", name, "--json"], **HEALTH_TIMING}
+
+
+def _healthy(names: list[str]) -> dict[str, Any]:
+    """depends_on: start only once each of `names` is healthy."""
+    return {n: {"condition": "service_healthy"} for n in names}
 
 
 def _volume(service: str) -> str:
@@ -31,25 +51,33 @@ def compose_document(specs: list[ServiceSpec], task: list[str] | None = None, ro
 
     With a `role`, only that host's services; the server's router listens on every interface of its host
     (the robot connects to it), the robot's connects to SERVER_ROUTER."""
-    image = {"build": ".", "image": "srs-zenoh:latest", "environment": {"SRS_DATA": DATA}}
+    image = {"build": ".", "image": "srs-zenoh:latest", "pull_policy": "build", "environment": {"SRS_DATA": DATA}}
     router = ["srs", "router", "--listen", "tcp/0.0.0.0:7447"] + (["--peer-router", SERVER_ROUTER] if role == "robot" else [])
     services: dict[str, Any] = {
-        "router": {**image, "command": router, "ports": ["7447:7447" if role == "server" else "127.0.0.1:7447:7447"]},
+        "router": {**image, "command": router, "healthcheck": _healthcheck("router", "tcp/127.0.0.1:7447")},
     }
+    if role == "server":  # the robot host's router connects to this one
+        services["router"]["ports"] = ["7447:7447"]
     specs = for_role(specs, role)
     for s in specs:
         cmd = service_command(s.name, ROUTER_ENDPOINT, data_root=None) + ["--data-root", DATA, "--connect-timeout", "-1"]
-        services[s.name] = {**image, "command": cmd, "depends_on": ["router"], "restart": "on-failure",
-                            "volumes": [f"srs-{_volume(s.name)}:{DATA}/{_volume(s.name)}"]}
+        services[s.name] = {**image, "command": cmd, "depends_on": _healthy(["router"]), "restart": "on-failure",
+                            "volumes": [f"srs-{_volume(s.name)}:{DATA}/{_volume(s.name)}"],
+                            "healthcheck": _healthcheck(s.name, ROUTER_ENDPOINT)}
         if (n := (replicas or {}).get(s.name, 1)) > 1:
             services[s.name]["deploy"] = {"replicas": n}
     if task is not None:
-        services["task"] = {**image, "command": task, "depends_on": [s.name for s in specs], "restart": "no",
+        services["task"] = {**image, "command": task, "depends_on": _healthy([s.name for s in specs]), "restart": "no",
                             "volumes": ["srs-logs:/data/logs", "srs-demo:/data/demo"]}
     volumes: dict[str, dict[str, Any]] = {f"srs-{_volume(s.name)}": {} for s in specs}
     if task is not None:
         volumes["srs-demo"] = {}  # the task's pictures
     return {"name": "srs", "services": services, "volumes": volumes}
+
+
+def publish_document() -> dict[str, Any]:
+    """The override that publishes the router's port on the host's loopback (opt-in: see the module docstring)."""
+    return {"services": {"router": {"ports": [PUBLISHED_PORT]}}}
 
 
 def render_yaml(doc: dict[str, Any]) -> str:

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
+import pytest
 import yaml
 
 from shared.backbone_cli import TASK_COMMAND
@@ -40,7 +42,7 @@ def test_compose_starts_exactly_the_launchers_services_with_the_same_commands():
         cmd = container["command"]
         assert cmd[cmd.index("--connect") + 1] == "tcp/router:7447"  # explicit endpoint: no multicast across Docker
         assert cmd[cmd.index("--connect-timeout") + 1] == "-1"  # keep retrying: start order does not matter
-        assert container["depends_on"] == ["router"] and container["volumes"]
+        assert container["depends_on"] == {"router": {"condition": "service_healthy"}} and container["volumes"]
     assert services["router"]["command"][:2] == ["srs", "router"]
 
 
@@ -92,3 +94,71 @@ def test_replicas_of_a_stateful_service_are_refused_in_one_line():
                      ("planner", "N >= 1")]:
         with pytest.raises(BadOptions, match=why):
             parse_replicas(bad, specs)
+
+
+COMPOSE_SCHEMA = ROOT / "tests" / "data" / "compose-spec.json"  # origin: tests/data/README.md
+
+
+@pytest.mark.parametrize("path", [COMPOSE, ROOT / "docker-compose.publish.yml", *(p for p, _ in DEPLOY.values())],
+                         ids=lambda p: p.name)
+def test_every_generated_file_follows_the_compose_specification(path: Path) -> None:
+    import jsonschema
+
+    schema = json.loads(COMPOSE_SCHEMA.read_text())
+    errors = sorted(jsonschema.Draft7Validator(schema).iter_errors(yaml.safe_load(path.read_text())), key=str)
+    assert not errors, "\n".join(f"{'/'.join(map(str, e.absolute_path))}: {e.message}" for e in errors)
+
+
+def test_the_schema_catches_a_broken_file() -> None:
+    """The check can fail: a healthcheck condition compose does not know is refused."""
+    import jsonschema
+
+    doc = yaml.safe_load(COMPOSE.read_text())
+    doc["services"]["kb"]["depends_on"]["router"]["condition"] = "service_ready"
+    assert list(jsonschema.Draft7Validator(json.loads(COMPOSE_SCHEMA.read_text())).iter_errors(doc))
+
+
+def test_one_image_rebuilt_by_up_healthy_when_alive_and_started_in_health_order():
+    services = yaml.safe_load(COMPOSE.read_text())["services"]
+    for name, c in services.items():
+        assert (c["build"], c["image"], c["pull_policy"]) == (".", "srs-zenoh:latest", "build"), name
+        if name != "task":
+            test = c["healthcheck"]["test"]
+            assert test[:3] == ["CMD", "srs", "status"] and test[test.index("--service") + 1] == name
+    assert all(d == {"condition": "service_healthy"} for d in services["task"]["depends_on"].values())
+    assert set(services["task"]["depends_on"]) == set(services) - {"router", "task"}
+
+
+def test_the_router_port_is_published_only_by_the_override():
+    assert "ports" not in yaml.safe_load(COMPOSE.read_text())["services"]["router"]  # no clash with a local srs up
+    override = yaml.safe_load((ROOT / "docker-compose.publish.yml").read_text())
+    assert override == {"services": {"router": {"ports": ["127.0.0.1:${SRS_ROUTER_PORT:-7447}:7447"]}}}
+
+
+def test_the_dockerfile_leaves_no_anonymous_volume_and_installs_the_pinned_versions():
+    lines = [line.split() for line in (ROOT / "Dockerfile").read_text().splitlines() if line and not line.startswith("#")]
+    assert not [w for w in lines if w[0] == "VOLUME"]
+    assert any(w[0] == "COPY" and "constraints.txt" in w for w in lines)
+    assert any(w[:2] == ["RUN", "pip"] and "-c" in w and "constraints.txt" in w for w in lines)
+
+
+def test_the_health_check_command_says_whether_a_service_is_alive():
+    """What each container's healthcheck runs, against a real router: the router's own token, then a service."""
+    import subprocess
+    import sys
+
+    from shared.testing import free_port, stop_process
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    proc = subprocess.Popen([sys.executable, "-m", "shared.cli", "router", "--listen", endpoint], stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        assert proc.stdout is not None and "router listening" in proc.stdout.readline()
+
+        def health(name: str) -> int:
+            return subprocess.run([sys.executable, "-m", "shared.cli", "status", "--connect", endpoint, "--service", name,
+                                   "--json"], capture_output=True, timeout=60).returncode
+
+        assert health("router") == 0 and health("kb") == 1
+    finally:
+        stop_process(proc)
