@@ -6,7 +6,7 @@ services:
     image: srs-zenoh:latest
     pull_policy: build
     environment: {SRS_DATA: /data}
-    command: [srs, router, --listen, 'tcp/0.0.0.0:7447']
+    command: [srs, router, --listen, 'tcp/0.0.0.0:7447', --insecure]
     healthcheck:
       test: [CMD, srs, status, --connect, 'tcp/127.0.0.1:7447', --service, router, --json]
       interval: 5s

@@ -52,7 +52,10 @@ def compose_document(specs: list[ServiceSpec], task: list[str] | None = None, ro
     With a `role`, only that host's services; the server's router listens on every interface of its host
     (the robot connects to it), the robot's connects to SERVER_ROUTER."""
     image = {"build": ".", "image": "srs-zenoh:latest", "pull_policy": "build", "environment": {"SRS_DATA": DATA}}
-    router = ["srs", "router", "--listen", "tcp/0.0.0.0:7447"] + (["--peer-router", SERVER_ROUTER] if role == "robot" else [])
+    # Inside the compose network the router must listen beyond loopback; the host reaches it only through the
+    # loopback port of the publish override (or, for a two-host deployment, deploy/'s server port).
+    router = ["srs", "router", "--listen", "tcp/0.0.0.0:7447", "--insecure"] + (
+        ["--peer-router", SERVER_ROUTER] if role == "robot" else [])
     services: dict[str, Any] = {
         "router": {**image, "command": router, "healthcheck": _healthcheck("router", "tcp/127.0.0.1:7447")},
     }

@@ -25,9 +25,9 @@ import zenoh
 from shared.launcher.deployment import Instance, instances
 from shared.launcher.registry import ServiceSpec
 from shared.liveliness import alive_instances, alive_services
-from shared.secure.profile import ENV_IDENTITY
 from shared.messages.launcher import LauncherStatus, ProcessStatus, StatusRequest
 from shared.rpc import Server
+from shared.secure.profile import ENV_IDENTITY
 from shared.zenoh_cli import ZenohOptions
 
 log = logging.getLogger("srs.launcher")

@@ -27,9 +27,9 @@ from mcap.writer import CompressionType, Writer
 from shared.keys import PREFIX, RECORD_PREFIX
 from shared.messages.backbone import SchemaReply, SchemaRequest
 from shared.recording import validate
-from shared.secure.profile import security_metadata
 from shared.recording.schema import exchange_schema
 from shared.rpc import Client, RpcError
+from shared.secure.profile import security_metadata
 from shared.service import ServiceContext
 
 log = logging.getLogger(__name__)

@@ -17,8 +17,8 @@ from contextlib import contextmanager
 
 import zenoh
 
-from shared.secure.profile import secure_dir
 from shared.keys import INSTANCE_PREFIX
+from shared.secure.profile import secure_dir
 
 SUSPECT_S = 2.0  # how long an instance that gave no answer is passed over
 

@@ -82,7 +82,7 @@ def _load_ca(directory: Path) -> tuple[x509.Certificate, ec.EllipticCurvePrivate
 def make_ca(directory: Path, days: int) -> None:
     """A new self-signed certificate authority in DIR/ca.pem and DIR/ca.key."""
     key = ec.generate_private_key(ec.SECP256R1())
-    now = dt.datetime.now(dt.timezone.utc)
+    now = dt.datetime.now(dt.UTC)
     cert = (x509.CertificateBuilder().subject_name(_name("srs-zenoh local CA")).issuer_name(_name("srs-zenoh local CA"))
             .public_key(key.public_key()).serial_number(x509.random_serial_number())
             .not_valid_before(now - dt.timedelta(minutes=5)).not_valid_after(now + dt.timedelta(days=days))
@@ -97,7 +97,7 @@ def issue(directory: Path, name: str, days: int, hosts: tuple[str, ...] = DEFAUL
     """A certificate with common name `name` (client and server use, valid for `hosts`), signed by DIR's CA."""
     ca_cert, ca_key = _load_ca(directory)
     key = ec.generate_private_key(ec.SECP256R1())
-    now = dt.datetime.now(dt.timezone.utc)
+    now = dt.datetime.now(dt.UTC)
     cert = (x509.CertificateBuilder().subject_name(_name(name)).issuer_name(ca_cert.subject)
             .public_key(key.public_key()).serial_number(x509.random_serial_number())
             .not_valid_before(now - dt.timedelta(minutes=5)).not_valid_after(now + dt.timedelta(days=days))
@@ -136,7 +136,7 @@ def _check_file(path: Path, what: str) -> bytes:
 def check(directory: Path, name: str, now: dt.datetime | None = None) -> Credential:
     """The credential of `name` in DIR if every file is there, mode 0600, in date, issued by the CA and called `name`."""
     cred = credential_paths(directory, name)
-    now = now or dt.datetime.now(dt.timezone.utc)
+    now = now or dt.datetime.now(dt.UTC)
     try:
         ca = x509.load_pem_x509_certificate(_check_file(cred.ca, "CA certificate"))
         cert = x509.load_pem_x509_certificate(_check_file(cred.cert, f"certificate of {name}"))

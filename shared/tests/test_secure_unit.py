@@ -16,7 +16,7 @@ from shared.secure.cli import is_loopback
 def test_check_accepts_what_init_made_and_names_what_is_wrong(tmp_path: Path) -> None:
     credentials.init(tmp_path, ["router", "kb"], days=2)
     assert credentials.check(tmp_path, "kb").cert == tmp_path / "kb.pem"
-    later = dt.datetime.now(dt.timezone.utc) + dt.timedelta(days=3)
+    later = dt.datetime.now(dt.UTC) + dt.timedelta(days=3)
     with pytest.raises(credentials.CredentialError, match="expired"):
         credentials.check(tmp_path, "kb", now=later)
     with pytest.raises(credentials.CredentialError, match="missing"):
