@@ -61,5 +61,19 @@ def bench_fetch(trials: int, seed: int, samples: int) -> None:
     emit("fetch", figures)
 
 
+@click.command("scale")
+@click.option("--seconds", default=6.0, show_default=True, help="seconds of calls per (replicas, callers) cell")
+@click.option("--kill-seconds", default=21.0, show_default=True, help="seconds of calls while a replica is killed every 5 s")
+def bench_scale(seconds: float, kill_seconds: float) -> None:
+    """grounding-grasp/ground with 1, 2, 4 replicas x 4, 16 callers: calls/s, p50/p99, speed-up; failures under kill -9."""
+    import tempfile
+
+    from harness.scale import bench_scale as run
+    from shared.bench import emit
+
+    with tempfile.TemporaryDirectory() as d:
+        emit("scale", run(Path(d), seconds, kill_seconds))
+
+
 commands: list[click.Command] = [demo]
-benches: list[click.Command] = [bench_fetch]
+benches: list[click.Command] = [bench_fetch, bench_scale]

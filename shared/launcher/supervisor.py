@@ -142,6 +142,11 @@ class Supervisor:
                 return sorted(wanted[m] for m in missing)
             time.sleep(0.1)
 
+    def running(self) -> list[subprocess.Popen]:
+        """The child processes running now (what a test or benchmark kills to see the system cope)."""
+        with self._lock:
+            return [c.proc for c in self.children if c.proc is not None and c.proc.poll() is None]
+
     def alive(self) -> set[str]:
         """Names whose liveliness tokens are declared now."""
         assert self.session is not None
