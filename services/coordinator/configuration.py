@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from services.coordinator.calls import Link
 from services.coordinator.fetch import fetch
-from services.coordinator.generic_states import FAILED, SUCCEEDED, Reset
+from services.coordinator.generic_states import Reset
+from services.coordinator.outcomes import COUNTERS, FAILED, SUCCEEDED
 from services.coordinator.statemachine import StateMachine
 from shared.environment import Scenario, load_environment, load_scenario
 from shared.geometry import Pose2D
@@ -36,7 +37,7 @@ def scenario_of(req: StartRequest) -> Scenario | None:
 
 def task_machine(req: StartRequest, scenario: Scenario | None, link: Link) -> StateMachine:
     """The task's top machine: reset the simulator (truth) and the KB (belief) if a scenario is given, then fetch."""
-    sm = StateMachine(outcomes=(SUCCEEDED, FAILED))
+    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=COUNTERS, output_keys=COUNTERS)
     if scenario is not None:
         shipped = req.inline is None and bool(req.scenario)
         reset = sim.ResetRequest(scenario=scenario.name) if shipped else sim.ResetRequest(inline=scenario)

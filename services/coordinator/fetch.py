@@ -6,7 +6,8 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from services.coordinator.calls import Link
-from services.coordinator.generic_states import FAILED, SUCCEEDED, Plan
+from services.coordinator.generic_states import Plan
+from services.coordinator.outcomes import AGAIN, COUNTERS, FAILED, GIVE_UP, NOT_FOUND, REPLANS, SUCCEEDED
 from services.coordinator.skills import (
     approach,
     deliver,
@@ -44,7 +45,8 @@ FOLDED = frozenset({"move-to-workspace"})
 
 def steps_machine(plan: PlanReply, link: Link, config: StartRequest) -> Sequence:
     """The plan as a sequence of skills, one per action, labelled in the thesis's notation."""
-    seq = Sequence(outcomes=(SUCCEEDED, "not_found", FAILED), connector_outcome=SUCCEEDED)
+    seq = Sequence(outcomes=(SUCCEEDED, NOT_FOUND, FAILED), connector_outcome=SUCCEEDED, input_keys=COUNTERS,
+                   output_keys=COUNTERS)
     for step in plan.steps:
         if step.name not in FOLDED:
             seq.add(step.symbol, skill_for(step)(link, step.args, config))
@@ -62,7 +64,7 @@ class RunPlan(Container):
     """Builds the machine for the plan in userdata when entered, then runs it."""
 
     def __init__(self, link: Link, config: StartRequest) -> None:
-        super().__init__((SUCCEEDED, "not_found", FAILED), input_keys=("plan",))
+        super().__init__((SUCCEEDED, NOT_FOUND, FAILED), input_keys=("plan", *COUNTERS), output_keys=COUNTERS)
         self.link, self.config = link, config
 
     def run_children(self, scope: UserData, ctx: Context) -> str:
@@ -73,19 +75,19 @@ class RunPlan(Container):
 
 
 def fetch(link: Link, config: StartRequest) -> StateMachine:
-    """Plan, run the plan; on "not_found" replan (up to `max_replans` times) from what the KB now knows."""
+    """Plan, run the plan; on NOT_FOUND replan (up to `max_replans` times) from what the KB now knows."""
 
     def replan(ud: UserDataView, ctx: Context) -> str:
-        """Plan again ("again") unless the replanning limit is reached ("give_up", with the reason)."""
-        f = link.journal.findings
-        if f.replans >= config.max_replans:
-            link.journal.fail(f"{config.obj} not found on {', '.join(f.workspaces)} ({f.replans} replans)")
-            return "give_up"
-        f.replans += 1
-        return "again"
+        """Plan again (AGAIN) unless the replanning limit is reached (GIVE_UP, with the reason)."""
+        if ud[REPLANS] >= config.max_replans:
+            link.journal.fail(f"{config.obj} not found on {', '.join(link.journal.findings.workspaces)} ({ud[REPLANS]} replans)")
+            return GIVE_UP
+        ud[REPLANS] += 1
+        return AGAIN
 
-    sm = StateMachine(outcomes=(SUCCEEDED, FAILED))
+    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=COUNTERS, output_keys=COUNTERS)
     sm.add("PLAN", Plan(link, config.obj), {SUCCEEDED: "RUN_PLAN"})
-    sm.add("RUN_PLAN", RunPlan(link, config), {"not_found": "REPLAN"})
-    sm.add("REPLAN", FunctionState(replan, ("again", "give_up")), {"again": "PLAN", "give_up": FAILED})
+    sm.add("RUN_PLAN", RunPlan(link, config), {NOT_FOUND: "REPLAN"})
+    sm.add("REPLAN", FunctionState(replan, (AGAIN, GIVE_UP), input_keys=(REPLANS,), output_keys=(REPLANS,)),
+           {AGAIN: "PLAN", GIVE_UP: FAILED})
     return sm

@@ -15,6 +15,15 @@ import msgspec
 from shapely.geometry import MultiPolygon, Polygon
 
 from services.coordinator.calls import Link, Preempted
+from services.coordinator.outcomes import (
+    FAILED,
+    FOUND,
+    GRASP_ATTEMPTS,
+    NOT_SEEN,
+    REACHABLE,
+    SUCCEEDED,
+    UNREACHABLE,
+)
 from services.coordinator.statemachine import PREEMPTED, Context, State, UserDataView
 from shared.environment import Place
 from shared.geometry import Point3D, Pose2D
@@ -25,8 +34,6 @@ from shared.messages.coordinator import Approach, StartRequest
 from shared.region_goal import region_goal
 from shared.rpc import RpcError
 
-SUCCEEDED = "succeeded"
-FAILED = "failed"
 DELIVERY_RADIUS = 0.5
 """How close to the user the base stops to hand over the tray (inside the sim's 1 m reach)."""
 STOP_TIMEOUT_S = 1.0
@@ -191,7 +198,7 @@ class CheckReach(CallState[g.ReachRequest, g.ReachReply]):
     service, method, reply_type = "grounding-grasp", "reach", g.ReachReply
 
     def __init__(self, link: Link, config: StartRequest) -> None:
-        super().__init__(link, outcomes=("reachable", "unreachable", FAILED), input_keys=("robot", "detection"))
+        super().__init__(link, outcomes=(REACHABLE, UNREACHABLE, FAILED), input_keys=("robot", "detection"))
         self.config = config
 
     def request(self, ud: UserDataView) -> g.ReachRequest:
@@ -203,7 +210,7 @@ class CheckReach(CallState[g.ReachRequest, g.ReachReply]):
 
     def keep(self, ud: UserDataView, reply: g.ReachReply) -> str:
         self.link.journal.findings.reach_checks.append(reply)
-        return "reachable" if reply.grasp_here else "unreachable"
+        return REACHABLE if reply.grasp_here else UNREACHABLE
 
 
 class Navigate(CallState[sim.NavigateRequest, sim.NavigateReply]):
@@ -300,7 +307,7 @@ class Detect(CallState[sim.DetectRequest, sim.DetectReply]):
     service, method, reply_type = "sim", "detect", sim.DetectReply
 
     def __init__(self, link: Link, obj: str) -> None:
-        super().__init__(link, outcomes=("found", "not_seen", FAILED), output_keys=("detection",))
+        super().__init__(link, outcomes=(FOUND, NOT_SEEN, FAILED), output_keys=("detection",))
         self.obj = obj
 
     def request(self, ud: UserDataView) -> sim.DetectRequest:
@@ -312,10 +319,10 @@ class Detect(CallState[sim.DetectRequest, sim.DetectReply]):
     def keep(self, ud: UserDataView, reply: sim.DetectReply) -> str:
         seen = next(d for d in reply.detections if d.name == self.obj)
         ud["detection"] = self.link.journal.findings.detected = Point3D(seen.x, seen.y, seen.z)
-        return "found"
+        return FOUND
 
     def refused(self, error: RpcError) -> str:
-        return "not_seen" if error.code == "not_found" else FAILED
+        return NOT_SEEN if error.code == "not_found" else FAILED
 
 
 class Grasp(CallState[sim.GraspRequest, sim.GraspReply]):
@@ -324,7 +331,7 @@ class Grasp(CallState[sim.GraspRequest, sim.GraspReply]):
     service, method, reply_type = "sim", "grasp", sim.GraspReply
 
     def __init__(self, link: Link, obj: str) -> None:
-        super().__init__(link, input_keys=("robot",))
+        super().__init__(link, input_keys=("robot", GRASP_ATTEMPTS), output_keys=(GRASP_ATTEMPTS,))
         self.obj = obj
 
     def request(self, ud: UserDataView) -> sim.GraspRequest:
@@ -335,7 +342,7 @@ class Grasp(CallState[sim.GraspRequest, sim.GraspReply]):
 
     def execute(self, ud: UserDataView, ctx: Context) -> str:
         """Count the attempt, then grasp."""
-        self.link.journal.findings.grasp_attempts += 1
+        ud[GRASP_ATTEMPTS] += 1
         return super().execute(ud, ctx)
 
     def keep(self, ud: UserDataView, reply: sim.GraspReply) -> str:

@@ -4,10 +4,11 @@ events stream telling listeners about states entered and left, steps done and th
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from services.coordinator.outcomes import GRASP_ATTEMPTS, REGROUNDINGS, REPLANS
 from services.coordinator.statemachine import Event
 from shared.geometry import Point3D, Pose2D
 from shared.messages.coordinator import (
@@ -31,12 +32,9 @@ class Findings:
     detected: Point3D | None = None
     groundings: list[GraspReply] = field(default_factory=list)
     reach_checks: list[ReachReply] = field(default_factory=list)
-    regroundings: int = 0
     grasped_from: Pose2D | None = None
     reach_time_s: float = 0.0
     grasp_type: str = ""
-    grasp_attempts: int = 0
-    replans: int = 0
     reason: str = ""
 
 
@@ -83,17 +81,17 @@ class Journal:
         self.state = state
         self._emit("task")
 
-    def finish(self, outcome: Outcome, scenario: str, reason: str) -> FetchResult:
-        """Close the journal with the task's outcome and return its result."""
+    def finish(self, outcome: Outcome, scenario: str, reason: str, counts: Mapping[str, int]) -> FetchResult:
+        """Close the journal with the task's outcome and its counters (outcomes.COUNTERS) and return its result."""
         f = self.findings
         with self._lock:
             steps = list(self._steps)
         self.result = FetchResult(
             obj=self.obj, scenario=scenario, outcome=outcome, reason=(reason or f.reason) if outcome != "succeeded" else "",
             workspaces=f.workspaces, scan_poses=f.scan_poses, found_from=f.found_from, detected=f.detected,
-            groundings=f.groundings, reach_checks=f.reach_checks, regroundings=f.regroundings,
+            groundings=f.groundings, reach_checks=f.reach_checks, regroundings=counts[REGROUNDINGS],
             grasped_from=f.grasped_from, reach_time_s=f.reach_time_s, grasp_type=f.grasp_type,
-            grasp_attempts=f.grasp_attempts, replans=f.replans, steps=len(steps),
+            grasp_attempts=counts[GRASP_ATTEMPTS], replans=counts[REPLANS], steps=len(steps),
             sim_time_s=sum(s.duration_s for s in steps))
         self.state = outcome
         self._emit("task", result=self.result)

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 from services.coordinator.calls import Link
 from services.coordinator.generic_states import (
-    FAILED,
-    SUCCEEDED,
     CheckReach,
     Deliver,
     Detect,
@@ -21,6 +19,20 @@ from services.coordinator.generic_states import (
     NavigateToScanPose,
     PutOnTray,
     TellKb,
+)
+from services.coordinator.outcomes import (
+    AGAIN,
+    EXHAUSTED,
+    FAILED,
+    FOUND,
+    GIVE_UP,
+    GRASP_ATTEMPTS,
+    NOT_FOUND,
+    NOT_SEEN,
+    REACHABLE,
+    REGROUNDINGS,
+    SUCCEEDED,
+    UNREACHABLE,
 )
 from services.coordinator.statemachine import (
     Context,
@@ -46,26 +58,26 @@ def tell_detected(link: Link, obj: str, workspace: str) -> TellKb:
 
 def search(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMachine:
     """move(base, near, workspace_of(Obj)) and search(Obj): ground the scan poses, then move and look pose by
-    pose until the object is seen; tell the KB where it is ("succeeded") or that it is not there ("not_found")."""
-    look = StateMachine(outcomes=("found", "not_seen", FAILED), input_keys=("scan_pose",), output_keys=("detection",))
-    look.add("MOVE", NavigateToScanPose(link), {SUCCEEDED: "AT_WORKSPACE", FAILED: "not_seen"})
+    pose until the object is seen; tell the KB where it is (SUCCEEDED) or that it is not there (NOT_FOUND)."""
+    look = StateMachine(outcomes=(FOUND, NOT_SEEN, FAILED), input_keys=("scan_pose",), output_keys=("detection",))
+    look.add("MOVE", NavigateToScanPose(link), {SUCCEEDED: "AT_WORKSPACE", FAILED: NOT_SEEN})
     look.add("AT_WORKSPACE", TellKb(link, lambda ud: kb.Moved(workspace)), {SUCCEEDED: "DETECT"})
     look.add("DETECT", Detect(link, obj))
-    scan = Iterator(outcomes=("found", "exhausted", FAILED), items_key="scan_poses", item_key="scan_pose", body=look,
-                    continue_outcomes=("not_seen",), output_keys=("detection", "scan_pose"), body_label="POSE")
+    scan = Iterator(outcomes=(FOUND, EXHAUSTED, FAILED), items_key="scan_poses", item_key="scan_pose", body=look,
+                    continue_outcomes=(NOT_SEEN,), output_keys=("detection", "scan_pose"), body_label="POSE")
 
     def found_from(ud: UserDataView, ctx: Context) -> str:
         """Note the scan pose the object was seen from."""
         link.journal.findings.found_from = ud["scan_pose"]
         return SUCCEEDED
 
-    sm = StateMachine(outcomes=(SUCCEEDED, "not_found", FAILED), output_keys=("detection",))
+    sm = StateMachine(outcomes=(SUCCEEDED, NOT_FOUND, FAILED), output_keys=("detection",))
     sm.add("LOCALISE", Localise(link), {SUCCEEDED: "GROUND_SCAN_POSES"})
     sm.add("GROUND_SCAN_POSES", GroundScan(link, obj, workspace, config.profile), {SUCCEEDED: "SCAN"})
-    sm.add("SCAN", scan, {"found": "FOUND", "exhausted": "TELL_NOT_FOUND"})
+    sm.add("SCAN", scan, {FOUND: "FOUND", EXHAUSTED: "TELL_NOT_FOUND"})
     sm.add("FOUND", FunctionState(found_from, (SUCCEEDED,), input_keys=("scan_pose",)), {SUCCEEDED: "TELL_DETECTED"})
     sm.add("TELL_DETECTED", tell_detected(link, obj, workspace))
-    sm.add("TELL_NOT_FOUND", TellKb(link, lambda ud: kb.NotFound(obj, workspace)), {SUCCEEDED: "not_found"})
+    sm.add("TELL_NOT_FOUND", TellKb(link, lambda ud: kb.NotFound(obj, workspace)), {SUCCEEDED: NOT_FOUND})
     return sm
 
 
@@ -76,28 +88,28 @@ def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> Stat
     `max_regroundings` times."""
 
     def reground(ud: UserDataView, ctx: Context) -> str:
-        """Ground again ("again") unless the re-grounding limit is reached ("give_up", with the reason)."""
-        f = link.journal.findings
-        if f.regroundings >= config.max_regroundings:
-            last = f.reach_checks[-1]
+        """Ground again (AGAIN) unless the re-grounding limit is reached (GIVE_UP, with the reason)."""
+        if ud[REGROUNDINGS] >= config.max_regroundings:
+            last = link.journal.findings.reach_checks[-1]
             link.journal.fail(f"{obj} out of reach (R = {last.reach:.2f} < {last.threshold:.2f}) "
-                              f"after {f.regroundings} re-groundings")
-            return "give_up"
-        f.regroundings += 1
-        return "again"
+                              f"after {ud[REGROUNDINGS]} re-groundings")
+            return GIVE_UP
+        ud[REGROUNDINGS] += 1
+        return AGAIN
 
     move = "MOVE" if config.approach == "region" else "MOVE_TO_POSE"
-    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), output_keys=("robot",))
+    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=(REGROUNDINGS,), output_keys=("robot", REGROUNDINGS))
     sm.add("LOCALISE", Localise(link), {SUCCEEDED: "GROUND_REGION"})
     sm.add("GROUND_REGION", GroundGrasp(link, obj, config), {SUCCEEDED: move})
     if config.approach == "region":
         sm.add("MOVE", NavigateToGrasp(link, "region"), {SUCCEEDED: "DETECT", FAILED: "MOVE_TO_POSE"})
     sm.add("MOVE_TO_POSE", NavigateToGrasp(link, "pose"), {SUCCEEDED: "DETECT"})
-    sm.add("DETECT", Detect(link, obj), {"found": "TELL_DETECTED", "not_seen": FAILED})
+    sm.add("DETECT", Detect(link, obj), {FOUND: "TELL_DETECTED", NOT_SEEN: FAILED})
     sm.add("TELL_DETECTED", tell_detected(link, obj, workspace), {SUCCEEDED: "LOCALISE_HERE"})
     sm.add("LOCALISE_HERE", Localise(link), {SUCCEEDED: "CHECK_REACH"})
-    sm.add("CHECK_REACH", CheckReach(link, config), {"reachable": SUCCEEDED, "unreachable": "REGROUND"})
-    sm.add("REGROUND", FunctionState(reground, ("again", "give_up")), {"again": "GROUND_REGION", "give_up": FAILED})
+    sm.add("CHECK_REACH", CheckReach(link, config), {REACHABLE: SUCCEEDED, UNREACHABLE: "REGROUND"})
+    sm.add("REGROUND", FunctionState(reground, (AGAIN, GIVE_UP), input_keys=(REGROUNDINGS,), output_keys=(REGROUNDINGS,)),
+           {AGAIN: "GROUND_REGION", GIVE_UP: FAILED})
     return sm
 
 
@@ -106,16 +118,16 @@ def grasp(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMa
     `max_grasp_attempts` grasps in all, then fail with the last reason."""
 
     def retry(ud: UserDataView, ctx: Context) -> str:
-        """Re-approach and grasp again ("again") unless the attempts are used up ("give_up", with the reason)."""
-        f = link.journal.findings
-        if f.grasp_attempts >= config.max_grasp_attempts:
-            link.journal.fail(f"no grasp of {obj} after {f.grasp_attempts} attempts; last: {f.reason}")
-            return "give_up"
-        return "again"
+        """Re-approach and grasp again (AGAIN) unless the attempts are used up (GIVE_UP, with the reason)."""
+        if ud[GRASP_ATTEMPTS] >= config.max_grasp_attempts:
+            link.journal.fail(f"no grasp of {obj} after {ud[GRASP_ATTEMPTS]} attempts; last: {link.journal.findings.reason}")
+            return GIVE_UP
+        return AGAIN
 
-    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=("robot",))
+    counters = (GRASP_ATTEMPTS, REGROUNDINGS)  # the re-approach grounds again too
+    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=("robot", *counters), output_keys=counters)
     sm.add("GRASP", Grasp(link, obj), {SUCCEEDED: "TELL_GRASPED", FAILED: "RETRY"})
-    sm.add("RETRY", FunctionState(retry, ("again", "give_up")), {"again": "REAPPROACH", "give_up": FAILED})
+    sm.add("RETRY", FunctionState(retry, (AGAIN, GIVE_UP), input_keys=(GRASP_ATTEMPTS,)), {AGAIN: "REAPPROACH", GIVE_UP: FAILED})
     sm.add("REAPPROACH", approach(link, obj, workspace, config), {SUCCEEDED: "GRASP"})
     sm.add("TELL_GRASPED", TellKb(link, lambda ud: kb.Grasped(obj)))
     return sm

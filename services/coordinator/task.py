@@ -10,11 +10,12 @@ from services.coordinator.calls import Link
 from services.coordinator.configuration import scenario_of, task_machine
 from services.coordinator.journal import Journal
 from services.coordinator.monitoring import Monitor
+from services.coordinator.outcomes import COUNTERS, SUCCEEDED
 from services.coordinator.statemachine import PREEMPTED, run
 from shared.messages.coordinator import Outcome, StartRequest, TaskEvent, TaskStatus
 from shared.rpc import Client
 
-OUTCOMES: dict[str, Outcome] = {"succeeded": "succeeded", PREEMPTED: "preempted"}
+OUTCOMES: dict[str, Outcome] = {SUCCEEDED: "succeeded", PREEMPTED: "preempted"}
 
 
 class Task:
@@ -40,9 +41,13 @@ class Task:
         self._thread.start()
 
     def _run(self) -> None:
-        """Run the machine under the monitor's token, then close the journal with the outcome."""
-        outcome = OUTCOMES.get(run(self.machine, token=self.monitor.token, listeners=[self.journal.on_event], label="TASK"), "failed")
-        self.journal.finish(outcome, self.scenario.name if self.scenario else "", self.monitor.reason if outcome == "preempted" else "")
+        """Run the machine under the monitor's token (its counters at 0 in the root userdata), then close the journal
+        with the outcome and the counts."""
+        counts = dict.fromkeys(COUNTERS, 0)
+        ended = run(self.machine, counts, token=self.monitor.token, listeners=[self.journal.on_event], label="TASK")
+        outcome = OUTCOMES.get(ended, "failed")
+        self.journal.finish(outcome, self.scenario.name if self.scenario else "",
+                            self.monitor.reason if outcome == "preempted" else "", counts)
 
     def pause(self) -> None:
         """Hold the task before its next call."""

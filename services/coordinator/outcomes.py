@@ -1,0 +1,29 @@
+"""The names the fetch machines share: the outcomes their states end with, and the userdata keys of the
+task's counters, so a transition and the state it follows cannot disagree on a misspelt string."""
+
+from __future__ import annotations
+
+SUCCEEDED = "succeeded"
+FAILED = "failed"
+FOUND = "found"
+"""Detect, and a search's scan: the object was seen."""
+NOT_SEEN = "not_seen"
+"""Detect: not seen from this pose."""
+EXHAUSTED = "exhausted"
+"""A search's scan: every scan pose tried, the object not seen."""
+NOT_FOUND = "not_found"
+"""A search, and the plan it belongs to: the object is not on the workspace (the KB has been told)."""
+REACHABLE = "reachable"
+UNREACHABLE = "unreachable"
+"""The reach re-check: whether the current pose grasps the detected object."""
+AGAIN = "again"
+GIVE_UP = "give_up"
+"""A retry decision: try once more, or stop because the limit is reached."""
+
+REPLANS = "replans"
+REGROUNDINGS = "regroundings"
+GRASP_ATTEMPTS = "grasp_attempts"
+COUNTERS = (REPLANS, REGROUNDINGS, GRASP_ATTEMPTS)
+"""Userdata keys: how often the task planned again, grounded again and tried a grasp. The task starts them at
+0 in the root userdata; every container on the way to a state that counts declares them as input and output
+keys, so each count is visible where it is kept and comes back up for the task's result."""
