@@ -119,3 +119,12 @@ def test_the_coordinator_fetches_with_the_log_standing_in_for_the_simulator(full
             assert run.region.result.groundings[0].pose == runs[n].region.result.groundings[0].pose
     finally:
         assert stop_process(standin) in (0, -15)
+
+
+def test_the_readme_results_table_is_what_the_experiments_give(runs: dict[int, ExperimentRun]) -> None:
+    """The README's rows are the runs' figures, as harness.experiments.comparison.readme_row prints them."""
+    from harness.experiments.comparison import readme_row
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    stale = [readme_row(run) for run in runs.values() if readme_row(run) not in readme.splitlines()]
+    assert not stale, "README.md's results table is out of date; its rows should read:\n" + "\n".join(stale)

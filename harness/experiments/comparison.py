@@ -57,3 +57,21 @@ def comparison_table(run: ExperimentRun) -> Table:
     for row in zip(names, thesis, live, cob3, strict=True):
         table.add_row(*row)
     return table
+
+
+def _num(v: float, digits: int) -> str:
+    """A number as the README prints it: a real minus sign."""
+    return f"{v:.{digits}f}".replace("-", "−")
+
+
+def readme_row(run: ExperimentRun) -> str:
+    """The experiment's row of the README's results table, from the run (tests/test_experiments.py keeps the README
+    equal to it): thesis p*, ours with the COB3 profile, the COB3 band beside the thesis's, reach times."""
+    exp, cob3 = run.experiment, run.cob3
+    p = exp.grounded_pose
+    thesis_pose = f"({_num(p.x, 2)}, {_num(p.y, 2)}, {_num(p.yaw, 0)}°)"
+    ours = MISSING if cob3 is None else f"({_num(cob3.pose.x, 2)}, {_num(cob3.pose.y, 2)})"
+    band = MISSING if cob3 is None else f"{cob3.band[0]:.3f}–{cob3.band[1]:.3f} m ({exp.band[0]:.2f}–{exp.band[1]:.2f})"
+    reach = (f"{exp.reach_region_s:.0f} vs {exp.reach_pose_s:.0f} s → "
+             f"{run.region.result.reach_time_s:.1f} vs {run.pose.result.reach_time_s:.1f} s")
+    return f"| {exp.number} | {thesis_pose} | {ours} | {band} | {reach} |"
