@@ -62,12 +62,13 @@ class _File:
         self.file.flush()
 
     def abandon(self, remove: bool = False) -> None:
-        """Close without finishing (the file cannot be written); `srs log recover` reads what it holds."""
+        """Close without finishing (the file cannot be written); `srs log recover` reads what it holds. An empty
+        file (nothing reached the disk) is removed: what it was to hold is rewritten elsewhere."""
         try:
             self.file.close()
         except OSError:
             pass
-        if remove:
+        if remove or (self.path.exists() and self.path.stat().st_size == 0):
             self.path.unlink(missing_ok=True)
 
 

@@ -156,6 +156,7 @@ def test_a_full_disk_makes_the_recorder_unhealthy_until_space_is_back_and_loses_
             for i in range(10):
                 caller.client.call("echo", "echo", Echo("x", i), Echo)
             _until(lambda: _health(router).extra["written"] >= 10)
+            time.sleep(0.5)  # on disk: flushed more than a flush period ago
             filler = _fill(small_disk)
             for i in range(10, 200):
                 caller.client.call("echo", "echo", Echo("y" * 200, i), Echo)
