@@ -64,7 +64,7 @@ class ServiceContext:
         self.data_dir = data_dir
         self.started = time.monotonic()
         self.emitter = ExchangeEmitter(session, name)
-        self.server = Server(session, name, workers=workers, instance=self.instance)
+        self.server = Server(session, name, workers=workers, instance=self.instance, emitter=self.emitter)
         self.client = Client(session, name, self.emitter, restart_wait_s=RESTART_WAIT_S)
         self.topics: dict[str, type] = {}
         self.health_extra: Callable[[], dict[str, Any]] | None = None

@@ -220,4 +220,4 @@ def test_the_log_names_the_policy(system: dict) -> None:
     meta = summarise(system["log"])["metadata"]
     assert meta["security"]["policy_sha256"] == policy.digest()
     topics = {c["topic"] for c in summarise(system["log"])["channels"]}
-    assert "srs/v1/kb/reset" in topics
+    assert "srs/v1/coordinator/start" in topics and "srs/v1/kb/reset" in topics  # the CLI records nothing: the callee did

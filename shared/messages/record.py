@@ -9,12 +9,15 @@ import msgspec
 from shared.messages.errors import ErrorReply
 
 Outcome = Literal["ok", "error", "no_service", "timeout"]
+Side = Literal["caller", "callee", "both"]
 
 
 class Exchange(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     """A request and what came of it: correlation id, endpoints, times (ns since epoch), payloads.
 
     `seq` numbers the records of one process so that the recorder counts what was dropped in between.
+    The callee records what it serves too (side "callee": times are its own, `caller` is what the request
+    claimed), so a call is logged whoever made it; the recorder joins the two records of one id.
     """
 
     id: str
@@ -33,3 +36,5 @@ class Exchange(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     process: str = ""
     seq: int = 0
     instance: str = ""  # which replica of the callee was asked ("" when Zenoh chose, on the shared key)
+    side: Side = "caller"  # who sent the record; "both": the recorder joined the caller's and the callee's by id
+    served_ns: int | None = None  # when the callee started on the request (its clock), once the callee's record is in

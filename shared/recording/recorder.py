@@ -17,6 +17,7 @@ import logging
 import queue
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +28,7 @@ from mcap.writer import CompressionType, Writer
 from shared.keys import PREFIX, RECORD_PREFIX
 from shared.messages.backbone import SchemaReply, SchemaRequest
 from shared.recording import validate
+from shared.recording.pairing import Pairing
 from shared.recording.schema import exchange_schema
 from shared.rpc import Client, RpcError
 from shared.secure.profile import security_metadata
@@ -103,6 +105,7 @@ class Recorder:
             log.warning("recorder: %s holds an earlier recorder's log; continuing in %s", path, actual)
         self._out = _File(actual, path if actual != path else None)
         self._stopping = threading.Event()
+        self._pairs = Pairing()
         self._subs = [
             session.declare_subscriber(f"{RECORD_PREFIX}/**", lambda s: self._enqueue("exchange", s)),
             session.declare_subscriber(f"{PREFIX}/**", lambda s: self._enqueue("publication", s)),
@@ -131,10 +134,13 @@ class Recorder:
             except queue.Empty:
                 item = ()
             if item is None or (self._stopping.is_set() and self.problem):
+                if item is None:
+                    self._release(self._pairs.due(everything=True))
                 break
             try:
                 if item:
-                    self._put(item)
+                    self._arrive(item)
+                self._release(self._pairs.due())
                 if self._unflushed and time.monotonic() - last_flush >= self.flush_s:
                     self._out.flush()
                     self._unflushed.clear()
@@ -142,6 +148,23 @@ class Recorder:
             except OSError as exc:
                 self._continue_elsewhere(exc)
                 last_flush = time.monotonic()
+
+    def _arrive(self, item: tuple[str, str, bytes, int]) -> None:
+        """Check an exchange record and count its process's gaps now; hold it for its other half (pairing.py)."""
+        if item[0] != "exchange":
+            self._put(item)
+            return
+        try:
+            rec = validate.exchange(item[1], item[2], item[3])
+            self._count_gap(rec.process, rec.seq, item[3])
+        except validate.Refused as exc:
+            self._refuse(item[0], item[1], str(exc))
+            return
+        self._release(self._pairs.arrive(rec, item))
+
+    def _release(self, items: Iterator[tuple[str, str, bytes, int]]) -> None:
+        for item in items:
+            self._put(item)
 
     def _put(self, item: tuple[str, str, bytes, int]) -> None:
         """Write one record (refusing a bad one); an OSError is the file's, left to the caller."""
@@ -196,7 +219,6 @@ class Recorder:
     def _write(self, kind: str, key: str, data: bytes, recv_ns: int) -> None:
         if kind == "exchange":
             head = validate.exchange(key, data, recv_ns)
-            self._count_gap(head.process, head.seq, recv_ns)
             channel = self._channel(head.key, lambda: self._method_schema(head.callee, head.method))
             log_time, publish_time = head.reply_ns, head.request_ns
         else:
@@ -250,7 +272,7 @@ class Recorder:
 
     def stats(self) -> dict[str, Any]:
         return {"file": str(self.path), "first_file": str(self.first), "received": self.received,
-                "written": self.written, "dropped": self.dropped, "gaps": self.gaps, "refused": self.refused,
+                "written": self.written, "dropped": self.dropped, "gaps": self.gaps, "refused": self.refused, "joined": self._pairs.joined,
                 "channels": len(self._out.channels)}
 
     def close(self) -> None:

@@ -25,8 +25,18 @@ class Refused(ValueError):
     """Why a record was not written (a short reason, no input echoed beyond a name)."""
 
 
+def is_name(value: str) -> bool:
+    """Whether `value` can name a process, service or method in a record."""
+    return bool(_NAME.fullmatch(value))
+
+
+def is_request_id(value: str) -> bool:
+    """Whether `value` can be a record's request id."""
+    return bool(_ID.fullmatch(value))
+
+
 def _name(what: str, value: str) -> None:
-    if not _NAME.fullmatch(value):
+    if not is_name(value):
         raise Refused(f"{what} is not a name")
 
 
@@ -44,6 +54,8 @@ def exchange(key: str, data: bytes, recv_ns: int) -> Exchange:
         raise Refused("id is not a request id")
     if key != f"{RECORD_PREFIX}/{rec.process}":
         raise Refused(f"process {rec.process} sent on {key[:100]}")
+    if rec.side == "callee" and rec.callee != rec.process:
+        raise Refused(f"{rec.process} sent a record of serving as {rec.callee}")
     if rec.key != method_key(rec.callee, rec.method):
         raise Refused("key is not srs/v1/<callee>/<method>")
     if rec.seq < 1 or rec.seq >= 2**62:

@@ -16,6 +16,7 @@ import logging
 import queue
 import threading
 import time
+import uuid
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -26,10 +27,14 @@ import zenoh
 from shared.errors import DomainError
 from shared.keys import instance_method_key, method_key
 from shared.messages.errors import ErrorReply
+from shared.messages.record import Exchange
+from shared.recording.emitter import ExchangeEmitter
+from shared.recording.validate import is_name, is_request_id
 from shared.rpc import meta
 
 log = logging.getLogger(__name__)
 _encode = msgspec.json.Encoder().encode
+_json_check = msgspec.json.Decoder().decode
 MAX_MESSAGE = 1000
 MAX_REQUEST_BYTES = 1 << 20  # what a method takes unless it says otherwise (published in its _schema)
 
@@ -72,8 +77,9 @@ class Server:
     a slow kind of call (the KB's SPARQL) waits only for its own kind and is refused when its lane is full."""
 
     def __init__(self, session: zenoh.Session, service: str, workers: int = 4, backlog: int = 1024,
-                 instance: str | None = None) -> None:
+                 instance: str | None = None, emitter: ExchangeEmitter | None = None) -> None:
         self.session = session
+        self.emitter = emitter
         self.service = service
         self.instance = instance
         self.methods: dict[str, Method] = {}
@@ -120,6 +126,7 @@ class Server:
 
     def _serve(self, m: Method, query: zenoh.Query) -> None:
         start = time.perf_counter()
+        started_ns = time.time_ns()
         try:
             call = meta.call_meta_decoder.decode(query.attachment.to_bytes()) if query.attachment else None
         except msgspec.DecodeError:
@@ -152,6 +159,9 @@ class Server:
             query.reply(query.key_expr, body, attachment=attachment)
         else:
             query.reply_err(_encode(error), encoding=zenoh.Encoding.APPLICATION_JSON)
+        if self.emitter is not None and not m.name.startswith("_"):  # _health/_schema polls are not worth a record
+            self.emitter.emit(served_record(self.service, self.instance or "", m, call, query, started_ns, server_ms,
+                                            body if error is None else None, error))
 
     def close(self) -> None:
         """Stop serving: undeclare the queryables and let the workers finish what they hold."""
@@ -160,3 +170,25 @@ class Server:
         self._queryables.clear()
         for lane in self._lanes.values():
             lane.close()
+
+
+def served_record(service: str, instance: str, m: Method, call: meta.CallMeta | None, query: zenoh.Query,
+                  started_ns: int, server_ms: float, body: bytes | None, error: ErrorReply | None) -> Exchange:
+    """The callee's record of one served call. A caller that sent no (or a malformed) id or name is still
+    recorded, under a fresh id and the name "unknown": the record must pass the recorder's checks."""
+    rid = call.id if call is not None and is_request_id(call.id) else uuid.uuid4().hex
+    caller = call.caller if call is not None and is_name(call.caller) else "unknown"
+    request = query.payload.to_bytes() if query.payload else b""
+    return Exchange(
+        id=rid, caller=caller, callee=service, method=m.name, key=m.key, request_ns=started_ns,
+        reply_ns=started_ns + int(server_ms * 1e6), latency_ms=server_ms, outcome="ok" if error is None else "error",
+        request=msgspec.Raw(request if len(request) <= MAX_REQUEST_BYTES and _is_json(request) else b"null"), reply=msgspec.Raw(body if body is not None else b"null"),
+        error=error, server_ms=server_ms, instance=instance, side="callee")
+
+
+def _is_json(data: bytes) -> bool:
+    try:
+        _json_check(data)
+    except msgspec.DecodeError:
+        return False
+    return bool(data)
