@@ -163,7 +163,10 @@ def router(zenoh: ZenohOptions, secure_dir: Path | None, insecure: bool) -> None
 @click.option("--role", type=click.Choice(ROLES), default="all", show_default=True,
               help="One host's file of a robot + server deployment (the committed ones are deploy/robot.yml, deploy/server.yml).")
 @click.option("--replicas", default="", metavar="NAME=N,...", help=REPLICAS_HELP)
-def compose(registry: str | None, output: str, role: Role, replicas: str) -> None:
+@click.option("--secure", "secure_dir", metavar="DIR", default=None,
+              help="The secure variant: every container over TLS with its own credentials from DIR "
+                   "(made by `srs secure init DIR`; the committed one is docker-compose.secure.yml).")
+def compose(registry: str | None, output: str, role: Role, replicas: str, secure_dir: str | None) -> None:
     """Write docker-compose.yml from the registry: the same services and commands as `srs up` (and, beside it, the
     override docker-compose.publish.yml that publishes the router's port)."""
     from shared.launcher.compose import PUBLISH_FILE, compose_document, publish_document, render_yaml
@@ -172,7 +175,7 @@ def compose(registry: str | None, output: str, role: Role, replicas: str) -> Non
 
     specs = load_registry(_registry_path(registry))
     doc = compose_document(specs, task=TASK_COMMAND if role == "all" else None, role=role,
-                           replicas=parse_replicas(replicas, specs))
+                           replicas=parse_replicas(replicas, specs), secure=secure_dir)
     text = render_yaml(doc)
     if output == "-":
         click.echo(text, nl=False)

@@ -38,6 +38,7 @@ def _healthcheck(name: str, endpoint: str) -> dict[str, Any]:
 def _healthy(names: list[str]) -> dict[str, Any]:
     """depends_on: start only once each of `names` is healthy."""
     return {n: {"condition": "service_healthy"} for n in names}
+SECRETS = "/run/secrets"  # where compose mounts a container's secrets
 
 
 def _volume(service: str) -> str:
@@ -46,15 +47,17 @@ def _volume(service: str) -> str:
 
 
 def compose_document(specs: list[ServiceSpec], task: list[str] | None = None, role: Role = "all",
-                     replicas: dict[str, int] | None = None) -> dict[str, Any]:
+                     replicas: dict[str, int] | None = None, secure: str | None = None) -> dict[str, Any]:
     """A router container, one container per service (the launcher's command), optional one-shot task client.
 
     With a `role`, only that host's services; the server's router listens on every interface of its host
-    (the robot connects to it), the robot's connects to SERVER_ROUTER."""
+    (the robot connects to it), the robot's connects to SERVER_ROUTER. With `secure` (the host directory made by
+    `srs secure init DIR`) the router listens with --secure instead of --insecure, and every container gets only
+    its own credentials, as compose secrets."""
     image = {"build": ".", "image": "srs-zenoh:latest", "pull_policy": "build", "environment": {"SRS_DATA": DATA}}
     # Inside the compose network the router must listen beyond loopback; the host reaches it only through the
     # loopback port of the publish override (or, for a two-host deployment, deploy/'s server port).
-    router = ["srs", "router", "--listen", "tcp/0.0.0.0:7447", "--insecure"] + (
+    router = ["srs", "router", "--listen", "tcp/0.0.0.0:7447", *(["--secure", SECRETS] if secure else ["--insecure"])] + (
         ["--peer-router", SERVER_ROUTER] if role == "robot" else [])
     services: dict[str, Any] = {
         "router": {**image, "command": router, "healthcheck": _healthcheck("router", "tcp/127.0.0.1:7447")},
@@ -75,7 +78,22 @@ def compose_document(specs: list[ServiceSpec], task: list[str] | None = None, ro
     volumes: dict[str, dict[str, Any]] = {f"srs-{_volume(s.name)}": {} for s in specs}
     if task is not None:
         volumes["srs-demo"] = {}  # the task's pictures
-    return {"name": "srs", "services": services, "volumes": volumes}
+    doc = {"name": "srs", "services": services, "volumes": volumes}
+    if secure:
+        _add_secrets(doc, secure)
+    return doc
+
+
+def _add_secrets(doc: dict[str, Any], directory: str) -> None:
+    """Give each container the CA certificate and its own certificate and key (the task client is the operator)."""
+    secrets: dict[str, Any] = {"ca.pem": {"file": f"{directory}/ca.pem"}}
+    for name, service in doc["services"].items():
+        identity = "operator" if name == "task" else name
+        for part in ("pem", "key"):
+            secrets[f"{identity}.{part}"] = {"file": f"{directory}/{identity}.{part}"}
+        service["secrets"] = ["ca.pem", f"{identity}.pem", f"{identity}.key"]
+        service["environment"] = {**service["environment"], "SRS_SECURE": SECRETS, "SRS_IDENTITY": identity}
+    doc["secrets"] = secrets
 
 
 def publish_document() -> dict[str, Any]:

@@ -27,7 +27,7 @@ from shared.messages.errors import ErrorCode
 CA = "ca"
 FILE_MODE = 0o600
 DIR_MODE = 0o700
-DEFAULT_HOSTS = ("localhost", "127.0.0.1")
+DEFAULT_HOSTS = ("localhost", "127.0.0.1", "router")  # router: its name on a compose network
 
 
 class CredentialError(DomainError):

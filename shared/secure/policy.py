@@ -27,6 +27,10 @@ _MESSAGES: dict[str, list[tuple[str, list[str]]]] = {
 }
 
 
+_ALL = ["put", "delete", "declare_subscriber", "query", "declare_queryable", "reply", "liveliness_token",
+        "declare_liveliness_subscriber", "liveliness_query"]
+
+
 @dataclass(frozen=True)
 class Row:
     """What one identity may do: verb -> key expressions."""
@@ -78,6 +82,10 @@ def access_control(rows: list[Row]) -> dict[str, Any]:
                           "key_exprs": ["**"]})
             ids.append(rid)
         policies.append({"id": f"policy:{row.name}", "rules": ids, "subjects": [f"cn:{row.name}"]})
+    # A peer router (the other host of a two-host deployment) enforces this same table on its own clients.
+    subjects.append({"id": "cn:router", "cert_common_names": ["router"]})
+    rules.append({"id": "router:all", "permission": "allow", "flows": ["ingress", "egress"], "messages": _ALL, "key_exprs": ["**"]})
+    policies.append({"id": "policy:router", "rules": ["router:all"], "subjects": ["cn:router"]})
     return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects, "policies": policies}
 
 

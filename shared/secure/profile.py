@@ -48,8 +48,8 @@ def zenoh_settings(router: bool) -> dict[str, Any] | None:
         return None
     cred = credentials.check(directory, ROUTER if router else identity())
     tls: dict[str, Any] = {"root_ca_certificate": str(cred.ca), "enable_mtls": True, "close_link_on_expiration": True}
-    side = "listen" if router else "connect"
-    tls |= {f"{side}_certificate": str(cred.cert), f"{side}_private_key": str(cred.key)}
+    for side in ("listen", "connect") if router else ("connect",):  # a router may also connect to a peer router
+        tls |= {f"{side}_certificate": str(cred.cert), f"{side}_private_key": str(cred.key)}
     out: dict[str, Any] = {"transport/link/protocols": ["tls"], "transport/link/tls": tls}
     if router:
         out["access_control"] = policy.access_control(policy.load())

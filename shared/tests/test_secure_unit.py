@@ -76,3 +76,20 @@ def test_the_policy_is_default_deny_and_every_identity_has_a_row() -> None:
 def test_the_readme_shows_the_table() -> None:
     readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
     assert policy.markdown(policy.load()) in readme
+
+
+def test_the_secure_compose_file_is_the_generated_one_and_gives_each_container_only_its_own_key() -> None:
+    from shared.backbone_cli import TASK_COMMAND
+    from shared.launcher.compose import compose_document, render_yaml
+    from shared.launcher.registry import DEFAULT_REGISTRY, load_registry
+
+    path = Path(__file__).resolve().parents[2] / "docker-compose.secure.yml"
+    doc = compose_document(load_registry(DEFAULT_REGISTRY), task=TASK_COMMAND, secure="./var/secure")
+    assert path.read_text() == render_yaml(doc), "docker-compose.secure.yml is stale: run `srs compose --secure ./var/secure`"
+    for name, service in doc["services"].items():
+        who = "operator" if name == "task" else name
+        assert service["secrets"] == ["ca.pem", f"{who}.pem", f"{who}.key"]
+        assert service["environment"]["SRS_IDENTITY"] == who
+    assert "--secure" in doc["services"]["router"]["command"]
+    plain = compose_document(load_registry(DEFAULT_REGISTRY), task=TASK_COMMAND)
+    assert "--insecure" in plain["services"]["router"]["command"]  # it listens on the compose network
