@@ -34,3 +34,9 @@ class QueryCrashed(KbError):
     """The process that runs SPARQL queries died under a query."""
 
     code: ErrorCode = "internal"
+
+
+class CannotWrite(KbError):
+    """The store cannot take a write now (a full disk): nothing was changed; it is retried with the next write."""
+
+    code: ErrorCode = "unavailable"

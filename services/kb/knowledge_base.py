@@ -16,7 +16,7 @@ from pyoxigraph import Literal, RdfFormat, Triple
 
 from services.kb import changes, reads
 from services.kb.durable_store import DurableStore
-from services.kb.errors import KbError
+from services.kb.errors import CannotWrite, KbError
 from services.kb.facts import facts
 from services.kb.semantic_map import map_triples, ontology_triples
 from services.kb.sparql_sandbox import Snapshot, SparqlSandbox
@@ -57,8 +57,27 @@ class KnowledgeBase:
         self._on_change = on_change
         self._sandbox = SparqlSandbox(sparql_timeout_s, sparql_row_cap)
         self._snapshot: Snapshot | None = None
+        self.version = self._stored_version()
+
+    def _stored_version(self) -> int:
         stored = list(self._store.quads_for_pattern(srs(KB_NAME), srs("version"), None))
-        self.version = int(text(stored[0].object)) if stored else 0
+        return int(text(stored[0].object)) if stored else 0
+
+    @property
+    def problem(self) -> str | None:
+        """Why the KB cannot write now (a full disk), or None."""
+        return self._data.problem
+
+    def _writable(self) -> None:
+        """Before a write (caller holds the lock): after a failed one, reopen the store and take its state."""
+        if self._data.problem is None:
+            return
+        try:
+            self._data.reopen()
+        except OSError as exc:
+            raise CannotWrite(f"the KB cannot write: {exc}") from exc
+        self.version = self._stored_version()
+        self._snapshot = None
 
     def close(self) -> None:
         """Stop the query process and release the store."""
@@ -75,10 +94,13 @@ class KnowledgeBase:
     def _commit(self, update: str, change: Change | Reset) -> int:
         """Apply `update` with the version bump, sync it, tell `on_change`; caller holds the lock."""
         version = self.version + 1
-        self._data.apply(
-            f"DELETE DATA {{ {_version_triple(self.version)} . }} ; "
-            f"{update} ; INSERT DATA {{ {_version_triple(version)} . }}"
-        )
+        try:
+            self._data.apply(
+                f"DELETE DATA {{ {_version_triple(self.version)} . }} ; "
+                f"{update} ; INSERT DATA {{ {_version_triple(version)} . }}"
+            )
+        except OSError as exc:
+            raise CannotWrite(f"the KB cannot write (nothing was changed): {exc}") from exc
         self.version = version
         if self._on_change is not None:
             self._on_change(KbEvent(version, change))
@@ -93,12 +115,14 @@ class KnowledgeBase:
         except (KeyError, ValueError) as exc:
             raise KbError(str(exc).strip('"')) from exc
         with self._lock:
+            self._writable()
             version = self._commit(f"CLEAR ALL ; INSERT DATA {{ {_data_block(triples)} }}", request)
         return ResetReply(map=env.name, furniture=len(env.furniture), objects=len(objects), version=version)
 
     def update(self, change: Change) -> UpdateReply:
         """Apply one coordinator feedback; refused with not_found (and nothing written) if it names an unknown individual."""
         with self._lock:
+            self._writable()
             reads.map_name(self._store)
             deletes, inserts = changes.delta(self._store, change)
             return UpdateReply(self._commit(

@@ -60,6 +60,7 @@ def build(ctx: ServiceContext) -> None:
         sparql_row_cap=options.sparql_rows,
     )
     ctx.on_close(kb.close)
+    ctx.health_problem = lambda: kb.problem
     if kb.is_empty():
         kb.reset(Reset(options.map))
     add = ctx.server.add  # every method is idempotent: reads, and changes that set a state (twice = once)
