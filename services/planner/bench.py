@@ -1,7 +1,8 @@
 """`srs bench planner`: ours and pyperplan side by side on the same IPC tasks and searches (A* +
 h_max, greedy best-first + h_FF), each timed from PDDL files to a plan inside a forked child so a
 slow run can be cut off; plus the fetch task's planning latency.  Both planners are imported
-before forking, so no run pays for imports."""
+before forking, so no run pays for imports.  Tasks pyperplan cannot read (equality, action
+costs, ADL) are marked unsupported for it, not cut off.  Fast Downward (`fd.py`) is the anchor."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import multiprocessing as mp
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -17,42 +19,50 @@ from pathlib import Path
 
 from pyperplan.planner import HEURISTICS, SEARCHES, search_plan
 
-from services.planner.fetch import fetch_domain, plan_fetch
-from services.planner.ipc import task_paths
+from services.planner.fetch import DOMAIN_FILE, fetch_domain, plan_fetch
+from services.planner.ipc import PYPERPLAN_DOMAINS, task_paths
 from services.planner.parser import parse_domain, parse_problem
+from services.planner.planner import SEARCHES as OUR_SEARCHES
 from services.planner.planner import SearchName, solve
 from services.planner.search import Limits
 from services.planner.sexpr import read_file
 
 PYPERPLAN_SEARCH = {"astar": ("astar", "hmax"), "gbfs": ("gbf", "hff")}
+FETCH_OBJECTS = {"item": ["MilkBox0"], "workspace": ["Dishwasher0", "Table0", "Fridge0", "Sink0"], "place": ["home", "order", "charging"]}
+"""The KB's usual start state for 'get milk'."""
 
 
 @dataclass(frozen=True, slots=True)
 class Run:
-    """Median seconds over the repeats and the plan length; None fields when the run was cut off."""
+    """Median seconds over the repeats, the plan length and cost; None fields when the run was cut
+    off or, with `error` set, when the planner refused the task."""
 
     seconds: float | None
     length: int | None
+    cost: int | None = None
+    error: str = ""
 
 
-def ours(domain_file: Path, problem_file: Path, search: SearchName) -> int:
-    """Parse, ground and solve with our planner; the plan length."""
+def ours(domain_file: Path, problem_file: Path, search: SearchName) -> tuple[int, int]:
+    """Parse, ground and solve with our planner; the plan length and cost."""
     domain = parse_domain(read_file(domain_file))
     problem = parse_problem(read_file(problem_file), domain)
-    return len(solve(problem, search, Limits(time_s=3600.0, memory_mb=1e6)).steps)
+    plan = solve(problem, search, Limits(time_s=3600.0, memory_mb=1e6))
+    return len(plan.steps), plan.cost
 
 
-def pyperplan(domain_file: Path, problem_file: Path, search: SearchName) -> int:
-    """Parse, ground and solve with pyperplan's own search and heuristic; the plan length."""
+def pyperplan(domain_file: Path, problem_file: Path, search: SearchName) -> tuple[int, int]:
+    """Parse, ground and solve with pyperplan's own search and heuristic; the plan length (its
+    cost too: pyperplan knows no action costs)."""
     logging.disable(logging.CRITICAL)
     name, heuristic = PYPERPLAN_SEARCH[search]
     solution = search_plan(str(domain_file), str(problem_file), SEARCHES[name], HEURISTICS[heuristic])
     if solution is None:
         raise RuntimeError(f"pyperplan found no plan for {problem_file}")
-    return len(solution)
+    return len(solution), len(solution)
 
 
-Solver = Callable[[Path, Path, SearchName], int]
+Solver = Callable[[Path, Path, SearchName], tuple[int, int]]
 
 
 def _child(solver: Solver, args: tuple[Path, Path, SearchName], repeat: int, conn: mp.connection.Connection) -> None:
@@ -62,9 +72,13 @@ def _child(solver: Solver, args: tuple[Path, Path, SearchName], repeat: int, con
     spent = 0.0
     for _ in range(repeat):
         t0 = time.process_time()
-        length = solver(*args)
+        try:
+            length, cost = solver(*args)
+        except Exception as exc:  # a planner refusing a task is reported, not fatal
+            conn.send(f"{type(exc).__name__}: {exc}".splitlines()[0][:120])
+            break
         seconds = time.process_time() - t0
-        conn.send((seconds, length))
+        conn.send((seconds, length, cost))
         spent += seconds
         if spent > 1.0:
             break
@@ -78,8 +92,9 @@ def timed(solver: Solver, domain_file: Path, problem_file: Path, search: SearchN
     proc = ctx.Process(target=_child, args=(solver, (domain_file, problem_file, search), repeat, child))
     proc.start()
     child.close()
-    runs: list[tuple[float, int]] = []
+    runs: list[tuple[float, int, int]] = []
     cut_off = False
+    error = ""
     while True:
         if not parent.poll(timeout_s):
             cut_off = True
@@ -87,20 +102,23 @@ def timed(solver: Solver, domain_file: Path, problem_file: Path, search: SearchN
         message = parent.recv()
         if message is None:
             break
+        if isinstance(message, str):
+            error = message
+            continue
         runs.append(message)
     if proc.is_alive():
         proc.kill()
     proc.join()
     if cut_off or not runs:
-        return Run(None, None)
-    return Run(statistics.median(r[0] for r in runs), runs[-1][1])
+        return Run(None, None, None, error)
+    return Run(statistics.median(r[0] for r in runs), runs[-1][1], runs[-1][2])
 
 
 def fetch_latencies(n: int) -> list[float]:
     """Seconds to plan 'get milk' from the KB's usual start state, n times in this process (the
     domain is parsed once beforehand, as the service does when it starts)."""
     fetch_domain()
-    objects = {"item": ["MilkBox0"], "workspace": ["Dishwasher0", "Table0", "Fridge0", "Sink0"], "place": ["home", "order", "charging"]}
+    objects = FETCH_OBJECTS
     atoms = [["robot-at", "home"], ["gripper-empty"], ["user-at", "order"]] + [["candidate", "MilkBox0", w] for w in objects["workspace"]]
     samples = []
     for _ in range(n):
@@ -124,3 +142,90 @@ def startup_overheads(runs: int) -> dict[str, float]:
             samples[key].append(time.perf_counter() - t0)
     bare = statistics.median(samples["bare"])
     return {"bare_interpreter_ms": bare * 1e3} | {f"{k}_over_bare_ms": (statistics.median(v) - bare) * 1e3 for k, v in samples.items() if k != "bare"}
+
+
+@dataclass(frozen=True, slots=True)
+class Row:
+    """One task and search: pyperplan's, our and (optionally) Fast Downward's runs."""
+
+    domain: str
+    task: int
+    search: SearchName
+    pyperplan: Run
+    ours: Run
+    fd: Run | None
+
+    def ratio(self, other: Run) -> float | None:
+        """Another planner's time over ours, when both finished."""
+        return other.seconds / self.ours.seconds if other.seconds and self.ours.seconds else None
+
+    def pyperplan_cell(self) -> str:
+        """pyperplan's time, 'unsupported' when it refused the task, 'cut off' past the timeout."""
+        if self.pyperplan.error:
+            return "unsupported"
+        return "cut off" if self.pyperplan.seconds is None else f"{self.pyperplan.seconds * 1e3:.1f}"
+
+
+def _median(values: list[float]) -> float | None:
+    """The median, None for no values."""
+    return statistics.median(values) if values else None
+
+
+def summarise(rows: list[Row], timeout_s: float) -> dict[str, object]:
+    """Per-domain and overall median ratios (pyperplan over ours, on the whole set and on the ten
+    domains from pyperplan's tree; Fast Downward over ours when it ran), lengths, costs, cut-offs."""
+    per_domain: dict[str, dict[str, dict[str, object]]] = {}
+    cut_off: list[str] = []
+    unsupported: dict[str, str] = {}
+    for r in rows:
+        name = f"{r.domain}/task{r.task:02d}/{r.search}"
+        for who, run in (("pyperplan", r.pyperplan), ("ours", r.ours), ("fd", r.fd)):
+            if run is not None and run.error:
+                unsupported.setdefault(f"{r.domain}/{who}", run.error)
+            elif run is not None and run.seconds is None:
+                cut_off.append(f"{name}: {who} over {timeout_s:g} s")
+    for d in dict.fromkeys(r.domain for r in rows):
+        for s in OUR_SEARCHES:
+            mine = [r for r in rows if r.domain == d and r.search == s]
+            entry: dict[str, object] = {
+                "median_ratio": _median([x for r in mine if (x := r.ratio(r.pyperplan)) is not None]),
+                "len_ours": [r.ours.length for r in mine],
+                "cost_ours": [r.ours.cost for r in mine],
+                "len_pyperplan": [r.pyperplan.length for r in mine],
+            }
+            if any(r.fd for r in mine):
+                entry |= {"fd_over_ours": _median([x for r in mine if r.fd and (x := r.ratio(r.fd)) is not None]), "len_fd": [r.fd.length if r.fd else None for r in mine], "cost_fd": [r.fd.cost if r.fd else None for r in mine]}
+            per_domain.setdefault(d, {})[s] = entry
+    figures: dict[str, object] = {"per_domain": per_domain, "cut_off": cut_off, "unsupported": unsupported}
+    for key, subset in (("median_ratio", rows), ("median_ratio_pyperplan_set", [r for r in rows if r.domain in PYPERPLAN_DOMAINS])):
+        figures[key] = {s: _median([x for r in subset if r.search == s and (x := r.ratio(r.pyperplan)) is not None]) for s in OUR_SEARCHES}
+    if any(r.fd for r in rows):
+        figures["median_fd_over_ours"] = {s: _median([x for r in rows if r.search == s and r.fd and (x := r.ratio(r.fd)) is not None]) for s in OUR_SEARCHES}
+        small = [r for r in rows if r.ours.seconds is not None and r.ours.seconds < 0.1]
+        figures["median_fd_over_ours_small_tasks"] = {s: _median([x for r in small if r.search == s and r.fd and (x := r.ratio(r.fd)) is not None]) for s in OUR_SEARCHES}
+        figures["fd_faster_on"] = sorted({f"{r.domain}/{r.search}" for r in rows if (x := r.ratio(r.fd) if r.fd else None) is not None and x < 1})
+    return figures
+
+
+def fetch_problem_pddl() -> str:
+    """The fetch task the latency benchmark plans, as PDDL (its first candidate, the problem the
+    planner solves first), so Fast Downward can be given the same task."""
+    workspaces = " ".join(FETCH_OBJECTS["workspace"])
+    return (
+        "(define (problem get-milk) (:domain fetch)\n"
+        f"  (:objects MilkBox0 - item {workspaces} - workspace home order charging - place)\n"
+        f"  (:init (robot-at home) (gripper-empty) (user-at order) (candidate MilkBox0 {FETCH_OBJECTS['workspace'][0]}))\n"
+        "  (:goal (delivered MilkBox0)))\n"
+    )
+
+
+def fetch_against_fd(ours_p50_ms: float, timeout_s: float) -> dict[str, float | None]:
+    """Fast Downward's whole call (A* + h_max) on the fetch task, and its ratio to our p50."""
+    from services.planner.fd import fd_run
+
+    with tempfile.TemporaryDirectory() as work:
+        problem = Path(work) / "get-milk.pddl"
+        problem.write_text(fetch_problem_pddl())
+        run = fd_run(DOMAIN_FILE, problem, "astar", timeout_s)
+    fd_ms = run.seconds * 1e3 if run.seconds is not None else None
+    return {"fd_ms": fd_ms, "fd_over_ours_p50": fd_ms / ours_p50_ms if fd_ms is not None else None}

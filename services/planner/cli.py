@@ -51,9 +51,10 @@ def _ms(seconds: float | None) -> str:
 @click.option("--timeout", default=60.0, show_default=True, help="Seconds per run before a solver is cut off on a task.")
 @click.option("--fetch-runs", default=200, show_default=True, help="Timed plans of the fetch task.")
 @click.option("--startup-runs", default=10, show_default=True, help="Fresh processes timed for the start-up overhead.")
-def bench_planner(tasks: int, domains: str, repeat: int, timeout: float, fetch_runs: int, startup_runs: int) -> None:
-    """Ours vs pyperplan on the same tasks and searches: per-domain median time ratios, plan lengths."""
-    import statistics
+@click.option("--against", "against", type=click.Choice(["pyperplan", "fd"]), multiple=True, default=("pyperplan",), show_default=True, help="Also run Fast Downward (whole calls) with 'fd'; repeatable.")
+def bench_planner(tasks: int, domains: str, repeat: int, timeout: float, fetch_runs: int, startup_runs: int, against: tuple[str, ...]) -> None:
+    """Ours vs pyperplan (and Fast Downward) on the same tasks and searches: per-domain median time ratios, plan lengths and costs."""
+    import sys
 
     from rich.console import Console
     from rich.progress import track
@@ -65,39 +66,42 @@ def bench_planner(tasks: int, domains: str, repeat: int, timeout: float, fetch_r
     from services.planner.planner import SEARCHES
     from shared.bench import emit, percentiles
 
+    with_fd = "fd" in against
+    if with_fd:
+        from services.planner import fd
+
+        if fd.driver() is None:
+            raise click.ClickException("--against fd needs the up-fast-downward wheel (pip install 'up-fast-downward>=1.0')")
     chosen = domains.split(",") if domains else ipc_domains()
     unknown = sorted(set(chosen) - set(ipc_domains()))
     if unknown:
         raise click.ClickException(f"unknown IPC domain(s) {', '.join(unknown)}; shipped: {', '.join(ipc_domains())}")
     cases = [(d, n, s) for d in chosen for n in task_numbers(d)[:tasks] for s in SEARCHES]
-    table = Table("domain", "task", "search", "pyperplan ms", "ours ms", "ratio", "len py", "len ours")
-    results: dict[str, dict[str, dict[str, list]]] = {}
-    cut_off: list[str] = []
+    columns = ["domain", "task", "search", "pyperplan ms", "ours ms", "ratio"] + (["FD ms", "FD/ours"] if with_fd else []) + ["len py", "len ours", "cost ours"] + (["len FD", "cost FD"] if with_fd else [])
+    table = Table(*columns)
+    rows: list[bench.Row] = []
     for d, n, s in track(cases, description="planning"):
         ((dom, prob),) = task_paths(d, [n])
-        theirs = bench.timed(bench.pyperplan, dom, prob, s, repeat, timeout)
-        mine = bench.timed(bench.ours, dom, prob, s, repeat, timeout)
-        entry = results.setdefault(d, {}).setdefault(s, {"ratios": [], "len_ours": [], "len_pyperplan": []})
-        entry["len_ours"].append(mine.length)
-        entry["len_pyperplan"].append(theirs.length)
-        if theirs.seconds is None or mine.seconds is None:
-            cut_off.append(f"{d}/task{n:02d}/{s}: {'pyperplan' if theirs.seconds is None else 'ours'} over {timeout:g} s")
-        else:
-            entry["ratios"].append(theirs.seconds / mine.seconds)
-        ratio = f"{entry['ratios'][-1]:.1f}" if theirs.seconds and mine.seconds else "-"
-        table.add_row(d, str(n), s, _ms(theirs.seconds), _ms(mine.seconds), ratio, str(theirs.length), str(mine.length))
-    Console().print(table)
-    per_domain = {
-        d: {s: {"median_ratio": statistics.median(e["ratios"]) if e["ratios"] else None, "len_ours": e["len_ours"], "len_pyperplan": e["len_pyperplan"]} for s, e in by_search.items()}
-        for d, by_search in results.items()
-    }
-    overall = {}
-    for s in SEARCHES:
-        ratios = [r for by_search in results.values() for r in by_search.get(s, {}).get("ratios", [])]
-        overall[s] = statistics.median(ratios) if ratios else None
-    fetch = percentiles(bench.fetch_latencies(fetch_runs))
-    startup = bench.startup_overheads(startup_runs)
-    emit("planner", {"per_domain": per_domain, "median_ratio": overall, "fetch_plan": fetch, "startup": startup, "cut_off": cut_off, "repeat": repeat, "timeout_s": timeout})
+        row = bench.Row(d, n, s, bench.timed(bench.pyperplan, dom, prob, s, repeat, timeout), bench.timed(bench.ours, dom, prob, s, repeat, timeout), fd.fd_run(dom, prob, s, timeout) if with_fd else None)
+        rows.append(row)
+        cells = [d, str(n), s, row.pyperplan_cell(), _ms(row.ours.seconds), _ratio(row.ratio(row.pyperplan))]
+        cells += [_ms(row.fd.seconds), _ratio(row.ratio(row.fd))] if row.fd else []
+        cells += [str(row.pyperplan.length), str(row.ours.length), str(row.ours.cost)]
+        cells += [str(row.fd.length), str(row.fd.cost)] if row.fd else []
+        table.add_row(*cells)
+    Console(width=None if sys.stdout.isatty() else 200).print(table)
+    figures = bench.summarise(rows, timeout)
+    fetch_plan = percentiles(bench.fetch_latencies(fetch_runs))
+    figures["fetch_plan"] = fetch_plan
+    if with_fd:
+        figures["fetch_fd"] = bench.fetch_against_fd(fetch_plan["p50_ms"], timeout)
+    figures["startup"] = bench.startup_overheads(startup_runs)
+    emit("planner", figures | {"repeat": repeat, "timeout_s": timeout})
+
+
+def _ratio(value: float | None) -> str:
+    """A table cell: a ratio, or '-' when one side has no time."""
+    return "-" if value is None else f"{value:.1f}"
 
 
 commands: list[click.Command] = [plan_cmd]

@@ -10,6 +10,10 @@ import math
 from services.planner.compact import CompactTask
 
 INF = math.inf
+BUCKETS = 64
+"""Action costs above this are divided (rounded down) by max cost // BUCKETS before the bucket
+queues use them, so large costs (parcprinter's run to 10^5) do not make the queues huge; h_max
+multiplies back, and stays admissible and consistent because each cost only shrinks."""
 
 
 class Relaxation:
@@ -33,8 +37,10 @@ class Relaxation:
         for g in task.goal_facts:
             self._is_goal[g] = 1
         self._unreached = [INF] * (n + 1)
-        self._cost = task.cost
-        self._weight = [1] * len(task.cost) if task.unit_cost else [c + 1 for c in task.cost]
+        top = max(task.cost, default=1)
+        self._scale = 1 if top <= BUCKETS else top // BUCKETS
+        self._cost = [c // self._scale for c in task.cost]
+        self._weight = [1] * len(task.cost) if task.unit_cost else [c + 1 for c in self._cost]
 
     def hmax(self, state: int, facts: list[int]) -> float:
         """The cost of the most expensive goal fact when every precondition costs its max (admissible)."""
@@ -88,7 +94,7 @@ class Relaxation:
                 if is_goal[f]:
                     left -= 1
                     if not left:
-                        return k
+                        return k * self._scale
                 for op in pre_of[f]:
                     c = counter[op] - 1
                     counter[op] = c

@@ -8,6 +8,8 @@ from pathlib import Path
 
 IPC_DIR = Path(__file__).resolve().parent / "benchmarks" / "ipc"
 TASK_FILE = re.compile(r"task(\d+)\.pddl")
+PYPERPLAN_DOMAINS = frozenset({"blocks", "depot", "elevators", "gripper", "logistics", "miconic", "movie", "rovers", "satellite", "zenotravel"})
+"""The first ten domains, from pyperplan's tree; the others come from Fast Downward's benchmark collection."""
 
 
 def ipc_dir() -> Path:

@@ -1,7 +1,8 @@
-"""Peer suite: on IPC tasks that pyperplan solves quickly with the same search, our plan is valid
-(checked by pyperplan's own grounding, a second reading of the PDDL) and, with A*, as short as
-pyperplan's optimal one.  Elevators is absent from the A* list: pyperplan's A* + h_max needs
-minutes even on its first task."""
+"""Peer suite: on IPC tasks that pyperplan reads (STRIPS; not equality, action costs or ADL) and
+solves quickly with the same search, our plan is valid (checked by pyperplan's own grounding, a
+second reading of the PDDL) and, with A*, as short as pyperplan's optimal one.  Elevators is
+absent from the A* list: pyperplan's A* + h_max needs minutes even on its first task.  The other
+shipped domains are checked by `test_validators.py` (pyval and Fast Downward)."""
 
 from __future__ import annotations
 
@@ -25,8 +26,19 @@ ASTAR_TASKS = {
     "rovers": [1, 2, 3, 4],
     "satellite": [1, 2],
     "zenotravel": [1, 2, 4],
+    "airport": [1, 2, 3],
+    "driverlog": [1],
+    "mystery": [1, 3],
+    "psr-small": [1, 2, 3],
+    "storage": [1, 2, 3],
+    "tpp": [1, 2, 3],
+    "visitall-opt11-strips": [1, 2, 3],
 }
-GBFS_TASKS = {d: [1, 2, 3, 4] for d in ("blocks", "elevators", "gripper", "logistics", "miconic", "movie", "rovers", "satellite", "zenotravel")} | {"depot": [1, 2, 3]}
+GBFS_TASKS = (
+    {d: [1, 2, 3, 4] for d in ("blocks", "elevators", "gripper", "logistics", "miconic", "movie", "rovers", "satellite", "zenotravel")}
+    | {"depot": [1, 2, 3], "freecell": [1], "mystery": [1, 3]}
+    | {d: [1, 2, 3] for d in ("airport", "driverlog", "psr-small", "storage", "tpp", "visitall-opt11-strips")}
+)
 PYPERPLAN = {"astar": ("astar", "hmax"), "gbfs": ("gbf", "hff")}
 
 CASES = [(d, n, "astar") for d, ns in ASTAR_TASKS.items() for n in ns] + [(d, n, "gbfs") for d, ns in GBFS_TASKS.items() for n in ns]

@@ -1,0 +1,51 @@
+"""Independent validation on every shipped IPC task: our plans (both searches) are checked by
+pyval (pddl-pyvalidator, which reads the PDDL with the unified-planning library, not ours), and
+A*'s cost equals the optimal cost Fast Downward's A* + LM-cut (h_max with conditional effects) finds, on the domains with action
+costs, equality and ADL too.  The few tasks our A* or greedy search needs tens of seconds for
+are left out (listed in HARD)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from services.planner.fd import optimal_run
+from services.planner.ipc import domains, task_numbers, task_paths
+from services.planner.parser import parse_domain, parse_problem
+from services.planner.planner import SEARCHES, SearchName, solve
+from services.planner.search import Limits
+from services.planner.sexpr import read_file
+
+HARD: dict[str, dict[str, set[int]]] = {
+    "astar": {
+        "depot": {3, 4},
+        "elevators": {3, 4},
+        "satellite": {4},
+        "freecell": {2, 3},
+        "mprime": {2},
+        "mystery": {2},
+        "scanalyzer-08-strips": {1, 2},
+        "transport-opt08-strips": {3},
+        "woodworking-opt08-strips": {3},
+    },
+    "gbfs": {},
+}
+CASES = [(d, n, s) for d in domains() for n in task_numbers(d) for s in SEARCHES if n not in HARD[s].get(d, set())]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("domain", "number", "search"), CASES, ids=[f"{d}-{n:02d}-{s}" for d, n, s in CASES])
+def test_pyval_accepts_the_plan_and_astar_cost_is_optimal_per_fast_downward(domain: str, number: int, search: SearchName, tmp_path: Path) -> None:
+    from pyval import PDDLValidator
+
+    ((domain_file, problem_file),) = task_paths(domain, [number])
+    plan = solve(parse_problem(read_file(problem_file), parse_domain(read_file(domain_file))), search, Limits(120.0, 4096.0))
+    plan_file = tmp_path / "plan"
+    plan_file.write_text("".join(f"({' '.join((name, *args))})\n" for name, args in plan.steps))
+    result = PDDLValidator().validate(domain_path=str(domain_file), problem_path=str(problem_file), plan_path=str(plan_file))
+    assert result.is_valid, result.report() if callable(getattr(result, "report", None)) else result.status
+    if search == "astar":
+        reference = optimal_run(domain_file, problem_file, 300.0)
+        assert reference.cost is not None, reference.error or "Fast Downward was cut off"
+        assert plan.cost == reference.cost
