@@ -21,12 +21,17 @@ def collect(options: ZenohOptions, session: zenoh.Session | None = None, expecte
     s = options.open_client() if session is None else session
     try:
         alive = sorted(alive_services(s))
-        instances = sorted(f"{name}#{i}" for name, i in alive_instances(s))
+        found = alive_instances(s)
+        instances = sorted(f"{name}#{i}" for name, i in found if name != "launcher")
         client = Client(s, "srs-status")
-        try:
-            launcher = msgspec.to_builtins(client.call("launcher", "status", StatusRequest(), LauncherStatus, timeout=1.0))
-        except RpcError:
-            launcher = None
+        launchers = []
+        for i in sorted(i for name, i in found if name == "launcher"):  # one per host
+            try:
+                launchers.append(msgspec.to_builtins(client.call_instance("launcher", i, "status", StatusRequest(),
+                                                                          LauncherStatus, timeout=1.0)))
+            except RpcError:
+                pass
+        launcher = {**launchers[0], "processes": [p for one in launchers for p in one["processes"]]} if launchers else None
         health = {}
         for name in alive:
             try:
@@ -35,7 +40,8 @@ def collect(options: ZenohOptions, session: zenoh.Session | None = None, expecte
                 health[name] = {"error": exc.message}
         missing = [n for n in expected or [] if n not in alive]
         return {"endpoint": options.listen if session is not None else options.connect, "alive": alive, "instances": instances,
-                "expected": list(expected or []), "missing": missing, "launcher": launcher, "health": health}
+                "expected": list(expected or []), "missing": missing, "launcher": launcher,
+                "launchers": launchers, "health": health}
     finally:
         if own:
             s.close()

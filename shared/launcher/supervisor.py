@@ -13,6 +13,7 @@ import ctypes
 import logging
 import os
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -23,6 +24,7 @@ from pathlib import Path
 import zenoh
 
 from shared.launcher.deployment import Instance, instances
+from shared.keys import instance_alive_key
 from shared.launcher.registry import ServiceSpec
 from shared.liveliness import alive_instances, alive_services
 from shared.messages.launcher import LauncherStatus, ProcessStatus, StatusRequest
@@ -89,6 +91,7 @@ class Supervisor:
             self.children.append(Child(s, cmd, inst))
         self.session: zenoh.Session | None = None
         self._server: Server | None = None
+        self._token: zenoh.LivelinessToken | None = None
         self._stopping = threading.Event()
         self._lock = threading.Lock()
         self._thread = threading.Thread(target=self._watch, name="supervisor", daemon=True)
@@ -97,8 +100,11 @@ class Supervisor:
         """Open the router, serve the status method, start every child and watch them."""
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.session = self.network.open_router()
-        self._server = Server(self.session, "launcher", workers=1)
+        # one launcher per host: each answers as an instance of its own, so `srs status` asks them all
+        instance = f"{socket.gethostname()}-{os.getpid()}"
+        self._server = Server(self.session, "launcher", workers=1, instance=instance)
         self._server.add("status", StatusRequest, LauncherStatus, lambda _: self.status(), idempotent=True)
+        self._token = self.session.liveliness().declare_token(instance_alive_key("launcher", instance))
         with self._lock:
             for child in self.children:
                 self._spawn(child)
@@ -181,6 +187,8 @@ class Supervisor:
                     p.wait()
             for c in self.children:
                 c.proc = None
+        if self._token is not None:
+            self._token.undeclare()
         if self._server is not None:
             self._server.close()
         if self.session is not None:

@@ -111,8 +111,14 @@ class Client:
         self._idempotent[method_key(service, method)] = bool(got.idempotent)
         return bool(got.idempotent)
 
-    def _attempt(self, service: str, method: str, payload: bytes, reply_type: type[T], timeout: float) -> T:
-        """One query, recorded, its outcome typed."""
+    def call_instance(self, service: str, instance: str, method: str, request: msgspec.Struct, reply_type: type[T],
+                      timeout: float = 5.0) -> T:
+        """As `call`, to one given instance of `service` and without retry (status asks every replica and launcher)."""
+        return self._attempt(service, method, _encode(request), reply_type, timeout, instance)
+
+    def _attempt(self, service: str, method: str, payload: bytes, reply_type: type[T], timeout: float,
+                 instance: str | None = None) -> T:
+        """One query (to `instance`, or to the one this process keeps least busy), recorded, its outcome typed."""
         logical = method_key(service, method)
         rid = uuid.uuid4().hex
         sent_ns = time.time_ns()
@@ -121,7 +127,7 @@ class Client:
         body: bytes | None = None
         error: RpcError | None = None
         server_ms: float | None = None
-        with self.instances.calling(service) as instance:
+        with self.instances.calling(service, instance) as instance:
             key = logical if instance is None else instance_method_key(service, instance, method)
             for reply in self.session.get(key, payload=payload, attachment=attachment, timeout=timeout):
                 if reply.ok is not None:

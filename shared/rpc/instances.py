@@ -81,9 +81,9 @@ class Instances:
             return {i: self._in_flight.get((service, i), 0) for i in sorted(self._live.get(service, ()))}
 
     @contextmanager
-    def calling(self, service: str) -> Iterator[str | None]:
-        """Pick the instance for one call and count the call in flight to it for as long as it lasts; None
-        when no instance is known yet (then the caller uses the shared key and Zenoh chooses). Always None under
+    def calling(self, service: str, given: str | None = None) -> Iterator[str | None]:
+        """Pick the instance for one call (or take the `given` one) and count the call in flight to it for as long
+        as it lasts; None when no instance is known yet (then the caller uses the shared key and Zenoh chooses). Always None under
         the secure profile: an instance key's verbatim @chunk matches no access-control wildcard, so the router
         would drop the call (README, Security)."""
         if self._shared_only:
@@ -91,7 +91,7 @@ class Instances:
             return
         self._watch(service)
         with self._lock:
-            instance = self._pick(service)
+            instance = given or self._pick(service)
             if instance is None:
                 key = None
             else:
