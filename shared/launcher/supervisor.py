@@ -23,8 +23,8 @@ from pathlib import Path
 
 import zenoh
 
-from shared.launcher.deployment import Instance, instances
 from shared.keys import instance_alive_key
+from shared.launcher.deployment import Instance, instances
 from shared.launcher.registry import ServiceSpec
 from shared.liveliness import alive_instances, alive_services
 from shared.messages.launcher import LauncherStatus, ProcessStatus, StatusRequest
