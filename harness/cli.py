@@ -34,29 +34,47 @@ def demo(experiment: str, zenoh: ZenohOptions, connect_given: bool, data_root: P
 
 
 @click.command("fetch")
-@click.option("--trials", default=200, show_default=True, help="randomised fetch trials, spread over the three maps")
+@click.option("--world", type=click.Choice(["thesis", "hard"]), default="thesis", show_default=True,
+              help="thesis: a milk box alone on a surface, the thesis's sensor errors; hard: clutter around it and errors up to 5 / 3 cm")
+@click.option("--trials", default=None, type=click.IntRange(1), help="randomised fetch trials, spread over the three maps [default: 200 thesis, 30 hard]")
 @click.option("--seed", default=0, show_default=True, help="seed of the placements and of each trial's noise")
 @click.option("--samples", default=1000, show_default=True, help="base poses the sampling placer tries per grounding")
-def bench_fetch(trials: int, seed: int, samples: int) -> None:
+@click.option("--trials-file", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="run the trials saved in this file (by --save-trials) instead of drawing new ones")
+@click.option("--save-trials", type=click.Path(dir_okay=False, path_type=Path), default=None, help="write the trials run to this file")
+@click.option("--pictures", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="draw one failed trial per failure category of ours into this folder")
+def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_file: Path | None, save_trials: Path | None, pictures: Path | None) -> None:
     """Grasp success of our grounding against the SRS code's circle, a naive stand-off and a sampling placer."""
     from rich.console import Console
     from rich.progress import Progress
 
-    from harness.fetch_trials import (
-        METHODS,
-        make_trials,
-        run_trials,
-        summarise,
-        table,
-    )
+    from harness.fetch_trials import HARD_TARGETS, METHODS, TARGETS, make_trials, run_trials, summarise, table
+    from harness.hard_world import load_trials, make_hard_trials
+    from harness.hard_world import save_trials as write_trials
     from shared.bench import emit
 
+    count = trials or (200 if world == "thesis" else 30)
     with Progress() as progress:
-        placing = progress.add_task("placing objects", total=trials)
-        chosen = make_trials(trials, seed, lambda: progress.advance(placing))
-        running = progress.add_task("running trials", total=trials * len(METHODS))
+        if trials_file is not None:
+            try:
+                chosen = load_trials(trials_file)
+            except ValueError as exc:
+                raise click.ClickException(str(exc)) from exc
+        else:
+            placing = progress.add_task("placing objects", total=count)
+            make = make_trials if world == "thesis" else make_hard_trials
+            chosen = make(count, seed, lambda: progress.advance(placing))
+        if save_trials is not None:
+            write_trials(chosen, save_trials)
+        running = progress.add_task("running trials", total=len(chosen) * len(METHODS))
         outcomes = run_trials(chosen, METHODS, samples, lambda: progress.advance(running))
-    figures = summarise(outcomes)
+    figures = summarise(outcomes, TARGETS if world == "thesis" else HARD_TARGETS)
+    figures["world"] = world
+    if pictures is not None:
+        from harness.failure_pictures import draw_failures
+
+        figures["pictures"] = [str(p) for p in draw_failures(chosen, outcomes, pictures)]
     Console().print(table(figures))
     emit("fetch", figures)
 

@@ -20,6 +20,7 @@ import shapely
 from rich.table import Table
 
 from services.grounding.baselines import naive_pose, sampled_pose, srs_pose
+from services.grounding.clutter import openings
 from services.grounding.frs import working_heading
 from services.grounding.grasp import ground_grasp, reach_check
 from services.grounding.obstacles import Obstacles
@@ -27,7 +28,7 @@ from services.grounding.scan import scan_plan
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
 from services.sim.grasp_motion import Failed, GraspMotion
-from services.sim.grasping import GRASP_TYPES, GraspType
+from services.sim.grasping import GraspType
 from services.sim.robot import ARM_PARK
 from services.sim.simulation import Simulation, disc
 from shared.bench import percentiles
@@ -39,9 +40,10 @@ from shared.environment import (
     load_environment,
 )
 from shared.errors import DomainError
-from shared.geometry import Point3D, Pose2D
+from shared.geometry import Box, Point3D, Pose2D
 from shared.messages import sim as m
 from shared.messages.coordinator import StartRequest
+from shared.messages.grounding import GRASP_TYPES
 from shared.profile import RobotProfile, load_profile
 from shared.region_goal import region_goal
 
@@ -55,24 +57,30 @@ GRIP_ROOM = 0.12
 ORACLE_STEP_DEG = 5.0
 BASELINES = ("srs", "naive", "sampling")
 TARGETS = {"ours_success": 0.98, "grounding_speedup_vs_sampling": 100.0, "region_vs_pose_saving": 0.30}
+HARD_TARGETS = {"ours_success": 0.95, "grounding_speedup_vs_sampling": 100.0, "grounding_p50_ms": 5.0}
+ERROR_SHARE = 0.9
 DEFAULTS = StartRequest(obj="")
 """The coordinator's defaults: e_nav, e_obj and how many re-groundings it allows."""
 
 
 @dataclass(frozen=True)
 class Trial:
-    """One randomised fetch: the map, the object's true placement, the KB's estimate and the noise seed."""
+    """One randomised fetch: the map, the object's true placement, the KB's estimate and the noise seed; in the
+    hard world (hard_world.py) also the clutter around the object and larger sensor errors."""
 
     index: int
     env: str
     obj: GraspableObject
     estimate: tuple[float, float]
     seed: int
+    clutter: tuple[GraspableObject, ...] = ()
+    e_nav: float = DEFAULTS.e_nav
+    e_obj: float = DEFAULTS.e_obj
 
     def scenario(self) -> Scenario:
-        """The simulator scenario: the object's truth, the robot at home, the coordinator's sensor errors."""
-        return Scenario(f"fetch-{self.index}", self.env, home(scene(self.env).env), [self.obj],
-                        e_nav=DEFAULTS.e_nav, e_obj=DEFAULTS.e_obj, seed=self.seed)
+        """The simulator scenario: the object's and the clutter's truth, the robot at home, the sensor errors."""
+        return Scenario(f"fetch-{self.index}", self.env, home(scene(self.env).env), [self.obj, *self.clutter],
+                        e_nav=self.e_nav, e_obj=self.e_obj, seed=self.seed)
 
 
 @dataclass(frozen=True)
@@ -86,19 +94,29 @@ class Outcome:
     method: str
     success: bool
     reason: str
+    phase: str = ""
+    """Where a failure happened: scan, ground, drive, reach, or grasp: <the phase of the grasp motion>."""
     regroundings: int = 0
     ground_s: tuple[float, ...] = ()
     reach_s: float | None = None
     pose_fallbacks: int = 0
     detected: tuple[float, float] | None = None
+    final: Pose2D | None = None
+    """Where the base truly stood at the end."""
+    goal: Pose2D | None = None
+    region: tuple[tuple[float, float], ...] = ()
+    """The last goal the method grounded: its pose and (ours) the region's outline."""
 
 
 @dataclass(frozen=True)
 class Goal:
-    """Where a method sends the base: an exact pose, and for ours also the region to enter."""
+    """Where a method sends the base: an exact pose, and for ours also the region to enter, the error budget it
+    grounded with and the grasp types it left open."""
 
     pose: Pose2D
     region: m.RegionGoal | None = None
+    e: float = DEFAULTS.e_nav + DEFAULTS.e_obj
+    open_types: tuple[str, ...] = GRASP_TYPES
 
 
 @dataclass(frozen=True)
@@ -241,13 +259,33 @@ def make_trials(n: int, seed: int, tick: Callable[[], None] = lambda: None) -> l
         sim.close()
 
 
-def ground(method: str, sim: Simulation, trial: Trial, seen: Point3D, robot: Pose2D, samples: int) -> Goal:
-    """Where `method` sends the base to grasp the object detected at `seen`, the robot believing it is at `robot`."""
+def clutter_boxes(trial: Trial, seen: list[m.Detection]) -> list[Box]:
+    """The clutter the robot saw, as the grounding takes it: the detected centre, the class's size and yaw
+    (what the KB knows of an object class), the top height over the supporting surface."""
+    by_name = {c.name: c for c in trial.clutter}
+    top = scene(trial.env).env.piece(trial.obj.parent).h
+    return [Box(d.name, d.x, d.y, by_name[d.name].yaw, by_name[d.name].l, by_name[d.name].w, top + by_name[d.name].h)
+            for d in seen if d.name in by_name]
+
+
+def error_budget(trial: Trial, seen: Point3D, clutter: list[Box]) -> float:
+    """e = e_nav + e_obj of the trial's sensors, held under ERROR_SHARE of the ring's support margin s - p (eq. 5.9
+    needs e < s - p; larger errors are left to the reach re-check and re-grounding)."""
+    layer = sim_profile().layer_at(seen.z).for_types(openings(seen, clutter).types if clutter else list(GRASP_TYPES))
+    return min(trial.e_nav + trial.e_obj, ERROR_SHARE * (layer.support - layer.plateau))
+
+
+def ground(method: str, sim: Simulation, trial: Trial, seen: Point3D, robot: Pose2D, samples: int, clutter: list[Box] | None = None) -> Goal:
+    """Where `method` sends the base to grasp the object detected at `seen`, the robot believing it is at `robot`;
+    ours also knows the `clutter` it saw around the object (the baselines do not look)."""
     sc, profile = scene(trial.env), sim_profile()
     if method in ("ours", "ours-pose"):
-        g = ground_grasp(seen, robot, sc.obstacles, profile, DEFAULTS.e_nav + DEFAULTS.e_obj)
+        boxes = clutter or []
+        e = error_budget(trial, seen, boxes)
+        g = ground_grasp(seen, robot, sc.obstacles, profile, e, boxes)
         pose = Pose2D(g.pose.x, g.pose.y, g.pose.yaw)
-        return Goal(pose, region_goal(g.region.polygon, pose, (seen.x, seen.y), profile.working_direction_deg) if method == "ours" else None)
+        region = region_goal(g.region.polygon, pose, (seen.x, seen.y), profile.working_direction_deg) if method == "ours" else None
+        return Goal(pose, region, e, tuple(g.open_types))
     if method == "srs":
         return Goal(srs_pose(seen, robot, sc.obstacles, sc.env.walls, profile))
     if method == "naive":
@@ -274,8 +312,9 @@ def drive(sim: Simulation, goal: Goal) -> tuple[float, bool]:
     return sim.navigate(m.NavigateRequest(pose=goal.pose)).duration_s, False
 
 
-def scan(sim: Simulation, trial: Trial) -> Point3D | None:
-    """Drive to the scan poses in turn until the object is detected; its measured location, or None."""
+def scan(sim: Simulation, trial: Trial) -> tuple[Point3D, list[m.Detection]] | None:
+    """Drive to the scan poses in turn until the object is detected; its measured location and everything else
+    seen from there, or None."""
     assert sim.scenario is not None
     for pose in scan_poses(trial, sim.scenario.robot):
         try:
@@ -284,48 +323,62 @@ def scan(sim: Simulation, trial: Trial) -> Point3D | None:
         except SimFailure:
             continue
         seen = next(x for x in d if x.name == trial.obj.name)
-        return Point3D(seen.x, seen.y, seen.z)
+        return Point3D(seen.x, seen.y, seen.z), [x for x in d if x.name != trial.obj.name]
     return None
 
 
 def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outcome:
     """One method on one trial, as the coordinator runs a fetch: scan and detect, ground, drive, (ours) re-check
-    the reach against the detection and re-ground below the threshold, grasp."""
+    the reach against the detection and re-ground below the threshold, grasp (ours: a failed grasp is grounded
+    again and retried, up to the coordinator's attempts)."""
     sim.reset(m.ResetRequest(inline=trial.scenario()))
-    seen = scan(sim, trial)
-    if seen is None:
-        return Outcome(trial.index, trial.env, method, False, "not seen from any scan pose")
+    found = scan(sim, trial)
+    if found is None:
+        return Outcome(trial.index, trial.env, method, False, "not seen from any scan pose", "scan")
+    seen, others = found
+    clutter = clutter_boxes(trial, others)
     detected = (seen.x, seen.y)
     times: list[float] = []
-    reach_s, fallbacks, regroundings = 0.0, 0, 0
+    reach_s, fallbacks, regroundings, attempts = 0.0, 0, 0, 0
+    ours = method in ("ours", "ours-pose")
+
+    goal: Goal | None = None
+
+    def outcome(success: bool, reason: str, phase: str, reached: bool = True) -> Outcome:
+        return Outcome(trial.index, trial.env, method, success, reason, phase, regroundings, tuple(times), reach_s if reached else None,
+                       fallbacks, detected, sim.state().pose, None if goal is None else goal.pose,
+                       () if goal is None or goal.region is None else tuple(goal.region.polygon))
+
     while True:
         robot = sim.localise().pose
         t = time.perf_counter()
         try:
-            goal = ground(method, sim, trial, seen, robot, samples)
+            goal = ground(method, sim, trial, seen, robot, samples, clutter)
         except DomainError as exc:
             times.append(time.perf_counter() - t)
-            return Outcome(trial.index, trial.env, method, False, f"no grounding: {exc}", regroundings, tuple(times), None, fallbacks, detected)
+            return outcome(False, f"no grounding: {exc}", "ground", attempts > 0)
         times.append(time.perf_counter() - t)
         try:
             duration, fell_back = drive(sim, goal)
         except SimFailure as exc:
-            return Outcome(trial.index, trial.env, method, False, f"cannot drive there: {exc.message}", regroundings, tuple(times), None, fallbacks, detected)
+            return outcome(False, f"cannot drive there: {exc.message}", "drive", attempts > 0)
         reach_s, fallbacks = reach_s + duration, fallbacks + fell_back
-        if method not in ("ours", "ours-pose"):
-            break
-        check = reach_check(sim.localise().pose, seen, sim_profile(), DEFAULTS.e_nav + DEFAULTS.e_obj)
-        if check.grasp_here:
-            break
-        if regroundings >= DEFAULTS.max_regroundings:
-            return Outcome(trial.index, trial.env, method, False, f"out of reach (R = {check.reach:.2f}) after {regroundings} re-groundings",
-                           regroundings, tuple(times), reach_s, fallbacks, detected)
-        regroundings += 1
-    try:
-        sim.grasp(m.GraspRequest(trial.obj.name))
-    except SimFailure as exc:
-        return Outcome(trial.index, trial.env, method, False, f"grasp failed: {exc.message}", regroundings, tuple(times), reach_s, fallbacks, detected)
-    return Outcome(trial.index, trial.env, method, True, "grasped", regroundings, tuple(times), reach_s, fallbacks, detected)
+        if ours:
+            check = reach_check(sim.localise().pose, seen, sim_profile(), goal.e, goal.open_types)
+            if not check.grasp_here:
+                if regroundings >= DEFAULTS.max_regroundings:
+                    return outcome(False, f"out of reach (R = {check.reach:.2f}) after {regroundings} re-groundings", "reach")
+                regroundings += 1
+                continue
+        attempts += 1
+        try:
+            sim.grasp(m.GraspRequest(trial.obj.name))
+        except SimFailure as exc:
+            if ours and attempts < DEFAULTS.max_grasp_attempts:
+                regroundings += 1
+                continue
+            return outcome(False, f"grasp failed: {exc.message}", f"grasp: {exc.phase or 'motion'}")
+        return outcome(True, "grasped", "")
 
 
 def run_trials(trials: Iterable[Trial], methods: Iterable[str] = METHODS, samples: int = 1000, tick: Callable[[], None] = lambda: None) -> list[Outcome]:
@@ -347,9 +400,11 @@ def stats(outcomes: list[Outcome]) -> dict:
     """Success rate, re-groundings per task, grounding wall time, mean time to reach and pose fall-backs of some runs."""
     reached = [o.reach_s for o in outcomes if o.reach_s is not None]
     ground_s = [t for o in outcomes for t in o.ground_s]
+    phases = sorted({o.phase for o in outcomes if not o.success})
     return {
         "trials": len(outcomes),
         "success": sum(o.success for o in outcomes) / len(outcomes),
+        "failures": {p: sum(o.phase == p for o in outcomes if not o.success) for p in phases},
         "regroundings_per_task": sum(o.regroundings for o in outcomes) / len(outcomes),
         "grounding": percentiles(ground_s) if ground_s else None,
         "reach_s": float(np.mean(reached)) if reached else None,
@@ -365,24 +420,26 @@ def saving(outcomes: list[Outcome]) -> float | None:
     return 1.0 - sum(region[k] for k in both) / sum(pose[k] for k in both) if both else None
 
 
-def summarise(outcomes: list[Outcome]) -> dict:
+def summarise(outcomes: list[Outcome], targets: dict[str, float] = TARGETS) -> dict:
     """The figures of `srs bench fetch`: per method overall and per map, the region's saving, ours against the
     sampling placer's grounding time, and the targets with whether each is met."""
     envs = [e for e in ENVIRONMENTS if any(o.env == e for o in outcomes)]
     methods = [x for x in METHODS if any(o.method == x for o in outcomes)]
     by_method = {x: {"all": stats([o for o in outcomes if o.method == x]), **{e: stats([o for o in outcomes if o.method == x and o.env == e]) for e in envs}} for x in methods}
     savings = {"all": saving(outcomes), **{e: saving([o for o in outcomes if o.env == e]) for e in envs}}
-    figures: dict = {"trials": len({o.trial for o in outcomes}), "methods": by_method, "region_vs_pose_saving": savings, "targets": TARGETS}
+    figures: dict = {"trials": len({o.trial for o in outcomes}), "methods": by_method, "region_vs_pose_saving": savings, "targets": targets}
     met: dict = {}
     if "ours" in by_method:
-        met["ours_success"] = by_method["ours"]["all"]["success"] >= TARGETS["ours_success"]
+        met["ours_success"] = by_method["ours"]["all"]["success"] >= targets["ours_success"]
         met["ours_no_worse_than_baselines"] = all(by_method["ours"][e]["success"] >= by_method[b][e]["success"] for e in envs for b in BASELINES if b in by_method)
-    if savings["all"] is not None:
-        met["region_vs_pose_saving"] = savings["all"] >= TARGETS["region_vs_pose_saving"]
+        if "grounding_p50_ms" in targets and by_method["ours"]["all"]["grounding"]:
+            met["grounding_p50_ms"] = by_method["ours"]["all"]["grounding"]["p50_ms"] <= targets["grounding_p50_ms"]
+    if savings["all"] is not None and "region_vs_pose_saving" in targets:
+        met["region_vs_pose_saving"] = savings["all"] >= targets["region_vs_pose_saving"]
     if "ours" in by_method and "sampling" in by_method and by_method["ours"]["all"]["grounding"] and by_method["sampling"]["all"]["grounding"]:
         ours, sampler = by_method["ours"]["all"]["grounding"], by_method["sampling"]["all"]["grounding"]
         figures["grounding_speedup_vs_sampling"] = {"p50": sampler["p50_ms"] / ours["p50_ms"], "mean": sampler["mean_ms"] / ours["mean_ms"]}
-        met["grounding_speedup_vs_sampling"] = figures["grounding_speedup_vs_sampling"]["p50"] >= TARGETS["grounding_speedup_vs_sampling"]
+        met["grounding_speedup_vs_sampling"] = figures["grounding_speedup_vs_sampling"]["p50"] >= targets["grounding_speedup_vs_sampling"]
     figures["met"] = met
     return figures
 
@@ -390,7 +447,7 @@ def summarise(outcomes: list[Outcome]) -> dict:
 def table(figures: dict) -> Table:
     """The figures as a table: one row per map and method."""
     out = Table(title=f"srs bench fetch: {figures['trials']} trials")
-    for col in ("map", "method", "success", "regroundings/task", "grounding p50 ms", "p99 ms", "reach s", "pose fall-backs"):
+    for col in ("map", "method", "success", "regroundings/task", "grounding p50 ms", "p99 ms", "reach s", "pose fall-backs", "failures"):
         out.add_column(col, justify="left" if col in ("map", "method") else "right")
     for env in ("all", *ENVIRONMENTS):
         for method, by_env in figures["methods"].items():
@@ -400,6 +457,7 @@ def table(figures: dict) -> Table:
             g = s["grounding"]
             out.add_row(env, method, f"{s['success']:.1%} of {s['trials']}", f"{s['regroundings_per_task']:.2f}",
                         f"{g['p50_ms']:.2f}" if g else "-", f"{g['p99_ms']:.2f}" if g else "-",
-                        f"{s['reach_s']:.1f}" if s["reach_s"] is not None else "-", str(s["pose_fallbacks"]))
+                        f"{s['reach_s']:.1f}" if s["reach_s"] is not None else "-", str(s["pose_fallbacks"]),
+                        ", ".join(f"{p} {k}" for p, k in s["failures"].items()) or "-")
         out.add_section()
     return out

@@ -23,6 +23,7 @@ Unreachable layers need no ring values. The simulator's derived profile uses the
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from importlib import resources
 
 import msgspec
@@ -50,8 +51,30 @@ class UnreachableAltitude(DomainError):
     code: ErrorCode = "unreachable"
 
 
+def intersect_rings(rings: list[tuple[float, float, float]]) -> tuple[float, float, float] | None:
+    """(r_c, plateau, support) of the intersection of rings given as (r_c, plateau, support): the overlap of their
+    support bands, its plateau the smallest plateau but at most half the support; None if they do not overlap."""
+    inner = max(r_c - s for r_c, _, s in rings)
+    outer = min(r_c + s for r_c, _, s in rings)
+    if outer <= inner:
+        return None
+    r_c, support = (inner + outer) / 2, (outer - inner) / 2
+    return round(float(r_c), 4), round(float(min(min(p for _, p, _ in rings), support / 2)), 4), round(float(support), 4)
+
+
+class TypeRing(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """The ring of one grasp type's own workspace in a layer (thesis 3.1.1 builds the FRS from four grasp types
+    and keeps only their intersection, the HDZ-g; kept apart here so that clutter can close some, docs/clutter.md)."""
+
+    grasp_type: str
+    r_c: float
+    plateau: float
+    support: float
+
+
 class Layer(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
-    """One height layer of a multi-layer FRS: its altitude interval and, if reachable, its ring."""
+    """One height layer of a multi-layer FRS: its altitude interval and, if reachable, its ring (that of the
+    HDZ-g) and optionally the rings of each grasp type's own workspace."""
 
     name: str
     z_min: float | None
@@ -60,6 +83,7 @@ class Layer(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     r_c: float = 0.0
     plateau: float = 0.0
     support: float = 0.0
+    grasp_types: list[TypeRing] = []
 
     @property
     def r_in(self) -> float:
@@ -74,6 +98,18 @@ class Layer(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     def contains(self, z: float) -> bool:
         """Whether altitude z falls in [z_min, z_max)."""
         return (self.z_min is None or z >= self.z_min) and (self.z_max is None or z < self.z_max)
+
+    def for_types(self, open_types: Sequence[str]) -> Layer:
+        """The layer with the ring from which every grasp type of `open_types` reaches: the intersection of
+        their own rings. With all four types (or a profile that keeps no per-type rings) it is the layer itself,
+        the HDZ-g ring of the thesis."""
+        own = [r for r in self.grasp_types if r.grasp_type in open_types]
+        if not own or len(own) < len(open_types) or len(open_types) == len(self.grasp_types):
+            return self
+        band = intersect_rings([(r.r_c, r.plateau, r.support) for r in own])
+        if band is None:
+            return self
+        return msgspec.structs.replace(self, r_c=band[0], plateau=band[1], support=band[2])
 
     def bounds_text(self) -> str:
         """The interval as text, for error messages."""

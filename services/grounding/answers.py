@@ -44,7 +44,8 @@ def answer_grasp(req: GraspRequest) -> GraspReply:
     check_obstacles(req.furniture, req.cylinders, req.walls)
     e = check_errors(req.e_nav, req.e_obj)
     profile = load_profile(req.profile)
-    g = ground_grasp(req.object, req.robot, Obstacles(req.furniture, req.cylinders, req.walls), profile, e)
+    check_obstacles(req.clutter, [], [])
+    g = ground_grasp(req.object, req.robot, Obstacles(req.furniture, req.cylinders, req.walls), profile, e, req.clutter)
     p, r = g.pose, g.region
     return GraspReply(
         pose=Pose2D(p.x, p.y, p.yaw),
@@ -59,6 +60,7 @@ def answer_grasp(req: GraspRequest) -> GraspReply:
         region=multipolygon(r.polygon),
         object=req.object,
         layer=g.layer,
+        open_types=g.open_types,
     )
 
 
@@ -66,7 +68,7 @@ def answer_reach(req: ReachRequest) -> ReachReply:
     """The reach re-check after detection (thesis eq. 4.4; docs/design.md §2.5)."""
     check_finite(req)
     e = check_errors(req.e_nav, req.e_obj)
-    r = reach_check(req.pose, req.object, load_profile(req.profile), e)
+    r = reach_check(req.pose, req.object, load_profile(req.profile), e, req.open_types)
     return ReachReply(r.reach, r.threshold, r.grasp_here, r.layer)
 
 

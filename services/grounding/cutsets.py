@@ -23,10 +23,21 @@ def held_annulus(domain: Domain | None, cx: float, cy: float, r_in: float, r_out
     return area if domain is None else area.intersection(domain.area)
 
 
+def without(domain: Domain | None, closed: BaseGeometry, obj: tuple[float, float], half: float) -> Domain:
+    """The domain (the whole box of half-size `half` around the object if None) less the `closed` wedges, where
+    clutter blocks every grasp type (clutter.py); its new edges are rays from the object, like the walls' shadows."""
+    ox, oy = obj
+    area = shapely.box(ox - half, oy - half, ox + half, oy + half) if domain is None else domain.area
+    left = area.difference(closed)
+    shapely.prepare(left)
+    return Domain(left, [] if domain is None else domain.hiding)
+
+
 class CutSets:
     """The obstacles near one object's support ring, the walls' domain and grown footprints, each level computed once."""
 
-    def __init__(self, ox: float, oy: float, layer: Layer, obstacles: Obstacles, robot_xy: tuple[float, float]) -> None:
+    def __init__(self, ox: float, oy: float, layer: Layer, obstacles: Obstacles, robot_xy: tuple[float, float],
+                 closed: BaseGeometry | None = None) -> None:
         self.ox, self.oy = ox, oy
         self.layer = layer
         self.d_max = layer.r_in
@@ -35,7 +46,10 @@ class CutSets:
         self.clip = self.support.bounds
         self.idx = obstacles.near(self.support, self.d_max + layer.plateau)
         self.gaps = shapely.distance(obstacles.cores[self.idx], self.support) - obstacles.radii[self.idx]
-        self.domain = base_domain(obstacles.walls, robot_xy, (ox, oy), layer.r_c + 2 * layer.support)
+        half = layer.r_c + 2 * layer.support
+        self.domain = base_domain(obstacles.walls, robot_xy, (ox, oy), half)
+        if closed is not None and not closed.is_empty:
+            self.domain = without(self.domain, closed, (ox, oy), half)
         self._excluded: dict[float, BaseGeometry] = {}
 
     def within(self, r_in: float, r_out: float) -> BaseGeometry:

@@ -9,8 +9,10 @@ from shared.messages.errors import ErrorCode
 class SimFailure(DomainError):
     """A refused or failed action: bad input, nothing there, out of reach, no path."""
 
-    def __init__(self, code: ErrorCode, message: str) -> None:
+    def __init__(self, code: ErrorCode, message: str, phase: str = "") -> None:
         super().__init__(message, code)
+        self.phase = phase
+        """For a failed grasp, the phase of the grasp motion that failed (its message names it too)."""
 
     def __str__(self) -> str:
         return f"{self.code}: {self.message}"

@@ -23,7 +23,7 @@ from services.sim.grasping import GRASP_TYPES, GraspSolver
 from services.sim.world import World
 from shared.environment import Environment
 from shared.geometry import Box, Pose2D
-from shared.profile import Layer, RobotProfile, decode_profile
+from shared.profile import Layer, RobotProfile, TypeRing, decode_profile, intersect_rings
 
 SIM_PROFILE = Path(__file__).parents[2] / "shared" / "profiles" / "sim.json"
 PROBE_HEIGHT = 0.1
@@ -64,12 +64,13 @@ class Ring:
 
 @dataclass(frozen=True)
 class AltitudeResult:
-    """One altitude: the four workspaces (bool grids, x by y), the HDZ-g and its ring."""
+    """One altitude: the four workspaces (bool grids, x by y), the HDZ-g and its ring, and each workspace's ring."""
 
     z: float
     workspaces: dict[str, np.ndarray]
     hdz: np.ndarray
     ring: Ring
+    type_rings: dict[str, Ring]
 
 
 def workspaces_at(world: World, z: float, grid: BuildGrid, tick: Callable[[], None]) -> dict[str, np.ndarray]:
@@ -183,23 +184,33 @@ def build_altitudes(altitudes: list[float], grid: BuildGrid, tick: Callable[[], 
         for z in altitudes:
             ws = workspaces_at(world, z, grid, tick)
             hdz = np.logical_and.reduce([ws[t] for t in GRASP_TYPES])
-            out.append(AltitudeResult(z, ws, hdz, read_ring(hdz, xs, ys)))
+            out.append(AltitudeResult(z, ws, hdz, read_ring(hdz, xs, ys), {g: read_ring(ws[g], xs, ys) for g in GRASP_TYPES}))
         return out
     finally:
         world.close()
 
 
-def _layer(name_z: tuple[float | None, float | None], rings: list[Ring]) -> Layer:
-    """One layer from the rings of its altitudes: the intersection of their support bands."""
+def _band(rings: list[Ring]) -> tuple[float, float, float] | None:
+    """The intersection of the rings' support bands (shared.profile.intersect_rings)."""
+    return intersect_rings([(r.r_c, r.plateau, r.support) for r in rings])
+
+
+def _layer(name_z: tuple[float | None, float | None], group: list[AltitudeResult]) -> Layer:
+    """One layer from its altitudes: the intersection of their HDZ-g support bands, and per grasp type that of
+    the type's own workspace rings (a type none of whose altitudes has a usable ring is left out)."""
     lo, hi = name_z
     name = f"z{'-inf' if lo is None else f'{lo:.3f}'}..{'inf' if hi is None else f'{hi:.3f}'}"
-    if not rings:
+    rings = [g.ring for g in group if g.ring.optimal is not None]
+    band = _band(rings) if rings else None
+    if band is None:
         return Layer(name, lo, hi, False)
-    inner = max(r.r_c - r.support for r in rings)
-    outer = min(r.r_c + r.support for r in rings)
-    r_c, support = (inner + outer) / 2, (outer - inner) / 2
-    plateau = min(min(r.plateau for r in rings), support / 2)
-    return Layer(name, lo, hi, True, round(float(r_c), 4), round(float(plateau), 4), round(float(support), 4))
+    types = []
+    for grasp_type in GRASP_TYPES:
+        own = [g.type_rings[grasp_type] for g in group if g.type_rings[grasp_type].optimal is not None]
+        ring = _band(own) if len(own) == len(group) else None
+        if ring is not None:
+            types.append(TypeRing(grasp_type, *ring))
+    return Layer(name, lo, hi, True, *band, grasp_types=types)
 
 
 def fit_profile(results: list[AltitudeResult], name: str = "sim", resolution: float = 0.025) -> RobotProfile:
@@ -215,8 +226,7 @@ def fit_profile(results: list[AltitudeResult], name: str = "sim", resolution: fl
     for k, group in enumerate(groups):
         lo = None if k == 0 else round((groups[k - 1][-1].z + group[0].z) / 2, 4)
         hi = None if k == len(groups) - 1 else round((group[-1].z + groups[k + 1][0].z) / 2, 4)
-        rings = [g.ring for g in group if g.ring.optimal is not None]
-        layers.append(_layer((lo, hi), rings))
+        layers.append(_layer((lo, hi), group))
     reach = [r.ring for r in results if r.ring.optimal is not None]
     tolerance = float(np.median([r.tolerance_deg for r in reach])) if reach else 10.0
     working = float(np.median([r.working_deg for r in reach])) if reach else 180.0

@@ -19,7 +19,7 @@ import pybullet as p
 
 from services.sim.arm_motion import ArmPaths, Blocked, Carried, Config, Transform, joint_travel
 from services.sim.grasping import ANGLE_TOL, PENETRATION, POSITION_TOL, GraspSolver, GraspType, grasp_orientation
-from services.sim.robot import ARM_CARRY, ARM_UP, Robot
+from services.sim.robot import ARM_CARRY, ARM_CARRY_HIGH, ARM_UP, Robot
 from services.sim.timing import TimeModel
 
 PREGRASPS = (0.10, 0.08, 0.12)
@@ -43,6 +43,15 @@ HELD_RISE = 0.04
 SLIP = 0.05
 """How far the object may shift in the gripper during the retreat and still count as held."""
 ARM_FORCE = 500.0
+
+
+PLANNED = ("grasp pose", "approach", "to pre-grasp", "lift", "retreat")
+"""The phases a plan is checked in, in order: a failure later in the list got further."""
+
+
+def furthest(phases: Sequence[str]) -> str:
+    """Of the phases the grasp types' plans failed in, the one that got furthest (for the reports)."""
+    return max(phases, key=PLANNED.index) if phases else ""
 
 
 @dataclass(frozen=True)
@@ -203,16 +212,22 @@ class GraspMotion:
         return frozenset(cp[2] for cp in p.getContactPoints(bodyA=r.body, physicsClientId=r.client) if cp[3] >= r.first_arm_link and cp[2] != r.body and cp[8] <= PENETRATION)
 
     def _to_carry(self, q: Config, at: tuple[float, float, float], orn: tuple[float, float, float, float], held: Carried) -> list[Config]:
-        """From the end of the retreat line back to the carry pose with the object, straight in joint space, else
-        first straight up HOVER; Blocked with the direct path's reason if neither is free."""
-        try:
-            return self.paths.joints(q, self.carry, carried=held)
-        except Blocked as direct:
+        """From the end of the retreat line back to a carry pose with the object: the carry pose, else the high one
+        (an object held from the top hangs low), each straight in joint space, else first straight up HOVER;
+        Blocked with the first path's reason if none is free."""
+        first: Blocked | None = None
+        for carry in (self.carry, ARM_CARRY_HIGH):
+            try:
+                return self.paths.joints(q, carry, carried=held)
+            except Blocked as exc:
+                first = first or exc
             try:
                 up = self.paths.line(q, (at[0], at[1], at[2] + HOVER), orn, carried=held)
-                return up + self.paths.joints(up[-1], self.carry, carried=held)
+                return up + self.paths.joints(up[-1], carry, carried=held)
             except Blocked:
-                raise direct from None
+                pass
+        assert first is not None
+        raise first
 
     @staticmethod
     def _segment(grasp_type: GraspType, phase: str, make: Callable[[], list[Config]]) -> list[Config]:

@@ -20,6 +20,8 @@ ARM_UP = (0.0,) * 7
 """Straight up over the arm's mount, inside the base's footprint."""
 ARM_CARRY = (0.0, -0.2, 0.0, -2.1, 0.0, 1.5, 0.0)
 """Over the back of the base, gripper down at 0.96 m: where a grasp starts from and carries the object back to."""
+ARM_CARRY_HIGH = (0.0, -0.2, 0.0, -0.8, 0.0, 1.9, 0.0)
+"""The gripper at 1.46 m over the back of the base: for an object that would hang into the furniture from ARM_CARRY."""
 
 
 def _link_indices(body: int, client: int) -> dict[str, int]:

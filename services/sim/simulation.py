@@ -19,7 +19,7 @@ from shapely.geometry import Polygon
 
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
-from services.sim.grasp_motion import Failed, GraspMotion
+from services.sim.grasp_motion import Failed, GraspMotion, furthest
 from services.sim.grasping import GRASP_TYPES
 from services.sim.human import HumanWalk
 from services.sim.navigation import NavMap, Path
@@ -322,19 +322,20 @@ class Simulation:
                 raise SimFailure("not_found", f"no object {req.object!r} to grasp")
             motion = GraspMotion(world.robot, world.names, world.objects[req.object], self.truth[req.object].h)
             pos = world.object_position(req.object)
-            reasons = []
+            reasons, phases_failed = [], []
             for gtype in (req.grasp_type,) if req.grasp_type else GRASP_TYPES:
                 self._advance(self.time.plan_s)
                 try:
                     plan = motion.plan(gtype)
                 except Failed as exc:
                     reasons.append(str(exc))
+                    phases_failed.append(exc.phase)
                     continue
                 try:
                     phases, self.grip = motion.run(plan, self.time)
                 except Failed as exc:
                     self._advance(sum(ph.duration_s for ph in exc.done))
-                    raise SimFailure("unreachable", f"{req.object} not grasped: {exc}") from exc
+                    raise SimFailure("unreachable", f"{req.object} not grasped: {exc}", exc.phase) from exc
                 self.holding = req.object
                 self._advance(sum(ph.duration_s for ph in phases))
                 planned = m.GraspPhase("plan", self.time.plan_s * (len(reasons) + 1), "; ".join(reasons + [f"{gtype}: collision-free"]))
@@ -342,7 +343,7 @@ class Simulation:
                 return m.GraspReply(req.object, gtype, list(plan.approach[-1]), sum(ph.duration_s for ph in done), self.sim_time, done)
             base = world.robot.base_pose()
             d = math.hypot(pos.x - base.x, pos.y - base.y)
-            raise SimFailure("unreachable", f"{req.object} out of reach from ({base.x:.2f}, {base.y:.2f}, {base.yaw:.0f} deg), {d:.2f} m away: " + "; ".join(reasons))
+            raise SimFailure("unreachable", f"{req.object} out of reach from ({base.x:.2f}, {base.y:.2f}, {base.yaw:.0f} deg), {d:.2f} m away: " + "; ".join(reasons), furthest(phases_failed))
 
     def put_on_tray(self) -> m.PutOnTrayReply:
         """Move the held object onto the tray and fold the arm."""

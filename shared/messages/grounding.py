@@ -12,6 +12,10 @@ from typing import Literal
 import msgspec
 
 from shared.geometry import Box, Cylinder, Point3D, Pose2D, Wall
+from shared.messages.sim import GraspTypeName
+
+GRASP_TYPES: tuple[GraspTypeName, ...] = ("front", "top", "left", "right")
+"""The four grasp types of thesis 3.1.1."""
 
 
 class GraspRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
@@ -27,6 +31,9 @@ class GraspRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     e_nav: float = 0.02
     e_obj: float = 0.005
     profile: str = "cob3"
+    clutter: list[Box] = []
+    """Other objects on the object's surface (footprint, yaw and top height h): they close the grasp types whose
+    approach they block (docs/clutter.md)."""
 
 
 class MultiPolygon(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
@@ -53,16 +60,20 @@ class GraspReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     region: MultiPolygon
     object: Point3D
     layer: str
+    open_types: list[str] = msgspec.field(default_factory=lambda: list(GRASP_TYPES))
+    """The grasp types the ring and the region were built from: all four (the HDZ-g) without clutter."""
 
 
 class ReachRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
-    """How well the base `pose` reaches the (detected) object at `object` (thesis eq. 4.4; docs/design.md §2.5)."""
+    """How well the base `pose` reaches the (detected) object at `object` (thesis eq. 4.4; docs/design.md §2.5),
+    with the ring of the grasp types the grounding left open."""
 
     pose: Pose2D
     object: Point3D
     e_nav: float = 0.02
     e_obj: float = 0.005
     profile: str = "cob3"
+    open_types: list[str] = msgspec.field(default_factory=lambda: list(GRASP_TYPES))
 
 
 class ReachReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):

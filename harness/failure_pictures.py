@@ -1,0 +1,82 @@
+"""One picture per failure category of `srs bench fetch` (one trial each), like the experiment pictures: the
+furniture around the object, the clutter, the object and where the robot detected it, the grounded goal (pose,
+and region for ours) and where the base truly ended, titled with the method, the phase and the reason."""
+
+from __future__ import annotations
+
+import math
+import re
+import textwrap
+from pathlib import Path
+
+from harness.fetch_trials import Outcome, Trial, scene
+from harness.hard_world import footprint
+from shared.geometry import Pose2D
+
+ARROW = 0.25
+HALF = 1.3
+"""Half-width (m) of the square shown around the object."""
+
+
+def _pose(ax, pose: Pose2D, colour: str, label: str) -> None:
+    """A base pose: its footprint circle and heading arrow."""
+    from matplotlib.patches import Circle
+
+    ax.add_patch(Circle((pose.x, pose.y), 0.3, facecolor="none", edgecolor=colour, lw=1.5, zorder=6, label=label))
+    ax.arrow(pose.x, pose.y, ARROW * math.cos(math.radians(pose.yaw)), ARROW * math.sin(math.radians(pose.yaw)),
+             color=colour, width=0.008, head_width=0.05, zorder=7, length_includes_head=True)
+
+
+def draw_failure(trial: Trial, outcome: Outcome, path: Path) -> Path:
+    """Draw one failed trial of one method into `path` (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon
+
+
+
+    env = scene(trial.env).env
+    fig, ax = plt.subplots(figsize=(6.4, 6.8))
+    for w in env.walls:
+        ax.plot([w.a[0], w.b[0]], [w.a[1], w.b[1]], color="black", lw=2.5, zorder=3)
+    for f in env.furniture:
+        ax.add_patch(Polygon(f.box().corners(), closed=True, facecolor="0.85", edgecolor="0.3", zorder=2))
+        ax.text(f.x, f.y, f.name, ha="center", va="center", fontsize=7, color="0.3", zorder=2, clip_on=True)
+    for k, c in enumerate(trial.clutter):
+        ax.add_patch(Polygon(list(footprint(c).exterior.coords), closed=True, facecolor="tab:brown", edgecolor="black",
+                             alpha=0.8, zorder=4, label="clutter" if k == 0 else None))
+    if outcome.region:
+        ax.add_patch(Polygon(outcome.region, closed=True, facecolor="red", edgecolor="darkred", alpha=0.45, zorder=5, label="grounded region"))
+    if outcome.goal is not None:
+        _pose(ax, outcome.goal, "red", "grounded pose")
+    if outcome.final is not None:
+        _pose(ax, outcome.final, "tab:blue", "where the base ended")
+    ax.add_patch(Polygon(list(footprint(trial.obj).exterior.coords), closed=True, facecolor="gold", edgecolor="black", zorder=6, label=trial.obj.name))
+    if outcome.detected is not None:
+        ax.plot(*outcome.detected, "x", color="black", markersize=8, zorder=8, label="detected at")
+    ax.set_xlim(trial.obj.x - HALF, trial.obj.x + HALF)
+    ax.set_ylim(trial.obj.y - HALF, trial.obj.y + HALF)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
+    head = f"{outcome.method}, trial {trial.index} ({trial.env}): failed in {outcome.phase}"
+    ax.set_title(head + "\n" + "\n".join(textwrap.wrap(outcome.reason, 90)[:4]), fontsize=7.5, loc="left")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def draw_failures(trials: list[Trial], outcomes: list[Outcome], folder: Path) -> list[Path]:
+    """One picture per (method, failure phase), the first trial that failed that way; the files written."""
+    by_index = {t.index: t for t in trials}
+    first: dict[tuple[str, str], Outcome] = {}
+    for o in sorted(outcomes, key=lambda o: o.trial):
+        if not o.success:
+            first.setdefault((o.method, o.phase), o)
+    return [draw_failure(by_index[o.trial], o, folder / f"{method}-{re.sub(r'[^a-z0-9]+', '-', phase).strip('-')}.png")
+            for (method, phase), o in sorted(first.items())]

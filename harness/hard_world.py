@@ -1,0 +1,118 @@
+"""The hard world of `srs bench fetch --world hard` (issue 15): the thesis world's placements plus clutter and
+larger sensor errors, and the trials as data so that any run can be repeated exactly.
+
+Around each target stand 2 to 6 boxes and bottles within CLUTTER_RADIUS of it on the same surface (not touching
+it nor each other, EDGE_INSET inside the surface's edges); localisation noise is up to 0.05 m and detection
+noise up to 0.03 m. A placement is kept only if the simulator's own grasp motion works from some base pose with
+that clutter (harness.fetch_trials.graspable) and a scan pose sees the target: every trial can be done.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+import msgspec
+import numpy as np
+import shapely
+
+from harness.fetch_trials import (
+    EDGE_INSET,
+    ENVIRONMENTS,
+    Trial,
+    altitude,
+    graspable,
+    home,
+    place,
+    scene,
+    seen_from_a_scan_pose,
+)
+from services.sim.simulation import Simulation
+from shared.environment import Furniture, GraspableObject, Scenario
+from shared.geometry import Point3D
+from shared.messages import sim as m
+
+CLUTTER_RADIUS = 0.25
+CLUTTER_COUNT = (2, 6)
+CLUTTER_GAP = 0.02
+"""Footprints of clutter stand at least this far from the target and from each other."""
+CLUTTER_KINDS = (("Box", 0.07, 0.07, 0.2), ("Box", 0.10, 0.05, 0.12), ("Bottle", 0.07, 0.07, 0.22))
+"""Class and size (l, w, h): a carton like the milk, a medicine-box-sized one, a bottle (thesis 6.2's objects)."""
+E_NAV_MAX = 0.05
+E_OBJ_MAX = 0.03
+PLACEMENT_TRIES = 200
+
+
+def footprint(o: GraspableObject) -> shapely.Polygon:
+    """An object's floor footprint."""
+    c, s = math.cos(math.radians(o.yaw)), math.sin(math.radians(o.yaw))
+    return shapely.Polygon([(o.x + c * u - s * v, o.y + s * u + c * v) for u, v in ((-o.l / 2, -o.w / 2), (o.l / 2, -o.w / 2), (o.l / 2, o.w / 2), (-o.l / 2, o.w / 2))])
+
+
+def clutter_around(target: GraspableObject, f: Furniture, rng: np.random.Generator) -> tuple[GraspableObject, ...]:
+    """2 to 6 objects on piece f within CLUTTER_RADIUS of the target, apart from it and each other, inside the
+    surface: as many as fit in PLACEMENT_TRIES draws."""
+    want = int(rng.integers(CLUTTER_COUNT[0], CLUTTER_COUNT[1] + 1))
+    surface = shapely.Polygon(f.box().corners()).buffer(-EDGE_INSET)
+    taken = [footprint(target)]
+    out: list[GraspableObject] = []
+    for _ in range(PLACEMENT_TRIES):
+        if len(out) == want:
+            break
+        cls, length, width, height = CLUTTER_KINDS[int(rng.integers(len(CLUTTER_KINDS)))]
+        r, a = rng.uniform(0.06, CLUTTER_RADIUS), rng.uniform(0.0, 2 * math.pi)
+        o = GraspableObject(f"{cls}{len(out) + 1}", cls, f.name, target.x + r * math.cos(a), target.y + r * math.sin(a),
+                            length, width, height, float(rng.uniform(0.0, 180.0)))
+        foot = footprint(o)
+        if surface.covers(foot) and all(foot.distance(t) >= CLUTTER_GAP for t in taken):
+            taken.append(foot)
+            out.append(o)
+    return tuple(out)
+
+
+def harden(sim: Simulation, trial: Trial, rng: np.random.Generator) -> Trial | None:
+    """The trial with clutter and sensor errors drawn, or None if the target can then not be grasped from any
+    base pose or not be seen from any scan pose."""
+    env = scene(trial.env).env
+    f = env.piece(trial.obj.parent)
+    hard = Trial(trial.index, trial.env, trial.obj, trial.estimate, trial.seed, clutter_around(trial.obj, f, rng),
+                 float(rng.uniform(0.01, E_NAV_MAX)), float(rng.uniform(0.005, E_OBJ_MAX)))
+    sim.reset(m.ResetRequest(inline=Scenario("placing", trial.env, home(env), [trial.obj, *hard.clutter])))
+    assert sim.world is not None
+    point = Point3D(trial.obj.x, trial.obj.y, altitude(f))
+    if graspable(sim, point) and seen_from_a_scan_pose(sim, hard, point, sim.world.objects[trial.obj.name]):
+        return hard
+    return None
+
+
+def make_hard_trials(n: int, seed: int, tick: Callable[[], None] = lambda: None) -> list[Trial]:
+    """n hard trials spread round-robin over the three maps, reproducible from `seed`; tick() after each."""
+    rng = np.random.default_rng(seed)
+    sim = Simulation()
+    try:
+        out = []
+        for k in range(n):
+            while True:
+                hard = harden(sim, place(sim, k, ENVIRONMENTS[k % len(ENVIRONMENTS)], rng), rng)
+                if hard is not None:
+                    out.append(hard)
+                    break
+            tick()
+        return out
+    finally:
+        sim.close()
+
+
+def save_trials(trials: list[Trial], path: Path) -> None:
+    """Write trials as JSON: the data a run can be repeated from exactly."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(msgspec.json.format(msgspec.json.encode(trials), indent=1) + b"\n")
+
+
+def load_trials(path: Path) -> list[Trial]:
+    """Trials written by save_trials; ValueError with a one-line reason if the file is not that."""
+    try:
+        return msgspec.json.decode(path.read_bytes(), type=list[Trial])
+    except (OSError, msgspec.DecodeError) as exc:
+        raise ValueError(f"cannot read trials from {path}: {exc}") from exc

@@ -1,0 +1,81 @@
+"""Clutter on the object's surface closes grasp types by bearing; the region is built from the open ones, and
+with no clutter it is the thesis's construction exactly (docs/clutter.md)."""
+
+from __future__ import annotations
+
+import math
+
+import msgspec
+import numpy as np
+import pytest
+import shapely
+
+from services.grounding.answers import answer_grasp
+from services.grounding.clutter import BEARING_STEP_DEG, Openings, openings
+from services.grounding.errors import NoCollisionFreePose
+from shared.geometry import Box, Point3D, Pose2D
+from shared.messages.grounding import GraspRequest
+
+OBJ = Point3D(-2.2, 0.25, 0.95)
+TABLE = Box("table", -2.65, 0.25, 90.0, 1.5, 1.0, 0.85)
+
+
+def scene(*clutter: Box, profile: str = "sim") -> GraspRequest:
+    """The thesis 4.2.4 table with the object near its +x edge, the robot at the origin."""
+    return GraspRequest(robot=Pose2D(0, 0, 0), object=OBJ, furniture=[TABLE], clutter=list(clutter), profile=profile)
+
+
+def milk(name: str, dx: float, dy: float, h: float = 0.2) -> Box:
+    """A milk-box-sized object at an offset from the target, standing on the table."""
+    return Box(name, OBJ.x + dx, OBJ.y + dy, 0.0, 0.07, 0.07, TABLE.h + h)
+
+
+def at(bearing_deg: float) -> int:
+    """Index of a bearing in Openings.bearings."""
+    return int(round(bearing_deg / BEARING_STEP_DEG)) % int(360 / BEARING_STEP_DEG)
+
+
+def open_at(gaps: Openings, bearing_deg: float) -> bool:
+    """Whether some type is open at a bearing, the sectors' edges (half a step either side) counting as open."""
+    half = BEARING_STEP_DEG / 2
+    return bool(gaps.any_open[at(bearing_deg - half + 1e-6)] or gaps.any_open[at(bearing_deg + half - 1e-6)])
+
+
+def test_no_clutter_is_the_thesis_construction() -> None:
+    plain = GraspRequest(robot=Pose2D(0, 0, 0), object=OBJ, furniture=[TABLE], profile="sim")
+    assert answer_grasp(plain) == answer_grasp(scene())
+    assert answer_grasp(scene()).open_types == ["front", "top", "left", "right"]
+
+
+def test_a_box_beside_the_object_closes_the_approaches_that_pass_it() -> None:
+    gaps = openings(OBJ, [milk("Bottle1", 0.15, 0.0)])
+    assert not gaps.open["front"][at(0)] and gaps.open["front"][at(180)] and gaps.open["front"][at(90)]
+    assert not gaps.open["left"][at(90)] and not gaps.open["right"][at(-90)]
+    assert gaps.open["top"].all(), "15 cm away it leaves the top grasp's fingers room"
+    low = openings(OBJ, [milk("Book1", 0.15, 0.0, h=0.04)])
+    assert low.open["front"].all(), "a side approach passes over a flat book"
+
+
+def test_the_base_stands_only_where_some_grasp_type_is_open() -> None:
+    cups = [milk(f"Cup{k}", 0.1 * math.cos(math.radians(a)), 0.1 * math.sin(math.radians(a)), h=0.25) for k, a in enumerate((330, 0, 30))]
+    gaps = openings(OBJ, cups)
+    assert gaps.types == ["front", "top"] and 0 < gaps.any_open.sum() < len(gaps.bearings) / 2
+    reply, plain = answer_grasp(scene(*cups)), answer_grasp(scene())
+    assert open_at(gaps, math.degrees(math.atan2(reply.pose.y - OBJ.y, reply.pose.x - OBJ.x)) % 360)
+    region = shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in reply.region.coordinates])
+    whole = shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in plain.region.coordinates])
+    pts = np.array([pt for p in reply.region.coordinates for pt in p[0]])
+    bearings = np.degrees(np.arctan2(pts[:, 1] - OBJ.y, pts[:, 0] - OBJ.x)) % 360
+    assert 0 < region.area <= whole.area and all(open_at(gaps, b) for b in bearings)
+    assert reply.open_types == ["front", "top"]
+
+
+def test_clutter_that_closes_everything_is_a_clear_error() -> None:
+    walls = [milk(f"Box{k}", 0.09 * math.cos(math.radians(a)), 0.09 * math.sin(math.radians(a)), h=0.3) for k, a in enumerate(range(0, 360, 20))]
+    with pytest.raises(NoCollisionFreePose, match="clutter blocks every grasp type"):
+        answer_grasp(scene(*walls))
+
+
+def test_the_request_and_reply_carry_clutter_and_open_types() -> None:
+    req = scene(milk("Bottle1", 0.15, 0.0))
+    assert msgspec.json.decode(msgspec.json.encode(req), type=GraspRequest) == req
