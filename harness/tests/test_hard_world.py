@@ -1,0 +1,76 @@
+"""The hard world of `srs bench fetch --world hard` on the real simulator: clutter and sensor errors drawn as
+data, trials saved and run again exactly, failures by phase, one picture per failure category."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from harness.cli import bench_fetch
+from harness.fetch_trials import ENVIRONMENTS, run_trials
+from harness.hard_world import (
+    CLUTTER_COUNT,
+    CLUTTER_RADIUS,
+    E_NAV_MAX,
+    E_OBJ_MAX,
+    footprint,
+    load_trials,
+    make_hard_trials,
+    save_trials,
+)
+
+
+@pytest.fixture(scope="module")
+def trials() -> list:
+    return make_hard_trials(3, seed=4)
+
+
+def test_clutter_stands_around_the_target_on_its_surface(trials: list) -> None:
+    assert [t.env for t in trials] == list(ENVIRONMENTS)
+    for t in trials:
+        assert CLUTTER_COUNT[0] <= len(t.clutter) <= CLUTTER_COUNT[1]
+        target = footprint(t.obj)
+        for c in t.clutter:
+            assert c.parent == t.obj.parent and math.hypot(c.x - t.obj.x, c.y - t.obj.y) <= CLUTTER_RADIUS
+            assert footprint(c).distance(target) > 0
+        assert all(footprint(a).distance(footprint(b)) > 0 for i, a in enumerate(t.clutter) for b in t.clutter[i + 1:])
+        assert 0 < t.e_nav <= E_NAV_MAX and 0 < t.e_obj <= E_OBJ_MAX
+
+
+def test_trials_are_data_that_repeat_exactly(trials: list, tmp_path: Path) -> None:
+    path = tmp_path / "trials.json"
+    save_trials(trials, path)
+    again = load_trials(path)
+    assert again == trials
+    first = run_trials(trials[:1], ["ours", "naive"], 20)
+    second = run_trials(again[:1], ["ours", "naive"], 20)
+    assert [(o.success, o.phase, o.reason, o.final) for o in first] == [(o.success, o.phase, o.reason, o.final) for o in second]
+    for o in first:
+        assert o.success == (o.phase == "")
+
+
+def test_bench_hard_world_reports_failures_by_phase_and_draws_them(trials: list, tmp_path: Path) -> None:
+    path = tmp_path / "trials.json"
+    save_trials(trials, path)
+    out = tmp_path / "pictures"
+    result = CliRunner().invoke(bench_fetch, ["--world", "hard", "--trials-file", str(path), "--samples", "20", "--pictures", str(out)])
+    assert result.exit_code == 0, result.output
+    last = json.loads(result.output.strip().splitlines()[-1])
+    assert last["world"] == "hard" and last["trials"] == 3 and last["targets"]["ours_success"] == 0.95
+    for by_env in last["methods"].values():
+        s = by_env["all"]
+        assert sum(s["failures"].values()) == round((1 - s["success"]) * s["trials"])
+    drawn = sorted(Path(p).name for p in last["pictures"])
+    assert drawn == sorted({f"{m}-{phase}.png".replace(": ", "-").replace(" ", "-") for m, by_env in last["methods"].items() for phase in by_env["all"]["failures"]})
+    assert all((out / name).stat().st_size > 10_000 for name in drawn)
+
+
+def test_a_bad_trials_file_is_one_line(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.json"
+    bad.write_text("[{]")
+    result = CliRunner().invoke(bench_fetch, ["--trials-file", str(bad)])
+    assert result.exit_code != 0 and "cannot read trials" in result.output and "Traceback" not in result.output
