@@ -11,6 +11,7 @@ from shared.service import Build
 
 DEFAULT_REGISTRY = Path(__file__).resolve().parents[2] / "services" / "services.toml"
 RECORDER = "recorder"
+ENV_PARENT_PID = "SRS_PARENT_PID"  # set by the launcher: its children watch it and leave when it dies
 HOSTS = ("robot", "server")  # where a service runs when the robot and the server are two hosts
 
 

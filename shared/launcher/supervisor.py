@@ -10,6 +10,7 @@ the kernel if the launcher itself dies (PR_SET_PDEATHSIG), so nothing is left or
 from __future__ import annotations
 
 import ctypes
+import functools
 import logging
 import os
 import signal
@@ -25,7 +26,7 @@ import zenoh
 
 from shared.keys import instance_alive_key
 from shared.launcher.deployment import Instance, instances
-from shared.launcher.registry import ServiceSpec
+from shared.launcher.registry import ENV_PARENT_PID, ServiceSpec
 from shared.liveliness import alive_instances, alive_services
 from shared.messages.launcher import LauncherStatus, ProcessStatus, StatusRequest
 from shared.rpc import Server
@@ -52,9 +53,12 @@ def service_command(name: str, endpoint: str, registry: Path | None = None, data
     return cmd
 
 
-def _die_with_parent() -> None:
+def _die_with_parent(parent: int) -> None:
+    """In the child before exec: SIGTERM when the launcher dies, and out at once if it already has."""
     libc = ctypes.CDLL("libc.so.6", use_errno=True)
     libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    if os.getppid() != parent:
+        os._exit(1)
 
 
 @dataclass
@@ -114,8 +118,9 @@ class Supervisor:
         out = open(self.log_dir / f"{child.instance.label}.log", "ab")  # noqa: SIM115 - the child inherits it; closed below
         argv = [sys.executable, "-m", "shared.cli", *child.command[1:]]
         child.proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                      preexec_fn=_die_with_parent, start_new_session=True,
-                                      env={**os.environ, "PYTHONUNBUFFERED": "1", ENV_IDENTITY: child.spec.name})
+                                      preexec_fn=functools.partial(_die_with_parent, os.getpid()), start_new_session=True,
+                                      env={**os.environ, "PYTHONUNBUFFERED": "1", ENV_IDENTITY: child.spec.name,
+                                           ENV_PARENT_PID: str(os.getpid())})
         out.close()
         child.started = time.monotonic()
         log.info("started %s (pid %d)", child.instance.label, child.proc.pid)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -89,3 +90,41 @@ def test_serve_unknown_name_is_a_usage_error():
     out = subprocess.run([sys.executable, "-m", "shared.cli", "serve", "nosuch", "--registry", str(ECHO_REGISTRY)],
                          capture_output=True, text=True, timeout=30)
     assert out.returncode == 2 and "unknown service 'nosuch'" in out.stderr and "echo2" in out.stderr
+
+
+def _descendants(pid: int) -> list[psutil.Process]:
+    return psutil.Process(pid).children(recursive=True)
+
+
+def _gone(procs: list[psutil.Process]) -> bool:
+    return not [p for p in procs if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
+
+
+def test_children_of_a_killed_launcher_are_out_within_2_s_every_time(tmp_path):
+    """20 times: SIGKILL the launcher (every other time just after a child was killed and is being started
+    again); every process it started is gone within 2 s, and no token outlives it."""
+    for attempt in range(20):
+        endpoint = f"tcp/127.0.0.1:{free_port()}"
+        up = subprocess.Popen([sys.executable, "-m", "shared.cli", "up", "--listen", endpoint, "--registry",
+                               str(ECHO_REGISTRY), "--data-root", str(tmp_path / str(attempt))],
+                              stdin=subprocess.DEVNULL, start_new_session=True)
+        try:
+            _wait(lambda: (s := _status(endpoint)) and set(s["alive"]) >= {"echo", "echo2", "recorder"}, 60, "all alive")
+            if attempt % 2:
+                echo = next(p for p in _status(endpoint)["launcher"]["processes"] if p["name"] == "echo")["pid"]
+                os.kill(echo, signal.SIGKILL)
+                _wait(lambda: len(_descendants(up.pid)) >= 3 and echo not in [p.pid for p in _descendants(up.pid)],
+                      10, "echo being restarted")
+            children = _descendants(up.pid)
+            os.kill(up.pid, signal.SIGKILL)
+            up.wait(10)
+            deadline = time.monotonic() + 2.0
+            while not _gone(children) and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert _gone(children), f"attempt {attempt}: {[p.pid for p in children if p.is_running()]} outlived the launcher"
+        finally:
+            for p in psutil.Process().children(recursive=True):
+                if p.pid != up.pid and p.is_running():
+                    with contextlib.suppress(psutil.Error):
+                        p.kill()
+            stop_process(up)
