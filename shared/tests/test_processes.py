@@ -104,27 +104,30 @@ def test_children_of_a_killed_launcher_are_out_within_2_s_every_time(tmp_path):
     """20 times: SIGKILL the launcher (every other time just after a child was killed and is being started
     again); every process it started is gone within 2 s, and no token outlives it."""
     for attempt in range(20):
-        endpoint = f"tcp/127.0.0.1:{free_port()}"
-        up = subprocess.Popen([sys.executable, "-m", "shared.cli", "up", "--listen", endpoint, "--registry",
-                               str(ECHO_REGISTRY), "--data-root", str(tmp_path / str(attempt))],
-                              stdin=subprocess.DEVNULL, start_new_session=True)
-        try:
-            _wait(lambda: (s := _status(endpoint)) and set(s["alive"]) >= {"echo", "echo2", "recorder"}, 60, "all alive")
-            if attempt % 2:
-                echo = next(p for p in _status(endpoint)["launcher"]["processes"] if p["name"] == "echo")["pid"]
-                os.kill(echo, signal.SIGKILL)
-                _wait(lambda: len(_descendants(up.pid)) >= 3 and echo not in [p.pid for p in _descendants(up.pid)],
-                      10, "echo being restarted")
-            children = _descendants(up.pid)
-            os.kill(up.pid, signal.SIGKILL)
-            up.wait(10)
-            deadline = time.monotonic() + 2.0
-            while not _gone(children) and time.monotonic() < deadline:
-                time.sleep(0.05)
-            assert _gone(children), f"attempt {attempt}: {[p.pid for p in children if p.is_running()]} outlived the launcher"
-        finally:
-            for p in psutil.Process().children(recursive=True):
-                if p.pid != up.pid and p.is_running():
-                    with contextlib.suppress(psutil.Error):
-                        p.kill()
-            stop_process(up)
+        _kill_the_launcher(tmp_path / str(attempt), mid_restart=bool(attempt % 2), attempt=attempt)
+
+
+def _kill_the_launcher(root, mid_restart: bool, attempt: int) -> None:
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    up = subprocess.Popen([sys.executable, "-m", "shared.cli", "up", "--listen", endpoint, "--registry",
+                           str(ECHO_REGISTRY), "--data-root", str(root)], stdin=subprocess.DEVNULL, start_new_session=True)
+    try:
+        _wait(lambda: (s := _status(endpoint)) and set(s["alive"]) >= {"echo", "echo2", "recorder"}, 60, "all alive")
+        if mid_restart:
+            echo = next(p for p in _status(endpoint)["launcher"]["processes"] if p["name"] == "echo")["pid"]
+            os.kill(echo, signal.SIGKILL)
+            _wait(lambda: len(_descendants(up.pid)) >= 3 and echo not in [p.pid for p in _descendants(up.pid)],
+                  10, "echo being restarted")
+        children = _descendants(up.pid)
+        os.kill(up.pid, signal.SIGKILL)
+        up.wait(10)
+        deadline = time.monotonic() + 2.0
+        while not _gone(children) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert _gone(children), f"attempt {attempt}: {[p.pid for p in children if p.is_running()]} outlived the launcher"
+    finally:
+        for p in psutil.Process().children(recursive=True):
+            if p.pid != up.pid and p.is_running():
+                with contextlib.suppress(psutil.Error):
+                    p.kill()
+        stop_process(up)
