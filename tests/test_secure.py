@@ -100,9 +100,15 @@ def test_a_client_without_a_certificate_cannot_connect(system: dict) -> None:
     cfg.insert_json5("connect/endpoints", json.dumps([tls]))
     cfg.insert_json5("connect/timeout_ms", "2000")
     cfg.insert_json5("connect/exit_on_failure", "true")
-    cfg.insert_json5("transport/link/tls", json.dumps({"root_ca_certificate": str(system["secure"] / "ca.pem")}))
+    tls_cfg = {"root_ca_certificate": str(system["secure"] / "ca.pem")}
+    cfg.insert_json5("transport/link/tls", json.dumps(tls_cfg))
     with pytest.raises(zenoh.ZError):
         zenoh.open(cfg)
+    # the control: the same settings plus the operator's certificate do connect
+    creds = system["secure"]
+    cfg.insert_json5("transport/link/tls", json.dumps(tls_cfg | {"enable_mtls": True, "connect_certificate": str(creds / "operator.pem"),
+                                                                "connect_private_key": str(creds / "operator.key")}))
+    zenoh.open(cfg).close()
     with as_identity(None, None), pytest.raises(NoRouter):  # plain TCP, as the attacker of the issue
         open_client(system["endpoint"], 2000)
 
