@@ -37,4 +37,5 @@ class Exchange(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     seq: int = 0
     instance: str = ""  # which replica of the callee was asked ("" when Zenoh chose, on the shared key)
     side: Side = "caller"  # who sent the record; "both": the recorder joined the caller's and the callee's by id
+    paired: bool = False  # the other end records this call too: the recorder waits briefly to join the two
     served_ns: int | None = None  # when the callee started on the request (its clock), once the callee's record is in

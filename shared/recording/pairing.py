@@ -1,7 +1,8 @@
 """Joins the caller's and the callee's records of one call (same request id) into one, keeping both
 ends' timing: the caller's request/reply times and latency, the callee's start time (`served_ns`) and
 handling time (`server_ms`). A record whose other half has not come within `window_s` is written alone
-(a call to nobody, a caller that records nothing, a callee of an older version)."""
+(a callee of an older version, a half lost on the way). A record that says its other end does not record
+(`paired` false: a caller with no recorder, a callee without one) is written at once."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import msgspec
 
 from shared.messages.record import Exchange
 
-PAIR_WINDOW_S = 0.3
+PAIR_WINDOW_S = 0.2
 Item = tuple[str, str, bytes, int]  # kind, key, data, received (ns)
 _encode = msgspec.json.Encoder().encode
 
@@ -43,7 +44,10 @@ class Pairing:
             return
         if other is not None:  # the same id twice from one side: no pair to wait for
             yield other[1]
-        self._pending[rec.id] = (rec, item, self._clock())
+        if rec.paired:
+            self._pending[rec.id] = (rec, item, self._clock())
+        else:  # nobody else records this call: write it now
+            yield item
 
     def due(self, everything: bool = False) -> Iterator[Item]:
         """The records whose window has passed (all of them with `everything`), oldest first."""

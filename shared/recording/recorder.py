@@ -28,7 +28,7 @@ from mcap.writer import CompressionType, Writer
 from shared.keys import PREFIX, RECORD_PREFIX
 from shared.messages.backbone import SchemaReply, SchemaRequest
 from shared.recording import validate
-from shared.recording.pairing import Pairing
+from shared.recording.pairing import PAIR_WINDOW_S, Pairing
 from shared.recording.schema import exchange_schema
 from shared.rpc import Client, RpcError
 from shared.secure.profile import security_metadata
@@ -130,7 +130,7 @@ class Recorder:
         while True:
             item: tuple[str, str, bytes, int] | tuple[()] | None  # () when nothing came: time to flush
             try:
-                item = self._queue.get(timeout=self.flush_s)
+                item = self._queue.get(timeout=min(self.flush_s, PAIR_WINDOW_S / 4) if len(self._pairs) else self.flush_s)
             except queue.Empty:
                 item = ()
             if item is None or (self._stopping.is_set() and self.problem):

@@ -123,7 +123,8 @@ class Client:
         rid = uuid.uuid4().hex
         sent_ns = time.time_ns()
         start = time.perf_counter()
-        attachment = meta.encode(meta.CallMeta(rid, self.caller, sent_ns))
+        attachment = meta.encode(meta.CallMeta(rid, self.caller, sent_ns, recorded=self.emitter is not None))
+        paired = False  # whether the callee records this call too: then the recorder joins the two records
         body: bytes | None = None
         error: RpcError | None = None
         server_ms: float | None = None
@@ -135,6 +136,7 @@ class Client:
                     if reply.ok.attachment is not None:
                         back = meta.reply_meta_decoder.decode(reply.ok.attachment.to_bytes())
                         server_ms = back.server_ms
+                        paired = back.recorded
                         self._idempotent[logical] = back.idempotent
                     break
                 assert reply.err is not None  # a reply is either ok or err
@@ -143,6 +145,7 @@ class Client:
                     error = CallTimeout(key, timeout)  # Zenoh's own (the router's or the session's), not a service's
                 else:
                     error = _remote_error(raw)
+                    paired = True  # a service answered: services record what they serve
                 break
             else:
                 error = NoService(key)
@@ -155,13 +158,14 @@ class Client:
                 result = self._decoder(reply_type).decode(body)
             except msgspec.DecodeError as exc:
                 error = RemoteError("internal", f"{key} replied with an invalid {reply_type.__name__}: {exc}")
-        self._record(rid, service, method, instance or "", sent_ns, latency_ms, payload, body, error, server_ms)
+        self._record(rid, service, method, instance or "", sent_ns, latency_ms, payload, body, error, server_ms, paired)
         if error is not None:
             raise error
         return result  # type: ignore[return-value]
 
     def _record(self, rid: str, service: str, method: str, instance: str, sent_ns: int, latency_ms: float,
-                payload: bytes, body: bytes | None, error: RpcError | None, server_ms: float | None) -> None:
+                payload: bytes, body: bytes | None, error: RpcError | None, server_ms: float | None,
+                paired: bool = False) -> None:
         if self.emitter is None:
             return
         outcome: Outcome = "ok" if error is None else _OUTCOMES.get(type(error), "error")
@@ -169,7 +173,7 @@ class Client:
             id=rid, caller=self.caller, callee=service, method=method, key=method_key(service, method), instance=instance,
             request_ns=sent_ns, reply_ns=sent_ns + int(latency_ms * 1e6), latency_ms=latency_ms, outcome=outcome,
             request=msgspec.Raw(payload or b"null"), reply=msgspec.Raw(body if body is not None else b"null"),
-            error=error.to_reply() if error is not None else None, server_ms=server_ms,
+            error=error.to_reply() if error is not None else None, server_ms=server_ms, paired=paired,
         ))
 
     def close(self) -> None:

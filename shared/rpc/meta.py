@@ -12,6 +12,7 @@ class CallMeta(msgspec.Struct, frozen=True):
     id: str
     caller: str
     sent_ns: int
+    recorded: bool = False  # the caller records this call (the callee's record will be joined with it)
 
 
 class ReplyMeta(msgspec.Struct, frozen=True):
@@ -22,6 +23,7 @@ class ReplyMeta(msgspec.Struct, frozen=True):
     sent_ns: int
     server_ms: float
     idempotent: bool = False  # the method may be called twice with the same effect (a client may retry it)
+    recorded: bool = False  # the callee records this call too
 
 
 call_meta_decoder = msgspec.json.Decoder(CallMeta)

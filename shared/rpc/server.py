@@ -154,7 +154,8 @@ class Server:
         server_ms = (time.perf_counter() - start) * 1e3
         if error is not None and len(error.message) > MAX_MESSAGE:  # never echo a huge input back
             error = ErrorReply(error.code, error.message[:MAX_MESSAGE] + f"... ({len(error.message)} characters)")
-        attachment = meta.encode(meta.ReplyMeta(call.id, call.caller, call.sent_ns, server_ms, m.idempotent)) if call else None
+        attachment = meta.encode(meta.ReplyMeta(call.id, call.caller, call.sent_ns, server_ms, m.idempotent,
+                                                recorded=self.emitter is not None)) if call else None
         if error is None:
             query.reply(query.key_expr, body, attachment=attachment)
         else:
@@ -183,7 +184,7 @@ def served_record(service: str, instance: str, m: Method, call: meta.CallMeta | 
         id=rid, caller=caller, callee=service, method=m.name, key=m.key, request_ns=started_ns,
         reply_ns=started_ns + int(server_ms * 1e6), latency_ms=server_ms, outcome="ok" if error is None else "error",
         request=msgspec.Raw(request if len(request) <= MAX_REQUEST_BYTES and _is_json(request) else b"null"), reply=msgspec.Raw(body if body is not None else b"null"),
-        error=error, server_ms=server_ms, instance=instance, side="callee")
+        error=error, server_ms=server_ms, instance=instance, side="callee", paired=call is not None and call.recorded)
 
 
 def _is_json(data: bytes) -> bool:
