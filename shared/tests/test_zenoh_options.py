@@ -69,3 +69,32 @@ def test_every_command_that_talks_to_zenoh_has_the_same_options() -> None:
     assert all("zenoh_config" in params for params in talking.values())
     declared = [p for path, cmd in walk(main) for p in cmd.params if p.name in ("connect", "listen")]
     assert declared == []  # no command declares its own --connect or --listen
+
+
+
+def test_srs_up_hands_the_file_to_the_router_and_every_service(tmp_path: Path) -> None:
+    """The launcher opens its router with the file and starts each service with it: all come up with it."""
+    import time
+
+    import psutil
+
+    from shared.testing import free_port, stop_process
+    from shared.tests.conftest import ECHO_REGISTRY
+
+    f = tmp_path / "z.json5"
+    f.write_text("{transport: {unicast: {max_links: 1}}}")
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    up = subprocess.Popen([*SRS, "up", "--listen", endpoint, "--registry", str(ECHO_REGISTRY), "--data-root", str(tmp_path),
+                           "--zenoh-config", str(f)], stdin=subprocess.DEVNULL, start_new_session=True,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 90
+        while _srs("status", "--connect", endpoint, "--registry", str(ECHO_REGISTRY)).returncode != 0:
+            assert time.monotonic() < deadline and up.poll() is None, "the set did not come up with the file"
+            time.sleep(0.5)
+        commands = [p.cmdline() for p in psutil.Process(up.pid).children(recursive=True)]
+        served = {c[c.index("serve") + 1] for c in commands if "serve" in c}
+        assert served == {"recorder", "echo", "echo2"}
+        assert all(c[c.index("--zenoh-config") + 1] == str(f) for c in commands if "serve" in c)
+    finally:
+        stop_process(up)
