@@ -44,7 +44,10 @@ def _until(pred, timeout: float = 20.0, what: str = "condition"):
 
 
 def _echo_ns(path: Path) -> list[int]:
-    """The request numbers of the echo exchanges in a log, recovering it first if it was cut short."""
+    """The request numbers of the echo exchanges in a log, recovering it first if it was cut short (an empty file,
+    which the disk filled before its first byte, holds none: recover refuses it as not a log)."""
+    if path.stat().st_size == 0:
+        return []
     fixed = path.with_name(path.stem + ".fixed.mcap")
     recover(path, fixed)
     with open(fixed, "rb") as f:
