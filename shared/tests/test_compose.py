@@ -99,7 +99,8 @@ def test_replicas_of_a_stateful_service_are_refused_in_one_line():
 COMPOSE_SCHEMA = ROOT / "tests" / "data" / "compose-spec.json"  # origin: tests/data/README.md
 
 
-@pytest.mark.parametrize("path", [COMPOSE, ROOT / "docker-compose.publish.yml", *(p for p, _ in DEPLOY.values())],
+@pytest.mark.parametrize("path", [COMPOSE, ROOT / "docker-compose.publish.yml", ROOT / "docker-compose.secure.yml",
+                                  *(p for p, _ in DEPLOY.values())],
                          ids=lambda p: p.name)
 def test_every_generated_file_follows_the_compose_specification(path: Path) -> None:
     import jsonschema
