@@ -125,6 +125,16 @@ def _true_equality(lit: Literal) -> bool:
     return not lit.positive and not args[0].startswith("?") and not args[1].startswith("?")
 
 
+def _literals(f: Formula) -> tuple[Literal, ...] | None:
+    """The literals of a formula that is a literal or an `and` of literals, else None (the STRIPS
+    fast path: no normal form needed)."""
+    if isinstance(f, Literal):
+        return (f,)
+    if isinstance(f, Junction) and f.kind == "and" and all(isinstance(p, Literal) for p in f.parts):
+        return f.parts  # type: ignore[return-value]
+    return None
+
+
 def strips_schemas(problem: Problem) -> list[StripsSchema]:
     """Every action of the problem's domain as STRIPS variants, plus the goal action when the goal
     is not a conjunction of literals."""
@@ -135,12 +145,19 @@ def strips_schemas(problem: Problem) -> list[StripsSchema]:
         delete: list[Atom] = []
         conditional: list[CondEffect] = []
         for effect in action.effects:
+            if not effect.variables and isinstance(effect.condition, Junction) and not effect.condition.parts:
+                (add if effect.literal.positive else delete).append(effect.literal.atom)
+                continue
             for extra, cond in compiler.dnf(effect.condition, {}):
                 variables = effect.variables + extra
                 if not variables and not cond:
                     (add if effect.literal.positive else delete).append(effect.literal.atom)
                 else:
                     conditional.append(CondEffect(variables, _dedupe(cond), effect.literal))
+        plain = _literals(action.precondition)
+        if plain is not None and not any(lit.atom[0] == "=" for lit in plain):
+            out.append(StripsSchema(action.name, action.parameters, len(action.parameters), _dedupe(plain), tuple(add), tuple(delete), tuple(conditional), action.cost))
+            continue
         for extra, pre in compiler.dnf(action.precondition, {}):
             params = action.parameters + extra
             out.append(StripsSchema(action.name, params, len(action.parameters), _dedupe(pre), tuple(add), tuple(delete), tuple(conditional), action.cost))

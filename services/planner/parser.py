@@ -105,26 +105,31 @@ def _requirements(section: SList) -> None:
 
 def _atom(item: SList | Sym, predicates: dict[str, int], terms: set[str] | None) -> Atom:
     """A predicate applied to terms, or an equality `(= a b)`; `terms` (when given) are the names
-    allowed as arguments."""
+    allowed as arguments.  The common case runs without per-argument calls (parsing's hot path)."""
     lst = _list(item, "an atom")
-    if not lst.items:
+    items = lst.items
+    if not items:
         raise PddlError("empty atom '()'", lst.line)
-    pred = _sym(lst.items[0], "a predicate name")
-    if pred in NUMERIC:
-        raise _outside(f"numeric fluents ('{pred}')", lst.line)
-    arity = 2 if pred == "=" else predicates.get(pred)
+    pred = _sym(items[0], "a predicate name")
+    arity = predicates.get(pred)
     if arity is None:
-        raise PddlError(f"unknown predicate {pred!r}", lst.line)
-    if pred == "=" and any(isinstance(a, SList) for a in lst.items[1:]):
-        raise _outside("numeric fluents ('=' on a function)", lst.line)
-    args = tuple([_sym(a, "a term") for a in lst.items[1:]])
+        if pred in NUMERIC:
+            raise _outside(f"numeric fluents ('{pred}')", lst.line)
+        if pred != "=":
+            raise PddlError(f"unknown predicate {pred!r}", lst.line)
+        if any(isinstance(a, SList) for a in items[1:]):
+            raise _outside("numeric fluents ('=' on a function)", lst.line)
+        arity = 2
+    try:
+        args = tuple([a.text for a in items[1:]])  # type: ignore[union-attr]
+    except AttributeError:
+        args = tuple([_sym(a, "a term") for a in items[1:]])
     if len(args) != arity:
         raise PddlError(f"predicate {pred!r} takes {arity} arguments, got {len(args)}", lst.line)
-    if terms is not None:
-        for a in args:
-            if a not in terms:
-                kind = "variable" if a.startswith("?") else "object or constant"
-                raise PddlError(f"unknown {kind} {a!r} in ({pred} ...)", lst.line)
+    if terms is not None and not terms.issuperset(args):
+        a = next(a for a in args if a not in terms)
+        kind = "variable" if a.startswith("?") else "object or constant"
+        raise PddlError(f"unknown {kind} {a!r} in ({pred} ...)", lst.line)
     return (pred, *args)
 
 
@@ -405,16 +410,17 @@ def parse_problem(text: str, domain: Domain) -> Problem:
                     raise _outside("'either' as the type of an object", line)
                 objects[o] = t[0]
         elif head == ":init":
+            names = set(objects)
             for item in sec.items[1:]:
                 lst = _list(item, "an initial atom")
                 if lst.head() == "=":
-                    value = _function_value(lst, domain, set(objects))
+                    value = _function_value(lst, domain, names)
                     if value is not None:
                         values[value[0]] = value[1]
                     continue
                 if lst.head() == "not":
                     raise _outside("'not' in ':init'", lst.line)
-                init.add(_atom(lst, domain.predicates, set(objects)))
+                init.add(_atom(lst, domain.predicates, names))
         elif head == ":goal":
             if len(sec.items) != 2:
                 raise PddlError("':goal' takes one formula", sec.line)

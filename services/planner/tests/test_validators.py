@@ -35,6 +35,7 @@ CASES = [(d, n, s) for d in domains() for n in task_numbers(d) for s in SEARCHES
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(900)
 @pytest.mark.parametrize(("domain", "number", "search"), CASES, ids=[f"{d}-{n:02d}-{s}" for d, n, s in CASES])
 def test_pyval_accepts_the_plan_and_astar_cost_is_optimal_per_fast_downward(domain: str, number: int, search: SearchName, tmp_path: Path) -> None:
     from pyval import PDDLValidator
