@@ -118,6 +118,20 @@ def info(file: str, as_json: bool) -> None:
 
 @log.command()
 @click.argument("file", type=click.Path(exists=True, dir_okay=False))
+@click.option("--registry", default=None, help=REGISTRY_HELP)
+@click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
+def traffic(file: str, registry: str | None, as_json: bool) -> None:
+    """What crossed the robot-server link in a log: bytes per method called across hosts, records, publications."""
+    from shared.launcher.registry import load_registry
+    from shared.recording.render import render_traffic
+    from shared.recording.traffic import link_traffic
+
+    report = link_traffic(Path(file), load_registry(_registry_path(registry)))
+    click.echo(json.dumps(report, indent=2)) if as_json else render_traffic(report)
+
+
+@log.command()
+@click.argument("file", type=click.Path(exists=True, dir_okay=False))
 @click.option("-o", "--output", default=None, help="Output file (default FILE with .recovered.mcap).")
 def recover(file: str, output: str | None) -> None:
     """Turn a log cut short (a killed recorder) into a valid, indexed MCAP file."""
@@ -189,6 +203,19 @@ def compose(registry: str | None, output: str, role: Role, replicas: str, secure
 
 
 @click.command()
+@click.option("--registry", default=None, help=REGISTRY_HELP)
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), default=Path("docs/deployments.png"),
+              show_default=True, help="PNG to write.")
+def diagram(registry: str | None, output: Path) -> None:
+    """Draw the deployments (one host, robot + server, fleet) from the registry's hosts and replicable services."""
+    from shared.launcher.diagram import draw
+    from shared.launcher.registry import load_registry
+
+    draw(load_registry(_registry_path(registry)), output)
+    click.echo(f"wrote {output}")
+
+
+@click.command()
 @click.argument("file", type=click.Path(exists=True, dir_okay=False))
 @zenoh_options()
 @click.option("--rate", default=1.0, show_default=True, help="Pace multiplier for re-publishing (0: as fast as possible).")
@@ -208,7 +235,7 @@ def replay(file: str, zenoh: ZenohOptions, rate: float, topics: tuple[str, ...],
     raise SystemExit(run_replay(Path(file), zenoh, rate, topics, start_s, end_s, prefix, verify, only, skip, serve_name))
 
 
-commands = [up, serve, status, log, router, compose, replay]
+commands = [up, serve, status, log, router, compose, diagram, replay]
 
 
 @click.command("rpc")

@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 from shared.launcher.registry import DEFAULT_REGISTRY, load_registry
+from shared.recording.traffic import link_traffic
 from shared.replay.log_reader import read
 from shared.testing import stop_process
 from tests.netns import Host, spawn, two_hosts
@@ -101,3 +102,6 @@ def test_robot_and_server_on_two_hosts_ride_out_a_cut_link(tmp_path):
     pairs = {(e["caller"], e["callee"]) for r in read(logs[0]) if r.is_exchange for e in [r.exchange()]}
     assert ("coordinator", "sim") in pairs, "the robot's own exchanges reach the server's recorder"
     assert {("coordinator", "kb"), ("coordinator", "grounding-grasp")} <= pairs
+    link = link_traffic(logs[0], load_registry(registry))
+    assert link["calls"]["grounding-grasp/ground"]["reply_bytes"] > 0 and "sim/navigate" not in link["calls"]
+    assert link["records"]["records"] > 0 and link["total_bytes"] > link["records"]["bytes"]
