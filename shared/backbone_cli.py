@@ -1,4 +1,4 @@
-"""Backbone commands: `srs up`, `srs serve`, `srs status`, `srs log info|recover`, `srs bench rpc|record`."""
+"""Backbone commands: `srs up`, `srs serve`, `srs status`, `srs log info|check|recover`, `srs bench rpc|record`."""
 
 from __future__ import annotations
 
@@ -128,6 +128,22 @@ def traffic(file: str, registry: str | None, as_json: bool) -> None:
 
     report = link_traffic(Path(file), load_registry(_registry_path(registry)))
     click.echo(json.dumps(report, indent=2)) if as_json else render_traffic(report)
+
+
+@log.command()
+@click.argument("file", type=click.Path(exists=True, dir_okay=False))
+def check(file: str) -> None:
+    """Would Foxglove show every channel? Schemas against its parser's rules, messages against their schemas."""
+    from shared.recording.check import check_log
+
+    checks = check_log(Path(file))
+    for c in checks:
+        click.echo(f"{'ok ' if c.ok else 'BAD'} {c.topic} ({c.schema}): {c.messages} messages, {c.invalid} invalid")
+        for line in c.problems + c.errors:
+            click.echo(f"    {line}")
+    bad = [c for c in checks if not c.ok]
+    click.echo(f"{len(checks) - len(bad)} of {len(checks)} channels accepted")
+    raise SystemExit(1 if bad else 0)
 
 
 @log.command()

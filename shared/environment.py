@@ -17,7 +17,7 @@ from shared.geometry import Box, Cylinder, Point3D, Pose2D, Wall
 T = TypeVar("T")
 
 
-class Furniture(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class Furniture(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A furniture piece of a map: its ontology class and its oriented-box geometry."""
 
     name: str
@@ -33,7 +33,7 @@ class Furniture(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
         return Box(self.name, self.x, self.y, self.yaw, self.l, self.w, self.h)
 
 
-class GraspableObject(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class GraspableObject(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """An object standing on a furniture surface (`parent`); x, y its centre on the floor plan."""
 
     name: str
@@ -47,7 +47,7 @@ class GraspableObject(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     yaw: float = 0.0
 
 
-class Place(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class Place(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A named place: home, order (where the user is served), charging."""
 
     name: str
@@ -56,7 +56,7 @@ class Place(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     yaw: float = 0.0
 
 
-class Environment(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class Environment(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A semantic map: furniture, walls, round obstacles, places and the objects believed to be there."""
 
     name: str
@@ -97,7 +97,7 @@ class Environment(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
         raise KeyError(f"no place {name!r} in {self.name}; known: {', '.join(p.name for p in self.places)}")
 
 
-class Scenario(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class Scenario(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A run: a map, where the robot starts, where objects truly are (the simulator's truth),
     what the KB is told (its estimate; defaults to the map's objects) and the sensor errors."""
 

@@ -6,11 +6,12 @@ Conventions (docs/design.md §1): metres in the world frame, yaw in degrees in m
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 
 import msgspec
 
 
-class Pose2D(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class Pose2D(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A base pose on the floor: x, y in metres, yaw in degrees."""
 
     x: float
@@ -18,7 +19,7 @@ class Pose2D(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     yaw: float = 0.0
 
 
-class Point3D(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class Point3D(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A point in the world frame; z is the altitude of an object's centre."""
 
     x: float
@@ -26,7 +27,7 @@ class Point3D(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     z: float
 
 
-class Box(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class Box(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A furniture piece as an oriented box: centre, yaw (deg), l along its own x, w along its own y, top height h."""
 
     name: str
@@ -45,7 +46,24 @@ class Box(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
         return [(self.x + c * u - s * v, self.y + s * u + c * v) for u, v in local]
 
 
-class Cylinder(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class Point2(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """A point on the floor plan (a vertex of a polygon or a path), metres."""
+
+    x: float
+    y: float
+
+    @staticmethod
+    def of(points: Iterable[Sequence[float]]) -> list[Point2]:
+        """Points from (x, y) pairs."""
+        return [Point2(float(x), float(y)) for x, y in points]
+
+    @staticmethod
+    def pairs(points: Iterable[Point2]) -> list[tuple[float, float]]:
+        """(x, y) pairs from points, as shapely and the geometry code take them."""
+        return [(p.x, p.y) for p in points]
+
+
+class Cylinder(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A round obstacle (a person, a bin, a table leg): centre and radius."""
 
     x: float
@@ -53,8 +71,8 @@ class Cylinder(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     r: float
 
 
-class Wall(msgspec.Struct, forbid_unknown_fields=True, frozen=True, array_like=True):
-    """A wall segment between two floor points; encoded as [[x, y], [x, y]]."""
+class Wall(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """A wall segment between two floor points; encoded as {"a": [x, y], "b": [x, y]}."""
 
     a: tuple[float, float]
     b: tuple[float, float]

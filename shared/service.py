@@ -25,8 +25,9 @@ import zenoh
 from shared.errors import BadOptions
 from shared.keys import alive_key, instance_alive_key, topic_key
 from shared.messages.backbone import Health, HealthRequest, SchemaReply, SchemaRequest
+from shared.messages.foxglove import foxglove_type_schema
 from shared.recording.emitter import ExchangeEmitter
-from shared.recording.schema import foxglove_schema
+from shared.recording.schema import foxglove_schema, log_time_attachment
 from shared.rpc import Client, RpcError, Server
 from shared.zconfig import DEFAULT_ENDPOINT, open_client
 
@@ -85,15 +86,16 @@ class ServiceContext:
         if not self._options_read:
             parse_options(self.name, self._options, NoOptions)
 
-    def publish(self, topic: str, msg: msgspec.Struct) -> None:
-        """Publish `msg` as JSON on srs/v1/<service>/<topic>."""
+    def publish(self, topic: str, msg: msgspec.Struct, log_ns: int | None = None) -> None:
+        """Publish `msg` as JSON on srs/v1/<service>/<topic>; `log_ns` (in the attachment) is the time the recorder
+        logs it at, for messages on the simulator's timeline (else the time it arrives)."""
         with self._lock:
             pub = self._publishers.get(topic)
             if pub is None:
                 pub = self._publishers[topic] = self.session.declare_publisher(
                     topic_key(self.name, topic), encoding=zenoh.Encoding.APPLICATION_JSON)
                 self.topics[topic] = type(msg)
-        pub.put(self._encode(msg))
+        pub.put(self._encode(msg), attachment=None if log_ns is None else log_time_attachment(log_ns))
 
     def on_close(self, fn: Callable[[], None]) -> None:
         """Run `fn` when the service shuts down (last registered, first run)."""
@@ -117,7 +119,8 @@ class ServiceContext:
             tp = self.topics.get(req.topic)
             if tp is None:
                 raise RpcError("not_found", f"{self.name} has published nothing on {req.topic!r}")
-            return SchemaReply(message=foxglove_schema(tp), names=[tp.__name__])
+            name, schema = foxglove_type_schema(tp) or (tp.__name__, foxglove_schema(tp))
+            return SchemaReply(message=schema, names=[name])
         raise RpcError("bad_request", "give a method or a topic")
 
     def serve_builtins(self) -> None:

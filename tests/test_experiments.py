@@ -90,7 +90,7 @@ def test_each_experiment_puts_its_object_on_the_tray_as_the_thesis_grounds_it(ru
     assert math.dist((cob3.pose.x, cob3.pose.y), (exp.grounded_pose.x, exp.grounded_pose.y)) < POSE_TOLERANCE
     assert cob3.c == pytest.approx(exp.c, abs=0.01) and pytest.approx(exp.RL, abs=0.01) == cob3.RL
     assert result.reach_time_s < run.pose.result.reach_time_s
-    region = shapely.union_all([shapely.Polygon(p[0], p[1:]) for p in live.region.coordinates]).buffer(0.03)
+    region = shapely.union_all([shapely.Polygon(p[0], p[1:]) for p in live.region.coordinates()]).buffer(0.03)
     assert any(region.contains(shapely.Point(path[-1])) for path in run.region.trace.paths), "no drive ended in the region"
     assert run.pose.result.grasped_from is not None
 

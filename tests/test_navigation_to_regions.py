@@ -34,7 +34,7 @@ def test_grounded_thin_region_of_experiment_3_is_entered_at_its_nearest_point() 
     assert scene.object is not None
     seen = Point3D(scene.object.x + 0.004, scene.object.y, scene.object.z)
     grounding = answer_grasp(msgspec.structs.replace(scene, robot=Pose2D(7.8, 2.5, 180.0), object=seen))
-    (rings,) = grounding.region.coordinates
+    (rings,) = grounding.region.coordinates()
     region = shapely.Polygon(rings[0], rings[1:])
     assert _free_centres(nav, region) == 0
     path = nav.into_region((7.8, 2.5), region)

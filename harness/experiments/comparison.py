@@ -20,7 +20,7 @@ def pose_text(p: Pose2D | None) -> str:
 
 def region_bound(g: GraspReply, bound: RegionBound) -> float:
     """Where the region ends along the thesis bound's axis, on the side the bound names."""
-    values = [pt[0 if bound.axis == "x" else 1] for polygon in g.region.coordinates for pt in polygon[0]]
+    values = [pt[0 if bound.axis == "x" else 1] for polygon in g.region.coordinates() for pt in polygon[0]]
     return min(values) if bound.sense == "≥" else max(values)
 
 

@@ -53,7 +53,7 @@ def _scene(ax, run: ExperimentRun) -> None:
         ax.add_patch(Circle((c.x, c.y), c.r, facecolor="0.7", edgecolor="0.3", zorder=3))
     if result.groundings:
         g = result.groundings[0]
-        for k, polygon in enumerate(g.region.coordinates):
+        for k, polygon in enumerate(g.region.coordinates()):
             ax.add_patch(Polygon(polygon[0], closed=True, facecolor="red", edgecolor="darkred", alpha=0.6, lw=1.5,
                                  zorder=5, label="grounded region R*" if k == 0 else None))
         _headings(ax, [g.pose], "red", "p*", 5)
@@ -85,7 +85,7 @@ def _thickness(run: ExperimentRun) -> float | None:
 
     if not run.region.result.groundings:
         return None
-    coords = run.region.result.groundings[0].region.coordinates
+    coords = run.region.result.groundings[0].region.coordinates()
     region = shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in coords])
     return 2.0 * region.area / region.length if region.length > 0 else None
 
@@ -98,7 +98,7 @@ def _framed(run: ExperimentRun) -> list[tuple[float, float]]:
     poses = [result.found_from] if result.found_from is not None else []
     if result.groundings:
         g = result.groundings[0]
-        points += [(x, y) for polygon in g.region.coordinates for x, y in polygon[0]]
+        points += [(x, y) for polygon in g.region.coordinates() for x, y in polygon[0]]
         poses.append(g.pose)
     for p in poses:  # each pose with the tip of its heading arrow
         points += [(p.x, p.y), (p.x + ARROW * math.cos(math.radians(p.yaw)), p.y + ARROW * math.sin(math.radians(p.yaw)))]

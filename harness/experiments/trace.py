@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import msgspec
 import zenoh
 
+from shared.geometry import Point2
 from shared.keys import method_key, record_key
 from shared.messages.sim import NavigateReply, PutOnTrayReply
 
@@ -17,11 +18,11 @@ PUT_ON_TRAY = method_key("sim", "put_on_tray")
 
 
 class _Record(msgspec.Struct):
-    """The fields of an Exchange record a trace reads (the reply is kept raw: it may be null)."""
+    """The fields of an Exchange record a trace reads (the reply is kept raw: it may be absent)."""
 
     key: str
     outcome: str
-    reply: msgspec.Raw
+    reply: msgspec.Raw | msgspec.UnsetType = msgspec.UNSET
 
 
 @dataclass(frozen=True)
@@ -49,9 +50,9 @@ class CallTrace:
         ex = self._decode(sample.payload.to_bytes())
         with self._cond:
             self._calls += 1
-            if ex.outcome == "ok":
+            if ex.outcome == "ok" and isinstance(ex.reply, msgspec.Raw):
                 if ex.key == NAVIGATE:
-                    self._paths.append(msgspec.json.decode(ex.reply, type=NavigateReply).path)
+                    self._paths.append(Point2.pairs(msgspec.json.decode(ex.reply, type=NavigateReply).path))
                 elif ex.key == PUT_ON_TRAY:
                     self._tray = msgspec.json.decode(ex.reply, type=PutOnTrayReply).tray
             self._cond.notify_all()

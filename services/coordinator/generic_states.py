@@ -26,7 +26,7 @@ from services.coordinator.outcomes import (
 )
 from services.coordinator.statemachine import PREEMPTED, Context, State, UserDataView
 from shared.environment import Place
-from shared.geometry import Point3D, Pose2D
+from shared.geometry import Point2, Point3D, Pose2D
 from shared.messages import grounding as g
 from shared.messages import kb, sim
 from shared.messages import planner as pl
@@ -289,14 +289,14 @@ class NavigateToPlace(Navigate):
         place: Place = ud["place"]
         disc = [(place.x + DELIVERY_RADIUS * math.cos(a), place.y + DELIVERY_RADIUS * math.sin(a))
                 for a in (2 * math.pi * k / 16 for k in range(16))]
-        return sim.NavigateRequest(region=sim.RegionGoal(disc, face=(place.x, place.y), working_direction_deg=0.0))
+        return sim.NavigateRequest(region=sim.RegionGoal(Point2.of(disc), face=(place.x, place.y), working_direction_deg=0.0))
 
 
 def grounded_region_goal(grounding: g.GraspReply) -> sim.RegionGoal:
     """The navigation goal for a grounded region: the outer ring of its part holding p*, facing the object with
     the working direction the grounding used (the heading of p* minus its bearing to the object)."""
     pose = grounding.pose
-    region = MultiPolygon([Polygon(rings[0], rings[1:]) for rings in grounding.region.coordinates])
+    region = MultiPolygon([Polygon(rings[0], rings[1:]) for rings in grounding.region.coordinates()])
     bearing = math.degrees(math.atan2(grounding.centre[1] - pose.y, grounding.centre[0] - pose.x))
     return region_goal(region, pose, grounding.centre, (pose.yaw - bearing + 180.0) % 360.0 - 180.0)
 

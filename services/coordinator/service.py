@@ -1,21 +1,33 @@
 """The coordinator as a service "coordinator": start a fetch task (returns its id), status, pause, resume and
-cancel; every task's events are published on srs/v1/coordinator/events."""
+cancel; every task's events are published on srs/v1/coordinator/events and as log lines on viz/log, both logged on
+the simulator's timeline (the clock of its latest state)."""
 
 from __future__ import annotations
 
 from services.coordinator.scheduler import Scheduler
+from services.coordinator.viz import event_log
 from shared.messages.coordinator import (
     StartReply,
     StartRequest,
+    TaskEvent,
     TaskRequest,
     TaskStatus,
 )
 from shared.service import ServiceContext
+from shared.viz.clock import SimClock
 
 
 def build(ctx: ServiceContext) -> None:
     """Create the scheduler and register its methods."""
-    scheduler = Scheduler(ctx.client, lambda event: ctx.publish("events", event))
+    clock = SimClock(ctx.session)
+    ctx.on_close(clock.close)
+
+    def publish(event: TaskEvent) -> None:
+        now = clock.now_ns()
+        ctx.publish("events", event, now)
+        ctx.publish("viz/log", event_log(event, now), now)
+
+    scheduler = Scheduler(ctx.client, publish)
     ctx.on_close(scheduler.close)
     ctx.server.add("start", StartRequest, StartReply, scheduler.start)
     ctx.server.add("status", TaskRequest, TaskStatus, scheduler.status, idempotent=True)

@@ -13,14 +13,16 @@ from services.grounding.grasp import ground_grasp, reach_check
 from services.grounding.obstacles import Obstacles
 from services.grounding.scan import scan_plan
 from services.grounding.validation import check_errors, check_finite, check_obstacles
-from shared.geometry import Pose2D
+from shared.geometry import Point2, Pose2D
 from shared.messages.grounding import (
     GraspReply,
     GraspRequest,
     MultiPolygon,
+    Polygon,
     ReachReply,
     ReachRequest,
     RejectedPose,
+    Ring,
     ScanReply,
     ScanRequest,
 )
@@ -28,12 +30,10 @@ from shared.profile import load_profile
 
 
 def multipolygon(geom: BaseGeometry) -> MultiPolygon:
-    """A shapely polygonal geometry as a GeoJSON MultiPolygon."""
+    """A shapely polygonal geometry as a MultiPolygon message."""
     parts = shapely.get_parts(geom)
     polygons = [p for p in parts if isinstance(p, shapely.Polygon) and not p.is_empty]
-    return MultiPolygon(
-        [[[(x, y) for x, y in ring.coords] for ring in (p.exterior, *p.interiors)] for p in polygons]
-    )
+    return MultiPolygon([Polygon([Ring(Point2.of(ring.coords)) for ring in (p.exterior, *p.interiors)]) for p in polygons], "MultiPolygon")
 
 
 def answer_grasp(req: GraspRequest) -> GraspReply:

@@ -1,22 +1,31 @@
 """The grounding-grasp service: ground(near, base_region(grasp(Obj))) and the reach re-check.
 
 Methods on srs/v1/grounding-grasp/: `ground` (GraspRequest -> GraspReply), `reach` (ReachRequest ->
-ReachReply). A request with an object_id asks the KB for the object's location and the obstacles.
+ReachReply). A request with an object_id asks the KB for the object's location and the obstacles. Each grounding is
+shown on viz/grounding (viz.py), on the simulator's timeline.
 """
 
 from __future__ import annotations
 
 from services.grounding.answers import answer_grasp, answer_reach
 from services.grounding.backbone import grasp_from_kb
+from services.grounding.viz import grasp_scene
 from shared.messages.grounding import GraspReply, GraspRequest, ReachReply, ReachRequest
 from shared.service import ServiceContext
+from shared.viz.clock import SimClock
 
 
 def build(ctx: ServiceContext) -> None:
     """Register `ground` and `reach`."""
+    clock = SimClock(ctx.session)
+    ctx.on_close(clock.close)
 
     def ground(req: GraspRequest) -> GraspReply:
-        return answer_grasp(grasp_from_kb(ctx.client, req) if req.object_id else req)
+        scene = grasp_from_kb(ctx.client, req) if req.object_id else req
+        reply = answer_grasp(scene)
+        now = clock.now_ns()
+        ctx.publish("viz/grounding", grasp_scene(scene, reply, now), now)
+        return reply
 
     ctx.server.add("ground", GraspRequest, GraspReply, ground, idempotent=True)
     ctx.server.add("reach", ReachRequest, ReachReply, answer_reach, idempotent=True)

@@ -64,7 +64,7 @@ def draw_grounding(req: GraspRequest, output: Path) -> None:
         ax.add_patch(Circle((c.x, c.y), c.r, facecolor="0.6", edgecolor="0.2", zorder=3))
     for w in req.walls:
         ax.plot([w.a[0], w.b[0]], [w.a[1], w.b[1]], color="black", lw=3, zorder=3)
-    for poly in reply.region.coordinates:
+    for poly in reply.region.coordinates():
         ax.add_patch(Polygon(poly[0], closed=True, facecolor="red", edgecolor="darkred", alpha=0.75, zorder=5))
     ax.plot([ox], [oy], "*", color="gold", markersize=14, markeredgecolor="black", label="object", zorder=6)
     _arrow(ax, reply.pose.x, reply.pose.y, reply.pose.yaw, "red", "p* (heading)")

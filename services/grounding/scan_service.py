@@ -1,21 +1,28 @@
 """The grounding-scan service: ground(near, base_poses(search(workspace_of(Obj)))).
 
 Method on srs/v1/grounding-scan/: `ground` (ScanRequest -> ScanReply). A request with an object_id
-asks the KB for the object's candidate workspaces and the obstacles.
+asks the KB for the object's candidate workspaces and the obstacles. The poses are shown on viz/scan (viz.py).
 """
 
 from __future__ import annotations
 
 from services.grounding.answers import answer_scan
 from services.grounding.backbone import scan_from_kb
+from services.grounding.viz import scan_scene
 from shared.messages.grounding import ScanReply, ScanRequest
 from shared.service import ServiceContext
+from shared.viz.clock import SimClock
 
 
 def build(ctx: ServiceContext) -> None:
     """Register `ground`."""
+    clock = SimClock(ctx.session)
+    ctx.on_close(clock.close)
 
     def ground(req: ScanRequest) -> ScanReply:
-        return answer_scan(scan_from_kb(ctx.client, req) if req.object_id else req)
+        reply = answer_scan(scan_from_kb(ctx.client, req) if req.object_id else req)
+        now = clock.now_ns()
+        ctx.publish("viz/scan", scan_scene(reply, now), now)
+        return reply
 
     ctx.server.add("ground", ScanRequest, ScanReply, ground, idempotent=True)

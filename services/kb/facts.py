@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from shared.messages.kb import FactsReply, ObjectInfo
+from shared.messages.kb import Atom, FactsReply, ObjectInfo
 
 
 def item_atoms(info: ObjectInfo, candidates: list[str]) -> list[list[str]]:
@@ -29,4 +29,5 @@ def facts(items: list[ObjectInfo], candidates: dict[str, list[str]], workspaces:
     if not any(info.status == "grasped" for info in items):
         atoms.append(["gripper-empty"])
     atoms.append(["user-at", "order"])
-    return FactsReply(objects={"item": [i.name for i in items], "workspace": workspaces, "place": places}, atoms=atoms)
+    return FactsReply(objects={"item": [i.name for i in items], "workspace": workspaces, "place": places},
+                      atoms=[Atom(a) for a in atoms])

@@ -34,7 +34,7 @@ def print_sparql(zenoh: ZenohOptions, query: str, max_rows: int) -> None:
         return
     table = Table(*reply.variables)
     for row in reply.rows:
-        table.add_row(*("" if term is None else term for term in row))
+        table.add_row(*row.terms)
     Console().print(table)
     if reply.truncated:
         click.echo(f"(truncated at {len(reply.rows)} rows)")

@@ -17,7 +17,7 @@ from pyoxigraph import QueryBoolean, QuerySolutions, RdfFormat, Store
 
 from services.kb.no_network import forbid_network
 from services.kb.vocabulary import PREFIXES
-from shared.messages.kb import SparqlReply
+from shared.messages.kb import Row, SparqlReply
 
 _HEADER = struct.Struct("<I")
 
@@ -61,11 +61,11 @@ def evaluate(store: Store, query: str, max_rows: int) -> SparqlReply:
     if not isinstance(result, QuerySolutions):
         raise ValueError("only SELECT and ASK queries are answered; CONSTRUCT and DESCRIBE are refused")
     variables = [v.value for v in result.variables]
-    rows: list[list[str | None]] = []
+    rows: list[Row] = []
     for solution in result:
         if len(rows) == max_rows:
             return SparqlReply(form="select", variables=variables, rows=rows, truncated=True)
-        rows.append([None if solution[v] is None else str(solution[v]) for v in variables])
+        rows.append(Row(["" if solution[v] is None else str(solution[v]) for v in variables]))
     return SparqlReply(form="select", variables=variables, rows=rows)
 
 

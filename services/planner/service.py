@@ -20,7 +20,7 @@ def plan_task(ctx: ServiceContext, req: PlanRequest) -> PlanReply:
         raise RpcError("bad_request", f"unknown task {req.task!r}; known tasks: {', '.join(TASKS)}")
     state = req.state or ctx.client.call("kb", "facts", FactsRequest(obj=req.obj), FactsReply)
     try:
-        found = plan_fetch(req.obj, state.objects, state.atoms, req.search, Limits(req.time_limit_s, req.memory_limit_mb))
+        found = plan_fetch(req.obj, state.objects, state.atom_lists(), req.search, Limits(req.time_limit_s, req.memory_limit_mb))
     except UnknownObject as exc:
         raise RpcError("not_found", str(exc)) from exc
     except BadFacts as exc:

@@ -15,7 +15,7 @@ from services.sim.grasping import GRASP_TYPES, GraspSolver
 from services.sim.simulation import Simulation
 from shared.bench import percentiles
 from shared.environment import load_scenario
-from shared.geometry import Pose2D
+from shared.geometry import Point2, Pose2D
 from shared.messages import sim as m
 
 OBJECT = (-2.95, 0.2)
@@ -29,12 +29,12 @@ def ring_band() -> tuple[float, float]:
     return layer.r_c - layer.support, layer.r_c + layer.support
 
 
-def exp1_region(band: tuple[float, float]) -> list[tuple[float, float]]:
+def exp1_region(band: tuple[float, float]) -> list[Point2]:
     """A base region for experiment 1: the ring band shrunk by the sensor errors, on the free side (x > -2.3)."""
     e = 0.025
     ring = shapely.Point(*OBJECT).buffer(band[1] - e).difference(shapely.Point(*OBJECT).buffer(band[0] + e))
     region = ring.intersection(shapely.box(-2.3, -0.2, 0.0, 0.6))
-    return [(float(x), float(y)) for x, y in region.exterior.coords]
+    return Point2.of(region.exterior.coords)
 
 
 def grasp_latency(sim: Simulation, samples: int, band: tuple[float, float], rng: np.random.Generator) -> list[float]:

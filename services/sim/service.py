@@ -1,6 +1,6 @@
 """The simulator as a service "sim": each core action is an RPC method, and the state is published on
-srs/v1/sim/state after every action. Options: gui=1 opens a PyBullet window, scenario=NAME resets at start,
-pace=F drives navigation over wall time at real-time factor F (0, the default: at once) so `stop` can interrupt it."""
+srs/v1/sim/state after every action, the viewer channels on srs/v1/sim/viz/... (viz.py), all on the sim's timeline.
+Options: gui=1 opens a PyBullet window, scenario=NAME resets at start, robot=NAME names its frames (a fleet), pace=F drives navigation over wall time at real-time factor F (0, the default: at once) so `stop` can interrupt it."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from typing import Any
 import msgspec
 
 from services.sim.simulation import Simulation
+from services.sim.viz import SimViz
 from shared.messages import sim as m
 from shared.service import ServiceContext
 
@@ -23,6 +24,8 @@ class SimOptions(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
     """Simulated seconds per wall second while navigating; 0: as fast as possible."""
     scenario: str = ""
     """A shipped scenario to reset to at start."""
+    robot: str = ""
+    """The robot's name in its frames and viewer topics (a fleet has several); none for the only robot."""
 
 
 def build(ctx: ServiceContext) -> None:
@@ -30,6 +33,7 @@ def build(ctx: ServiceContext) -> None:
     options = ctx.typed_options(SimOptions)
     sim = Simulation(gui=options.gui, pace=options.pace)
     ctx.on_close(sim.close)
+    viz = SimViz(sim, ctx.publish, options.robot)
 
     def serve(method: str, request_type: type, reply_type: type, action: Callable[[Any], Any], idempotent: bool = True) -> None:
         """Register one method (a SimFailure is answered with its code); the state is published after success.
@@ -37,7 +41,9 @@ def build(ctx: ServiceContext) -> None:
 
         def handler(req: Any) -> Any:
             reply = action(req)
-            ctx.publish("state", sim.state())
+            state = sim.state()
+            ctx.publish("state", state, state.clock_ns)
+            viz.after(req, reply)
             return reply
 
         ctx.server.add(method, request_type, reply_type, handler, idempotent)
@@ -54,4 +60,5 @@ def build(ctx: ServiceContext) -> None:
     serve("sense_human", m.SenseHumanRequest, m.HumanReply, lambda _: sim.sense_human())
     serve("state", m.StateRequest, m.SimState, lambda _: sim.state())
     if options.scenario:
-        sim.reset(m.ResetRequest(options.scenario))
+        request = m.ResetRequest(options.scenario)
+        viz.after(request, sim.reset(request))

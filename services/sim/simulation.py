@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from collections.abc import Callable
 
 import numpy as np
 import pybullet as p
@@ -27,7 +28,7 @@ from services.sim.robot import ARM_PARK, BASE_RADIUS
 from services.sim.timing import TimeModel
 from services.sim.world import World
 from shared.environment import Environment, GraspableObject, Scenario, load_environment, load_scenario
-from shared.geometry import Pose2D, wrap_deg
+from shared.geometry import Point2, Pose2D, wrap_deg
 from shared.messages import sim as m
 
 YAW_NOISE_DEG = 1.0
@@ -37,6 +38,10 @@ PACE_STEP_S = 0.05
 """Wall seconds between two moves of a paced base along its path."""
 STOP_WAIT_S = 0.5
 """How long `stop` waits for the interrupted drive to come to rest (one step is enough)."""
+WATCH_PERIOD_S = 0.1
+"""Simulated seconds between two moments of a motion shown to a watcher (10 Hz of sim time)."""
+Watcher = Callable[[float, bool], None]
+"""Told (under the action lock) the sim time of each moment of a motion, and whether the arm moved."""
 
 
 def disc(rng: np.random.Generator, radius: float) -> tuple[float, float]:
@@ -70,6 +75,9 @@ class Simulation:
         self.grip: tuple[tuple[float, float, float], tuple[float, float, float, float]] | None = None
         self.tray: list[str] = []
         self.human: HumanWalk | None = None
+        self.epoch_ns = 0
+        """The wall-clock time (ns) that sim time 0 of this scenario stands for on the logs' timeline."""
+        self.watch: Watcher | None = None
 
     # ---- set-up -------------------------------------------------------------------------------
 
@@ -98,6 +106,7 @@ class Simulation:
             self.scenario = scenario
             self.truth = {o.name: o for o in scenario.truth}
             self.rng = np.random.default_rng(scenario.seed)
+            self.epoch_ns = max(time.time_ns(), self.clock_ns() + 1_000_000)  # never back in time from the last run
             self.sim_time = 0.0
             self.holding, self.grip, self.tray, self.human = None, None, [], None
             self.world.robot.set_arm(ARM_PARK)
@@ -126,6 +135,15 @@ class Simulation:
         self.sim_time += duration
         return duration
 
+    def clock_ns(self, sim_time: float | None = None) -> int:
+        """Where sim time `sim_time` (default now) lies on the logs' timeline: the epoch plus the sim time."""
+        return self.epoch_ns + int(round((self.sim_time if sim_time is None else sim_time) * 1e9))
+
+    def _show(self, sim_time: float, arm: bool = False) -> None:
+        """Tell the watcher about a moment of a motion."""
+        if self.watch is not None:
+            self.watch(sim_time, arm)
+
     def close(self) -> None:
         """Stop any drive and disconnect PyBullet."""
         self.stop_flag.set()
@@ -142,7 +160,8 @@ class Simulation:
             world = self._ready()
             assert self.scenario is not None
             human = self.human.position(self.sim_time) if self.human is not None else None
-            return m.SimState(self.scenario.name, world.robot.base_pose(), self.sim_time, self.holding, list(self.tray), human)
+            return m.SimState(self.scenario.name, world.robot.base_pose(), self.sim_time, self.holding, list(self.tray), human,
+                              self.clock_ns())
 
     def localise(self) -> m.LocaliseReply:
         """The true base pose plus noise up to e_nav (and a small heading error)."""
@@ -162,7 +181,7 @@ class Simulation:
         within e_nav of the goal (execution error), or where it got to if `stop` interrupts a paced drive."""
         if (req.pose is None) == (req.region is None):
             raise SimFailure("bad_request", "give exactly one of pose and region")
-        values = [req.pose.x, req.pose.y, req.pose.yaw] if req.pose is not None else [c for pt in req.region.polygon for c in pt]  # type: ignore[union-attr]
+        values = [req.pose.x, req.pose.y, req.pose.yaw] if req.pose is not None else [c for pt in req.region.polygon for c in (pt.x, pt.y)]  # type: ignore[union-attr]
         if not all(math.isfinite(v) for v in values):
             raise SimFailure("bad_request", "non-finite coordinate in the navigation goal")
         if not self.driving.acquire(blocking=False):
@@ -180,9 +199,9 @@ class Simulation:
             with self.lock:
                 if driven < duration:
                     done = path.prefix(self.time.progress(driven, path.length, turn))
-                    return m.NavigateReply(world.robot.base_pose(), done.points, done.length, exact, driven, self.sim_time, "stopped")
+                    return m.NavigateReply(world.robot.base_pose(), Point2.of(done.points), done.length, exact, driven, self.sim_time, "stopped")
                 self._place_base(goal)
-                return m.NavigateReply(goal, path.points, path.length, exact, duration, self.sim_time)
+                return m.NavigateReply(goal, Point2.of(path.points), path.length, exact, duration, self.sim_time)
         finally:
             self.driving.release()
 
@@ -194,7 +213,7 @@ class Simulation:
         assert req.region is not None
         if len(req.region.polygon) < 3:
             raise SimFailure("bad_request", f"a region needs at least 3 vertices, got {len(req.region.polygon)}")
-        path = self.nav.into_region((start.x, start.y), Polygon(req.region.polygon))
+        path = self.nav.into_region((start.x, start.y), Polygon(Point2.pairs(req.region.polygon)))
         return path, Pose2D(*path.points[-1], self._region_heading(req.region, path.points[-1], start.yaw))
 
     def _drive(self, start: Pose2D, path: Path, turn: float, duration: float) -> float:
@@ -202,6 +221,7 @@ class Simulation:
         or stopped (the action lock held per step only). Returns the sim time driven."""
         if self.pace <= 0.0:
             with self.lock:
+                self._sweep(start, path, turn, 0.0, duration)
                 return self._advance(duration)
         t0, driven = time.monotonic(), 0.0
         with self.lock:
@@ -211,6 +231,7 @@ class Simulation:
                 stopped = self.stop_flag.wait(PACE_STEP_S)
                 with self.lock:
                     elapsed = min(duration, (time.monotonic() - t0) * self.pace)
+                    self._sweep(start, path, turn, driven, elapsed, self.sim_time - driven)
                     driven += self._advance(elapsed - driven)
                     self._move_along(start, path, turn, driven)
                 if stopped:
@@ -219,6 +240,48 @@ class Simulation:
             with self.lock:
                 self.moving = False
         return driven
+
+    def _sweep(self, start: Pose2D, path: Path, turn: float, t_from: float, t_to: float, sim0: float | None = None) -> None:
+        """Show a watcher the base along the move from `t_from` to `t_to` seconds into it, every WATCH_PERIOD_S of sim
+        time (`sim0`: the sim clock when the move began, default now)."""
+        if self.watch is None:
+            return
+        sim0 = self.sim_time if sim0 is None else sim0
+        k = math.floor(t_from / WATCH_PERIOD_S) + 1
+        while k * WATCH_PERIOD_S < t_to:
+            self._move_along(start, path, turn, k * WATCH_PERIOD_S)
+            self._show(sim0 + k * WATCH_PERIOD_S)
+            k += 1
+
+    def _sweep_arm(self, q_to: tuple[float, ...], duration: float) -> None:
+        """Show a watcher the arm moving evenly from where it is to `q_to` over `duration` sim seconds (carrying what
+        it holds), then leave it at `q_to`."""
+        assert self.world is not None
+        robot = self.world.robot
+        q_from = robot.arm()
+        if self.watch is not None:
+            steps = max(1, math.ceil(duration / WATCH_PERIOD_S))
+            for k in range(1, steps):
+                f = k / steps
+                robot.set_arm([a + (b - a) * f for a, b in zip(q_from, q_to, strict=True)])
+                self._carry()
+                self._show(self.sim_time + k * duration / steps, arm=True)
+        robot.set_arm(q_to)
+
+    def _replay_arm(self, segments: list[tuple[list[tuple[float, ...]], float]]) -> None:
+        """Show a watcher a motion that has run: the arm along each segment's joint path, evenly over the segment's
+        sim seconds from now (kinematically, no physics), then back where the motion left it."""
+        if self.watch is None or self.world is None:
+            return
+        robot, t = self.world.robot, self.sim_time
+        end = robot.arm()
+        for path, duration in segments:
+            steps = max(1, math.ceil(duration / WATCH_PERIOD_S))
+            for k in range(1, steps + 1):
+                robot.set_arm(path[max(0, math.ceil(k * len(path) / steps) - 1)])
+                self._show(t + k * duration / steps, arm=True)
+            t += duration
+        robot.set_arm(end)
 
     def _move_along(self, start: Pose2D, path: Path, turn: float, elapsed: float) -> None:
         """Put the base where a move has taken it `elapsed` sim seconds in (no noise), carrying what is held."""
@@ -303,7 +366,7 @@ class Simulation:
             raise SimFailure("bad_request", "a walk needs at least 2 waypoints, a positive speed and a non-negative delay")
         with self.lock:
             self._ready()
-            walk = HumanWalk(tuple((float(pt[0]), float(pt[1])) for pt in req.path), req.speed, self.sim_time + req.delay_s)
+            walk = HumanWalk(tuple(Point2.pairs(req.path)), req.speed, self.sim_time + req.delay_s)
             self.human = walk
             length = sum(math.dist(a, b) for a, b in zip(walk.path, walk.path[1:]))
             return m.HumanWalkReply(walk.start_time, walk.start_time + length / walk.speed, 0.0, self.sim_time)
@@ -337,6 +400,9 @@ class Simulation:
                     self._advance(sum(ph.duration_s for ph in exc.done))
                     raise SimFailure("unreachable", f"{req.object} not grasped: {exc}", exc.phase) from exc
                 self.holding = req.object
+                paths = {"to pre-grasp": plan.to_pregrasp, "approach": plan.approach, "close": plan.approach[-1:],
+                         "lift": plan.lift, "retreat": plan.back + plan.retreat}
+                self._replay_arm([(paths[ph.name], ph.duration_s) for ph in phases if paths.get(ph.name)])
                 self._advance(sum(ph.duration_s for ph in phases))
                 planned = m.GraspPhase("plan", self.time.plan_s * (len(reasons) + 1), "; ".join(reasons + [f"{gtype}: collision-free"]))
                 done = [planned] + [m.GraspPhase(ph.name, ph.duration_s, ph.detail) for ph in phases]
@@ -352,6 +418,7 @@ class Simulation:
             if self.holding is None:
                 raise SimFailure("bad_request", "the gripper holds nothing")
             obj = self.truth[self.holding]
+            self._sweep_arm(ARM_PARK, self.time.tray_s)
             tray_pos, tray_orn = world.robot.link_pose(world.robot.tray)
             world.move_object(self.holding, (tray_pos[0], tray_pos[1], tray_pos[2] + obj.h / 2 + TRAY_CLEARANCE), tray_orn)
             world.fix_object(self.holding)

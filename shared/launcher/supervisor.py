@@ -166,10 +166,11 @@ class Supervisor:
     def status(self) -> LauncherStatus:
         now = time.monotonic()
         with self._lock:
-            procs = [ProcessStatus(c.instance.label, c.proc.pid if c.proc else None,
-                                   "stopped" if self._stopping.is_set() and c.proc is None else
+            procs = [ProcessStatus(name=c.instance.label, pid=c.proc.pid if c.proc else None,
+                                   state="stopped" if self._stopping.is_set() and c.proc is None else
                                    ("running" if c.proc else "backoff"),
-                                   now - c.started if c.proc else 0.0, c.restarts, c.last_exit) for c in self.children]
+                                   uptime_s=now - c.started if c.proc else 0.0, restarts=c.restarts, last_exit=c.last_exit)
+                     for c in self.children]
         return LauncherStatus(self.endpoint, os.getpid(), procs)
 
     def stop(self) -> None:

@@ -7,11 +7,11 @@ from typing import Any
 import msgspec
 
 
-class HealthRequest(msgspec.Struct, forbid_unknown_fields=True):
+class HealthRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True):
     """Ask a service how it is."""
 
 
-class Health(msgspec.Struct, forbid_unknown_fields=True):
+class Health(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True):
     """A service's process, uptime, methods, topics and what it sent to or lost for the recorder."""
 
     service: str
@@ -28,14 +28,14 @@ class Health(msgspec.Struct, forbid_unknown_fields=True):
     records_waiting: int = 0  # held until a recorder listens
 
 
-class SchemaRequest(msgspec.Struct, forbid_unknown_fields=True):
+class SchemaRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True):
     """Ask for the JSON Schemas of one method (request and reply) or one published topic."""
 
     method: str | None = None
     topic: str | None = None
 
 
-class SchemaReply(msgspec.Struct, forbid_unknown_fields=True):
+class SchemaReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True):
     """JSON Schemas (Foxglove-ready: top-level object, definitions inlined) and type names."""
 
     request: dict[str, Any] | None = None

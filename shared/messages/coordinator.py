@@ -17,7 +17,7 @@ Approach = Literal["region", "pose"]
 """region: drive into the grounded base region (done on entry); pose: drive to the exact optimal pose."""
 
 
-class StartRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class StartRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Fetch `obj` for the user. With `reset`, sim and KB are first reset for the scenario: `inline`, else the
     shipped `scenario`, else one made from map `env` (its objects are both truth and belief, robot at home).
     Without `reset` the running system is used as it is. A higher `priority` preempts the running task."""
@@ -37,20 +37,20 @@ class StartRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     profile: str = "cob3"
 
 
-class StartReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class StartReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """The new task's id, and the id of the task it preempted ("" if none)."""
 
     task_id: str
     preempted: str = ""
 
 
-class TaskRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class TaskRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Names one task: for status, pause, resume and cancel."""
 
     task_id: str
 
 
-class StepRecord(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class StepRecord(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """One call the task made: which skill, which service method, what for, how it ended and its sim time
     (`duration_s` of simulated time for sim actions, 0 otherwise; `sim_time` the sim clock after it, if known)."""
 
@@ -61,10 +61,10 @@ class StepRecord(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     ok: bool
     reason: str
     duration_s: float
-    sim_time: float | None
+    sim_time: float | None = None
 
 
-class FetchResult(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class FetchResult(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True, kw_only=True):
     """What a finished task did, for the user and the experiments: the workspaces searched and their scan poses,
     where the object was found and seen, every grasp grounding (the first, then each re-grounding), the reach
     checks, the sim time to reach the grasp region (or pose), the grasp, and the outcome with its reason."""
@@ -75,12 +75,12 @@ class FetchResult(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     reason: str
     workspaces: list[str]
     scan_poses: list[Pose2D]
-    found_from: Pose2D | None
-    detected: Point3D | None
+    found_from: Pose2D | None = None
+    detected: Point3D | None = None
     groundings: list[GraspReply]
     reach_checks: list[ReachReply]
     regroundings: int
-    grasped_from: Pose2D | None
+    grasped_from: Pose2D | None = None
     reach_time_s: float
     grasp_type: str
     grasp_attempts: int
@@ -89,7 +89,7 @@ class FetchResult(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     sim_time_s: float
 
 
-class TaskStatus(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class TaskStatus(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A task now: its state, the state-machine path running, the calls so far and, once over, its result."""
 
     task_id: str
@@ -101,7 +101,7 @@ class TaskStatus(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     result: FetchResult | None = None
 
 
-class TaskEvent(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class TaskEvent(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Published on `events`, in `seq` order per task: a state entered or left ("enter"/"outcome", with its
     path and outcome), a call done ("step"), or the task's state changed ("task", with the result once over)."""
 

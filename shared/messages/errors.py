@@ -10,7 +10,7 @@ ErrorCode = Literal["bad_request", "not_found", "unreachable", "no_solution", "t
 ERROR_CODES: tuple[str, ...] = ErrorCode.__args__  # type: ignore[attr-defined]
 
 
-class ErrorReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class ErrorReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """What a server sends instead of a reply when a call fails."""
 
     code: ErrorCode

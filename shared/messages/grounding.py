@@ -11,14 +11,14 @@ from typing import Literal
 
 import msgspec
 
-from shared.geometry import Box, Cylinder, Point3D, Pose2D, Wall
+from shared.geometry import Box, Cylinder, Point2, Point3D, Pose2D, Wall
 from shared.messages.sim import GraspTypeName
 
 GRASP_TYPES: tuple[GraspTypeName, ...] = ("front", "top", "left", "right")
 """The four grasp types of thesis 3.1.1."""
 
 
-class GraspRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class GraspRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Ground a grasp: give `object_id` (the KB supplies object and obstacles) or `object` with explicit
     obstacles; `furniture` includes the piece holding the object. Also the format of a scene file."""
 
@@ -36,14 +36,30 @@ class GraspRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     approach they block (docs/clutter.md)."""
 
 
-class MultiPolygon(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
-    """A GeoJSON MultiPolygon geometry: polygons of rings of [x, y] positions, outer ring first."""
+class Ring(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """A closed ring of a polygon, its first point repeated last (as GeoJSON has it)."""
 
-    coordinates: list[list[list[tuple[float, float]]]]
-    type: Literal["MultiPolygon"] = "MultiPolygon"
+    points: list[Point2]
 
 
-class GraspReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class Polygon(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """A polygon: its outer ring first, then its holes."""
+
+    rings: list[Ring]
+
+
+class MultiPolygon(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """A MultiPolygon geometry: GeoJSON's, each level of nesting an object so that Foxglove can show it."""
+
+    polygons: list[Polygon]
+    type: Literal["MultiPolygon"]  # no default, so that it is always written
+
+    def coordinates(self) -> list[list[list[tuple[float, float]]]]:
+        """GeoJSON's coordinates: polygons of rings of (x, y) positions, outer ring first."""
+        return [[Point2.pairs(r.points) for r in poly.rings] for poly in self.polygons]
+
+
+class GraspReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Optimal base pose p* and region R*: c = C~(p*), c_star = max C~ on the plateau, R(L), alpha, branch
     (1: c >= R(L), 2: c < R(L)); R* analytically is the band [inner, outer] around `centre` cut at level c
     by `bounded_by`, and `region` is its polygon. `object` is the location used, `layer` its FRS layer."""
@@ -64,7 +80,7 @@ class GraspReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     """The grasp types the ring and the region were built from: all four (the HDZ-g) without clutter."""
 
 
-class ReachRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class ReachRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """How well the base `pose` reaches the (detected) object at `object` (thesis eq. 4.4; docs/design.md §2.5),
     with the ring of the grasp types the grounding left open."""
 
@@ -76,7 +92,7 @@ class ReachRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     open_types: list[str] = msgspec.field(default_factory=lambda: list(GRASP_TYPES))
 
 
-class ReachReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class ReachReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """R(pose) against the FRS of the object, the threshold (e_nav + e_obj) / s, and whether to grasp from here."""
 
     reach: float
@@ -85,7 +101,7 @@ class ReachReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     layer: str
 
 
-class ScanRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class ScanRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Ground a search: give `object_id` (the KB supplies workspace and obstacles; `workspace` picks one of
     its candidates, default the most likely) or `workspace` naming a piece of the explicit `furniture`."""
 
@@ -98,7 +114,7 @@ class ScanRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     profile: str = "cob3"
 
 
-class RejectedPose(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class RejectedPose(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A scan candidate the filter dropped, and why."""
 
     x: float
@@ -107,7 +123,7 @@ class RejectedPose(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     reason: str
 
 
-class ScanReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class ScanReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Scan poses for `workspace`, the nearest to the robot first, and the rejected candidates."""
 
     workspace: str

@@ -16,7 +16,7 @@ from shared.geometry import Cylinder, Point3D, Wall
 ObjectStatus = Literal["on_workspace", "grasped", "on_tray", "delivered", "unknown"]
 
 
-class ObjectInfo(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class ObjectInfo(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """What the KB believes about a graspable object; `location` is its centre (z = altitude).
 
     `parent` is the furniture piece it stands on ("" unless status is on_workspace); `detected`
@@ -36,19 +36,19 @@ class ObjectInfo(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     not_found_on: list[str] = []
 
 
-class LocationRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class LocationRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """location_of(obj): where the KB believes `obj` is."""
 
     obj: str
 
 
-class SpatialInfoRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class SpatialInfoRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """spatial_info_of(furniture): one piece by name, or every piece when None."""
 
     furniture: str | None = None
 
 
-class SpatialInfoReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class SpatialInfoReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Furniture boxes plus the map's walls and round obstacles (the grounding's obstacles)."""
 
     map: str
@@ -57,13 +57,13 @@ class SpatialInfoReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     cylinders: list[Cylinder]
 
 
-class WorkspaceRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class WorkspaceRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """workspace_of(obj): the furniture surfaces where `obj` may be."""
 
     obj: str
 
 
-class Workspace(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class Workspace(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A candidate workspace: the piece, the class prior that `obj` is stored there, whether it is the current belief."""
 
     furniture: Furniture
@@ -71,48 +71,58 @@ class Workspace(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     believed: bool
 
 
-class WorkspaceReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class WorkspaceReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Candidate workspaces, most likely first (the believed one leads); not-found ones are left out."""
 
     obj: str
     workspaces: list[Workspace]
 
 
-class ObjectsRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class ObjectsRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """objects(): every graspable object the KB knows."""
 
 
-class ObjectsReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class ObjectsReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Every graspable object, sorted by name."""
 
     objects: list[ObjectInfo]
 
 
-class PlacesRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class PlacesRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """places(): the named places and where the robot is."""
 
 
-class PlacesReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class PlacesReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Named places (home, order, charging) and the place or workspace the robot is near."""
 
     places: list[Place]
     robot_at: str
 
 
-class FactsRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class FactsRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """facts(obj): the planner's initial state, for every item or only for `obj`."""
 
     obj: str | None = None
 
 
-class FactsReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
-    """PDDL objects by type ("item", "workspace", "place") and ground atoms [predicate, arg...]."""
+class Atom(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """A ground atom: its predicate then its arguments."""
+
+    terms: list[str]
+
+
+class FactsReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """PDDL objects by type ("item", "workspace", "place") and ground atoms."""
 
     objects: dict[str, list[str]]
-    atoms: list[list[str]]
+    atoms: list[Atom]
+
+    def atom_lists(self) -> list[list[str]]:
+        """The atoms as [predicate, arg...] lists, as the planner takes them."""
+        return [a.terms for a in self.atoms]
 
 
-class Detected(msgspec.Struct, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="detected"):
+class Detected(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="detected"):
     """The robot saw `obj` on `workspace` with its centre at (x, y, z)."""
 
     obj: str
@@ -122,38 +132,38 @@ class Detected(msgspec.Struct, forbid_unknown_fields=True, frozen=True, tag_fiel
     z: float
 
 
-class NotFound(msgspec.Struct, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="not_found"):
+class NotFound(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="not_found"):
     """The robot searched `workspace` and did not see `obj`."""
 
     obj: str
     workspace: str
 
 
-class Grasped(msgspec.Struct, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="grasped"):
+class Grasped(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="grasped"):
     """`obj` is in the gripper."""
 
     obj: str
 
 
-class OnTray(msgspec.Struct, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="on_tray"):
+class OnTray(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="on_tray"):
     """`obj` was put on the robot's tray."""
 
     obj: str
 
 
-class Delivered(msgspec.Struct, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="delivered"):
+class Delivered(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="delivered"):
     """`obj` was handed to the user."""
 
     obj: str
 
 
-class Moved(msgspec.Struct, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="moved"):
+class Moved(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="moved"):
     """The robot is now near `to`: a named place or a furniture piece."""
 
     to: str
 
 
-class Reset(msgspec.Struct, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="reset"):
+class Reset(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="reset"):
     """reset(map, objects): load a shipped map and the ontology, robot at home; `objects` overrides the map's beliefs."""
 
     map: str
@@ -163,19 +173,19 @@ class Reset(msgspec.Struct, forbid_unknown_fields=True, frozen=True, tag_field="
 Change = Detected | NotFound | Grasped | OnTray | Delivered | Moved
 
 
-class UpdateRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class UpdateRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """update(change): feedback from the coordinator."""
 
     change: Change
 
 
-class UpdateReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class UpdateReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """The change was applied and is durable; `version` counts the KB's accepted changes."""
 
     version: int
 
 
-class ResetReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class ResetReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """The map now loaded, with its counts, and the KB version after the reset."""
 
     map: str
@@ -184,25 +194,31 @@ class ResetReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     version: int
 
 
-class KbEvent(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class KbEvent(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Published on `events` after each accepted change or reset, in version order."""
 
     version: int
     change: Change | Reset
 
 
-class SparqlRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class SparqlRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """sparql(query): a read-only SELECT or ASK; at most `max_rows` rows (the server caps it too)."""
 
     query: str
     max_rows: int = 1000
 
 
-class SparqlReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
-    """SELECT rows (terms in N-Triples syntax, None when unbound) or the ASK answer; `truncated` if capped."""
+class Row(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """One SELECT row: a term per variable in N-Triples syntax, "" when unbound (no term is empty)."""
+
+    terms: list[str]
+
+
+class SparqlReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """SELECT rows or the ASK answer; `truncated` if capped."""
 
     form: Literal["select", "ask"]
     variables: list[str] = []
-    rows: list[list[str | None]] = []
+    rows: list[Row] = []
     boolean: bool | None = None
     truncated: bool = False

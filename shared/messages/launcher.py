@@ -7,22 +7,22 @@ from typing import Literal
 import msgspec
 
 
-class StatusRequest(msgspec.Struct, forbid_unknown_fields=True):
+class StatusRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True):
     """Ask the launcher for its processes."""
 
 
-class ProcessStatus(msgspec.Struct, forbid_unknown_fields=True):
+class ProcessStatus(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, kw_only=True):
     """One supervised service process."""
 
     name: str
-    pid: int | None
+    pid: int | None = None
     state: Literal["starting", "running", "backoff", "stopped"]
     uptime_s: float
     restarts: int
     last_exit: int | None = None
 
 
-class LauncherStatus(msgspec.Struct, forbid_unknown_fields=True):
+class LauncherStatus(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True):
     """The launcher's view: router endpoint and every process."""
 
     endpoint: str

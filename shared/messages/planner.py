@@ -13,7 +13,7 @@ SearchName = Literal["astar", "gbfs"]
 """astar: A* with h_max, shortest plans; gbfs: greedy best-first with h_FF, fast."""
 
 
-class PlanRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class PlanRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Plan `task` ("fetch") for `obj`; from `state` when given, else from the KB's current facts."""
 
     task: str
@@ -24,7 +24,7 @@ class PlanRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     memory_limit_mb: float = 512.0
 
 
-class FetchStep(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class FetchStep(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """One action of the sequence: PDDL name and arguments, the thesis's notation, and the mental
     (grounding) actions the coordinator must run for it, e.g.
     `ground(near, base_region(grasp(MilkBox0)))` for `move(base, near, MilkBox0)`."""
@@ -35,7 +35,7 @@ class FetchStep(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     mental: list[str] = []
 
 
-class PlanReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class PlanReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """The action sequence for the task; `workspace` is the candidate it searches ("" if none).
     No timings: replies are deterministic so that a log replays exactly (the recorder keeps the latency)."""
 
@@ -47,7 +47,7 @@ class PlanReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     expanded: int
 
 
-class SolveRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class SolveRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Solve a PDDL problem given as domain and problem text."""
 
     domain: str
@@ -57,14 +57,14 @@ class SolveRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     memory_limit_mb: float = 1024.0
 
 
-class Step(msgspec.Struct, forbid_unknown_fields=True, frozen=True, array_like=True):
-    """One ground action: its name and arguments; encoded as [name, [arg...]]."""
+class Step(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """One ground action: its name and arguments."""
 
     name: str
     args: list[str]
 
 
-class SolveReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class SolveReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A validated plan and what finding it took."""
 
     steps: list[Step]

@@ -12,7 +12,7 @@ Outcome = Literal["ok", "error", "no_service", "timeout"]
 Side = Literal["caller", "callee", "both"]
 
 
-class Exchange(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class Exchange(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A request and what came of it: correlation id, endpoints, times (ns since epoch), payloads.
 
     `seq` numbers the records of one process so that the recorder counts what was dropped in between.
@@ -30,7 +30,7 @@ class Exchange(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     latency_ms: float
     outcome: Outcome
     request: msgspec.Raw
-    reply: msgspec.Raw = msgspec.field(default_factory=lambda: msgspec.Raw(b"null"))  # the reply's JSON, or null
+    reply: msgspec.Raw | msgspec.UnsetType = msgspec.UNSET  # the reply's JSON; left out when there is none
     error: ErrorReply | None = None
     server_ms: float | None = None
     process: str = ""

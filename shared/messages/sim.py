@@ -8,19 +8,19 @@ from typing import Literal
 import msgspec
 
 from shared.environment import Scenario
-from shared.geometry import Pose2D
+from shared.geometry import Point2, Pose2D
 
 GraspTypeName = Literal["front", "top", "left", "right"]
 
 
-class ResetRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class ResetRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Start a scenario: a shipped one by name, or an inline Scenario (tests, randomised benchmarks)."""
 
     scenario: str = ""
     inline: Scenario | None = None
 
 
-class ResetReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class ResetReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """The scenario now running: its map, the robot's start pose and the objects placed."""
 
     scenario: str
@@ -31,11 +31,11 @@ class ResetReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     sim_time: float
 
 
-class LocaliseRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class LocaliseRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Ask where the base is."""
 
 
-class LocaliseReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class LocaliseReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """The base pose estimate: the true pose plus noise up to e_nav."""
 
     pose: Pose2D
@@ -43,28 +43,28 @@ class LocaliseReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     sim_time: float
 
 
-class RegionGoal(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
-    """A base region to enter (polygon, [x, y] vertices) and its heading rule: face `face` with the
+class RegionGoal(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """A base region to enter (polygon, its vertices) and its heading rule: face `face` with the
     working direction (heading = bearing to face + working_direction_deg), else the fixed `yaw`."""
 
-    polygon: list[tuple[float, float]]
+    polygon: list[Point2]
     face: tuple[float, float] | None = None
     working_direction_deg: float = 180.0
     yaw: float | None = None
 
 
-class NavigateRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class NavigateRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Drive to an exact pose or into a region: exactly one of the two."""
 
     pose: Pose2D | None = None
     region: RegionGoal | None = None
 
 
-class NavigateReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class NavigateReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Where navigation ended (its goal, or where `stop` left the base), the path driven and how long it took."""
 
     pose: Pose2D
-    path: list[tuple[float, float]]
+    path: list[Point2]
     length: float
     exact: bool
     duration_s: float
@@ -72,11 +72,11 @@ class NavigateReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     outcome: Literal["arrived", "stopped"] = "arrived"
 
 
-class StopRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class StopRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Stop the navigation in progress: the base stays where it got to."""
 
 
-class StopReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class StopReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Whether a navigation was interrupted, and where the base is now."""
 
     stopped: bool
@@ -85,13 +85,13 @@ class StopReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     sim_time: float
 
 
-class DetectRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class DetectRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Scan from the current pose; with `object`, fail unless that object is seen."""
 
     object: str = ""
 
 
-class Detection(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class Detection(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """One object seen: its name, class and measured centre (noise up to e_obj on the floor plane)."""
 
     name: str
@@ -101,7 +101,7 @@ class Detection(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     z: float
 
 
-class DetectReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class DetectReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Every object inside the scan footprint and in line of sight."""
 
     detections: list[Detection]
@@ -109,14 +109,14 @@ class DetectReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     sim_time: float
 
 
-class GraspRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class GraspRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Grasp an object from the current pose; without a type the simulator chooses one that works."""
 
     object: str
     grasp_type: GraspTypeName | None = None
 
 
-class GraspPhase(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class GraspPhase(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """One phase of a grasp motion (to pre-grasp, approach, close, lift, retreat): its sim time and what happened."""
 
     name: str
@@ -124,7 +124,7 @@ class GraspPhase(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     detail: str
 
 
-class GraspReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class GraspReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """The grasp done: its type, the arm configuration it grasped in and its phases (their durations add up
     to `duration_s`); the arm is back in the carry pose holding the object."""
 
@@ -136,11 +136,11 @@ class GraspReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     phases: list[GraspPhase] = []
 
 
-class PutOnTrayRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class PutOnTrayRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Put the object in the gripper on the tray."""
 
 
-class PutOnTrayReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class PutOnTrayReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """What is now on the tray."""
 
     object: str
@@ -149,13 +149,13 @@ class PutOnTrayReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     sim_time: float
 
 
-class DeliverRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class DeliverRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Hand what is on the tray to the user at a place of the map."""
 
     place: str = "order"
 
 
-class DeliverReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class DeliverReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """The objects handed over."""
 
     objects: list[str]
@@ -164,15 +164,15 @@ class DeliverReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     sim_time: float
 
 
-class HumanWalkRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class HumanWalkRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Make a person walk a polyline at `speed` m/s, starting `delay_s` sim seconds from now."""
 
-    path: list[tuple[float, float]]
+    path: list[Point2]
     speed: float = 0.8
     delay_s: float = 0.0
 
 
-class HumanWalkReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class HumanWalkReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """When the walk starts and ends on the sim clock."""
 
     start_time: float
@@ -181,11 +181,11 @@ class HumanWalkReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     sim_time: float
 
 
-class SenseHumanRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class SenseHumanRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Ask where the person is now."""
 
 
-class HumanReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class HumanReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """The person's position and radius, and whether they are still walking."""
 
     x: float
@@ -196,11 +196,11 @@ class HumanReply(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     sim_time: float
 
 
-class StateRequest(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class StateRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Ask for the simulator's state."""
 
 
-class SimState(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+class SimState(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """The state stream (srs/v1/sim/state) and the `state` reply: scenario, true pose, sim clock, load."""
 
     scenario: str
@@ -209,3 +209,5 @@ class SimState(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     holding: str | None = None
     tray: list[str] = []
     human: tuple[float, float] | None = None
+    clock_ns: int = 0
+    """Where `sim_time` lies on the logs' timeline (ns): what the simulator's viewer channels are logged at."""

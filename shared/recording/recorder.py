@@ -29,14 +29,15 @@ from shared.keys import PREFIX, RECORD_PREFIX
 from shared.messages.backbone import SchemaReply, SchemaRequest
 from shared.recording import validate
 from shared.recording.pairing import PAIR_WINDOW_S, Pairing
-from shared.recording.schema import exchange_schema
+from shared.recording.schema import ANY_OBJECT, attached_log_time, exchange_schema
+from shared.recording.schema_rules import DRAFT_2020_12
 from shared.rpc import Client, RpcError
 from shared.secure.profile import security_metadata
 from shared.service import ServiceContext
 
 log = logging.getLogger(__name__)
 SCHEMA_TIMEOUT_S = 1.0
-GENERIC_MESSAGE = {"type": "object", "additionalProperties": True}
+GENERIC_MESSAGE = {"$schema": DRAFT_2020_12, **ANY_OBJECT}
 MAX_SEQ_RATE = 1_000_000  # records a second no process can exceed: a faster jump in `seq` is forged
 MAX_BURST = 20_000  # an emitter's whole queue (10,000), twice
 
@@ -121,7 +122,10 @@ class Recorder:
     def _enqueue(self, kind: str, sample: zenoh.Sample) -> None:
         self.received += 1
         try:
-            self._queue.put_nowait((kind, str(sample.key_expr), sample.payload.to_bytes(), time.time_ns()))
+            now = time.time_ns()
+            if kind == "publication" and sample.attachment is not None:  # on the simulator's timeline: logged at its time
+                now = validate.log_time(attached_log_time(sample.attachment.to_bytes()), now)
+            self._queue.put_nowait((kind, str(sample.key_expr), sample.payload.to_bytes(), now))
         except queue.Full:
             self.dropped += 1
 
@@ -268,7 +272,8 @@ class Recorder:
         service, _, topic = key.removeprefix(PREFIX + "/").partition("/")
         got = self._ask(service, SchemaRequest(topic=topic)) if topic else None
         name = got.names[0] if got and got.names else "message"
-        return f"srs.{service}.{name}", (got.message if got and got.message else GENERIC_MESSAGE)
+        qualified = name if "." in name else f"srs.{service}.{name}"  # Foxglove's own types keep their names
+        return qualified, (got.message if got and got.message else GENERIC_MESSAGE)
 
     def stats(self) -> dict[str, Any]:
         return {"file": str(self.path), "first_file": str(self.first), "received": self.received,

@@ -76,3 +76,9 @@ def publication(data: bytes) -> None:
         _decode_any(data)
     except msgspec.DecodeError:
         raise Refused("publication is not JSON") from None
+
+
+def log_time(attached: int | None, recv_ns: int) -> int:
+    """The log time of a publication: the one it carries (the simulator's timeline) if within a day of its arrival,
+    else its arrival time."""
+    return attached if attached is not None and abs(attached - recv_ns) <= MAX_SKEW_NS else recv_ns

@@ -172,7 +172,7 @@ class Client:
         self.emitter.emit(Exchange(
             id=rid, caller=self.caller, callee=service, method=method, key=method_key(service, method), instance=instance,
             request_ns=sent_ns, reply_ns=sent_ns + int(latency_ms * 1e6), latency_ms=latency_ms, outcome=outcome,
-            request=msgspec.Raw(payload or b"null"), reply=msgspec.Raw(body if body is not None else b"null"),
+            request=msgspec.Raw(payload or b"null"), reply=msgspec.Raw(body) if body is not None else msgspec.UNSET,
             error=error.to_reply() if error is not None else None, server_ms=server_ms, paired=paired,
         ))
 

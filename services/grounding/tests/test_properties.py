@@ -59,7 +59,7 @@ def _ground(req: GraspRequest) -> GraspReply:
 
 
 def _polygon(reply: GraspReply) -> shapely.MultiPolygon:
-    return shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in reply.region.coordinates])
+    return shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in reply.region.coordinates()])
 
 
 def _constraint(req: GraspRequest, x: float, y: float, d_max: float) -> float:

@@ -24,7 +24,7 @@ CH6 = [
 
 
 def _region(reply):
-    return shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in reply.region.coordinates])
+    return shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in reply.region.coordinates()])
 
 
 @pytest.mark.parametrize("scenario, obj, band, cut, pose", CH6)

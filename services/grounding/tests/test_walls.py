@@ -22,7 +22,7 @@ OBJECT = Point3D(0.0, 0.3, 0.95)  # 0.3 m from the wall y = 0 and 0.1 m from the
 
 
 def _region(reply: GraspReply) -> shapely.MultiPolygon:
-    return shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in reply.region.coordinates])
+    return shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in reply.region.coordinates()])
 
 
 def _below(reply: GraspReply) -> float:

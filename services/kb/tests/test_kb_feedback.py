@@ -16,7 +16,7 @@ def _workspaces(kb: KnowledgeBase, obj: str) -> list[str]:
 
 
 def _candidates(kb: KnowledgeBase, obj: str) -> list[str]:
-    return [a[2] for a in kb.facts(obj).atoms if a[0] == "candidate"]
+    return [a[2] for a in kb.facts(obj).atom_lists() if a[0] == "candidate"]
 
 
 def test_workspace_of_puts_the_belief_first_then_likelihood(kb: KnowledgeBase) -> None:
@@ -57,7 +57,7 @@ def test_detection_makes_the_location_certain(kb: KnowledgeBase) -> None:
     kb.update(Detected("MilkBox0", "Dishwasher0", -2.95, 0.2, 0.95))
     loc = kb.location_of("MilkBox0")
     assert (loc.parent, loc.detected, loc.location.x, loc.location.y, loc.location.z) == ("Dishwasher0", True, -2.95, 0.2, 0.95)
-    atoms = kb.facts("MilkBox0").atoms
+    atoms = kb.facts("MilkBox0").atom_lists()
     assert ["located", "MilkBox0", "Dishwasher0"] in atoms
     assert [a for a in atoms if a[0] == "candidate"] == [["candidate", "MilkBox0", "Dishwasher0"]]
     assert _workspaces(kb, "MilkBox0")[0] == "Dishwasher0"
@@ -70,21 +70,21 @@ def test_facts_follow_a_whole_fetch(kb: KnowledgeBase) -> None:
         "workspace": ["Dishwasher0", "Fridge0", "Oven0", "Sink0", "Sofa0", "Stove0", "Table0"],
         "place": ["charging", "home", "order"],
     }
-    assert facts.atoms == [["robot-at", "home"], ["candidate", "MilkBox0", "Table0"], ["candidate", "MilkBox0", "Fridge0"],
+    assert facts.atom_lists() == [["robot-at", "home"], ["candidate", "MilkBox0", "Table0"], ["candidate", "MilkBox0", "Fridge0"],
                            ["candidate", "MilkBox0", "Dishwasher0"], ["gripper-empty"], ["user-at", "order"]]
     kb.update(Moved("Table0"))
     kb.update(Detected("MilkBox0", "Table0", 0.65, 0.79, 0.84))
     kb.update(Grasped("MilkBox0"))
-    atoms = kb.facts().atoms
+    atoms = kb.facts().atom_lists()
     assert ["robot-at", "Table0"] in atoms and ["holding", "MilkBox0"] in atoms
     assert ["gripper-empty"] not in atoms and not [a for a in atoms if a[0] in ("located", "candidate")]
     assert kb.location_of("MilkBox0").status == "grasped"
     kb.update(OnTray("MilkBox0"))
-    atoms = kb.facts().atoms
+    atoms = kb.facts().atom_lists()
     assert ["on-tray", "MilkBox0"] in atoms and ["gripper-empty"] in atoms and ["holding", "MilkBox0"] not in atoms
     kb.update(Moved("order"))
     kb.update(Delivered("MilkBox0"))
-    assert kb.facts().atoms == [["robot-at", "order"], ["delivered", "MilkBox0"], ["gripper-empty"], ["user-at", "order"]]
+    assert kb.facts().atom_lists() == [["robot-at", "order"], ["delivered", "MilkBox0"], ["gripper-empty"], ["user-at", "order"]]
     assert kb.location_of("MilkBox0").status == "delivered"
 
 
@@ -92,7 +92,7 @@ def test_facts_for_one_item_only(kb: KnowledgeBase) -> None:
     kb.reset(Reset("salford-house"))
     facts = kb.facts("Cup1")
     assert facts.objects["item"] == ["Cup1"]
-    assert {a[1] for a in facts.atoms if a[0] == "candidate"} == {"Cup1"}
+    assert {a[1] for a in facts.atom_lists() if a[0] == "candidate"} == {"Cup1"}
     assert len(kb.facts().objects["item"]) == 8
 
 

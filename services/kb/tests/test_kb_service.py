@@ -52,7 +52,7 @@ def test_every_method_answers_and_changes_are_published(tmp_path: Path) -> None:
             done = client.call("kb", "update", m.UpdateRequest(m.Detected("MilkBox1", "KitchenTable1", 2.01, 5.36, 0.84)),
                                m.UpdateReply)
             facts = client.call("kb", "facts", m.FactsRequest("MilkBox1"), m.FactsReply)
-            assert ["located", "MilkBox1", "KitchenTable1"] in facts.atoms
+            assert ["located", "MilkBox1", "KitchenTable1"] in facts.atom_lists()
             ask = client.call("kb", "sparql", m.SparqlRequest("ASK { map:MilkBox1 srs:detected true }"), m.SparqlReply)
             assert ask.boolean is True
             seen = [events.get(timeout=10.0) for _ in range(2)]

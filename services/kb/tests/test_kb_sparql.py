@@ -7,7 +7,7 @@ import pytest
 
 from services.kb.knowledge_base import KnowledgeBase
 from shared.errors import DomainError
-from shared.messages.kb import Detected, Reset
+from shared.messages.kb import Detected, Reset, Row
 
 _RUNAWAY = "SELECT (COUNT(*) AS ?n) WHERE { ?a ?b ?c . ?d ?e ?f . ?g ?h ?i . ?j ?k ?l }"
 
@@ -21,7 +21,7 @@ def _refused(kb: KnowledgeBase, query: str) -> DomainError:
 def test_select_and_ask_see_the_current_state(kb: KnowledgeBase) -> None:
     reply = kb.sparql("SELECT ?ws WHERE { map:MilkBox0 srs:aboveOf ?ws }", 10)
     assert (reply.form, reply.variables, reply.rows, reply.truncated) == (
-        "select", ["ws"], [["<http://www.srs-project.eu/ontologies/map#Table0>"]], False)
+        "select", ["ws"], [Row(["<http://www.srs-project.eu/ontologies/map#Table0>"])], False)
     kb.update(Detected("MilkBox0", "Dishwasher0", -2.95, 0.2, 0.95))
     assert kb.sparql("ASK { map:MilkBox0 srs:aboveOf map:Dishwasher0 ; srs:detected true }", 10).boolean is True
     assert kb.sparql("ASK { map:MilkBox0 srs:aboveOf map:Table0 }", 10).boolean is False
@@ -29,7 +29,7 @@ def test_select_and_ask_see_the_current_state(kb: KnowledgeBase) -> None:
 
 def test_subproperties_are_in_the_ontology(kb: KnowledgeBase) -> None:
     rows = kb.sparql("SELECT ?p WHERE { ?p rdfs:subPropertyOf srs:spatiallyRelated } ORDER BY ?p", 10).rows
-    assert [r[0].rsplit("#", 1)[1].rstrip(">") for r in rows] == ["aboveOf", "deliveredTo", "insideOf", "robotAt"]
+    assert [r.terms[0].rsplit("#", 1)[1].rstrip(">") for r in rows] == ["aboveOf", "deliveredTo", "insideOf", "robotAt"]
 
 
 @pytest.mark.parametrize("update", [
@@ -78,7 +78,7 @@ def test_a_result_far_over_a_pipe_buffer_arrives_whole(tmp_path) -> None:
     big = KnowledgeBase(tmp_path / "big", sparql_timeout_s=10.0, sparql_row_cap=100_000)
     try:
         big.reset(Reset("ipa-kitchen"))
-        n = int(big.sparql("SELECT (COUNT(*) AS ?n) WHERE { ?s ?p ?o }", 1).rows[0][0].split('"')[1])
+        n = int(big.sparql("SELECT (COUNT(*) AS ?n) WHERE { ?s ?p ?o }", 1).rows[0].terms[0].split('"')[1])
         every = big.sparql("SELECT * WHERE { ?s ?p ?o . VALUES ?k { 1 2 3 4 5 6 } }", 100_000)
         assert len(every.rows) == 6 * n and not every.truncated
         assert len(msgspec.json.encode(every)) > 4 * 65536

@@ -90,7 +90,7 @@ def test_the_query_process_has_no_network(endpoint: tuple[str, list[str]]) -> No
         write_frame(proc.stdin, [b"", f"SELECT * WHERE {{ SERVICE <{url}> {{ ?s ?p ?o }} }}", 10])
         answer = read_frame(proc.stdout)
         write_frame(proc.stdin, [None, "ASK { }", 1])
-        assert read_frame(proc.stdout) == ["ok", {"form": "ask", "boolean": True, "variables": [], "rows": [], "truncated": False}]
+        assert read_frame(proc.stdout) == ["ok", {"form": "ask", "boolean": True}]  # defaults are left out
     finally:
         proc.kill()
         proc.wait()

@@ -7,7 +7,7 @@ from collections.abc import Iterator
 import pytest
 
 from services.planner.service import build as build_planner
-from shared.messages.kb import FactsReply, FactsRequest, NotFound, UpdateReply, UpdateRequest
+from shared.messages.kb import Atom, FactsReply, FactsRequest, NotFound, UpdateReply, UpdateRequest
 from shared.messages.planner import PlanReply, PlanRequest, SolveReply, SolveRequest
 from shared.rpc import Client, RemoteError
 from shared.testing import registered_build, rpc_client, running_router, running_service
@@ -25,7 +25,7 @@ def client() -> Iterator[Client]:
 
 def test_plan_from_the_kb_then_replan_after_a_miss(client: Client) -> None:
     facts = client.call("kb", "facts", FactsRequest(obj="MilkBox0"), FactsReply)
-    first = [a[2] for a in facts.atoms if a[0] == "candidate"][0]
+    first = [a[2] for a in facts.atom_lists() if a[0] == "candidate"][0]
     reply = client.call("planner", "plan", PlanRequest("fetch", "MilkBox0"), PlanReply)
     assert reply.workspace == first
     assert reply.steps[0].symbol == "move(base, near, workspace_of(MilkBox0))"
@@ -36,12 +36,12 @@ def test_plan_from_the_kb_then_replan_after_a_miss(client: Client) -> None:
     client.call("kb", "update", UpdateRequest(NotFound("MilkBox0", first)), UpdateReply)
     again = client.call("planner", "plan", PlanRequest("fetch", "MilkBox0", search="gbfs"), PlanReply)
     assert again.workspace != first
-    assert again.workspace == [a[2] for a in client.call("kb", "facts", FactsRequest(obj="MilkBox0"), FactsReply).atoms if a[0] == "candidate"][0]
+    assert again.workspace == [a[2] for a in client.call("kb", "facts", FactsRequest(obj="MilkBox0"), FactsReply).atom_lists() if a[0] == "candidate"][0]
 
 
 def test_plan_from_an_explicit_state(client: Client) -> None:
     state = FactsReply({"item": ["Medicine0"], "workspace": ["IkeaShelfMilan"], "place": ["home", "order"]},
-                       [["robot-at", "home"], ["gripper-empty"], ["user-at", "order"], ["candidate", "Medicine0", "IkeaShelfMilan"]])
+                       [Atom(a) for a in (["robot-at", "home"], ["gripper-empty"], ["user-at", "order"], ["candidate", "Medicine0", "IkeaShelfMilan"])])
     reply = client.call("planner", "plan", PlanRequest("fetch", "Medicine0", state=state), PlanReply)
     assert reply.workspace == "IkeaShelfMilan"
     assert reply.steps[2].symbol == "move(base, near, Medicine0)"
@@ -52,8 +52,8 @@ def test_plan_from_an_explicit_state(client: Client) -> None:
     [
         (PlanRequest("dance", "MilkBox0"), "bad_request", "unknown task 'dance'"),
         (PlanRequest("fetch", "Spoon0", state=FactsReply({"item": ["MilkBox0"]}, [])), "not_found", "unknown object 'Spoon0'"),
-        (PlanRequest("fetch", "MilkBox0", state=FactsReply({"item": ["MilkBox0"], "place": ["home"]}, [["robot-at", "home"]])), "no_solution", "no candidate workspace is left"),
-        (PlanRequest("fetch", "MilkBox0", state=FactsReply({"item": ["MilkBox0"]}, [["fly", "MilkBox0"]])), "bad_request", "unknown predicate"),
+        (PlanRequest("fetch", "MilkBox0", state=FactsReply({"item": ["MilkBox0"], "place": ["home"]}, [Atom(["robot-at", "home"])])), "no_solution", "no candidate workspace is left"),
+        (PlanRequest("fetch", "MilkBox0", state=FactsReply({"item": ["MilkBox0"]}, [Atom(["fly", "MilkBox0"])])), "bad_request", "unknown predicate"),
     ],
 )
 def test_bad_plan_requests_get_typed_errors(client: Client, request_: PlanRequest, code: str, text: str) -> None:

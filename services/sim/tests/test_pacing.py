@@ -13,7 +13,7 @@ import pytest
 from services.sim.bench import SEARCH_POSE
 from services.sim.errors import SimFailure
 from services.sim.simulation import Simulation
-from shared.geometry import Pose2D
+from shared.geometry import Point2, Pose2D
 from shared.messages import sim as m
 
 PACE = 5.0
@@ -75,7 +75,7 @@ def test_stop_leaves_the_base_part_way_and_the_drive_replies_stopped(paced: Simu
     assert reply.pose == here == stop.pose
     goal = (SEARCH_POSE.x, SEARCH_POSE.y)
     assert math.dist((here.x, here.y), ORIGIN) > 0.2 and math.dist((here.x, here.y), goal) > 0.2
-    assert reply.path[-1] == pytest.approx((here.x, here.y))
+    assert (reply.path[-1].x, reply.path[-1].y) == pytest.approx((here.x, here.y))
     assert 0.2 < reply.length < math.dist(ORIGIN, goal)
     full = paced.time.travel(math.dist(ORIGIN, goal), SEARCH_POSE.yaw, True)
     assert paced.time.startup_s < reply.duration_s < full and reply.sim_time == pytest.approx(reply.duration_s)
@@ -87,7 +87,7 @@ def test_after_a_stop_the_next_drive_arrives(paced: Simulation) -> None:
     paced.reset(m.ResetRequest("exp1"))
     idle = paced.stop()
     assert not idle.stopped and idle.pose == Pose2D(0.0, 0.0, 0.0)
-    ahead = m.RegionGoal([(0.3, -0.1), (0.5, -0.1), (0.5, 0.1), (0.3, 0.1)], yaw=0.0)
+    ahead = m.RegionGoal(Point2.of([(0.3, -0.1), (0.5, -0.1), (0.5, 0.1), (0.3, 0.1)]), yaw=0.0)
     t0 = time.monotonic()
     reply = paced.navigate(m.NavigateRequest(region=ahead))
     wall = time.monotonic() - t0

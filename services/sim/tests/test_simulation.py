@@ -11,7 +11,7 @@ from services.sim.errors import SimFailure
 from services.sim.grasping import GraspSolver
 from services.sim.simulation import Simulation
 from shared.environment import GraspableObject, Scenario, load_scenario
-from shared.geometry import Pose2D
+from shared.geometry import Point2, Pose2D
 from shared.messages import sim as m
 
 
@@ -91,7 +91,7 @@ def test_navigation_failures_are_typed(sim: Simulation) -> None:
         sim.navigate(m.NavigateRequest(pose=Pose2D(0.65, 1.21, 0.0)))
     assert err.value.code == "unreachable"
     with pytest.raises(SimFailure) as err:
-        sim.navigate(m.NavigateRequest(region=m.RegionGoal([(-3.4, 0.0), (-3.0, 0.0), (-3.0, 0.3)])))
+        sim.navigate(m.NavigateRequest(region=m.RegionGoal(Point2.of([(-3.4, 0.0), (-3.0, 0.0), (-3.0, 0.3)]))))
     assert err.value.code == "bad_request"
     with pytest.raises(SimFailure, match="exactly one"):
         sim.navigate(m.NavigateRequest())
@@ -151,7 +151,7 @@ def test_human_walks_the_path_in_sim_time(sim: Simulation) -> None:
     sim.reset(m.ResetRequest("exp1"))
     with pytest.raises(SimFailure):
         sim.sense_human()
-    walk = sim.walk_human(m.HumanWalkRequest([(1.0, -1.0), (1.0, 1.0)], speed=0.5))
+    walk = sim.walk_human(m.HumanWalkRequest(Point2.of([(1.0, -1.0), (1.0, 1.0)]), speed=0.5))
     assert walk.end_time == pytest.approx(4.0)
     sim.localise()
     seen = sim.sense_human()

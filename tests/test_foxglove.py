@@ -1,0 +1,129 @@
+"""Foxglove shows the fetch (docs: issue 12): every schema the running system declares passes the rules of Foxglove's
+JSON Schema parser, and every message of the log of a fetch is valid against its channel's schema."""
+
+from __future__ import annotations
+
+import io
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+import zenoh
+from rich.console import Console
+
+from harness.experiments.mission import ExperimentRun, run_experiment
+from harness.experiments.thesis import EXPERIMENTS
+from shared.launcher.registry import DEFAULT_REGISTRY, load_registry
+from shared.messages.backbone import Health, HealthRequest, SchemaReply, SchemaRequest
+from shared.recording.check import ChannelCheck, check_log
+from shared.recording.logfile import recover
+from shared.recording.schema_rules import problems
+from shared.replay.log_reader import read
+from shared.rpc import Client
+from tests.conftest import FullSet
+
+
+@pytest.fixture(scope="module")
+def fetched(full_set: FullSet, session: zenoh.Session) -> ExperimentRun:
+    """Experiment 2 (what `make demo` runs) on the module's set, both approaches."""
+    run = run_experiment(session, EXPERIMENTS[2], Console(file=io.StringIO(), width=200))
+    assert run.on_tray
+    return run
+
+
+def settled_log(session: zenoh.Session, quiet_s: float = 1.5) -> None:
+    """Wait until the recorder has written everything and closed its chunk (its count stays still for `quiet_s`)."""
+    client, last, since = Client(session, "test"), -1, time.monotonic()
+    while time.monotonic() - since < quiet_s:
+        written = client.call("recorder", "_health", HealthRequest(), Health).extra["written"]
+        if written != last:
+            last, since = written, time.monotonic()
+        time.sleep(0.1)
+
+
+@pytest.fixture(scope="module")
+def log_copy(fetched: ExperimentRun, full_set: FullSet, session: zenoh.Session, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The set's log so far, copied whole (the recorder is still writing it)."""
+    settled_log(session)
+    copy = tmp_path_factory.mktemp("foxglove") / "log.mcap"
+    recover(full_set.log, copy)
+    return copy
+
+
+@pytest.fixture(scope="module")
+def log_checks(log_copy: Path) -> list[ChannelCheck]:
+    """`srs log check` of the log."""
+    return check_log(log_copy)
+
+
+def declared_schemas(session: zenoh.Session) -> Iterator[tuple[str, dict[str, Any] | None]]:
+    """Every schema every service declares: each method's request and reply, each topic's message."""
+    client = Client(session, "test")
+    for spec in load_registry(DEFAULT_REGISTRY):
+        health = client.call(spec.name, "_health", HealthRequest(), Health)
+        for method in health.methods:
+            got = client.call(spec.name, "_schema", SchemaRequest(method=method), SchemaReply)
+            yield f"{spec.name}/{method} request", got.request
+            yield f"{spec.name}/{method} reply", got.reply
+        for topic in health.topics:
+            yield f"{spec.name}/{topic}", client.call(spec.name, "_schema", SchemaRequest(topic=topic), SchemaReply).message
+
+
+def test_every_schema_the_running_system_declares_parses_in_foxglove(fetched: ExperimentRun, session: zenoh.Session) -> None:
+    schemas = dict(declared_schemas(session))
+    assert {"sim/state", "coordinator/events", "kb/events"} <= set(schemas)
+    assert len(schemas) > 60
+    rejected = {where: problems(schema) if schema else ["no schema"] for where, schema in schemas.items()
+                if schema is None or problems(schema)}
+    assert rejected == {}
+
+
+def test_every_channel_of_the_log_is_accepted_and_every_message_valid(log_checks: list[ChannelCheck]) -> None:
+    assert [(c.topic, c.problems, c.errors) for c in log_checks if not c.ok] == []
+    topics = {c.topic for c in log_checks}
+    assert {"srs/v1/sim/navigate", "srs/v1/grounding-grasp/ground", "srs/v1/coordinator/events"} <= topics
+    assert sum(c.messages for c in log_checks) > 200
+
+
+SCENE = {"srs/v1/sim/viz/tf": "foxglove.FrameTransforms", "srs/v1/sim/viz/pose": "foxglove.PoseInFrame",
+         "srs/v1/sim/viz/home": "foxglove.SceneUpdate", "srs/v1/sim/viz/robot": "foxglove.SceneUpdate",
+         "srs/v1/sim/viz/things": "foxglove.SceneUpdate", "srs/v1/sim/viz/path": "foxglove.PosesInFrame",
+         "srs/v1/sim/viz/trajectory": "foxglove.PosesInFrame", "srs/v1/grounding-grasp/viz/grounding": "foxglove.SceneUpdate",
+         "srs/v1/grounding-scan/viz/scan": "foxglove.SceneUpdate", "srs/v1/coordinator/viz/log": "foxglove.Log"}
+
+
+def test_the_scene_channels_have_foxglove_schemas(log_checks: list[ChannelCheck]) -> None:
+    assert {c.topic: c.schema for c in log_checks if c.topic in SCENE} == SCENE
+    assert all(c.messages > 0 for c in log_checks if c.topic in SCENE)
+
+
+def test_the_simulator_channels_follow_simulated_time(fetched: ExperimentRun, log_copy: Path) -> None:
+    times: dict[str, list[int]] = {}
+    driving = 0.0
+    for m in read(log_copy):
+        times.setdefault(m.topic, []).append(m.log_time)
+        if m.topic == "srs/v1/sim/navigate" and m.exchange()["outcome"] == "ok":
+            driving += m.exchange()["reply"]["duration_s"]
+    simulated = fetched.region.result.sim_time_s + fetched.pose.result.sim_time_s
+    wall = (max(times["srs/v1/sim/navigate"]) - min(times["srs/v1/sim/reset"])) / 1e9
+    tf = times["srs/v1/sim/viz/tf"]
+    assert (max(tf) - min(tf)) / 1e9 >= 0.95 * simulated > 5 * wall  # the timeline is the sim's, not the wall clock's
+    assert len(times["srs/v1/sim/viz/pose"]) >= 9 * driving  # the base pose at 10 Hz of sim time while it moves
+    log = times["srs/v1/coordinator/viz/log"]
+    assert (max(log) - min(log)) / 1e9 >= 0.8 * simulated  # the task's log lines on the same timeline
+
+
+def test_log_check_reports_a_channel_foxglove_would_reject(tmp_path: Path) -> None:
+    from mcap.writer import Writer
+
+    path = tmp_path / "bad.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start()
+        sid = w.register_schema("bad", "jsonschema", b'{"type": "object", "properties": {"x": {"anyOf": [{"type": "number"}, {"type": "null"}]}}}')
+        w.add_message(w.register_channel("t", "json", sid), log_time=1, data=b'{"x": "a"}', publish_time=1)
+        w.finish()
+    (check,) = check_log(path)
+    assert not check.ok and check.invalid == 1 and any("x" in p for p in check.problems)
