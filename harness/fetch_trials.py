@@ -40,7 +40,7 @@ from shared.environment import (
     load_environment,
 )
 from shared.errors import DomainError
-from shared.geometry import Box, Point3D, Pose2D
+from shared.geometry import Box, Point2, Point3D, Pose2D
 from shared.messages import sim as m
 from shared.messages.coordinator import StartRequest
 from shared.messages.grounding import GRASP_TYPES
@@ -347,7 +347,7 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
     def outcome(success: bool, reason: str, phase: str, reached: bool = True) -> Outcome:
         return Outcome(trial.index, trial.env, method, success, reason, phase, regroundings, tuple(times), reach_s if reached else None,
                        fallbacks, detected, sim.state().pose, None if goal is None else goal.pose,
-                       () if goal is None or goal.region is None else tuple(goal.region.polygon))
+                       () if goal is None or goal.region is None else tuple(Point2.pairs(goal.region.polygon)))
 
     while True:
         robot = sim.localise().pose

@@ -62,9 +62,9 @@ def test_the_base_stands_only_where_some_grasp_type_is_open() -> None:
     assert gaps.types == ["front", "top"] and 0 < gaps.any_open.sum() < len(gaps.bearings) / 2
     reply, plain = answer_grasp(scene(*cups)), answer_grasp(scene())
     assert open_at(gaps, math.degrees(math.atan2(reply.pose.y - OBJ.y, reply.pose.x - OBJ.x)) % 360)
-    region = shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in reply.region.coordinates])
-    whole = shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in plain.region.coordinates])
-    pts = np.array([pt for p in reply.region.coordinates for pt in p[0]])
+    region = shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in reply.region.coordinates()])
+    whole = shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in plain.region.coordinates()])
+    pts = np.array([pt for p in reply.region.coordinates() for pt in p[0]])
     bearings = np.degrees(np.arctan2(pts[:, 1] - OBJ.y, pts[:, 0] - OBJ.x)) % 360
     assert 0 < region.area <= whole.area and all(open_at(gaps, b) for b in bearings)
     assert reply.open_types == ["front", "top"]
