@@ -183,7 +183,7 @@ def served_record(service: str, instance: str, m: Method, call: meta.CallMeta | 
     return Exchange(
         id=rid, caller=caller, callee=service, method=m.name, key=m.key, request_ns=started_ns,
         reply_ns=started_ns + int(server_ms * 1e6), latency_ms=server_ms, outcome="ok" if error is None else "error",
-        request=msgspec.Raw(request if len(request) <= MAX_REQUEST_BYTES and _is_json(request) else b"null"), reply=msgspec.Raw(body if body is not None else b"null"),
+        request=msgspec.Raw(request if len(request) <= MAX_REQUEST_BYTES and _is_json(request) else b"null"), reply=msgspec.Raw(body) if body is not None else msgspec.UNSET,
         error=error, server_ms=server_ms, instance=instance, side="callee", paired=call is not None and call.recorded)
 
 
