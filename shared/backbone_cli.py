@@ -132,6 +132,21 @@ def traffic(file: str, registry: str | None, as_json: bool) -> None:
 
 @log.command()
 @click.argument("file", type=click.Path(exists=True, dir_okay=False))
+@click.option("-o", "--output", default="scene.png", show_default=True, help="PNG to write.")
+@click.option("--at", "at_s", type=float, default=None, help="Seconds into the log (default: its end).")
+def picture(file: str, output: str, at_s: float | None) -> None:
+    """Draw the top view of what Foxglove's 3D panel shows from a log (its foxglove.* channels)."""
+    from shared.viz.picture import draw, scene_at
+
+    scene = scene_at(Path(file), at_s)
+    if not scene.entities and scene.base is None:
+        raise click.ClickException(f"{file} has no foxglove.* scene channels")
+    draw(scene, Path(output), f"{Path(file).name} at {scene.end_s:.1f} s")
+    click.echo(f"wrote {output}")
+
+
+@log.command()
+@click.argument("file", type=click.Path(exists=True, dir_okay=False))
 def check(file: str) -> None:
     """Would Foxglove show every channel? Schemas against its parser's rules, messages against their schemas."""
     from shared.recording.check import check_log

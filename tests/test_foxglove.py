@@ -22,6 +22,7 @@ from shared.recording.logfile import recover
 from shared.recording.schema_rules import problems
 from shared.replay.log_reader import read
 from shared.rpc import Client
+from shared.viz.picture import draw, scene_at
 from tests.conftest import FullSet
 
 
@@ -113,6 +114,15 @@ def test_the_simulator_channels_follow_simulated_time(fetched: ExperimentRun, lo
     assert len(times["srs/v1/sim/viz/pose"]) >= 9 * driving  # the base pose at 10 Hz of sim time while it moves
     log = times["srs/v1/coordinator/viz/log"]
     assert (max(log) - min(log)) / 1e9 >= 0.8 * simulated  # the task's log lines on the same timeline
+
+
+def test_the_picture_draws_the_scene_foxglove_shows(log_copy: Path, tmp_path: Path) -> None:
+    scene = scene_at(log_copy)
+    ids = {eid for _, eid in scene.entities}
+    assert {"Table0", "wall0", "MilkBox0", "p_star", "region", "frs/plateau"} <= ids and scene.base is not None
+    out = tmp_path / "scene.png"
+    draw(scene, out, "test")
+    assert out.read_bytes().startswith(b"\x89PNG")
 
 
 def test_log_check_reports_a_channel_foxglove_would_reject(tmp_path: Path) -> None:
