@@ -119,7 +119,7 @@ def test_the_simulator_channels_follow_simulated_time(fetched: ExperimentRun, lo
 def test_the_picture_draws_the_scene_foxglove_shows(log_copy: Path, tmp_path: Path) -> None:
     scene = scene_at(log_copy)
     ids = {eid for _, eid in scene.entities}
-    assert {"Table0", "wall0", "MilkBox0", "p_star", "region", "frs/plateau"} <= ids and scene.base is not None
+    assert {"Table0", "wall0", "p_star", "region", "frs/plateau", "scan_poses"} <= ids and scene.base is not None
     out = tmp_path / "scene.png"
     draw(scene, out, "test")
     assert out.read_bytes().startswith(b"\x89PNG")
