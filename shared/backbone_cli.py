@@ -25,6 +25,8 @@ def _registry_path(registry: str | None) -> Path:
 
 ROLE_HELP = ("Which host this is when the robot and the server are two: `robot` runs the services whose registry "
              "host is robot (sim, coordinator), `server` the rest and the recorder; connect the two with --peer-router.")
+ROBOT_HELP = ("This robot's name in a fleet: its own services (sim, coordinator) are sim/NAME, coordinator/NAME "
+              "(keys srs/v1/sim/NAME/...), and call each other.")
 REPLICAS_HELP = "Instances of stateless services, e.g. grounding-grasp=3,planner=2 (callers spread over them)."
 
 
@@ -40,16 +42,18 @@ REPLICAS_HELP = "Instances of stateless services, e.g. grounding-grasp=3,planner
 @click.option("--secure", "secure_dir", metavar="DIR", default=None, type=click.Path(file_okay=False, path_type=Path),
               help=SECURE_HELP)
 @click.option("--insecure", is_flag=True, help="Allow a non-loopback --listen without --secure (with a warning).")
+@click.option("--robot", default=None, help=ROBOT_HELP)
 def up(zenoh: ZenohOptions, registry: str | None, data_root: str, log_file: str | None, ready_timeout: float, once: bool,
-       role: Role, replicas: str, secure_dir: Path | None, insecure: bool) -> None:
+       role: Role, replicas: str, secure_dir: Path | None, insecure: bool, robot: str | None) -> None:
     """Start the Zenoh router and every service (plus the recorder), supervise them until Ctrl-C."""
     from shared.launcher.run import run_up
     from shared.secure.cli import check_exposure, use_secure
 
     use_secure(secure_dir)
     check_exposure(zenoh.listen, insecure)
-
-    raise SystemExit(run_up(zenoh, _registry_path(registry), Path(data_root), log_file, ready_timeout, once, role, replicas))
+    _check_robot(robot)
+    raise SystemExit(run_up(zenoh, _registry_path(registry), Path(data_root), log_file, ready_timeout, once, role, replicas,
+                            robot))
 
 
 @click.command()
@@ -60,8 +64,9 @@ def up(zenoh: ZenohOptions, registry: str | None, data_root: str, log_file: str 
 @click.option("--option", "options", multiple=True, metavar="KEY=VALUE", help="A service option (repeatable).")
 @click.option("--connect-timeout", default=10.0, show_default=True, help="Seconds to keep retrying the router (-1: forever).")
 @click.option("--instance", default=None, help="This replica's id among the service's instances (default: a random one).")
+@click.option("--robot", default=None, help=ROBOT_HELP)
 def serve(name: str, zenoh: ZenohOptions, registry: str | None, data_root: str, options: tuple[str, ...], connect_timeout: float,
-          instance: str | None) -> None:
+          instance: str | None, robot: str | None) -> None:
     """Run one service NAME in this process (what the launcher and the compose file run)."""
     from shared.launcher.registry import find, load_registry
     from shared.launcher.serve import serve as run
@@ -73,10 +78,21 @@ def serve(name: str, zenoh: ZenohOptions, registry: str | None, data_root: str, 
             raise click.BadParameter(f"{o!r} is not KEY=VALUE", param_hint="--option")
         opts[key] = value
     try:
-        spec = find(load_registry(_registry_path(registry)), name)
+        specs = load_registry(_registry_path(registry))
+        spec = find(specs, name)
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
-    run(spec, zenoh, opts, Path(data_root), int(connect_timeout * 1000) if connect_timeout >= 0 else -1, instance)
+    _check_robot(robot)
+    run(spec, zenoh, opts, Path(data_root), int(connect_timeout * 1000) if connect_timeout >= 0 else -1, instance,
+        robot, tuple(s.name for s in specs if s.host == "robot"))
+
+
+def _check_robot(robot: str | None) -> None:
+    """A robot name is one key chunk: letters, digits, - and _."""
+    import re
+
+    if robot is not None and not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_-]{0,31}", robot):
+        raise click.BadParameter(f"{robot!r} is not a robot name (letters, digits, - and _)", param_hint="--robot")
 
 
 @click.command()

@@ -1,4 +1,5 @@
-"""Who is alive: the services whose liveliness tokens (@srs/v1/alive/<service>) are declared now."""
+"""Who is alive: the services whose liveliness tokens (@srs/v1/alive/<service>) are declared now. A robot's own
+services carry its name as a second chunk (`sim/r1`: @srs/v1/alive/sim/r1)."""
 
 from __future__ import annotations
 
@@ -14,7 +15,12 @@ from shared.zconfig import open_client
 
 def alive_services(session: zenoh.Session) -> set[str]:
     """Names of the services whose liveliness tokens are declared now."""
-    return {str(r.ok.key_expr).rsplit("/", 1)[-1] for r in session.liveliness().get(f"{ALIVE_PREFIX}/*", timeout=1.0) if r.ok}
+    return {_service(str(r.ok.key_expr)) for r in session.liveliness().get(f"{ALIVE_PREFIX}/**", timeout=1.0) if r.ok}
+
+
+def _service(alive_key: str) -> str:
+    """The service an alive token names: the key after @srs/v1/alive/."""
+    return alive_key[len(ALIVE_PREFIX) + 1:]
 
 
 def alive_instances(session: zenoh.Session) -> set[tuple[str, str]]:
@@ -57,10 +63,10 @@ class AliveWatch:
     def __init__(self, session: zenoh.Session) -> None:
         self._alive: set[str] = set()
         self._changed = threading.Condition()
-        self._sub = session.liveliness().declare_subscriber(f"{ALIVE_PREFIX}/*", self._on_sample, history=True)
+        self._sub = session.liveliness().declare_subscriber(f"{ALIVE_PREFIX}/**", self._on_sample, history=True)
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
-        name = str(sample.key_expr).rsplit("/", 1)[-1]
+        name = _service(str(sample.key_expr))
         with self._changed:
             if sample.kind == zenoh.SampleKind.PUT:
                 self._alive.add(name)

@@ -153,12 +153,19 @@ class ServiceContext:
 
 def open_service(name: str, build: Build, endpoint: str = DEFAULT_ENDPOINT, options: dict[str, str] | None = None,
                  data_root: Path | None = None, connect_timeout_ms: int = 10_000,
-                 zenoh_config: Path | None = None, instance: str | None = None) -> ServiceContext:
-    """Connect to the router, build the service and declare it alive (as `instance`, random by default)."""
+                 zenoh_config: Path | None = None, instance: str | None = None,
+                 robot: str | None = None, robot_services: tuple[str, ...] = ()) -> ServiceContext:
+    """Connect to the router, build the service and declare it alive (as `instance`, random by default).
+
+    With `robot`, a service of that robot: it is `<name>/<robot>` (keys srs/v1/<name>/<robot>/...), and its calls
+    to `robot_services` (the robot's own: sim, coordinator) go to theirs of the same robot."""
+    aliases = {s: f"{s}/{robot}" for s in robot_services} if robot else {}
+    name = aliases.get(name, f"{name}/{robot}" if robot else name)
     data_dir = (data_root or Path(os.environ.get("SRS_DATA", "var"))) / name
     data_dir.mkdir(parents=True, exist_ok=True)
     session = open_client(endpoint, connect_timeout_ms, zenoh_config)
     ctx = ServiceContext(name, session, data_dir, dict(options or {}), instance=instance)
+    ctx.client.aliases.update(aliases)
     try:
         ctx.serve_builtins()
         build(ctx)

@@ -16,13 +16,16 @@ from shared.zenoh_cli import ZenohOptions, zenoh_options
 @click.option("--approach", type=click.Choice(["region", "pose"]), default="region", show_default=True,
               help="Drive into the grounded base region, or to the exact optimal pose.")
 @click.option("--priority", default=0, show_default=True, help="A higher priority preempts the running task.")
+@click.option("--robot", default=None, help="In a fleet: the robot to give the task to (its coordinator/ROBOT).")
 @zenoh_options()
-def fetch(obj: str, env: str, scenario: str, reset: bool, approach: str, priority: int, zenoh: ZenohOptions) -> None:
+def fetch(obj: str, env: str, scenario: str, reset: bool, approach: str, priority: int, robot: str | None,
+          zenoh: ZenohOptions) -> None:
     """Fetch OBJECT for the user: show each step live, then a summary (steps, sim time, outcome); exit 0 only on success."""
     from services.coordinator.remote_fetch import fetch as run_fetch
     from shared.messages.coordinator import StartRequest
 
-    run_fetch(zenoh, StartRequest(obj, env=env, scenario=scenario, reset=reset, approach=approach, priority=priority))  # type: ignore[arg-type]
+    run_fetch(zenoh, StartRequest(obj, env=env, scenario=scenario, reset=reset, approach=approach, priority=priority),  # type: ignore[arg-type]
+              robot)
 
 
 commands: list[click.Command] = [fetch]

@@ -30,24 +30,27 @@ POLL_S = 1.0
 T = TypeVar("T")
 
 
-def run_task(session: zenoh.Session, request: StartRequest, console: Console, caller: str = "cli") -> FetchResult:
-    """Start a task on the coordinator and show its steps live until it ends (Ctrl-C cancels it)."""
+def run_task(session: zenoh.Session, request: StartRequest, console: Console, caller: str = "cli",
+             robot: str | None = None) -> FetchResult:
+    """Start a task on the coordinator (of `robot`, in a fleet) and show its steps live until it ends (Ctrl-C
+    cancels it)."""
     events: queue.Queue[TaskEvent] = queue.Queue()
     decode = msgspec.json.Decoder(TaskEvent).decode
-    subscriber = session.declare_subscriber(topic_key("coordinator", "events"), lambda s: events.put(decode(s.payload.to_bytes())))
-    client = Client(session, caller)
+    coordinator = f"coordinator/{robot}" if robot else "coordinator"
+    subscriber = session.declare_subscriber(topic_key(coordinator, "events"), lambda s: events.put(decode(s.payload.to_bytes())))
+    client = Client(session, caller, aliases={"coordinator": coordinator})
     try:
         return _follow(client, _call(client, "start", request, StartReply).task_id, events, console)
     finally:
         subscriber.undeclare()
 
 
-def fetch(zenoh: ZenohOptions, request: StartRequest) -> None:
+def fetch(zenoh: ZenohOptions, request: StartRequest, robot: str | None = None) -> None:
     """Run one fetch task to its end, showing it; exit 1 unless it succeeded."""
     console = Console()
     session = zenoh.open_client()
     try:
-        result = run_task(session, request, console)
+        result = run_task(session, request, console, robot=robot)
     finally:
         session.close()
     console.print()

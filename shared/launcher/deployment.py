@@ -21,11 +21,17 @@ class Instance:
     spec: ServiceSpec
     instance: str
     replicas: int
+    robot: str | None = None  # the robot it belongs to (its services are then <name>/<robot>)
+
+    @property
+    def service(self) -> str:
+        """The name it serves as: the spec's, or <name>/<robot> for a robot's own service in a fleet."""
+        return f"{self.spec.name}/{self.robot}" if self.robot and self.spec.host == "robot" else self.spec.name
 
     @property
     def label(self) -> str:
         """How logs and status name it: the service, plus #N when it has replicas."""
-        return self.spec.name if self.replicas == 1 else f"{self.spec.name}#{self.instance}"
+        return self.service if self.replicas == 1 else f"{self.service}#{self.instance}"
 
 
 def parse_replicas(text: str, specs: list[ServiceSpec]) -> dict[str, int]:
@@ -50,7 +56,7 @@ def for_role(specs: list[ServiceSpec], role: Role) -> list[ServiceSpec]:
     return list(specs) if role == "all" else [s for s in specs if s.host == role]
 
 
-def instances(specs: list[ServiceSpec], replicas: dict[str, int] | None = None) -> list[Instance]:
+def instances(specs: list[ServiceSpec], replicas: dict[str, int] | None = None, robot: str | None = None) -> list[Instance]:
     """Every process to start, replicas numbered from 1."""
     counts = replicas or {}
-    return [Instance(s, str(i), counts.get(s.name, 1)) for s in specs for i in range(1, counts.get(s.name, 1) + 1)]
+    return [Instance(s, str(i), counts.get(s.name, 1), robot) for s in specs for i in range(1, counts.get(s.name, 1) + 1)]

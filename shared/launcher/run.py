@@ -18,7 +18,7 @@ log = logging.getLogger("srs.launcher")
 
 
 def run_up(zenoh: ZenohOptions, registry: Path, data_root: Path, log_file: str | None, ready_timeout: float,
-           once: bool = False, role: Role = "all", replicas: str = "") -> int:
+           once: bool = False, role: Role = "all", replicas: str = "", robot: str | None = None) -> int:
     """Run the set of `role` (every service, or one host's) with `replicas`; with `once`, stop as soon as it is
     ready (a health check). Returns an exit code."""
     data_root.mkdir(parents=True, exist_ok=True)
@@ -28,7 +28,7 @@ def run_up(zenoh: ZenohOptions, registry: Path, data_root: Path, log_file: str |
     specs = for_role(load_registry(registry), role)
     counts = parse_replicas(replicas, specs)
     extra = {RECORDER: {"log": log_file}} if log_file else {}
-    sup = Supervisor(specs, zenoh, data_root, registry, extra, counts)
+    sup = Supervisor(specs, zenoh, data_root, registry, extra, counts, robot)
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())

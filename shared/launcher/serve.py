@@ -25,7 +25,7 @@ PARENT_POLL_S = 0.2
 
 
 def serve(spec: ServiceSpec, zenoh: ZenohOptions, options: dict[str, str], data_root: Path, connect_timeout_ms: int,
-          instance: str | None = None) -> None:
+          instance: str | None = None, robot: str | None = None, robot_services: tuple[str, ...] = ()) -> None:
     """Open the service, hold it until a stop signal, close it cleanly."""
     logging.basicConfig(level=logging.INFO, format=f"%(asctime)s {spec.name} %(levelname)s %(message)s")
     os.environ.setdefault(ENV_IDENTITY, spec.name)  # the secure profile's certificate: the service's own
@@ -43,7 +43,7 @@ def serve(spec: ServiceSpec, zenoh: ZenohOptions, options: dict[str, str], data_
     if parent:
         _watch_parent(parent)
     ctx = open_service(spec.name, spec.load(), zenoh.connect, {**spec.options, **options}, data_root, connect_timeout_ms,
-                       zenoh.config_file, instance)
+                       zenoh.config_file, instance, robot, robot_services)
     started = True
     logging.getLogger(spec.name).info("instance %s serving on %s (state in %s)", ctx.instance, zenoh.connect, ctx.data_dir)
     try:

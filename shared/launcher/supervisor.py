@@ -41,11 +41,13 @@ STOP_GRACE_S = 5.0
 
 
 def service_command(name: str, endpoint: str, registry: Path | None = None, data_root: Path | None = None,
-                    zenoh_config: Path | None = None, instance: str | None = None) -> list[str]:
+                    zenoh_config: Path | None = None, instance: str | None = None, robot: str | None = None) -> list[str]:
     """The command line that runs one service (one instance of it); the compose file runs the same one."""
     cmd = ["srs", "serve", name, *ZenohOptions(connect=endpoint, config_file=zenoh_config).connect_args()]
     if instance is not None:
         cmd += ["--instance", instance]
+    if robot is not None:
+        cmd += ["--robot", robot]
     if registry is not None:
         cmd += ["--registry", str(registry)]
     if data_root is not None:
@@ -81,15 +83,17 @@ class Supervisor:
     """Runs the router and supervises the service processes."""
 
     def __init__(self, specs: list[ServiceSpec], network: ZenohOptions, data_root: Path, registry: Path | None = None,
-                 extra_options: dict[str, dict[str, str]] | None = None, replicas: dict[str, int] | None = None) -> None:
+                 extra_options: dict[str, dict[str, str]] | None = None, replicas: dict[str, int] | None = None,
+                 robot: str | None = None) -> None:
         self.network = network
         self.endpoint = network.listen
         self.data_root = data_root
         self.log_dir = data_root / "logs"
         self.children = []
-        for inst in instances(specs, replicas):
+        for inst in instances(specs, replicas, robot):
             s = inst.spec
-            cmd = service_command(s.name, network.listen, registry, data_root, network.config_file, inst.instance)
+            cmd = service_command(s.name, network.listen, registry, data_root, network.config_file, inst.instance,
+                                  robot if s.host == "robot" else None)
             for k, v in (extra_options or {}).get(s.name, {}).items():
                 cmd += ["--option", f"{k}={v}"]
             self.children.append(Child(s, cmd, inst))
@@ -115,7 +119,7 @@ class Supervisor:
         self._thread.start()
 
     def _spawn(self, child: Child) -> None:
-        out = open(self.log_dir / f"{child.instance.label}.log", "ab")  # noqa: SIM115 - the child inherits it; closed below
+        out = open(self.log_dir / f"{child.instance.label.replace('/', '-')}.log", "ab")  # noqa: SIM115 - the child inherits it; closed below
         argv = [sys.executable, "-m", "shared.cli", *child.command[1:]]
         child.proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                       preexec_fn=functools.partial(_die_with_parent, os.getpid()), start_new_session=True,
@@ -145,7 +149,7 @@ class Supervisor:
     def wait_ready(self, timeout: float) -> list[str]:
         """Wait until every instance's liveliness token is seen; return the labels of those still missing."""
         assert self.session is not None
-        wanted = {(c.spec.name, c.instance.instance): c.instance.label for c in self.children}
+        wanted = {(c.instance.service, c.instance.instance): c.instance.label for c in self.children}
         deadline = time.monotonic() + timeout
         while True:
             missing = set(wanted) - alive_instances(self.session)

@@ -15,7 +15,7 @@ from shared.messages.record import Exchange
 MAX_RECORD_BYTES = 4 * 1024 * 1024
 MAX_PUBLICATION_BYTES = 4 * 1024 * 1024
 MAX_SKEW_NS = 24 * 3600 * 10**9  # a record more than a day away from the recorder's clock is forged or broken
-_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}")
+_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}(/[A-Za-z0-9_][A-Za-z0-9_.-]{0,31})?")  # sim/<robot>
 _ID = re.compile(r"[A-Za-z0-9_.:-]{1,64}")
 _decode = msgspec.json.Decoder(Exchange).decode
 _decode_any = msgspec.json.Decoder().decode

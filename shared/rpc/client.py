@@ -44,8 +44,10 @@ class Client:
     """Calls methods of other services as `caller`, recording each exchange through `emitter`."""
 
     def __init__(self, session: zenoh.Session, caller: str, emitter: ExchangeEmitter | None = None,
-                 restart_wait_s: float = 0.0, instances: Instances | None = None) -> None:
+                 restart_wait_s: float = 0.0, instances: Instances | None = None,
+                 aliases: dict[str, str] | None = None) -> None:
         self.session = session
+        self.aliases = dict(aliases or {})  # a robot's processes call "sim" and reach their own, sim/<robot>
         self.caller = caller
         self.emitter = emitter
         self.instances = instances or Instances(session)
@@ -66,6 +68,7 @@ class Client:
 
     def call_raw(self, service: str, method: str, payload: bytes, reply_type: type[T], timeout: float = 5.0) -> T:
         """As `call`, with an already encoded JSON request (replay re-sends recorded bytes)."""
+        service = self.aliases.get(service, service)
         sent_to_someone = self._alive is None or self._alive.is_alive(service)
         try:
             return self._attempt(service, method, payload, reply_type, timeout)
