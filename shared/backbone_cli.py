@@ -4,13 +4,18 @@ from __future__ import annotations
 
 import json
 import os
+import threading
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
 from shared.launcher.roles import ROLES, Role
 from shared.secure.cli import SECURE_HELP
 from shared.zenoh_cli import ZenohOptions, zenoh_options
+
+if TYPE_CHECKING:
+    from foxglove.websocket import WebSocketServer
 
 # The compose file's one-shot task client: what `make demo` runs, against the compose set's router.
 TASK_COMMAND: list[str] | None = ["srs", "demo", "--experiment", "2", "--connect", "tcp/router:7447"]
@@ -274,15 +279,75 @@ def diagram(registry: str | None, output: Path) -> None:
 @click.option("--only", multiple=True, help="With --verify: only these services (repeatable).")
 @click.option("--skip", multiple=True, help="With --verify: not these services (repeatable), e.g. a noisy sim.")
 @click.option("--serve", "serve_name", default=None, help="Stand in for service NAME, answering from the log until Ctrl-C.")
+@click.option("--foxglove", "to_foxglove", is_flag=True, help="Play the log to Foxglove over WebSocket (at --rate) instead.")
+@click.option("--port", default=8765, show_default=True, help="With --foxglove: the WebSocket port on 127.0.0.1.")
 def replay(file: str, zenoh: ZenohOptions, rate: float, topics: tuple[str, ...], start_s: float | None, end_s: float | None,
-           prefix: str, verify: bool, only: tuple[str, ...], skip: tuple[str, ...], serve_name: str | None) -> None:
-    """Replay a recorded MCAP log: re-publish it, verify live services against it, or stand in for a service."""
+           prefix: str, verify: bool, only: tuple[str, ...], skip: tuple[str, ...], serve_name: str | None, to_foxglove: bool,
+           port: int) -> None:
+    """Replay a recorded MCAP log: re-publish it, verify live services against it, stand in for a service, or play
+    it to Foxglove."""
+    if to_foxglove:
+        _play_to_foxglove(Path(file), rate, port)
+        return
     from shared.replay.commands import run_replay
 
     raise SystemExit(run_replay(Path(file), zenoh, rate, topics, start_s, end_s, prefix, verify, only, skip, serve_name))
 
 
-commands = [up, serve, status, log, router, compose, diagram, replay]
+def _play_to_foxglove(path: Path, rate: float, port: int) -> None:
+    """Serve the log on ws://127.0.0.1:PORT, play it once, then keep serving until Ctrl-C."""
+    from shared.viz.live import play_log
+
+    server = _foxglove_server(port, f"srs replay {path.name}")
+    stop = threading.Event()
+    click.echo(f"Foxglove: open a connection to ws://127.0.0.1:{port} (Foxglove WebSocket); Ctrl-C stops")
+    try:
+        sent = play_log(path, server, rate, stop)
+        click.echo(f"played {sent} messages; still serving, Ctrl-C stops")
+        stop.wait()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.stop()
+
+
+def _foxglove_server(port: int, name: str) -> WebSocketServer:
+    """A Foxglove WebSocket server on 127.0.0.1:port, or a one-line error if the port is taken."""
+    from shared.viz.live import start
+
+    try:
+        return start("127.0.0.1", port, name)
+    except Exception as exc:  # the SDK raises its own error type for a port in use
+        raise click.ClickException(f"cannot serve Foxglove on 127.0.0.1:{port}: {exc}") from None
+
+
+@click.command()
+@zenoh_options()
+@click.option("--port", default=8765, show_default=True, help="The WebSocket port on 127.0.0.1.")
+def view(zenoh: ZenohOptions, port: int) -> None:
+    """Show the running system in Foxglove, live: a Foxglove WebSocket server on 127.0.0.1 streaming every
+    publication on srs/v1/** (the scene channels, events, state) until Ctrl-C."""
+    import signal
+
+    from shared.viz.live import LiveView
+
+    session = zenoh.open_client()
+    server = _foxglove_server(port, "srs view")
+    live = LiveView(session, server)
+    click.echo(f"Foxglove: open a connection to ws://127.0.0.1:{port} (Foxglove WebSocket); Ctrl-C stops")
+    done = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: done.set())
+    try:
+        done.wait()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        live.close()
+        server.stop()
+        session.close()
+
+
+commands = [up, serve, status, log, router, compose, diagram, replay, view]
 
 
 @click.command("rpc")

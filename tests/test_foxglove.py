@@ -4,13 +4,18 @@ JSON Schema parser, and every message of the log of a fetch is valid against its
 from __future__ import annotations
 
 import io
+import json
+import subprocess
+import sys
+import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import pytest
 import zenoh
+from jsonschema import Draft202012Validator
 from rich.console import Console
 
 from harness.experiments.mission import ExperimentRun, run_experiment
@@ -22,6 +27,7 @@ from shared.recording.logfile import recover
 from shared.recording.schema_rules import problems
 from shared.replay.log_reader import read
 from shared.rpc import Client
+from shared.testing import free_port, stop_process
 from shared.viz.picture import draw, scene_at
 from tests.conftest import FullSet
 
@@ -123,6 +129,71 @@ def test_the_picture_draws_the_scene_foxglove_shows(log_copy: Path, tmp_path: Pa
     out = tmp_path / "scene.png"
     draw(scene, out, "test")
     assert out.read_bytes().startswith(b"\x89PNG")
+
+
+def foxglove_messages(port: int, topic: str, want: int, during: Callable[[], object], timeout: float = 120.0) -> list[dict[str, Any]]:
+    """Connect with a plain WebSocket client speaking Foxglove's protocol, subscribe to `topic` once it is
+    advertised, run `during` meanwhile (in a thread), and return the first `want` messages on it, each checked
+    against the schema the channel advertised."""
+    from websockets.sync.client import connect
+
+    got: list[dict[str, Any]] = []
+    worker = threading.Thread(target=during, daemon=True)
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            ws = connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1", "foxglove.websocket.v1"], open_timeout=5)  # type: ignore[list-item]
+            break
+        except OSError:
+            assert time.monotonic() < deadline, "srs view never listened"
+            time.sleep(0.2)
+    with ws:
+        validator = None
+        worker.start()
+        while len(got) < want and time.monotonic() < deadline:
+            try:
+                frame = ws.recv(timeout=1.0)
+            except TimeoutError:
+                continue
+            if isinstance(frame, str):
+                msg = json.loads(frame)
+                for ch in msg.get("channels", []) if msg["op"] == "advertise" else []:
+                    if ch["topic"] == topic and validator is None:
+                        assert ch["schemaEncoding"] == "jsonschema" and ch["schemaName"] == "foxglove.SceneUpdate"
+                        validator = Draft202012Validator(json.loads(ch["schema"]))
+                        ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": ch["id"]}]}))
+            elif frame[0] == 1 and int.from_bytes(frame[1:5], "little") == 1:  # message data of our subscription
+                assert validator is not None
+                body = json.loads(frame[13:])
+                validator.validate(body)
+                got.append(body)
+    worker.join(timeout)
+    return got
+
+
+def test_srs_view_streams_scene_updates_of_a_fetch_to_a_websocket_client(full_set: FullSet, session: zenoh.Session) -> None:
+    port = free_port()
+    view = subprocess.Popen([sys.executable, "-m", "shared.cli", "view", "--connect", full_set.endpoint, "--port", str(port)],
+                            start_new_session=True, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        fetch = lambda: run_experiment(session, EXPERIMENTS[2], Console(file=io.StringIO(), width=200))
+        updates = foxglove_messages(port, "srs/v1/sim/viz/things", 5, fetch)
+    finally:
+        stop_process(view)
+    assert len(updates) == 5
+    assert all(e["frame_id"] == "map" for u in updates for e in u["entities"])
+    assert any(e["id"] == "MilkBox0" for u in updates for e in u["entities"])
+
+
+def test_srs_replay_plays_a_log_to_a_websocket_client(log_copy: Path) -> None:
+    port = free_port()
+    replay = subprocess.Popen([sys.executable, "-m", "shared.cli", "replay", str(log_copy), "--foxglove", "--rate", "20", "--port", str(port)],
+                              start_new_session=True, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        updates = foxglove_messages(port, "srs/v1/sim/viz/things", 3, lambda: None)
+    finally:
+        stop_process(replay)
+    assert len(updates) == 3
 
 
 def test_log_check_reports_a_channel_foxglove_would_reject(tmp_path: Path) -> None:

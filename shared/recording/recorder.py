@@ -29,15 +29,14 @@ from shared.keys import PREFIX, RECORD_PREFIX
 from shared.messages.backbone import SchemaReply, SchemaRequest
 from shared.recording import validate
 from shared.recording.pairing import PAIR_WINDOW_S, Pairing
-from shared.recording.schema import ANY_OBJECT, attached_log_time, exchange_schema
-from shared.recording.schema_rules import DRAFT_2020_12
+from shared.recording.schema import attached_log_time, exchange_schema
+from shared.recording.topics import topic_schema
 from shared.rpc import Client, RpcError
 from shared.secure.profile import security_metadata
 from shared.service import ServiceContext
 
 log = logging.getLogger(__name__)
 SCHEMA_TIMEOUT_S = 1.0
-GENERIC_MESSAGE = {"$schema": DRAFT_2020_12, **ANY_OBJECT}
 MAX_SEQ_RATE = 1_000_000  # records a second no process can exceed: a faster jump in `seq` is forged
 MAX_BURST = 20_000  # an emitter's whole queue (10,000), twice
 
@@ -269,11 +268,7 @@ class Recorder:
         return f"srs.Exchange.{service}.{method}", exchange_schema(request, reply)
 
     def _topic_schema(self, key: str) -> tuple[str, dict[str, Any]]:
-        service, _, topic = key.removeprefix(PREFIX + "/").partition("/")
-        got = self._ask(service, SchemaRequest(topic=topic)) if topic else None
-        name = got.names[0] if got and got.names else "message"
-        qualified = name if "." in name else f"srs.{service}.{name}"  # Foxglove's own types keep their names
-        return qualified, (got.message if got and got.message else GENERIC_MESSAGE)
+        return topic_schema(self._schemas, key, SCHEMA_TIMEOUT_S)
 
     def stats(self) -> dict[str, Any]:
         return {"file": str(self.path), "first_file": str(self.first), "received": self.received,
