@@ -12,6 +12,7 @@ from shared.environment import Scenario, load_environment, load_scenario
 from shared.geometry import Pose2D
 from shared.messages import kb, sim
 from shared.messages.coordinator import StartRequest
+from shared.profile import profile_names
 
 
 def scenario_of(req: StartRequest) -> Scenario | None:
@@ -32,7 +33,17 @@ def scenario_of(req: StartRequest) -> Scenario | None:
         raise ValueError("name a scenario or a map (env) to reset for, or set reset to false")
     if req.env and scenario.env != req.env:
         raise ValueError(f"scenario {scenario.name} runs in map {scenario.env}, not {req.env}")
+    if req.obj not in (names := [o.name for o in scenario.truth]):
+        raise ValueError(f"scenario {scenario.name} has no object {req.obj!r}; it has {', '.join(names)}")
     return scenario
+
+
+def check_request(req: StartRequest) -> Scenario | None:
+    """Everything a start can be refused for, checked before anything is touched: the scenario (and the object in
+    it) and the robot profile. Returns the scenario, as `scenario_of`; ValueError otherwise."""
+    if req.profile not in profile_names():
+        raise ValueError(f"unknown robot profile {req.profile!r}; known: {', '.join(profile_names())}")
+    return scenario_of(req)
 
 
 def task_machine(req: StartRequest, scenario: Scenario | None, link: Link) -> StateMachine:

@@ -7,7 +7,7 @@ import threading
 from collections.abc import Callable
 
 from services.coordinator.calls import Link
-from services.coordinator.configuration import scenario_of, task_machine
+from services.coordinator.configuration import check_request, task_machine
 from services.coordinator.journal import Journal
 from services.coordinator.monitoring import Monitor
 from services.coordinator.outcomes import COUNTERS, SUCCEEDED
@@ -24,7 +24,7 @@ class Task:
     def __init__(self, task_id: str, req: StartRequest, client: Client, publish: Callable[[TaskEvent], None]) -> None:
         self.id = task_id
         self.request = req
-        self.scenario = scenario_of(req)
+        self.scenario = check_request(req)
         self.monitor = Monitor()
         self.journal = Journal(task_id, req.obj, req.priority, publish)
         self.machine = task_machine(req, self.scenario, Link(client, self.monitor, self.journal))

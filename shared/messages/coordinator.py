@@ -3,7 +3,7 @@ pause, resume or cancel it, and the events stream srs/v1/coordinator/events. Yaw
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import msgspec
 
@@ -29,11 +29,12 @@ class StartRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
     reset: bool = True
     priority: int = 0
     approach: Approach = "region"
-    max_grasp_attempts: int = 3
-    max_regroundings: int = 2
-    max_replans: int = 5
-    e_nav: float = 0.02
-    e_obj: float = 0.005
+    max_grasp_attempts: Annotated[int, msgspec.Meta(ge=1, le=100)] = 3
+    max_regroundings: Annotated[int, msgspec.Meta(ge=0, le=100)] = 2
+    max_replans: Annotated[int, msgspec.Meta(ge=0, le=100)] = 5
+    e_nav: Annotated[float, msgspec.Meta(ge=0, le=1)] = 0.02
+    """Navigation error (m), as in GraspRequest: 0 to 1 m."""
+    e_obj: Annotated[float, msgspec.Meta(ge=0, le=1)] = 0.005
     profile: str = "cob3"
 
 

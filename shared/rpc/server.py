@@ -17,7 +17,7 @@ import queue
 import threading
 import time
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -37,6 +37,29 @@ _encode = msgspec.json.Encoder().encode
 _json_check = msgspec.json.Decoder().decode
 MAX_MESSAGE = 1000
 MAX_REQUEST_BYTES = 1 << 20  # what a method takes unless it says otherwise (published in its _schema)
+MAX_MAGNITUDE = 1e6  # no real quantity of this domain (metres, seconds, megabytes, degrees) is larger
+
+
+class BrokenReply(Exception):
+    """A handler's reply that does not decode as its own type (a bug: answered `internal`)."""
+
+
+def out_of_range(value: object, path: str = "") -> str | None:
+    """Where (a JSON path suffix) the first NaN, infinity or real number beyond ±MAX_MAGNITUDE sits, or None
+    (integers are counts, ids and seeds: msgspec already keeps them within 64 bits)."""
+    if isinstance(value, float):
+        return None if -MAX_MAGNITUDE <= value <= MAX_MAGNITUDE else path or "$"
+    items: Iterable[tuple[Any, Any]]
+    if isinstance(value, dict):
+        items = value.items()
+    elif isinstance(value, list | tuple):
+        items = enumerate(value)
+    else:
+        return None
+    for key, item in items:
+        if (found := out_of_range(item, f"{path}.{key}" if isinstance(key, str) else f"{path}[{key}]")) is not None:
+            return found
+    return None
 
 
 @dataclass(frozen=True)
@@ -49,6 +72,7 @@ class Method:
     reply_type: type
     handler: Callable[[Any], Any]
     decoder: msgspec.json.Decoder
+    reply_decoder: msgspec.json.Decoder
     idempotent: bool
     lane: _Lane
     max_bytes: int
@@ -99,7 +123,8 @@ class Server:
         if name in self.methods:
             raise ValueError(f"{self.service}: method {name!r} declared twice")
         m = Method(name, method_key(self.service, name), request_type, reply_type, handler,
-                   msgspec.json.Decoder(request_type), idempotent, self._lanes[lane], max_bytes)
+                   msgspec.json.Decoder(request_type), msgspec.json.Decoder(reply_type), idempotent, self._lanes[lane],
+                   max_bytes)
         self.methods[name] = m
         keys = [m.key] + ([instance_method_key(self.service, self.instance, name)] if self.instance else [])
         for key in keys:
@@ -136,10 +161,16 @@ class Server:
             if len(payload) > m.max_bytes:
                 raise DomainError(f"a request of {len(payload)} bytes; {m.name} takes at most {m.max_bytes}")
             request = m.decoder.decode(payload)
+            if m.request_type is not msgspec.Raw and (where := out_of_range(msgspec.to_builtins(request))) is not None:
+                raise DomainError(f"{m.request_type.__name__}{where} is not a number within ±{MAX_MAGNITUDE:g}")
             reply = m.handler(request)
             if not isinstance(reply, m.reply_type):
                 raise TypeError(f"handler returned {type(reply).__name__}, expected {m.reply_type.__name__}")
             body, error = _encode(reply), None
+            try:
+                m.reply_decoder.decode(body)  # a NaN or infinity encodes as null: the reply would break its type
+            except msgspec.DecodeError as exc:
+                raise BrokenReply(f"{m.name} made a reply that breaks its own type ({exc}); not sent") from exc
         except msgspec.ValidationError as exc:
             error = ErrorReply("bad_request", f"invalid {m.request_type.__name__}: {exc}")
         except msgspec.DecodeError as exc:

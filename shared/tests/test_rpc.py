@@ -146,3 +146,28 @@ def test_deep_nesting_and_oversized_requests_are_bad_requests(router, payload, w
             c.call_raw("bag", "bag", payload, Bag)
         assert e.value.code == "bad_request" and words in e.value.message
         assert c.call("bag", "bag", Bag({"a": [1]}), Bag) == Bag({"a": [1]})
+
+
+class Reach(msgspec.Struct, forbid_unknown_fields=True):
+    x: float
+    scale: float = 1.0
+
+
+@pytest.mark.parametrize("payload", [b'{"x": 1e308}', b'{"x": -1e308}', b'{"x": 1, "scale": 1e7}'])
+def test_numbers_beyond_any_real_quantity_are_refused_at_the_door(router, payload):
+    with running_service("calc", lambda ctx: ctx.server.add("scale", Reach, Reach, lambda r: Reach(r.x * r.scale)),
+                         router), rpc_client(router) as c:
+        with pytest.raises(RemoteError) as e:
+            c.call_raw("calc", "scale", payload, Reach)
+        assert e.value.code == "bad_request" and "within" in e.value.message
+
+
+def test_a_reply_that_breaks_its_own_type_is_never_sent(router):
+    def build_calc(ctx):
+        ctx.server.add("blow_up", Reach, Reach, lambda r: Reach(r.x * 1e303))  # 1e6 * 1e303 is an infinity
+
+    with running_service("calc", build_calc, router), rpc_client(router) as c:
+        assert c.call("calc", "blow_up", Reach(1e-303), Reach).x == pytest.approx(1.0)
+        with pytest.raises(RemoteError) as e:
+            c.call("calc", "blow_up", Reach(1e6), Reach)
+        assert e.value.code == "internal" and "breaks its own type" in e.value.message

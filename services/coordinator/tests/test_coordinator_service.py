@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import time
 
+import msgspec
 import pytest
 
 from services.coordinator.tests.conftest import SimFaults, System
@@ -227,3 +228,15 @@ def test_bad_start_requests_are_refused(system: System) -> None:
     with pytest.raises(RemoteError) as unknown:
         control(system, "status", "no-such-task")
     assert unknown.value.code == "not_found"
+
+
+@pytest.mark.parametrize("bad", [
+    {"obj": "Unicorn0"}, {"profile": "no-such-robot"}, {"e_nav": -0.1}, {"max_grasp_attempts": -5}, {"e_nav": 1e308},
+])
+def test_a_bad_start_is_refused_before_the_sim_or_the_kb_is_touched(system: System, bad: dict) -> None:
+    before = list(system.faults.sim_calls)
+    req = msgspec.structs.replace(StartRequest("MilkBox0", scenario="exp2"), **bad)
+    with pytest.raises(RemoteError) as refused:
+        system.client.call_raw("coordinator", "start", msgspec.json.encode(req), StartReply)
+    assert refused.value.code == "bad_request"
+    assert system.faults.sim_calls == before

@@ -24,11 +24,13 @@ def test_fetch_shows_the_steps_and_the_summary_and_exits_0(system: System) -> No
         assert shown in out, shown
 
 
-def test_fetch_exits_1_with_the_reason_when_the_task_fails(system: System) -> None:
+def test_fetch_of_an_object_the_map_lacks_exits_1_with_the_reason_before_anything_moves(system: System) -> None:
+    before = list(system.faults.sim_calls)
     proc = srs_fetch(system, "Medicine0", "--env", "ipa-kitchen")
     out, _ = proc.communicate(timeout=120)
     assert proc.returncode == 1
-    assert "fetch Medicine0: failed" in out and "Medicine0" in out.split("reason", 1)[1]
+    assert "has no object 'Medicine0'" in out and "Traceback" not in out
+    assert system.faults.sim_calls == before
 
 
 def test_ctrl_c_cancels_the_task(paced: System) -> None:
