@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from services.coordinator.scheduler import Scheduler
 from services.coordinator.viz import event_log
+from shared.keys import topic_key
 from shared.messages.coordinator import (
     StartReply,
     StartRequest,
@@ -19,7 +20,7 @@ from shared.viz.clock import SimClock
 
 def build(ctx: ServiceContext) -> None:
     """Create the scheduler and register its methods."""
-    clock = SimClock(ctx.session)
+    clock = SimClock(ctx.session, topic_key(ctx.client.aliases.get("sim", "sim"), "state"))  # its robot's sim
     ctx.on_close(clock.close)
 
     def publish(event: TaskEvent) -> None:

@@ -12,12 +12,12 @@ from services.grounding.backbone import grasp_from_kb
 from services.grounding.viz import grasp_scene
 from shared.messages.grounding import GraspReply, GraspRequest, ReachReply, ReachRequest
 from shared.service import ServiceContext
-from shared.viz.clock import SimClock
+from shared.viz.clock import ANY_SIM, SimClock
 
 
 def build(ctx: ServiceContext) -> None:
     """Register `ground` and `reach`."""
-    clock = SimClock(ctx.session)
+    clock = SimClock(ctx.session, ANY_SIM)  # shared by a fleet: the latest clock of any robot
     ctx.on_close(clock.close)
 
     def ground(req: GraspRequest) -> GraspReply:

@@ -11,12 +11,12 @@ from services.grounding.backbone import scan_from_kb
 from services.grounding.viz import scan_scene
 from shared.messages.grounding import ScanReply, ScanRequest
 from shared.service import ServiceContext
-from shared.viz.clock import SimClock
+from shared.viz.clock import ANY_SIM, SimClock
 
 
 def build(ctx: ServiceContext) -> None:
     """Register `ground`."""
-    clock = SimClock(ctx.session)
+    clock = SimClock(ctx.session, ANY_SIM)  # shared by a fleet: the latest clock of any robot
     ctx.on_close(clock.close)
 
     def ground(req: ScanRequest) -> ScanReply:

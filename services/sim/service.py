@@ -1,6 +1,6 @@
 """The simulator as a service "sim": each core action is an RPC method, and the state is published on
 srs/v1/sim/state after every action, the viewer channels on srs/v1/sim/viz/... (viz.py), all on the sim's timeline.
-Options: gui=1 opens a PyBullet window, scenario=NAME resets at start, robot=NAME names its frames (a fleet), pace=F drives navigation over wall time at real-time factor F (0, the default: at once) so `stop` can interrupt it."""
+Options: gui=1 opens a PyBullet window, scenario=NAME resets at start, pace=F drives navigation over wall time at real-time factor F (0, the default: at once) so `stop` can interrupt it."""
 
 from __future__ import annotations
 
@@ -24,8 +24,6 @@ class SimOptions(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
     """Simulated seconds per wall second while navigating; 0: as fast as possible."""
     scenario: str = ""
     """A shipped scenario to reset to at start."""
-    robot: str = ""
-    """The robot's name in its frames and viewer topics (a fleet has several); none for the only robot."""
 
 
 def build(ctx: ServiceContext) -> None:
@@ -33,7 +31,7 @@ def build(ctx: ServiceContext) -> None:
     options = ctx.typed_options(SimOptions)
     sim = Simulation(gui=options.gui, pace=options.pace)
     ctx.on_close(sim.close)
-    viz = SimViz(sim, ctx.publish, options.robot)
+    viz = SimViz(sim, ctx.publish, ctx.name.partition("/")[2])  # sim/<robot> in a fleet: frames <robot>/base_link
 
     def serve(method: str, request_type: type, reply_type: type, action: Callable[[Any], Any], idempotent: bool = True) -> None:
         """Register one method (a SimFailure is answered with its code); the state is published after success.

@@ -20,9 +20,9 @@ TRAJECTORY_EVERY = 10
 """Moments of a motion between two publications of the (growing) driven trajectory."""
 
 
-def viz_topic(name: str, robot: str = "") -> str:
-    """The topic of one viewer channel: viz/<name>, or viz/<robot>/<name> in a fleet."""
-    return f"{VIZ}/{robot}/{name}" if robot else f"{VIZ}/{name}"
+def viz_topic(name: str) -> str:
+    """The topic of one viewer channel (a fleet's sims are sim/<robot>, so their keys are the robot's already)."""
+    return f"{VIZ}/{name}"
 
 
 class SimViz:
@@ -38,7 +38,7 @@ class SimViz:
         sim.watch = self.moment
 
     def send(self, name: str, message: msgspec.Struct, log_ns: int) -> None:
-        self._publish(viz_topic(name, self.robot), message, log_ns)
+        self._publish(viz_topic(name), message, log_ns)
 
     def _human(self, sim_time: float) -> tuple[float, float, float] | None:
         h = self.sim.human

@@ -34,7 +34,7 @@ def test_unknown_keys_and_bad_values_are_refused(given: dict[str, str], says: st
 
 
 @pytest.mark.parametrize("name, option, says", [
-    ("sim", "scenerio=exp1", "sim: unknown option scenerio (its options: gui, pace, scenario, robot)"),
+    ("sim", "scenerio=exp1", "sim: unknown option scenerio (its options: gui, pace, scenario)"),
     ("kb", "sparql_timeout=soon", "kb: option sparql_timeout:"),
     ("echo", "anything=1", "echo: unknown option anything (its options: none)"),  # a service that reads none
 ])

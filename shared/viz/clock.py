@@ -11,14 +11,17 @@ import zenoh
 from shared.keys import topic_key
 from shared.messages.sim import SimState
 
+ANY_SIM = topic_key("sim", "**/state")
+"""The state of every simulator: sim, and a fleet's sim/<robot>."""
+
 
 class SimClock:
     """Follows the simulator's clock; `now_ns()` is its latest reading, or wall time before the first."""
 
-    def __init__(self, session: zenoh.Session, sim: str = "sim") -> None:
+    def __init__(self, session: zenoh.Session, key: str = topic_key("sim", "state")) -> None:
         self._latest = 0
         self._decode = msgspec.json.Decoder(SimState).decode
-        self._sub = session.declare_subscriber(topic_key(sim, "state"), self._on_state)
+        self._sub = session.declare_subscriber(key, self._on_state)
 
     def _on_state(self, sample: zenoh.Sample) -> None:
         try:
