@@ -28,7 +28,7 @@ from services.grounding.scan import scan_plan
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
 from services.sim.grasp_motion import Failed, GraspMotion
-from services.sim.grasping import GraspType
+from services.sim.grasping import GraspSolver, GraspType
 from services.sim.robot import ARM_PARK
 from services.sim.simulation import Simulation, disc
 from shared.bench import percentiles
@@ -166,9 +166,27 @@ def scan_poses(trial: Trial, start: Pose2D) -> list[Pose2D]:
 
 
 def grasp_score(sim: Simulation, obj: Point3D) -> Callable[[Pose2D], int]:
-    """The simulator's test of a base pose for grasping the milk box located at `obj` (the sampling placer's
-    score, the physical grasp check the simulator runs): 0 if the base collides, else for how many of the four
-    grasp types the whole grasp motion plans collision-free (grasp_motion.py, without its physics)."""
+    """The simulator's quick test of a base pose for grasping the milk box located at `obj` (the sampling placer's
+    score): 0 if the base collides, else how many of the four grasp types its IK and final-configuration
+    collision check find (thesis Ch. 3's test)."""
+    assert sim.world is not None and sim.nav is not None
+    world, nav = sim.world, sim.nav
+    solver = GraspSolver(world.robot, world.names)
+    body = world.objects["MilkBox0"]
+
+    def score(pose: Pose2D) -> int:
+        """Grasp types whose final configuration works from `pose`."""
+        if nav.blocker(pose.x, pose.y) is not None:
+            return 0
+        world.robot.set_base(pose)
+        return sum(solver.check(t, (obj.x, obj.y, obj.z), body).ok for t in GRASP_TYPES)
+
+    return score
+
+
+def motion_check(sim: Simulation, obj: Point3D) -> Callable[[Pose2D], bool]:
+    """The simulator's whole physical test of a base pose for grasping the milk box located at `obj`: the base
+    stands free and some grasp type's whole motion plans collision-free (grasp_motion.py, without its physics)."""
     assert sim.world is not None and sim.nav is not None
     world, nav = sim.world, sim.nav
     motion = GraspMotion(world.robot, world.names, world.objects["MilkBox0"], MILK[2])
@@ -180,14 +198,14 @@ def grasp_score(sim: Simulation, obj: Point3D) -> Callable[[Pose2D], int]:
             return False
         return True
 
-    def score(pose: Pose2D) -> int:
-        """Grasp types that work from `pose`."""
+    def check(pose: Pose2D) -> bool:
+        """Whether some grasp type's motion works from `pose`."""
         if nav.blocker(pose.x, pose.y) is not None:
-            return 0
+            return False
         world.robot.set_base(pose)
-        return sum(plans(t) for t in GRASP_TYPES)
+        return any(plans(t) for t in GRASP_TYPES)
 
-    return score
+    return check
 
 
 def graspable(sim: Simulation, obj: Point3D) -> bool:
@@ -196,12 +214,12 @@ def graspable(sim: Simulation, obj: Point3D) -> bool:
     physical test of a reachable placement, independent of every method."""
     profile = sim_profile()
     layer = profile.layer_at(obj.z)
-    score = grasp_score(sim, obj)
+    works = motion_check(sim, obj)
     for radius in (layer.r_in, layer.r_c, layer.r_out):
         for k in range(round(360.0 / ORACLE_STEP_DEG)):
             a = math.radians(k * ORACLE_STEP_DEG)
             x, y = obj.x + radius * math.cos(a), obj.y + radius * math.sin(a)
-            if score(Pose2D(x, y, working_heading(x, y, obj.x, obj.y, profile))) > 0:
+            if works(Pose2D(x, y, working_heading(x, y, obj.x, obj.y, profile))):
                 return True
     return False
 
@@ -294,7 +312,7 @@ def ground(method: str, sim: Simulation, trial: Trial, seen: Point3D, robot: Pos
         assert sim.world is not None
         here = sim.world.robot.base_pose()
         try:
-            return Goal(sampled_pose(seen, robot, grasp_score(sim, seen), np.random.default_rng(trial.seed), samples, profile))
+            return Goal(sampled_pose(seen, robot, grasp_score(sim, seen), np.random.default_rng(trial.seed), samples, profile, motion_check(sim, seen)))
         finally:
             sim.world.robot.set_base(here)
             sim.world.robot.set_arm(ARM_PARK)
@@ -330,7 +348,8 @@ def scan(sim: Simulation, trial: Trial) -> tuple[Point3D, list[m.Detection]] | N
 def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outcome:
     """One method on one trial, as the coordinator runs a fetch: scan and detect, ground, drive, (ours) re-check
     the reach against the detection and re-ground below the threshold, grasp (ours: a failed grasp is grounded
-    again and retried, up to the coordinator's attempts)."""
+    again and retried, up to the coordinator's attempts; when the clutter it saw leaves no grounding or only a
+    goal the base cannot reach, it grounds once more without the clutter, as the thesis would)."""
     sim.reset(m.ResetRequest(inline=trial.scenario()))
     found = scan(sim, trial)
     if found is None:
@@ -356,11 +375,17 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
             goal = ground(method, sim, trial, seen, robot, samples, clutter)
         except DomainError as exc:
             times.append(time.perf_counter() - t)
+            if clutter:  # the clutter model is conservative: ground again as the thesis does, on an empty surface
+                clutter, regroundings = [], regroundings + 1
+                continue
             return outcome(False, f"no grounding: {exc}", "ground", attempts > 0)
         times.append(time.perf_counter() - t)
         try:
             duration, fell_back = drive(sim, goal)
         except SimFailure as exc:
+            if ours and clutter:  # the open types left only places the base cannot reach: as above
+                clutter, regroundings = [], regroundings + 1
+                continue
             return outcome(False, f"cannot drive there: {exc.message}", "drive", attempts > 0)
         reach_s, fallbacks = reach_s + duration, fallbacks + fell_back
         if ours:

@@ -162,6 +162,9 @@ def _check(profile: RobotProfile) -> RobotProfile:
     for layer in profile.layers:
         if layer.reachable and not (0 < layer.plateau < layer.support < layer.r_c):
             raise BadProfile(f"profile {profile.name!r} layer {layer.name!r}: need 0 < plateau < support < r_c")
+        for ring in layer.grasp_types:
+            if not (0 < ring.plateau < ring.support < ring.r_c):
+                raise BadProfile(f"profile {profile.name!r} layer {layer.name!r} grasp type {ring.grasp_type!r}: need 0 < plateau < support < r_c")
     return profile
 
 

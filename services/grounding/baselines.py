@@ -26,6 +26,7 @@ NAIVE_STANDOFF = 0.8
 """How far out from the supporting piece's nearest edge the naive method stands (m)."""
 SAMPLED_RADII = (0.4, 1.2)
 """The annulus the sampling placer draws base positions from: beyond the base's own footprint, within the arm's length."""
+VERIFY_TRIES = 10
 DEPTH_TIE = 1e-3
 
 
@@ -63,23 +64,32 @@ def naive_pose(obj: Point3D, parent: Box, profile: RobotProfile) -> Pose2D:
     return Pose2D(parent.x + c * pu - s * pv, parent.y + s * pu + c * pv, heading)
 
 
-def sampled_pose(obj: Point3D, robot: Pose2D, score: Callable[[Pose2D], int], rng: np.random.Generator, samples: int, profile: RobotProfile) -> Pose2D:
+def sampled_pose(obj: Point3D, robot: Pose2D, score: Callable[[Pose2D], int], rng: np.random.Generator, samples: int, profile: RobotProfile,
+                 verify: Callable[[Pose2D], bool] | None = None) -> Pose2D:
     """The sampling placer: `samples` base positions uniform in the SAMPLED_RADII annulus around the object,
     each facing it with the working direction and scored by `score` (how many grasp types work from there, 0
-    when the base collides); keep the best score, then the sample farthest from any worse-scored one (the
-    most robust), then the nearest to the robot. NoCollisionFreePose if every sample scores 0."""
+    when the base collides); rank by best score, then by distance from any worse-scored sample (the most
+    robust: within DEPTH_TIE of the farthest), then nearest to the robot; the first of the VERIFY_TRIES best that `verify` passes
+    (the whole physical check, too slow for every sample; default: the best). NoCollisionFreePose if every
+    sample scores 0 or none of those verify."""
     lo, hi = SAMPLED_RADII
     r = np.sqrt(rng.uniform(lo * lo, hi * hi, samples))
     a = rng.uniform(0.0, 2.0 * math.pi, samples)
     xs, ys = obj.x + r * np.cos(a), obj.y + r * np.sin(a)
     poses = [Pose2D(float(x), float(y), working_heading(float(x), float(y), obj.x, obj.y, profile)) for x, y in zip(xs, ys, strict=True)]
     scores = np.array([score(p) for p in poses])
-    best = int(scores.max())
-    if best == 0:
+    if int(scores.max()) == 0:
         raise NoCollisionFreePose(f"none of {samples} sampled base poses reaches the object")
-    top, worse = np.flatnonzero(scores == best), np.flatnonzero(scores < best)
-    depth = np.full(top.size, math.inf)
-    if worse.size:
-        depth = np.hypot(xs[top, None] - xs[None, worse], ys[top, None] - ys[None, worse]).min(axis=1)
-    robust = top[depth >= depth.max() - DEPTH_TIE]
-    return poses[int(min(robust, key=lambda i: math.hypot(xs[i] - robot.x, ys[i] - robot.y)))]
+    ranked = []
+    for level in sorted({int(s) for s in scores if s > 0}, reverse=True):
+        top, worse = np.flatnonzero(scores == level), np.flatnonzero(scores < level)
+        depth = np.full(top.size, math.inf)
+        if worse.size:
+            depth = np.hypot(xs[top, None] - xs[None, worse], ys[top, None] - ys[None, worse]).min(axis=1)
+        near = np.hypot(xs[top] - robot.x, ys[top] - robot.y)
+        robust = depth >= depth.max() - DEPTH_TIE
+        ranked += [int(top[k]) for k in sorted(range(top.size), key=lambda k: (not robust[k], 0.0 if robust[k] else -depth[k], near[k]))]
+    for i in ranked[:VERIFY_TRIES if verify is not None else 1]:
+        if verify is None or verify(poses[i]):
+            return poses[i]
+    raise NoCollisionFreePose(f"none of the {VERIFY_TRIES} best of {samples} sampled base poses passes the whole grasp check")
