@@ -95,7 +95,7 @@ class Outcome:
     success: bool
     reason: str
     phase: str = ""
-    """Where a failure happened: scan, ground, drive, reach, or grasp: <the phase of the grasp motion>."""
+    """Where a failure happened: scan, ground, drive, or grasp: <the phase of the grasp motion>."""
     regroundings: int = 0
     ground_s: tuple[float, ...] = ()
     reach_s: float | None = None
@@ -347,7 +347,8 @@ def scan(sim: Simulation, trial: Trial) -> tuple[Point3D, list[m.Detection]] | N
 
 def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outcome:
     """One method on one trial, as the coordinator runs a fetch: scan and detect, ground, drive, (ours) re-check
-    the reach against the detection and re-ground below the threshold, grasp (ours: a failed grasp is grounded
+    the reach against the detection and re-ground below the threshold (out of re-groundings, try the grasp from
+    where it stands: the arm may reach further than the ring promises), grasp (ours: a failed grasp is grounded
     again and retried, up to the coordinator's attempts; when the clutter it saw leaves no grounding or only a
     goal the base cannot reach, it grounds once more without the clutter, as the thesis would)."""
     sim.reset(m.ResetRequest(inline=trial.scenario()))
@@ -390,9 +391,7 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
         reach_s, fallbacks = reach_s + duration, fallbacks + fell_back
         if ours:
             check = reach_check(sim.localise().pose, seen, sim_profile(), goal.e, goal.open_types)
-            if not check.grasp_here:
-                if regroundings >= DEFAULTS.max_regroundings:
-                    return outcome(False, f"out of reach (R = {check.reach:.2f}) after {regroundings} re-groundings", "reach")
+            if not check.grasp_here and regroundings < DEFAULTS.max_regroundings:
                 regroundings += 1
                 continue
         attempts += 1

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import numpy as np
 import pybullet as p
@@ -22,9 +23,12 @@ from services.sim.grasping import ANGLE_TOL, PENETRATION, POSITION_TOL, GraspSol
 from services.sim.robot import ARM_CARRY, ARM_CARRY_HIGH, ARM_UP, Robot
 from services.sim.timing import TimeModel
 
+T = TypeVar("T")
 PREGRASPS = (0.10, 0.08, 0.12)
 """How far back along the approach the pre-grasp is, in the order tried (the first whose approach is free)."""
 LIFT = 0.05
+RETREAT_SHORT = 0.04
+"""The shortest line back along the approach a retreat tries (after the 5 cm lift) before its joint move."""
 HOVER = 0.15
 """How high above the pre-grasp the arm may come down from (and go up to on the retreat)."""
 TOP_DEPTH = 0.03
@@ -86,6 +90,7 @@ class Plan:
     approach: list[Config]
     lift: list[Config] = field(default_factory=list)
     back: list[Config] = field(default_factory=list)
+    back_length: float = 0.0
     retreat: list[Config] = field(default_factory=list)
 
 
@@ -152,9 +157,7 @@ class GraspMotion:
             held = Carried(self.body, p.multiplyTransforms(*p.invertTransform(*gripper), obj_pos, obj_orn))
             up = (target[0], target[1], target[2] + LIFT)
             plan.lift = self._segment(grasp_type, "lift", lambda: self.paths.line(q_grasp, up, orn, carried=held))
-            back = along(up, axis, -distance)
-            plan.back = self._segment(grasp_type, "retreat", lambda: self.paths.line(plan.lift[-1], back, orn, carried=held))
-            plan.retreat = self._segment(grasp_type, "retreat", lambda: self._to_carry(plan.back[-1], back, orn, held))
+            plan.back_length, plan.back, plan.retreat = self._segment(grasp_type, "retreat", lambda: self._retreat(plan.lift[-1], up, orn, axis, distance, held))
             return plan
         finally:
             p.resetBasePositionAndOrientation(self.body, obj_pos, obj_orn, physicsClientId=self.robot.client)
@@ -211,6 +214,22 @@ class GraspMotion:
         r = self.robot
         return frozenset(cp[2] for cp in p.getContactPoints(bodyA=r.body, physicsClientId=r.client) if cp[3] >= r.first_arm_link and cp[2] != r.body and cp[8] <= PENETRATION)
 
+    def _retreat(self, q: Config, up: tuple[float, float, float], orn: tuple[float, float, float, float], axis: np.ndarray,
+                 distance: float, held: Carried) -> tuple[float, list[Config], list[Config]]:
+        """Back along the approach by the pre-grasp distance (else by less: the lift has already taken the object
+        off the surface) and on to a carry pose: the line's length and both paths; Blocked with the full line's
+        reason if none works."""
+        first: Blocked | None = None
+        for back in (distance, RETREAT_SHORT):
+            end = along(up, axis, -back)
+            try:
+                line = self.paths.line(q, end, orn, carried=held)
+                return back, line, self._to_carry(line[-1], end, orn, held)
+            except Blocked as exc:
+                first = first or exc
+        assert first is not None
+        raise first
+
     def _to_carry(self, q: Config, at: tuple[float, float, float], orn: tuple[float, float, float, float], held: Carried) -> list[Config]:
         """From the end of the retreat line back to a carry pose with the object: the carry pose, else the high one
         (an object held from the top hangs low), each straight in joint space, else first straight up HOVER;
@@ -230,7 +249,7 @@ class GraspMotion:
         raise first
 
     @staticmethod
-    def _segment(grasp_type: GraspType, phase: str, make: Callable[[], list[Config]]) -> list[Config]:
+    def _segment(grasp_type: GraspType, phase: str, make: Callable[[], T]) -> T:
         """Run one segment's planner, turning Blocked into Failed for the phase."""
         try:
             return make()
@@ -295,7 +314,7 @@ class GraspMotion:
             self._hold(plan.retreat[-1], SETTLE_STEPS)
             after = self._in_gripper()
             shift = math.dist(before[0], after[0])
-            phases.append(Phase("retreat", time.arm_line(plan.pregrasp) + time.arm_move(joint_travel([plan.back[-1], *plan.retreat])), f"the object shifted {shift * 100:.1f} cm in the fingers"))
+            phases.append(Phase("retreat", time.arm_line(plan.back_length) + time.arm_move(joint_travel([plan.back[-1], *plan.retreat])), f"the object shifted {shift * 100:.1f} cm in the fingers"))
             if self._contacts() < 2 or shift > SLIP:
                 raise Failed(plan.grasp_type, "retreat", f"the object was dropped on the retreat (shifted {shift * 100:.1f} cm)", phases)
             return phases, after

@@ -15,6 +15,7 @@ from services.grounding.clutter import BEARING_STEP_DEG, Openings, openings
 from services.grounding.errors import NoCollisionFreePose
 from shared.geometry import Box, Point3D, Pose2D
 from shared.messages.grounding import GraspRequest
+from shared.profile import load_profile
 
 OBJ = Point3D(-2.2, 0.25, 0.95)
 TABLE = Box("table", -2.65, 0.25, 90.0, 1.5, 1.0, 0.85)
@@ -63,11 +64,14 @@ def test_the_base_stands_only_where_some_grasp_type_is_open() -> None:
     reply, plain = answer_grasp(scene(*cups)), answer_grasp(scene())
     assert open_at(gaps, math.degrees(math.atan2(reply.pose.y - OBJ.y, reply.pose.x - OBJ.x)) % 360)
     region = shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in reply.region.coordinates()])
-    whole = shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in plain.region.coordinates()])
     pts = np.array([pt for p in reply.region.coordinates() for pt in p[0]])
     bearings = np.degrees(np.arctan2(pts[:, 1] - OBJ.y, pts[:, 0] - OBJ.x)) % 360
-    assert 0 < region.area <= whole.area and all(open_at(gaps, b) for b in bearings)
+    assert region.area > 0 and all(open_at(gaps, b) for b in bearings)
     assert reply.open_types == ["front", "top"]
+    layer = load_profile("sim").layer_at(OBJ.z)
+    both = layer.for_types(["front", "top"])
+    assert (both.r_c, both.support) != (layer.r_c, layer.support), "the ring of the open types, not the HDZ-g's"
+    assert reply.band != plain.band
 
 
 def test_clutter_that_closes_everything_is_a_clear_error() -> None:
