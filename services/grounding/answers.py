@@ -11,6 +11,7 @@ from shapely.geometry.base import BaseGeometry
 from services.grounding.errors import BadScene
 from services.grounding.grasp import ground_grasp, reach_check
 from services.grounding.obstacles import Obstacles
+from services.grounding.people import person_capsules
 from services.grounding.scan import scan_plan
 from services.grounding.validation import check_errors, check_finite, check_obstacles
 from shared.geometry import Point2, Pose2D
@@ -45,7 +46,8 @@ def answer_grasp(req: GraspRequest) -> GraspReply:
     e = check_errors(req.e_nav, req.e_obj)
     profile = load_profile(req.profile)
     check_obstacles(req.clutter, [], [])
-    g = ground_grasp(req.object, req.robot, Obstacles(req.furniture, req.cylinders, req.walls), profile, e, req.clutter)
+    obstacles = Obstacles(req.furniture, req.cylinders, req.walls, person_capsules(req.people, req.arrive_s))
+    g = ground_grasp(req.object, req.robot, obstacles, profile, e, req.clutter)
     p, r = g.pose, g.region
     return GraspReply(
         pose=Pose2D(p.x, p.y, p.yaw),

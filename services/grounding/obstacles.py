@@ -1,7 +1,8 @@
 """Obstacles and their fuzzy constraints C_i(l) = clip(dist(l, footprint_i) / d_max, 0, 1) (thesis §4.2.1, eq. 4.6).
 
 Every obstacle is a convex core plus a radius: a box is its footprint (4 corners, radius 0), a cylinder
-its centre (1 point, radius r), a wall its segment (2 points, radius 0). Distances are exact. A footprint
+its centre (1 point, radius r), a moving person the segment they may sweep (2 points, radius r; people.py),
+a wall its segment (2 points, radius 0). Distances are exact. A footprint
 grown by g is built directly as the Minkowski sum of the core with a disc: exact straight edges and
 arcs replaced by tangent segments, so the polygon contains the true grown shape and every polygon cut
 set lies inside the true one.
@@ -12,6 +13,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import shapely
@@ -52,25 +54,43 @@ def offset_template(pts: tuple[tuple[float, float], ...]) -> tuple[np.ndarray, n
     return np.array(base), np.array(dirs)
 
 
+@dataclass(frozen=True)
+class Capsule:
+    """A moving obstacle's footprint: the points within r of the segment a-b (a disc when a == b)."""
+
+    name: str
+    a: tuple[float, float]
+    b: tuple[float, float]
+    r: float
+
+    def core(self) -> tuple[tuple[float, float], ...]:
+        """Its core: one point, or the segment's two ends."""
+        return (self.a,) if math.dist(self.a, self.b) < 1e-9 else (self.a, self.b)
+
+
 class Obstacles:
     """The obstacles of a scene, spatially indexed, with exact clearances and grown footprints."""
 
-    def __init__(self, boxes: Sequence[Box], cylinders: Sequence[Cylinder] = (), walls: Sequence[Wall] = ()) -> None:
+    def __init__(self, boxes: Sequence[Box], cylinders: Sequence[Cylinder] = (), walls: Sequence[Wall] = (),
+                 moving: Sequence[Capsule] = ()) -> None:
         self.names: list[str] = [b.name for b in boxes]
         self.names += [f"cylinder{i}" for i in range(len(cylinders))]
+        self.names += [c.name for c in moving]
         self.names += [f"wall{i}" for i in range(len(walls))]
         corners: list[tuple[tuple[float, float], ...]] = [tuple(b.corners()) for b in boxes]
         centres: list[tuple[tuple[float, float], ...]] = [((float(c.x), float(c.y)),) for c in cylinders]
+        sweeps: list[tuple[tuple[float, float], ...]] = [c.core() for c in moving]
         segments = [((float(w.a[0]), float(w.a[1])), (float(w.b[0]), float(w.b[1]))) for w in walls]
         self.walls: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = tuple(segments)
-        self.first_wall = len(boxes) + len(cylinders)
-        self.vertex_lists: list[tuple[tuple[float, float], ...]] = [*corners, *centres, *segments]
+        self.first_wall = len(boxes) + len(cylinders) + len(moving)
+        self.vertex_lists: list[tuple[tuple[float, float], ...]] = [*corners, *centres, *sweeps, *segments]
         self.cores = np.concatenate([  # built in bulk: one call per kind
             shapely.polygons(np.array(corners).reshape(-1, 4, 2)),
             shapely.points(np.array(centres).reshape(-1, 2)),
+            np.array([shapely.Point(s[0]) if len(s) == 1 else shapely.LineString(s) for s in sweeps], dtype=object),
             shapely.linestrings(np.array(segments).reshape(-1, 2, 2)),
         ])
-        self.radii = np.array([0.0] * len(boxes) + [c.r for c in cylinders] + [0.0] * len(walls))
+        self.radii = np.array([0.0] * len(boxes) + [c.r for c in cylinders] + [c.r for c in moving] + [0.0] * len(walls))
         self.max_radius = float(self.radii.max()) if len(self.radii) else 0.0
         self.tree = STRtree(self.cores)
 

@@ -18,6 +18,17 @@ GRASP_TYPES: tuple[GraspTypeName, ...] = ("front", "top", "left", "right")
 """The four grasp types of thesis 3.1.1."""
 
 
+class Person(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """A person seen near the robot: position, velocity (m/s) and body radius."""
+
+    x: float
+    y: float
+    vx: float = 0.0
+    vy: float = 0.0
+    r: float = 0.25
+    name: str = ""
+
+
 class GraspRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Ground a grasp: give `object_id` (the KB supplies object and obstacles) or `object` with explicit
     obstacles; `furniture` includes the piece holding the object. Also the format of a scene file."""
@@ -34,6 +45,10 @@ class GraspRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
     clutter: list[Box] = []
     """Other objects on the object's surface (footprint, yaw and top height h): they close the grasp types whose
     approach they block (docs/clutter.md)."""
+    people: list[Person] = []
+    arrive_s: float = 0.0
+    """People around and the time until the robot arrives: each is an obstacle grown along their velocity over
+    that time (thesis §7.2.1's adaptive fuzzy constraints; services/grounding/people.py)."""
 
 
 class Ring(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
