@@ -14,6 +14,7 @@ import threading
 import time
 from pathlib import Path
 
+from shared.launcher.logbounds import bounded_logging
 from shared.launcher.registry import ENV_PARENT_PID, ServiceSpec
 from shared.secure.profile import ENV_IDENTITY
 from shared.service import open_service
@@ -27,7 +28,7 @@ PARENT_POLL_S = 0.2
 def serve(spec: ServiceSpec, zenoh: ZenohOptions, options: dict[str, str], data_root: Path, connect_timeout_ms: int,
           instance: str | None = None, robot: str | None = None, robot_services: tuple[str, ...] = ()) -> None:
     """Open the service, hold it until a stop signal, close it cleanly."""
-    logging.basicConfig(level=logging.INFO, format=f"%(asctime)s {spec.name} %(levelname)s %(message)s")
+    bounded_logging(f"%(asctime)s {spec.name} %(levelname)s %(message)s")
     os.environ.setdefault(ENV_IDENTITY, spec.name)  # the secure profile's certificate: the service's own
     wake_r, wake_w = os.pipe()
     started = False

@@ -26,6 +26,7 @@ import zenoh
 
 from shared.keys import instance_alive_key
 from shared.launcher.deployment import Instance, instances
+from shared.launcher.logbounds import MAX_LOG_BYTES, rotate_if_big
 from shared.launcher.registry import ENV_PARENT_PID, ServiceSpec
 from shared.liveliness import alive_instances, alive_services
 from shared.messages.launcher import LauncherStatus, ProcessStatus, StatusRequest
@@ -103,6 +104,7 @@ class Supervisor:
         self._stopping = threading.Event()
         self._lock = threading.Lock()
         self._thread = threading.Thread(target=self._watch, name="supervisor", daemon=True)
+        self.max_log_bytes = MAX_LOG_BYTES
 
     def start(self) -> None:
         """Open the router, serve the status method, start every child and watch them."""
@@ -118,8 +120,12 @@ class Supervisor:
                 self._spawn(child)
         self._thread.start()
 
+    def _log_of(self, child: Child) -> Path:
+        return self.log_dir / f"{child.instance.label.replace('/', '-')}.log"
+
     def _spawn(self, child: Child) -> None:
-        out = open(self.log_dir / f"{child.instance.label.replace('/', '-')}.log", "ab")  # noqa: SIM115 - the child inherits it; closed below
+        rotate_if_big(self._log_of(child), self.max_log_bytes)
+        out = open(self._log_of(child), "ab")  # noqa: SIM115 - the child inherits it; closed below
         argv = [sys.executable, "-m", "shared.cli", *child.command[1:]]
         child.proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                       preexec_fn=functools.partial(_die_with_parent, os.getpid()), start_new_session=True,
@@ -130,10 +136,14 @@ class Supervisor:
         log.info("started %s (pid %d)", child.instance.label, child.proc.pid)
 
     def _watch(self) -> None:
+        ticks = 0
         while not self._stopping.wait(0.2):
             now = time.monotonic()
+            ticks += 1
             with self._lock:
                 for child in self.children:
+                    if ticks % 5 == 0:  # once a second
+                        rotate_if_big(self._log_of(child), self.max_log_bytes)
                     if child.proc is not None and (code := child.proc.poll()) is not None:
                         lived = now - child.started
                         child.failures = 0 if lived > STABLE_AFTER_S else child.failures + 1
