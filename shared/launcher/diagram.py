@@ -62,9 +62,10 @@ def draw(specs: list[ServiceSpec], output: Path) -> None:
 
     server = _host(fleet, 4.4, 5, 3, "server", "srs up --role server", _names(specs, "server"), HOST_COLOUR["server"])
     for i, y in enumerate((5.1, 2.55, 0.0)):
-        r = _host(fleet, 0, y, 3, f"robot {i + 1}", "srs up --role robot", _names(specs, "robot"), HOST_COLOUR["robot"])
+        names = [f"{n}/r{i + 1}" for n in _names(specs, "robot")]
+        r = _host(fleet, 0, y, 3, f"robot r{i + 1}", f"--role robot --robot r{i + 1}", names, HOST_COLOUR["robot"])
         _link(fleet, (r[0] + 0.9, r[1]), (server[0] - 0.9, server[1]), "")
-    fleet.set_title("Fleet: several robots, one server\n(per-robot keys: not yet, see README)", fontsize=12)
+    fleet.set_title("Fleet: robots share one server\n(keys carry the robot: srs/v1/sim/r1/...)", fontsize=12)
     for ax, width in zip(axes, (3, 7.6, 7.4), strict=True):
         ax.set_xlim(-0.3, width + 0.3)
         ax.set_ylim(-2.5, 5.9)
