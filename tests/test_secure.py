@@ -207,6 +207,16 @@ def test_expired_or_open_credentials_are_a_clear_error_at_start(system: dict, tm
     assert r.returncode != 0 and "is missing" in r.stderr and "Traceback" not in r.stderr
 
 
+def test_the_operator_sees_the_status_table_over_tls(system: dict) -> None:
+    env = {k: v for k, v in os.environ.items() if k not in (ENV_DIR, ENV_IDENTITY)}
+    r = subprocess.run([sys.executable, "-m", "shared.cli", "--secure", str(system["secure"]), "status", "--json",
+                        "--connect", system["endpoint"]], capture_output=True, text=True, env=env, timeout=60)
+    assert r.returncode == 0, r.stderr[-2000:]
+    report = json.loads(r.stdout)
+    assert set(report["alive"]) >= SERVICES and report["launcher"] is not None
+    assert all("error" not in h for h in report["health"].values()), report["health"]
+
+
 def test_the_fetch_task_and_its_recording_work_end_to_end(system: dict) -> None:
     env = {k: v for k, v in os.environ.items() if k not in (ENV_DIR, ENV_IDENTITY)}
     r = subprocess.run([sys.executable, "-m", "shared.cli", "--secure", str(system["secure"]), "fetch", "MilkBox0",
