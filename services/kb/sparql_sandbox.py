@@ -3,7 +3,8 @@
 Queries run in a child process (services.kb.sparql_worker) on a copy of the store, refreshed
 when the KB's version changes; a query past its deadline is ended by killing that child, which
 the next query replaces. Updates, CONSTRUCT/DESCRIBE and federated SERVICE calls are refused by
-parsing (services.kb.sparql_check), and the child has no network at all (services.kb.no_network).
+parsing in the child (services.kb.sparql_check, under the same time cap, so no query text can hold the
+KB's own threads), and the child has no network at all (services.kb.no_network).
 """
 
 from __future__ import annotations
@@ -17,9 +18,7 @@ from typing import IO
 import msgspec
 
 from services.kb.errors import KbError, QueryCrashed, QueryTimeout
-from services.kb.sparql_check import check_query
 from services.kb.sparql_worker import read_frame, write_frame
-from services.kb.vocabulary import PREFIXES
 from shared.messages.kb import SparqlReply
 
 Snapshot = tuple[int, bytes]
@@ -62,7 +61,6 @@ class SparqlSandbox:
 
     def run(self, query: str, max_rows: int, snapshot: Snapshot) -> SparqlReply:
         """Answer `query` against `snapshot` (version, N-Quads); bad_request and timeout as typed errors."""
-        check_query(query, PREFIXES)
         if max_rows < 0:
             raise KbError(f"max_rows must be at least 0, got {max_rows}")
         version, data = snapshot

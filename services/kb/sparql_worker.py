@@ -16,7 +16,9 @@ import msgspec
 from pyoxigraph import QueryBoolean, QuerySolutions, RdfFormat, Store
 
 from services.kb.no_network import forbid_network
+from services.kb.sparql_check import check_query
 from services.kb.vocabulary import PREFIXES
+from shared.errors import DomainError
 from shared.messages.kb import Row, SparqlReply
 
 _HEADER = struct.Struct("<I")
@@ -88,7 +90,10 @@ def main() -> None:
             store = Store()
             store.load(snapshot, RdfFormat.N_QUADS)
         try:
+            check_query(query, PREFIXES)
             write_frame(stdout, ["ok", evaluate(store, query, max_rows)])
+        except DomainError as exc:  # refused by the parse: read-only, no SERVICE
+            write_frame(stdout, ["error", exc.code, exc.message])
         except (SyntaxError, OSError, ValueError, TypeError) as exc:
             write_frame(stdout, ["error", "bad_request", f"{type(exc).__name__}: {exc}"])
 

@@ -14,7 +14,7 @@ import pytest
 
 from services.kb.knowledge_base import KnowledgeBase
 from services.kb.sparql_worker import read_frame, write_frame
-from shared.rpc.errors import RpcError
+from shared.errors import DomainError
 
 # {u}: an HTTP endpoint on loopback that counts what reaches it.
 SPELLINGS = [
@@ -74,28 +74,47 @@ def test_the_endpoint_is_reachable_from_here(endpoint: tuple[str, list[str]]) ->
 @pytest.mark.parametrize("spelling", SPELLINGS)
 def test_every_spelling_of_service_is_refused(kb: KnowledgeBase, endpoint: tuple[str, list[str]], spelling: str) -> None:
     url, hits = endpoint
-    with pytest.raises(RpcError) as err:
+    with pytest.raises(DomainError) as err:
         kb.sparql(spelling.replace("{u}", url), 10)
     assert err.value.code == "bad_request"
     assert hits == []
 
 
+_PAST_THE_PARSER = """
+import sys
+from pyoxigraph import Store
+from services.kb.no_network import forbid_network
+from services.kb.sparql_worker import evaluate
+forbid_network()
+try:
+    evaluate(Store(), "SELECT * WHERE { SERVICE <%s> { ?s ?p ?o } }", 10)
+except OSError as exc:
+    print(type(exc).__name__, exc)
+    sys.exit(3)
+"""
+
+
 def test_the_query_process_has_no_network(endpoint: tuple[str, list[str]]) -> None:
-    """A SERVICE query handed straight to the worker (past every check) gets an error and sends nothing."""
+    """The worker's own start-up (forbid_network) then a SERVICE query evaluated with no parser in front:
+    the store's HTTP client is refused a socket, and the endpoint hears nothing."""
     url, hits = endpoint
+    r = subprocess.run([sys.executable, "-c", _PAST_THE_PARSER % url], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 3 and "not permitted" in r.stdout, r.stdout + r.stderr
+    assert hits == []
+
+
+def test_the_worker_refuses_service_itself() -> None:
+    """The parse runs in the worker (under the time cap), so a SERVICE query sent to it straight is refused."""
     proc = subprocess.Popen([sys.executable, "-m", "services.kb.sparql_worker"],
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0)
     try:
         assert read_frame(proc.stdout) == "ready"
-        write_frame(proc.stdin, [b"", f"SELECT * WHERE {{ SERVICE <{url}> {{ ?s ?p ?o }} }}", 10])
+        write_frame(proc.stdin, [b"", "SELECT * WHERE { SERVICE <http://127.0.0.1:1/x> { ?s ?p ?o } }", 10])
         answer = read_frame(proc.stdout)
-        write_frame(proc.stdin, [None, "ASK { }", 1])
-        assert read_frame(proc.stdout) == ["ok", {"form": "ask", "boolean": True}]  # defaults are left out
     finally:
         proc.kill()
         proc.wait()
-    assert answer[0] == "error", answer
-    assert hits == []
+    assert answer[:2] == ["error", "bad_request"] and "SERVICE" in answer[2]
 
 
 def test_plain_queries_with_tricky_strings_still_run(kb: KnowledgeBase) -> None:
