@@ -79,12 +79,16 @@ def verify(client: Client, messages: Iterable[Recorded], services: Callable[[str
     `version` relative to the service's first, see the module docstring)."""
     report = VerifyReport()
     bases = VersionBases()
+    seen: set[str] = set()
     for m in messages:
         if not m.is_exchange:
             continue
         ex = m.exchange()
         if ex["method"].startswith("_") or ex["outcome"] not in ("ok", "error") or not services(ex["callee"]):
             continue
+        if ex["id"] in seen:  # both ends' records of one call, written apart when they were not joined in time
+            continue
+        seen.add(ex["id"])
         recorded = _outcome(ex.get("reply"), ex.get("error"))
         try:
             live_reply = client.call_raw(ex["callee"], ex["method"], json.dumps(ex["request"]).encode(), msgspec.Raw, timeout)
