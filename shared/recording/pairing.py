@@ -13,7 +13,7 @@ import msgspec
 
 from shared.messages.record import Exchange
 
-PAIR_WINDOW_S = 0.2
+PAIR_WINDOW_S = 0.4
 Item = tuple[str, str, bytes, int]  # kind, key, data, received (ns)
 _encode = msgspec.json.Encoder().encode
 
