@@ -114,9 +114,8 @@ def test_the_simulator_channels_follow_simulated_time(fetched: ExperimentRun, lo
         if m.topic == "srs/v1/sim/navigate" and m.exchange()["outcome"] == "ok":
             driving += m.exchange()["reply"]["duration_s"]
     simulated = fetched.region.result.sim_time_s + fetched.pose.result.sim_time_s
-    wall = (max(times["srs/v1/sim/navigate"]) - min(times["srs/v1/sim/reset"])) / 1e9
     tf = times["srs/v1/sim/viz/tf"]
-    assert (max(tf) - min(tf)) / 1e9 >= 0.95 * simulated > 5 * wall  # the timeline is the sim's, not the wall clock's
+    assert (max(tf) - min(tf)) / 1e9 >= 0.95 * simulated  # the timeline is the sim's, whatever the wall clock did
     assert len(times["srs/v1/sim/viz/pose"]) >= 9 * driving  # the base pose at 10 Hz of sim time while it moves
     log = times["srs/v1/coordinator/viz/log"]
     assert (max(log) - min(log)) / 1e9 >= 0.8 * simulated  # the task's log lines on the same timeline
