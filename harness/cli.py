@@ -42,9 +42,11 @@ def demo(experiment: str, zenoh: ZenohOptions, connect_given: bool, data_root: P
 @click.option("--trials-file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="run the trials saved in this file (by --save-trials) instead of drawing new ones")
 @click.option("--save-trials", type=click.Path(dir_okay=False, path_type=Path), default=None, help="write the trials run to this file")
+@click.option("--people/--no-people", default=False, show_default=True, help="hard world: people walk routes through the home (work in progress)")
 @click.option("--pictures", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="draw one failed trial per failure category of ours into this folder")
-def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_file: Path | None, save_trials: Path | None, pictures: Path | None) -> None:
+def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_file: Path | None, save_trials: Path | None, people: bool,
+                pictures: Path | None) -> None:
     """Grasp success of our grounding against the SRS code's circle, a naive stand-off and a sampling placer."""
     from rich.console import Console
     from rich.progress import Progress
@@ -63,8 +65,8 @@ def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_
                 raise click.ClickException(str(exc)) from exc
         else:
             placing = progress.add_task("placing objects", total=count)
-            make = make_trials if world == "thesis" else make_hard_trials
-            chosen = make(count, seed, lambda: progress.advance(placing))
+            tick = lambda: progress.advance(placing)
+            chosen = make_trials(count, seed, tick) if world == "thesis" else make_hard_trials(count, seed, tick, people)
         if save_trials is not None:
             write_trials(chosen, save_trials)
         running = progress.add_task("running trials", total=len(chosen) * len(METHODS))

@@ -24,6 +24,7 @@ from services.grounding.clutter import openings
 from services.grounding.frs import working_heading
 from services.grounding.grasp import ground_grasp, reach_check
 from services.grounding.obstacles import Obstacles
+from services.grounding.people import person_capsules
 from services.grounding.scan import scan_plan
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
@@ -31,19 +32,21 @@ from services.sim.grasp_motion import Failed, GraspMotion
 from services.sim.grasping import GraspSolver, GraspType
 from services.sim.robot import ARM_PARK
 from services.sim.simulation import Simulation, disc
+from services.sim.timing import TimeModel
 from shared.bench import percentiles
 from shared.environment import (
     Environment,
     Furniture,
     GraspableObject,
     Scenario,
+    Walker,
     load_environment,
 )
 from shared.errors import DomainError
 from shared.geometry import Box, Point2, Point3D, Pose2D
 from shared.messages import sim as m
 from shared.messages.coordinator import StartRequest
-from shared.messages.grounding import GRASP_TYPES
+from shared.messages.grounding import GRASP_TYPES, Person
 from shared.profile import RobotProfile, load_profile
 from shared.region_goal import region_goal
 
@@ -59,6 +62,9 @@ BASELINES = ("srs", "naive", "sampling")
 TARGETS = {"ours_success": 0.98, "grounding_speedup_vs_sampling": 100.0, "region_vs_pose_saving": 0.30}
 HARD_TARGETS = {"ours_success": 0.95, "grounding_speedup_vs_sampling": 100.0, "grounding_p50_ms": 5.0}
 ERROR_SHARE = 0.9
+MAX_PEOPLE_REGROUNDINGS = 2
+"""How often a person in the way may send the robot to ground again before the fetch fails."""
+DEFAULTS_TIME = TimeModel()
 DEFAULTS = StartRequest(obj="")
 """The coordinator's defaults: e_nav, e_obj and how many re-groundings it allows."""
 
@@ -76,11 +82,13 @@ class Trial:
     clutter: tuple[GraspableObject, ...] = ()
     e_nav: float = DEFAULTS.e_nav
     e_obj: float = DEFAULTS.e_obj
+    people: tuple[Walker, ...] = ()
 
     def scenario(self) -> Scenario:
-        """The simulator scenario: the object's and the clutter's truth, the robot at home, the sensor errors."""
+        """The simulator scenario: the object's and the clutter's truth, the robot at home, the sensor errors and
+        the people walking about."""
         return Scenario(f"fetch-{self.index}", self.env, home(scene(self.env).env), [self.obj, *self.clutter],
-                        e_nav=self.e_nav, e_obj=self.e_obj, seed=self.seed)
+                        e_nav=self.e_nav, e_obj=self.e_obj, seed=self.seed, people=list(self.people))
 
 
 @dataclass(frozen=True)
@@ -106,6 +114,10 @@ class Outcome:
     goal: Pose2D | None = None
     region: tuple[tuple[float, float], ...] = ()
     """The last goal the method grounded: its pose and (ours) the region's outline."""
+    people_regroundings: int = 0
+    """How often a person in the way made the method ground again (or, for the baselines, drive again)."""
+    closest_person: float | None = None
+    """The smallest gap (m, edge to edge) between the base and a person over the run, if people walked about."""
 
 
 @dataclass(frozen=True)
@@ -293,14 +305,28 @@ def error_budget(trial: Trial, seen: Point3D, clutter: list[Box]) -> float:
     return min(trial.e_nav + trial.e_obj, ERROR_SHARE * (layer.support - layer.plateau))
 
 
-def ground(method: str, sim: Simulation, trial: Trial, seen: Point3D, robot: Pose2D, samples: int, clutter: list[Box] | None = None) -> Goal:
+def people_seen(sim: Simulation) -> list[Person]:
+    """The people the human sensing sees now, as the grounding takes them."""
+    if sim.scenario is None or not sim.scenario.people:
+        return []
+    return [Person(p.x, p.y, p.vx, p.vy, p.r, p.name) for p in sim.sense_human().people]
+
+
+def ground(method: str, sim: Simulation, trial: Trial, seen: Point3D, robot: Pose2D, samples: int, clutter: list[Box] | None = None,
+           people: list[Person] | None = None) -> Goal:
     """Where `method` sends the base to grasp the object detected at `seen`, the robot believing it is at `robot`;
-    ours also knows the `clutter` it saw around the object (the baselines do not look)."""
+    ours also knows the `clutter` it saw around the object and the `people` walking about, each an obstacle grown
+    along their velocity until the robot gets there (services/grounding/people.py); the baselines do not look."""
     sc, profile = scene(trial.env), sim_profile()
     if method in ("ours", "ours-pose"):
         boxes = clutter or []
         e = error_budget(trial, seen, boxes)
-        g = ground_grasp(seen, robot, sc.obstacles, profile, e, boxes)
+        obstacles = sc.obstacles
+        if people:
+            arrive_s = DEFAULTS_TIME.startup_s + math.hypot(seen.x - robot.x, seen.y - robot.y) / DEFAULTS_TIME.speed
+            env = sc.env
+            obstacles = Obstacles([f.box() for f in env.furniture], env.cylinders, env.walls, person_capsules(people, arrive_s))
+        g = ground_grasp(seen, robot, obstacles, profile, e, boxes)
         pose = Pose2D(g.pose.x, g.pose.y, g.pose.yaw)
         region = region_goal(g.region.polygon, pose, (seen.x, seen.y), profile.working_direction_deg) if method == "ours" else None
         return Goal(pose, region, e, tuple(g.open_types))
@@ -319,15 +345,19 @@ def ground(method: str, sim: Simulation, trial: Trial, seen: Point3D, robot: Pos
     raise ValueError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
 
 
-def drive(sim: Simulation, goal: Goal) -> tuple[float, bool]:
+def drive(sim: Simulation, goal: Goal) -> tuple[float, bool, str]:
     """Drive to the goal: into its region if it has one, else (or when the region cannot be entered, as the
-    coordinator does) to its exact pose. Returns the sim seconds it took and whether it fell back to the pose."""
+    coordinator does) to its exact pose. Returns the sim seconds it took, whether it fell back to the pose and
+    who blocked the way past the simulator's patience ("" if it arrived)."""
+    fell_back = False
     if goal.region is not None:
         try:
-            return sim.navigate(m.NavigateRequest(region=goal.region)).duration_s, False
+            reply = sim.navigate(m.NavigateRequest(region=goal.region))
         except SimFailure:
-            return sim.navigate(m.NavigateRequest(pose=goal.pose)).duration_s, True
-    return sim.navigate(m.NavigateRequest(pose=goal.pose)).duration_s, False
+            reply, fell_back = sim.navigate(m.NavigateRequest(pose=goal.pose)), True
+    else:
+        reply = sim.navigate(m.NavigateRequest(pose=goal.pose))
+    return reply.duration_s, fell_back, reply.blocked_by if reply.outcome == "blocked" else ""
 
 
 def scan(sim: Simulation, trial: Trial) -> tuple[Point3D, list[m.Detection]] | None:
@@ -336,7 +366,9 @@ def scan(sim: Simulation, trial: Trial) -> tuple[Point3D, list[m.Detection]] | N
     assert sim.scenario is not None
     for pose in scan_poses(trial, sim.scenario.robot):
         try:
-            sim.navigate(m.NavigateRequest(pose=pose))
+            for _ in range(1 + MAX_PEOPLE_REGROUNDINGS):  # a person in the way: try the same scan pose again
+                if sim.navigate(m.NavigateRequest(pose=pose)).outcome != "blocked":
+                    break
             d = sim.detect(m.DetectRequest(trial.obj.name)).detections
         except SimFailure:
             continue
@@ -359,21 +391,23 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
     clutter = clutter_boxes(trial, others)
     detected = (seen.x, seen.y)
     times: list[float] = []
-    reach_s, fallbacks, regroundings, attempts = 0.0, 0, 0, 0
+    reach_s, fallbacks, regroundings, attempts, people_regroundings = 0.0, 0, 0, 0, 0
     ours = method in ("ours", "ours-pose")
 
     goal: Goal | None = None
 
     def outcome(success: bool, reason: str, phase: str, reached: bool = True) -> Outcome:
+        closest = sim.closest_person if math.isfinite(sim.closest_person) else None
         return Outcome(trial.index, trial.env, method, success, reason, phase, regroundings, tuple(times), reach_s if reached else None,
                        fallbacks, detected, sim.state().pose, None if goal is None else goal.pose,
-                       () if goal is None or goal.region is None else tuple(Point2.pairs(goal.region.polygon)))
+                       () if goal is None or goal.region is None else tuple(Point2.pairs(goal.region.polygon)), people_regroundings, closest)
 
     while True:
         robot = sim.localise().pose
+        around = people_seen(sim) if ours and people_regroundings else []  # re-grounding after a person blocked the way
         t = time.perf_counter()
         try:
-            goal = ground(method, sim, trial, seen, robot, samples, clutter)
+            goal = ground(method, sim, trial, seen, robot, samples, clutter, around)
         except DomainError as exc:
             times.append(time.perf_counter() - t)
             if clutter:  # the clutter model is conservative: ground again as the thesis does, on an empty surface
@@ -382,13 +416,18 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
             return outcome(False, f"no grounding: {exc}", "ground", attempts > 0)
         times.append(time.perf_counter() - t)
         try:
-            duration, fell_back = drive(sim, goal)
+            duration, fell_back, blocked_by = drive(sim, goal)
         except SimFailure as exc:
             if ours and clutter:  # the open types left only places the base cannot reach: as above
                 clutter, regroundings = [], regroundings + 1
                 continue
             return outcome(False, f"cannot drive there: {exc.message}", "drive", attempts > 0)
         reach_s, fallbacks = reach_s + duration, fallbacks + fell_back
+        if blocked_by:
+            if people_regroundings >= MAX_PEOPLE_REGROUNDINGS:
+                return outcome(False, f"{blocked_by} stood in the way for longer than the patience, {people_regroundings + 1} times", "people")
+            people_regroundings += 1
+            continue
         if ours:
             check = reach_check(sim.localise().pose, seen, sim_profile(), goal.e, goal.open_types)
             if not check.grasp_here and regroundings < DEFAULTS.max_regroundings:
@@ -430,6 +469,9 @@ def stats(outcomes: list[Outcome]) -> dict:
         "success": sum(o.success for o in outcomes) / len(outcomes),
         "failures": {p: sum(o.phase == p for o in outcomes if not o.success) for p in phases},
         "regroundings_per_task": sum(o.regroundings for o in outcomes) / len(outcomes),
+        "people_regroundings_per_task": sum(o.people_regroundings for o in outcomes) / len(outcomes),
+        "human_clearance_min": min(near) if (near := [o.closest_person for o in outcomes if o.closest_person is not None]) else None,
+        "human_collisions": sum(o.closest_person is not None and o.closest_person < 0 for o in outcomes),
         "grounding": percentiles(ground_s) if ground_s else None,
         "reach_s": float(np.mean(reached)) if reached else None,
         "pose_fallbacks": sum(o.pose_fallbacks for o in outcomes),

@@ -1,5 +1,5 @@
-"""The hard world of `srs bench fetch --world hard` (issue 15): the thesis world's placements plus clutter and
-larger sensor errors, and the trials as data so that any run can be repeated exactly.
+"""The hard world of `srs bench fetch --world hard` (issue 15): the thesis world's placements plus clutter,
+larger sensor errors and people walking about, and the trials as data so that any run can be repeated exactly.
 
 Around each target stand 2 to 6 boxes and bottles within CLUTTER_RADIUS of it on the same surface (not touching
 it nor each other, EDGE_INSET inside the surface's edges); localisation noise is up to 0.05 m and detection
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import msgspec
@@ -28,8 +29,9 @@ from harness.fetch_trials import (
     scene,
     seen_from_a_scan_pose,
 )
+from services.sim.errors import SimFailure
 from services.sim.simulation import Simulation
-from shared.environment import Furniture, GraspableObject, Scenario
+from shared.environment import Furniture, GraspableObject, Scenario, Walker
 from shared.geometry import Point3D
 from shared.messages import sim as m
 
@@ -42,6 +44,15 @@ CLUTTER_KINDS = (("Box", 0.07, 0.07, 0.2), ("Box", 0.10, 0.05, 0.12), ("Bottle",
 E_NAV_MAX = 0.05
 E_OBJ_MAX = 0.03
 PLACEMENT_TRIES = 200
+WALKERS = (1, 2)
+WALK_SPEED = (0.3, 1.2)
+PAUSE_MAX_S = 15.0
+START_MAX_S = 40.0
+NEAR = (0.55, 1.0)
+"""A walker's route passes this far from the target (where a base would stand) and stands there a while."""
+WANDER = 3.0
+AWAY_FROM_HOME = 1.5
+"""Routes start and end this far from the robot's start, so that nobody walks into a robot that has not moved."""
 
 
 def footprint(o: GraspableObject) -> shapely.Polygon:
@@ -71,7 +82,41 @@ def clutter_around(target: GraspableObject, f: Furniture, rng: np.random.Generat
     return tuple(out)
 
 
-def harden(sim: Simulation, trial: Trial, rng: np.random.Generator) -> Trial | None:
+def _free_point(sim: Simulation, cx: float, cy: float, lo: float, hi: float, rng: np.random.Generator) -> tuple[float, float] | None:
+    """A point lo to hi metres from (cx, cy) where a person fits (the base's clearance), AWAY_FROM_HOME from where
+    the robot starts, or None after some tries."""
+    assert sim.nav is not None and sim.scenario is not None
+    start = sim.scenario.robot
+    for _ in range(PLACEMENT_TRIES):
+        r, a = rng.uniform(lo, hi), rng.uniform(0.0, 2 * math.pi)
+        x, y = cx + r * math.cos(a), cy + r * math.sin(a)
+        if sim.nav.blocker(x, y) is None and math.hypot(x - start.x, y - start.y) >= AWAY_FROM_HOME:
+            return float(x), float(y)
+    return None
+
+
+def walkers_around(sim: Simulation, target: GraspableObject, rng: np.random.Generator) -> tuple[Walker, ...]:
+    """1 or 2 people walking through the home during the task: from somewhere within WANDER of the target to a
+    spot beside it (where a base would stand), standing there up to PAUSE_MAX_S, then on elsewhere; routes
+    along collision-free paths, speeds 0.3 to 1.2 m/s, setting off within START_MAX_S."""
+    assert sim.nav is not None
+    out = []
+    for k in range(int(rng.integers(WALKERS[0], WALKERS[1] + 1))):
+        a, b, c = (_free_point(sim, target.x, target.y, 1.0, WANDER, rng), _free_point(sim, target.x, target.y, *NEAR, rng),
+                   _free_point(sim, target.x, target.y, 1.0, WANDER, rng))
+        if a is None or b is None or c is None:
+            continue
+        try:
+            there, on = sim.nav.to_pose(a, b).points, sim.nav.to_pose(b, c).points
+        except SimFailure:
+            continue
+        route = [*there, *on[1:]]
+        pauses = [0.0] * (len(there) - 1) + [float(rng.uniform(0.0, PAUSE_MAX_S))]
+        out.append(Walker(f"Person{k + 1}", route, float(rng.uniform(*WALK_SPEED)), pauses, float(rng.uniform(0.0, START_MAX_S))))
+    return tuple(out)
+
+
+def harden(sim: Simulation, trial: Trial, rng: np.random.Generator, people: bool = False) -> Trial | None:
     """The trial with clutter and sensor errors drawn, or None if the target can then not be grasped from any
     base pose or not be seen from any scan pose."""
     env = scene(trial.env).env
@@ -82,19 +127,20 @@ def harden(sim: Simulation, trial: Trial, rng: np.random.Generator) -> Trial | N
     assert sim.world is not None
     point = Point3D(trial.obj.x, trial.obj.y, altitude(f))
     if graspable(sim, point) and seen_from_a_scan_pose(sim, hard, point, sim.world.objects[trial.obj.name]):
-        return hard
+        return replace(hard, people=walkers_around(sim, trial.obj, rng)) if people else hard
     return None
 
 
-def make_hard_trials(n: int, seed: int, tick: Callable[[], None] = lambda: None) -> list[Trial]:
-    """n hard trials spread round-robin over the three maps, reproducible from `seed`; tick() after each."""
+def make_hard_trials(n: int, seed: int, tick: Callable[[], None] = lambda: None, people: bool = False) -> list[Trial]:
+    """n hard trials spread round-robin over the three maps, reproducible from `seed`, with people walking about
+    if `people`; tick() after each."""
     rng = np.random.default_rng(seed)
     sim = Simulation()
     try:
         out = []
         for k in range(n):
             while True:
-                hard = harden(sim, place(sim, k, ENVIRONMENTS[k % len(ENVIRONMENTS)], rng), rng)
+                hard = harden(sim, place(sim, k, ENVIRONMENTS[k % len(ENVIRONMENTS)], rng), rng, people)
                 if hard is not None:
                     out.append(hard)
                     break

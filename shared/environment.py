@@ -97,9 +97,22 @@ class Environment(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True
         raise KeyError(f"no place {name!r} in {self.name}; known: {', '.join(p.name for p in self.places)}")
 
 
+class Walker(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """A person walking a route through the home during a task: waypoints, speed (m/s), how long they stand at
+    each waypoint (seconds, one per waypoint, missing ones 0) and when they set off (sim seconds)."""
+
+    name: str
+    route: list[tuple[float, float]]
+    speed: float = 0.8
+    pauses: list[float] = []
+    start_s: float = 0.0
+    r: float = 0.25
+
+
 class Scenario(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A run: a map, where the robot starts, where objects truly are (the simulator's truth),
-    what the KB is told (its estimate; defaults to the map's objects) and the sensor errors."""
+    what the KB is told (its estimate; defaults to the map's objects), the sensor errors and the people
+    walking through the home."""
 
     name: str
     env: str
@@ -110,6 +123,7 @@ class Scenario(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, f
     e_obj: float = 0.005
     seed: int = 0
     description: str = ""
+    people: list[Walker] = []
 
 
 def _names(folder: str) -> list[str]:

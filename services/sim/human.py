@@ -1,32 +1,60 @@
-"""A person walking a polyline at constant speed from a start time: where they are at any sim time."""
+"""People walking routes at constant speed from a start time, standing a while at waypoints: where they are
+and how fast they move at any sim time (closed form: they do not react to the robot, which yields to them)."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
+from shared.environment import Walker
+
 
 @dataclass(frozen=True)
 class HumanWalk:
-    """A walk: waypoints (m), speed (m/s), the sim time it starts and the person's radius."""
+    """A walk: waypoints (m), speed (m/s), the sim time it starts, the person's radius, the seconds they stand at
+    each waypoint (missing ones 0) and their name."""
 
     path: tuple[tuple[float, float], ...]
     speed: float
     start_time: float
     radius: float = 0.25
+    pauses: tuple[float, ...] = ()
+    name: str = "person"
+
+    @staticmethod
+    def of(walker: Walker, t0: float = 0.0) -> HumanWalk:
+        """The walk of a scenario's walker, its start counted from sim time t0."""
+        return HumanWalk(tuple(tuple(p) for p in walker.route), walker.speed, t0 + walker.start_s, walker.r, tuple(walker.pauses), walker.name)  # type: ignore[misc]
+
+    def _pause(self, k: int) -> float:
+        """Seconds stood at waypoint k."""
+        return self.pauses[k] if k < len(self.pauses) else 0.0
 
     def position(self, t: float) -> tuple[float, float]:
         """Where the person is at sim time t: the first waypoint before the start, the last after the end."""
-        left = max(0.0, t - self.start_time) * self.speed
-        for a, b in zip(self.path, self.path[1:]):
-            seg = math.dist(a, b)
-            if left <= seg and seg > 0:
-                f = left / seg
+        left = max(0.0, t - self.start_time)
+        for k, (a, b) in enumerate(zip(self.path, self.path[1:])):
+            left -= self._pause(k)
+            if left <= 0:
+                return a
+            seg = math.dist(a, b) / self.speed
+            if left <= seg:
+                f = left / seg if seg > 0 else 1.0
                 return (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]))
             left -= seg
         return self.path[-1]
 
+    def velocity(self, t: float, dt: float = 0.1) -> tuple[float, float]:
+        """Their velocity (m/s) at sim time t, from where they are dt later."""
+        (x0, y0), (x1, y1) = self.position(t), self.position(t + dt)
+        return (x1 - x0) / dt, (y1 - y0) / dt
+
+    @property
+    def end_time(self) -> float:
+        """When the walk is over."""
+        walking = sum(math.dist(a, b) for a, b in zip(self.path, self.path[1:])) / self.speed
+        return self.start_time + walking + sum(self._pause(k) for k in range(len(self.path) - 1))
+
     def walking(self, t: float) -> bool:
         """Whether the person is still under way at sim time t."""
-        length = sum(math.dist(a, b) for a, b in zip(self.path, self.path[1:]))
-        return self.start_time <= t < self.start_time + length / self.speed
+        return self.start_time <= t < self.end_time

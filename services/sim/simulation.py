@@ -18,6 +18,7 @@ import numpy as np
 import pybullet as p
 from shapely.geometry import Polygon
 
+from services.sim.crowd import drive_among, stand_among
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
 from services.sim.grasp_motion import Failed, GraspMotion, furthest
@@ -75,6 +76,10 @@ class Simulation:
         self.grip: tuple[tuple[float, float, float], tuple[float, float, float, float]] | None = None
         self.tray: list[str] = []
         self.human: HumanWalk | None = None
+        self.people: list[HumanWalk] = []
+        """The scenario's walkers (and the one walk_human starts): navigation yields to them."""
+        self.closest_person = math.inf
+        """The smallest gap (m, edge to edge) between the base and a person since the reset."""
         self.epoch_ns = 0
         """The wall-clock time (ns) that sim time 0 of this scenario stands for on the logs' timeline."""
         self.watch: Watcher | None = None
@@ -109,6 +114,8 @@ class Simulation:
             self.epoch_ns = max(time.time_ns(), self.clock_ns() + 1_000_000)  # never back in time from the last run
             self.sim_time = 0.0
             self.holding, self.grip, self.tray, self.human = None, None, [], None
+            self.people = [HumanWalk.of(w) for w in scenario.people]
+            self.closest_person = math.inf
             self.world.robot.set_arm(ARM_PARK)
             self.world.robot.set_base(scenario.robot)
             return m.ResetReply(scenario.name, env.name, scenario.robot, [o.name for o in scenario.truth], 0.0, 0.0)
@@ -130,8 +137,12 @@ class Simulation:
             raise SimFailure("unavailable", "no scenario loaded: call reset first")
         return self.world
 
-    def _advance(self, duration: float) -> float:
-        """Move the sim clock on by an action's duration; returns the duration."""
+    def _advance(self, duration: float, people_done: bool = False) -> float:
+        """Move the sim clock on by an action's duration (the people walking on meanwhile, standing aside for the
+        base where it is, unless the action moved them already); returns the duration."""
+        if self.people and not people_done and self.world is not None:
+            base = self.world.robot.base_pose()
+            self.people = list(stand_among(self.people, (base.x, base.y), self.sim_time, duration, BASE_RADIUS))
         self.sim_time += duration
         return duration
 
@@ -195,6 +206,8 @@ class Simulation:
                 turn = wrap_deg(goal.yaw - start.yaw)
                 duration = self.time.travel(path.length, turn, exact)
                 self.stop_flag.clear()
+                if self.people and self.pace <= 0.0:
+                    return self._among_people(start, path, goal, turn, duration, exact)
             driven = self._drive(start, path, turn, duration)
             with self.lock:
                 if driven < duration:
@@ -204,6 +217,22 @@ class Simulation:
                 return m.NavigateReply(goal, Point2.of(path.points), path.length, exact, duration, self.sim_time)
         finally:
             self.driving.release()
+
+    def _among_people(self, start: Pose2D, path: Path, goal: Pose2D, turn: float, duration: float, exact: bool) -> m.NavigateReply:
+        """The move with people walking about (crowd.py): the base yields to keep CLEARANCE from them and stops
+        for good, outcome "blocked", after PATIENCE_S of waiting; the closest gap is kept for the reports."""
+        assert self.world is not None
+        drive = drive_among(path, turn, duration, self.time, self.sim_time, self.people, BASE_RADIUS)
+        self.closest_person = min(self.closest_person, drive.closest)
+        self.people = list(drive.walks)
+        self._advance(drive.duration_s, people_done=True)
+        if drive.blocked_by is not None:
+            done = path.prefix(self.time.progress(drive.elapsed_s, path.length, turn))
+            self._move_along(start, path, turn, drive.elapsed_s)
+            return m.NavigateReply(self.world.robot.base_pose(), Point2.of(done.points), done.length, exact, drive.duration_s, self.sim_time,
+                                   "blocked", drive.blocked_by, drive.closest)
+        self._place_base(goal)
+        return m.NavigateReply(goal, Point2.of(path.points), path.length, exact, drive.duration_s, self.sim_time, closest_person=drive.closest)
 
     def _path(self, req: m.NavigateRequest, start: Pose2D) -> tuple[Path, Pose2D]:
         """The planned path of a valid request and its goal pose (a region's heading is set where it is entered)."""
@@ -352,13 +381,18 @@ class Simulation:
             return m.DetectReply(seen, duration, self.sim_time)
 
     def sense_human(self) -> m.HumanReply:
-        """Where the walking person is now."""
+        """Where the people are now, with their velocities: the walk_human person (else the nearest walker) in
+        the first fields, everyone in `people`."""
         with self.lock:
-            self._ready()
-            if self.human is None:
+            world = self._ready()
+            everyone = ([self.human] if self.human is not None else []) + self.people
+            if not everyone:
                 raise SimFailure("not_found", "no person in the scene: start one with walk_human")
-            x, y = self.human.position(self.sim_time)
-            return m.HumanReply(x, y, self.human.radius, self.human.walking(self.sim_time), 0.0, self.sim_time)
+            base = world.robot.base_pose()
+            first = self.human or min(self.people, key=lambda w: math.dist(w.position(self.sim_time), (base.x, base.y)))
+            x, y = first.position(self.sim_time)
+            seen = [m.PersonSeen(w.name, *w.position(self.sim_time), *w.velocity(self.sim_time), w.radius, w.walking(self.sim_time)) for w in everyone]
+            return m.HumanReply(x, y, first.radius, first.walking(self.sim_time), 0.0, self.sim_time, seen)
 
     def walk_human(self, req: m.HumanWalkRequest) -> m.HumanWalkReply:
         """Start a person walking a polyline."""

@@ -69,7 +69,11 @@ class NavigateReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tr
     exact: bool
     duration_s: float
     sim_time: float
-    outcome: Literal["arrived", "stopped"] = "arrived"
+    outcome: Literal["arrived", "stopped", "blocked"] = "arrived"
+    blocked_by: str = ""
+    """Who stood in the way for longer than the simulator's patience (outcome "blocked")."""
+    closest_person: float | None = None
+    """The smallest gap (m, edge to edge) to a person on the way, if people walk about."""
 
 
 class StopRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
@@ -185,8 +189,20 @@ class SenseHumanRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_field
     """Ask where the person is now."""
 
 
+class PersonSeen(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """One person the human sensing sees: name, position, velocity (m/s), radius, whether under way."""
+
+    name: str
+    x: float
+    y: float
+    vx: float
+    vy: float
+    r: float
+    walking: bool
+
+
 class HumanReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
-    """The person's position and radius, and whether they are still walking."""
+    """The person's position and radius, and whether they are still walking; `people`: everyone seen."""
 
     x: float
     y: float
@@ -194,6 +210,7 @@ class HumanReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True,
     walking: bool
     duration_s: float
     sim_time: float
+    people: list[PersonSeen] = []
 
 
 class StateRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
