@@ -32,7 +32,7 @@ from harness.fetch_trials import (
 from services.sim.errors import SimFailure
 from services.sim.simulation import Simulation
 from shared.environment import Furniture, GraspableObject, Scenario, Walker
-from shared.geometry import Point3D
+from shared.geometry import Point2, Point3D
 from shared.messages import sim as m
 
 CLUTTER_RADIUS = 0.25
@@ -112,7 +112,7 @@ def walkers_around(sim: Simulation, target: GraspableObject, rng: np.random.Gene
             continue
         route = [*there, *on[1:]]
         pauses = [0.0] * (len(there) - 1) + [float(rng.uniform(0.0, PAUSE_MAX_S))]
-        out.append(Walker(f"Person{k + 1}", route, float(rng.uniform(*WALK_SPEED)), pauses, float(rng.uniform(0.0, START_MAX_S))))
+        out.append(Walker(f"Person{k + 1}", Point2.of(route), float(rng.uniform(*WALK_SPEED)), pauses, float(rng.uniform(0.0, START_MAX_S))))
     return tuple(out)
 
 

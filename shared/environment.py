@@ -12,7 +12,7 @@ from typing import TypeVar
 import msgspec
 
 from shared.catalogue import checked_name
-from shared.geometry import Box, Cylinder, Point3D, Pose2D, Wall
+from shared.geometry import Box, Cylinder, Point2, Point3D, Pose2D, Wall
 
 T = TypeVar("T")
 
@@ -102,7 +102,7 @@ class Walker(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, fro
     each waypoint (seconds, one per waypoint, missing ones 0) and when they set off (sim seconds)."""
 
     name: str
-    route: list[tuple[float, float]]
+    route: list[Point2]
     speed: float = 0.8
     pauses: list[float] = []
     start_s: float = 0.0

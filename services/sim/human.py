@@ -7,6 +7,7 @@ import math
 from dataclasses import dataclass
 
 from shared.environment import Walker
+from shared.geometry import Point2
 
 
 @dataclass(frozen=True)
@@ -24,7 +25,7 @@ class HumanWalk:
     @staticmethod
     def of(walker: Walker, t0: float = 0.0) -> HumanWalk:
         """The walk of a scenario's walker, its start counted from sim time t0."""
-        return HumanWalk(tuple(tuple(p) for p in walker.route), walker.speed, t0 + walker.start_s, walker.r, tuple(walker.pauses), walker.name)  # type: ignore[misc]
+        return HumanWalk(tuple(Point2.pairs(walker.route)), walker.speed, t0 + walker.start_s, walker.r, tuple(walker.pauses), walker.name)
 
     def _pause(self, k: int) -> float:
         """Seconds stood at waypoint k."""

@@ -12,9 +12,10 @@ from services.sim.bench import SEARCH_POSE
 from services.sim.crowd import CLEARANCE, PATIENCE_S
 from services.sim.simulation import Simulation
 from shared.environment import Walker, load_scenario
+from shared.geometry import Point2
 from shared.messages import sim as m
 
-CROSSING = Walker("Anna", [(-1.0, -1.2), (-1.0, 1.2)], speed=0.5, start_s=5.0)
+CROSSING = Walker("Anna", Point2.of([(-1.0, -1.2), (-1.0, 1.2)]), speed=0.5, start_s=5.0)
 """Crosses the robot's way from the origin to the search pose of experiment 1 as it gets there."""
 
 
@@ -36,12 +37,12 @@ def test_the_base_waits_for_a_person_crossing_and_keeps_its_distance(sim: Simula
     assert crossed.outcome == "arrived" and crossed.duration_s > alone.duration_s + 1.0
     assert crossed.closest_person is not None and crossed.closest_person >= CLEARANCE - 0.05
     assert sim.closest_person == crossed.closest_person > 0, "never touched"
-    far = run(sim, Walker("Ben", [(-1.0, -1.2), (-1.0, 1.2)], speed=0.5, start_s=60.0))
+    far = run(sim, Walker("Ben", Point2.of([(-1.0, -1.2), (-1.0, 1.2)]), speed=0.5, start_s=60.0))
     assert far.duration_s == pytest.approx(alone.duration_s, abs=0.11), "someone who comes later changes nothing"
 
 
 def test_a_person_standing_in_the_way_blocks_after_the_patience(sim: Simulation) -> None:
-    standing = Walker("Carl", [(-1.6, 0.1), (-1.6, 0.12)], pauses=[300.0])
+    standing = Walker("Carl", Point2.of([(-1.6, 0.1), (-1.6, 0.12)]), pauses=[300.0])
     reply = run(sim, standing)
     assert reply.outcome == "blocked" and reply.blocked_by == "Carl"
     assert reply.duration_s > PATIENCE_S
