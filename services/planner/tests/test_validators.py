@@ -1,8 +1,12 @@
-"""Independent validation on every shipped IPC task: our plans (both searches) are checked by
-pyval (pddl-pyvalidator, which reads the PDDL with the unified-planning library, not ours), and
-A*'s cost equals the optimal cost Fast Downward's A* + LM-cut (h_max with conditional effects) finds, on the domains with action
-costs, equality and ADL too.  The few tasks our A* or greedy search needs tens of seconds for
-are left out (listed in HARD)."""
+"""Independent validation on every shipped IPC domain: our plans (both searches) on each domain's
+first shipped task are checked by pyval (pddl-pyvalidator, which reads the PDDL with the
+unified-planning library, not ours), and A*'s cost equals the optimal cost Fast Downward's A* +
+LM-cut (h_max with conditional effects) finds, on the domains with action costs, equality and ADL
+too. One task per domain keeps the suite within CI's budget: pyval needs minutes for a single
+longer plan (nomystery 2 took over 4 minutes), while every shipped task's plan is still checked
+against pyperplan's grounding in the peer suite and by our own validator. The few tasks our A* or
+greedy search needs tens of seconds for are left out (listed in HARD). pyval cannot parse
+`(either ...)` types (storage, zenotravel): there only Fast Downward's cost check runs."""
 
 from __future__ import annotations
 
@@ -31,7 +35,8 @@ HARD: dict[str, dict[str, set[int]]] = {
     },
     "gbfs": {},
 }
-CASES = [(d, n, s) for d in domains() for n in task_numbers(d) for s in SEARCHES if n not in HARD[s].get(d, set())]
+CASES = [(d, ns[0], s) for d in domains() for s in SEARCHES
+         if (ns := [n for n in task_numbers(d) if n not in HARD[s].get(d, set())])]
 
 
 @pytest.mark.slow
@@ -44,8 +49,12 @@ def test_pyval_accepts_the_plan_and_astar_cost_is_optimal_per_fast_downward(doma
     plan = solve(parse_problem(read_file(problem_file), parse_domain(read_file(domain_file))), search, Limits(120.0, 4096.0))
     plan_file = tmp_path / "plan"
     plan_file.write_text("".join(f"({' '.join((name, *args))})\n" for name, args in plan.steps))
-    result = PDDLValidator().validate(domain_path=str(domain_file), problem_path=str(problem_file), plan_path=str(plan_file))
-    assert result.is_valid, result.report() if callable(getattr(result, "report", None)) else result.status
+    readable = "(either" not in domain_file.read_text(encoding="utf-8").lower()
+    if not readable and search != "astar":
+        pytest.skip("pyval cannot parse (either ...) types; this plan is checked against pyperplan in the peer suite")
+    if readable:
+        result = PDDLValidator().validate(domain_path=str(domain_file), problem_path=str(problem_file), plan_path=str(plan_file))
+        assert result.is_valid, result.report() if callable(getattr(result, "report", None)) else result.status
     if search == "astar":
         reference = optimal_run(domain_file, problem_file, 300.0)
         assert reference.cost is not None, reference.error or "Fast Downward was cut off"
