@@ -3,19 +3,24 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
 
-from services.planner.compact import compile_task
+from services.planner.compact import CompactTask, compile_task
 from services.planner.heuristics import Relaxation
 from services.planner.instantiate import instantiate
 from services.planner.model import Problem
 from services.planner.normalize import GOAL_ACTION
-from services.planner.search import Limits, astar, greedy_best_first
+from services.planner.search import Limits, SearchResult, astar, greedy_best_first
 from services.planner.validate import InvalidPlan, validate
+from shared.messages.planner import SearchName
 
-SearchName = Literal["astar", "gbfs"]
-SEARCHES: tuple[SearchName, ...] = ("astar", "gbfs")
+Search = Callable[[CompactTask, Relaxation, Limits], SearchResult]
+SEARCHES: dict[SearchName, Search] = {
+    "astar": lambda task, relax, limits: astar(task, relax.hmax if task.unit_cost else relax.hmax_cost, limits),
+    "gbfs": lambda task, relax, limits: greedy_best_first(task, relax.hff, limits),
+}
+"""The one registry of searches: A* + h_max finds the cheapest plan, greedy best-first + h_FF a quick one."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -35,11 +40,7 @@ def solve(problem: Problem, search: SearchName = "astar", limits: Limits = Limit
     """Plan with A* + h_max (cheapest plan) or greedy best-first + h_FF; raises NoPlan when there is none."""
     t0 = time.perf_counter()
     task = compile_task(instantiate(problem))
-    relaxation = Relaxation(task)
-    if search == "astar":
-        result = astar(task, relaxation.hmax if task.unit_cost else relaxation.hmax_cost, limits)
-    else:
-        result = greedy_best_first(task, relaxation.hff, limits)
+    result = SEARCHES[search](task, Relaxation(task), limits)
     steps = [(task.actions[op].name, task.actions[op].args) for op in result.ops if task.actions[op].name != GOAL_ACTION]
     cost = validate(problem, steps)
     found = sum(task.cost[op] for op in result.ops if task.actions[op].name != GOAL_ACTION)

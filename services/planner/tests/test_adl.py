@@ -12,7 +12,7 @@ import pytest
 
 from services.planner.model import Atom, Problem
 from services.planner.parser import parse_domain, parse_problem
-from services.planner.planner import SearchName, solve
+from services.planner.planner import SEARCHES, SearchName, solve
 from services.planner.sexpr import PddlError
 from services.planner.validate import holds
 
@@ -100,7 +100,7 @@ CASES = [("briefcase", BRIEFCASE, BRIEFCASE_PROBLEM), ("roads", ROADS, ROADS_PRO
 
 
 @pytest.mark.parametrize(("name", "domain", "problem"), CASES, ids=[c[0] for c in CASES])
-@pytest.mark.parametrize("search", ["astar", "gbfs"])
+@pytest.mark.parametrize("search", list(SEARCHES))
 def test_compiled_pddl_plans_validate_and_astar_is_cheapest(name: str, domain: str, problem: str, search: SearchName) -> None:
     task = parse_problem(problem, parse_domain(domain))
     plan = solve(task, search)

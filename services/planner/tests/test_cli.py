@@ -36,3 +36,13 @@ def test_plan_reports_errors_with_file_and_line(tmp_path: Path) -> None:
     problem.write_text(PROBLEM.replace("(candidate MilkBox0 Table0)", ""))
     result = CliRunner().invoke(plan_cmd, ["--domain", str(DOMAIN_FILE), "--problem", str(problem)])
     assert result.exit_code == 1 and "no solution: goal unreachable" in result.output
+
+
+def test_the_command_offers_exactly_the_registered_searches() -> None:
+    from typing import get_args
+
+    from services.planner.cli import SEARCH_CHOICE
+    from services.planner.planner import SEARCHES
+    from shared.messages.planner import SearchName
+
+    assert list(SEARCH_CHOICE.choices) == list(SEARCHES) == list(get_args(SearchName))

@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 from services.planner.fetch import BadFacts, UnknownObject, mental_actions, plan_fetch, symbol
+from services.planner.planner import SEARCHES
 from services.planner.search import GoalUnreachable, Limits
 
 OBJECTS = {"item": ["MilkBox0", "Medicine0"], "workspace": ["Table0", "Fridge0", "Dishwasher0"], "place": ["charging", "home", "order"]}
@@ -37,7 +38,7 @@ def test_get_milk_gives_the_thesis_sequence_with_its_mental_actions() -> None:
     assert found.workspace == "Dishwasher0"
 
 
-@pytest.mark.parametrize("search", ["astar", "gbfs"])
+@pytest.mark.parametrize("search", list(SEARCHES))
 def test_the_most_likely_candidate_is_tried_first_and_the_next_after_a_miss(search: str) -> None:
     assert plan_fetch("MilkBox0", OBJECTS, _milk("Table0", "Fridge0", "Dishwasher0"), search, Limits()).workspace == "Table0"
     assert plan_fetch("MilkBox0", OBJECTS, _milk("Dishwasher0", "Table0"), search, Limits()).workspace == "Dishwasher0"

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from services.planner.instantiate import instantiate
 from services.planner.model import Problem
 from services.planner.parser import parse_domain, parse_problem
-from services.planner.planner import solve
+from services.planner.planner import SEARCHES, solve
 from services.planner.search import GoalUnreachable, LimitReached, Limits
 from services.planner.validate import InvalidPlan, validate
 
@@ -65,7 +65,7 @@ def _bfs_length(problem: Problem) -> int | None:
 def test_astar_is_optimal_and_gbfs_valid_against_breadth_first_reference(texts: tuple[str, str]) -> None:
     problem = parse_problem(texts[1], parse_domain(texts[0]))
     shortest = _bfs_length(problem)
-    for search in ("astar", "gbfs"):
+    for search in SEARCHES:
         if shortest is None:
             with pytest.raises(GoalUnreachable, match="goal unreachable"):
                 solve(problem, search)
@@ -101,7 +101,7 @@ def test_goal_reachable_only_when_deletes_are_ignored_exhausts_the_search() -> N
         " (:action other :parameters () :precondition (key) :effect (and (b) (not (key)))))"
     )
     problem = parse_problem("(define (problem l) (:domain lock) (:init (key)) (:goal (and (a) (b))))", parse_domain(text))
-    for search in ("astar", "gbfs"):
+    for search in SEARCHES:
         with pytest.raises(GoalUnreachable, match="search space exhausted"):
             solve(problem, search)
 
