@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from importlib import resources
+from pathlib import Path
 
 import msgspec
 
@@ -149,9 +150,13 @@ class RobotProfile(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
         raise UnreachableAltitude(f"altitude {z:g} m is in no layer of {self.name}")
 
 
+PROFILES_DIR = Path(str(resources.files("shared") / "profiles"))
+"""Where the shipped profiles live (the simulator writes its own there with `srs frs build`)."""
+
+
 def profile_names() -> list[str]:
     """Names of the shipped profiles."""
-    root = resources.files("shared") / "profiles"
+    root = PROFILES_DIR
     return sorted(p.name.removesuffix(".json") for p in root.iterdir() if p.name.endswith(".json"))
 
 
@@ -186,5 +191,5 @@ def load_profile(name: str) -> RobotProfile:
             checked_name("robot profile", name, profile_names())
         except UnknownName as exc:
             raise (UnknownProfile if exc.code == "not_found" else BadProfile)(str(exc)) from None
-        _cache[name] = decode_profile((resources.files("shared") / "profiles" / f"{name}.json").read_bytes())
+        _cache[name] = decode_profile((PROFILES_DIR / f"{name}.json").read_bytes())
     return _cache[name]

@@ -93,3 +93,29 @@ def stop_process(proc: subprocess.Popen, sig: int = signal.SIGTERM, timeout: flo
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
     return proc.returncode
+
+
+@contextlib.contextmanager
+def mounted_tmpfs(where: Path, size_mb: int) -> Iterator[Path]:
+    """A tmpfs of `size_mb` MB of our own under `where` (root is available), unmounted afterwards; skips the
+    test where mounting is not allowed."""
+    import pytest
+
+    mnt = where / "disk"
+    mnt.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size_mb}m", "tmpfs", str(mnt)], capture_output=True).returncode:
+        pytest.skip("cannot mount a tmpfs here (needs root)")
+    try:
+        yield mnt
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)], check=False)
+
+
+def fill_disk(disk: Path) -> Path:
+    """Write a filler file until `disk` is full; returns it, so a test can free the space again."""
+    filler = disk / "filler"
+    with contextlib.suppress(OSError), open(filler, "wb") as f:
+        while True:
+            f.write(b"\0" * 65536)
+            f.flush()
+    return filler

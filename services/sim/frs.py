@@ -23,9 +23,9 @@ from services.sim.grasping import GRASP_TYPES, GraspSolver
 from services.sim.world import World
 from shared.environment import Environment
 from shared.geometry import Box, Pose2D
-from shared.profile import Layer, RobotProfile, TypeRing, decode_profile, intersect_rings
+from shared.profile import PROFILES_DIR, Layer, RobotProfile, TypeRing, decode_profile, intersect_rings
 
-SIM_PROFILE = Path(__file__).parents[2] / "shared" / "profiles" / "sim.json"
+SIM_PROFILE = PROFILES_DIR / "sim.json"
 PROBE_HEIGHT = 0.1
 TABLE_NEAR = 0.40
 TABLE_FAR = 1.6

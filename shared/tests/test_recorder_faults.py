@@ -4,7 +4,6 @@ forged `seq` is refused, and a full disk makes it unhealthy until space is back,
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import signal
@@ -23,7 +22,7 @@ from shared.messages.record import Exchange
 from shared.recording import recorder
 from shared.recording.emitter import ExchangeEmitter
 from shared.recording.logfile import recover
-from shared.testing import rpc_client, running_service, spawn_service, stop_process, wait_alive
+from shared.testing import fill_disk, mounted_tmpfs, rpc_client, running_service, spawn_service, stop_process, wait_alive
 from shared.tests.conftest import ECHO_REGISTRY
 from shared.tests.echo_service import Echo, build
 from shared.zconfig import open_client
@@ -131,24 +130,9 @@ def test_records_no_recorder_ever_takes_count_as_dropped(router):
 
 @pytest.fixture
 def small_disk(tmp_path):
-    """A 4 MB tmpfs of our own (root is available), unmounted afterwards."""
-    mnt = tmp_path / "disk"
-    mnt.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(mnt)], capture_output=True).returncode:
-        pytest.skip("cannot mount a tmpfs here")
-    try:
+    """A 4 MB tmpfs of our own, unmounted afterwards."""
+    with mounted_tmpfs(tmp_path, 4) as mnt:
         yield mnt
-    finally:
-        subprocess.run(["umount", "-l", str(mnt)], check=False)
-
-
-def _fill(disk: Path) -> Path:
-    filler = disk / "filler"
-    with contextlib.suppress(OSError), open(filler, "wb") as f:
-        while True:
-            f.write(b"\0" * 65536)
-            f.flush()
-    return filler
 
 
 def test_a_full_disk_makes_the_recorder_unhealthy_until_space_is_back_and_loses_nothing(router, tmp_path, small_disk):
@@ -160,7 +144,7 @@ def test_a_full_disk_makes_the_recorder_unhealthy_until_space_is_back_and_loses_
                 caller.client.call("echo", "echo", Echo("x", i), Echo)
             _until(lambda: _health(router).extra["written"] >= 10)
             time.sleep(0.5)  # on disk: flushed more than a flush period ago
-            filler = _fill(small_disk)
+            filler = fill_disk(small_disk)
             for i in range(10, 200):
                 caller.client.call("echo", "echo", Echo("y" * 200, i), Echo)
             sick = _until(lambda: (h := _health(router)) and not h.healthy and h, what="unhealthy")

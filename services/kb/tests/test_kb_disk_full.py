@@ -3,8 +3,6 @@ back the next write works without a restart; every acknowledged write is still t
 
 from __future__ import annotations
 
-import contextlib
-import subprocess
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -13,28 +11,14 @@ import pytest
 from services.kb.knowledge_base import KnowledgeBase
 from shared.errors import DomainError
 from shared.messages.kb import Detected, Reset
+from shared.testing import fill_disk, mounted_tmpfs
 
 
 @pytest.fixture
 def small_disk(tmp_path: Path) -> Iterator[Path]:
-    """A 16 MB tmpfs of our own (root is available), unmounted afterwards."""
-    mnt = tmp_path / "disk"
-    mnt.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16m", "tmpfs", str(mnt)], capture_output=True).returncode:
-        pytest.skip("cannot mount a tmpfs here")
-    try:
+    """A 16 MB tmpfs of our own, unmounted afterwards."""
+    with mounted_tmpfs(tmp_path, 16) as mnt:
         yield mnt
-    finally:
-        subprocess.run(["umount", "-l", str(mnt)], check=False)
-
-
-def _fill(disk: Path) -> Path:
-    filler = disk / "filler"
-    with contextlib.suppress(OSError), open(filler, "wb") as f:
-        while True:
-            f.write(b"\0" * 65536)
-            f.flush()
-    return filler
 
 
 def test_a_full_disk_refuses_writes_then_they_work_again_without_a_restart(small_disk: Path) -> None:
@@ -43,7 +27,7 @@ def test_a_full_disk_refuses_writes_then_they_work_again_without_a_restart(small
     try:
         kb.reset(Reset("ipa-kitchen"))
         acked = kb.update(Detected("MilkBox0", "Table0", 0.7, 0.8, 0.84)).version
-        filler = _fill(small_disk)
+        filler = fill_disk(small_disk)
         with pytest.raises(DomainError) as err:
             kb.update(Detected("MilkBox0", "Table0", 0.1, 0.1, 0.84))
         assert err.value.code == "unavailable" and kb.problem is not None
