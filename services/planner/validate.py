@@ -7,7 +7,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Sequence
 
-from services.planner.model import Atom, Formula, Junction, Literal, Not, Problem
+from services.planner.model import ActionSchema, Atom, Formula, Junction, Literal, Not, Problem
 from services.planner.sexpr import PddlError
 
 
@@ -32,6 +32,22 @@ def holds(problem: Problem, f: Formula, state: set[Atom] | frozenset[Atom], bind
     return test(holds(problem, f.body, state, b) for b in bindings)
 
 
+def effects(problem: Problem, action: ActionSchema, state: set[Atom] | frozenset[Atom],
+            binding: dict[str, str]) -> tuple[set[Atom], set[Atom]]:
+    """The atoms a bound action adds and deletes in `state`: every quantified and conditional effect
+    evaluated on the lifted PDDL, as its semantics say (conditions read the state before the action)."""
+    add: set[Atom] = set()
+    delete: set[Atom] = set()
+    for effect in action.effects:
+        names = [v.name for v in effect.variables]
+        for objs in itertools.product(*(problem.objects_of(v.types) for v in effect.variables)):
+            b = dict(binding, **dict(zip(names, objs, strict=True)))
+            if holds(problem, effect.condition, state, b):
+                atom = (effect.literal.atom[0], *(b.get(t, t) for t in effect.literal.atom[1:]))
+                (add if effect.literal.positive else delete).add(atom)
+    return add, delete
+
+
 def validate(problem: Problem, plan: Sequence[tuple[str, Sequence[str]]]) -> int:
     """The plan's cost (its length without a total-cost metric); InvalidPlan unless applying `plan`
     from the initial state reaches the goal."""
@@ -53,15 +69,7 @@ def validate(problem: Problem, plan: Sequence[tuple[str, Sequence[str]]]) -> int
             binding[param.name] = arg
         if not holds(problem, schema.precondition, state, binding):
             raise InvalidPlan(f"{where}: precondition fails")
-        add: set[Atom] = set()
-        delete: set[Atom] = set()
-        for effect in schema.effects:
-            names = [v.name for v in effect.variables]
-            for objs in itertools.product(*(problem.objects_of(v.types) for v in effect.variables)):
-                b = dict(binding, **dict(zip(names, objs, strict=True)))
-                if holds(problem, effect.condition, state, b):
-                    atom = (effect.literal.atom[0], *(b.get(t, t) for t in effect.literal.atom[1:]))
-                    (add if effect.literal.positive else delete).add(atom)
+        add, delete = effects(problem, schema, state, binding)
         state.difference_update(delete)
         state.update(add)
         try:

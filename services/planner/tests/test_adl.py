@@ -10,11 +10,11 @@ import itertools
 
 import pytest
 
-from services.planner.model import Atom, Problem
+from services.planner.model import Problem
 from services.planner.parser import parse_domain, parse_problem
 from services.planner.planner import SEARCHES, SearchName, solve
 from services.planner.sexpr import PddlError
-from services.planner.validate import holds
+from services.planner.validate import effects, holds
 
 BRIEFCASE = """(define (domain briefcase)
   (:requirements :adl :equality)
@@ -79,15 +79,7 @@ def _reference_cost(problem: Problem) -> int:
                 binding = {p.name: a for p, a in zip(action.parameters, args, strict=True)}
                 if not holds(problem, action.precondition, state, binding):
                     continue
-                add: set[Atom] = set()
-                delete: set[Atom] = set()
-                for effect in action.effects:
-                    names = [v.name for v in effect.variables]
-                    for objs in itertools.product(*(problem.objects_of(v.types) for v in effect.variables)):
-                        b = dict(binding, **dict(zip(names, objs, strict=True)))
-                        if holds(problem, effect.condition, state, b):
-                            atom = (effect.literal.atom[0], *(b.get(t, t) for t in effect.literal.atom[1:]))
-                            (add if effect.literal.positive else delete).add(atom)
+                add, delete = effects(problem, action, state, binding)
                 nxt = (state - delete) | add
                 c = cost + problem.cost_of(action.cost, binding)
                 if c < best.get(nxt, c + 1):
