@@ -64,5 +64,9 @@ def _watch_parent(parent: int) -> None:
         while os.getppid() == parent:
             time.sleep(PARENT_POLL_S)
         os.kill(os.getpid(), signal.SIGTERM)
+        # The handler runs only when the main thread gets back to Python; blocked in a native call (a session
+        # still opening toward the dead launcher's router) it never does, so leave without it.
+        time.sleep(ORPHAN_GRACE_S)
+        os._exit(1)
 
     threading.Thread(target=watch, name="parent-watch", daemon=True).start()
