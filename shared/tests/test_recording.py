@@ -139,3 +139,15 @@ def test_a_publication_made_while_a_service_builds_gets_its_real_schema(router, 
     ticks = [s for s, c, m in _messages(log) if c.topic == "srs/v1/early/ticks"]
     assert ticks and ticks[0].name == "srs.early.Tick"
     assert json.loads(ticks[0].data)["properties"]["count"]["type"] == "integer"
+
+
+def test_a_robots_own_service_gets_its_schema_not_a_generic_one(router, tmp_path):
+    log = tmp_path / "fleet.mcap"
+    with running_service("recorder", recorder.build, router, {"log": str(log)}):
+        with running_service("echo/r1", build, router):  # a fleet robot's service: keys srs/v1/echo/r1/...
+            with rpc_client(router) as c:
+                c.call("echo/r1", "tick", Tick(3), Tick)
+                _wait_recorded(c, 2)
+    ticks = [s for s, c, m in _messages(log) if c.topic == "srs/v1/echo/r1/ticks"]
+    assert ticks and ticks[0].name == "srs.echo.Tick"
+    assert json.loads(ticks[0].data)["properties"]["count"]["type"] == "integer"
