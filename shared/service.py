@@ -73,6 +73,7 @@ class ServiceContext:
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._closers: list[Callable[[], None]] = []
         self._tokens: list[zenoh.LivelinessToken] = []
+        self._ready = False  # set by start(), once every method is declared
         self._lock = threading.Lock()
         self._encode = msgspec.json.Encoder().encode
 
@@ -102,7 +103,8 @@ class ServiceContext:
         self._closers.append(fn)
 
     def _health(self, _: HealthRequest) -> Health:
-        problem = self.health_problem() if self.health_problem else None
+        problem = "starting: not every method is declared yet" if not self._ready else (
+            self.health_problem() if self.health_problem else None)
         return Health(self.name, os.getpid(), time.monotonic() - self.started, sorted(self.server.methods),
                       sorted(self.topics), self.emitter.sent, self.emitter.dropped,
                       self.health_extra() if self.health_extra else {}, self.instance, problem is None,
@@ -129,7 +131,9 @@ class ServiceContext:
         self.server.add("_schema", SchemaRequest, SchemaReply, self._schema, idempotent=True)
 
     def start(self) -> None:
-        """Declare the liveliness tokens: alive means ready."""
+        """Declare the liveliness tokens: alive means ready (every method declared; `_health`, served during the
+        build, says unhealthy "starting" until then)."""
+        self._ready = True
         self._tokens = [self.session.liveliness().declare_token(k)
                         for k in (alive_key(self.name), instance_alive_key(self.name, self.instance))]
 
