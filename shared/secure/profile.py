@@ -13,8 +13,6 @@ import os
 from pathlib import Path
 from typing import Any
 
-from shared.secure import credentials, policy
-
 ENV_DIR = "SRS_SECURE"
 ENV_IDENTITY = "SRS_IDENTITY"
 DEFAULT_IDENTITY = "operator"
@@ -46,6 +44,8 @@ def zenoh_settings(router: bool) -> dict[str, Any] | None:
     directory = secure_dir()
     if directory is None:
         return None
+    from shared.secure import credentials, policy  # cryptography takes ~70 ms to import: only when secure
+
     cred = credentials.check(directory, ROUTER if router else identity())
     tls: dict[str, Any] = {"root_ca_certificate": str(cred.ca), "enable_mtls": True, "close_link_on_expiration": True}
     for side in ("listen", "connect") if router else ("connect",):  # a router may also connect to a peer router
@@ -58,4 +58,6 @@ def zenoh_settings(router: bool) -> dict[str, Any] | None:
 
 def security_metadata() -> dict[str, str]:
     """What the log records about the profile it was made under: on or off, and the policy table's hash."""
+    from shared.secure import policy
+
     return {"profile": "secure" if secure_dir() is not None else "insecure", "policy_sha256": policy.digest()}
