@@ -78,7 +78,6 @@ class ActionSchema:
     precondition: Formula
     effects: tuple[Effect, ...]
     cost: tuple[CostTerm, ...]
-    line: int
 
 
 @dataclass(frozen=True, slots=True)

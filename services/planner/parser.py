@@ -4,6 +4,9 @@ disjunctive and quantified preconditions, equality, conditional effects, action 
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TypeVar
+
 from services.planner.model import (
     TRUE,
     ActionSchema,
@@ -19,7 +22,7 @@ from services.planner.model import (
     Problem,
     Quantified,
 )
-from services.planner.sexpr import PddlError, SList, Sym, read
+from services.planner.sexpr import Located, Node, PddlError, Source, Where, read
 
 FRAGMENT = "the planner's PDDL (STRIPS, typing, ADL conditions and effects, equality, action costs)"
 RESERVED = frozenset({"not", "and", "or", "=", "either", "forall", "exists", "when", "imply"})
@@ -31,62 +34,77 @@ SUPPORTED_REQUIREMENTS = frozenset(
 )
 NUMERIC = frozenset({"increase", "decrease", "assign", "scale-up", "scale-down", ">", "<", ">=", "<="})
 COST = ("total-cost",)
+T = TypeVar("T")
 
 
-def _outside(construct: str, line: int) -> PddlError:
+def _outside(construct: str, where: Where) -> Located:
     """The error for a construct the planner does not support."""
-    return PddlError(f"{construct} is outside {FRAGMENT}", line)
+    return Located(f"{construct} is outside {FRAGMENT}", where)
 
 
-def _sym(item: SList | Sym, what: str) -> str:
-    """The text of a symbol, or an error naming what was expected."""
-    if not isinstance(item, Sym):
-        raise PddlError(f"expected {what}, found a list", item.line)
-    return item.text
+def _head(lst: list[Node]) -> str:
+    """The first symbol of a list, or '' when it is empty or starts with a list."""
+    return lst[0] if lst and isinstance(lst[0], str) else ""
 
 
-def _list(item: SList | Sym, what: str) -> SList:
-    """A list, or an error naming what was expected."""
-    if not isinstance(item, SList):
-        raise PddlError(f"expected {what}, found {item.text!r}", item.line)
+def _sym(parent: list[Node], i: int, what: str) -> str:
+    """The symbol at parent[i], or an error naming what was expected."""
+    item = parent[i]
+    if isinstance(item, list):
+        raise Located(f"expected {what}, found a list", item)
     return item
 
 
-def _typed_list(items: list[SList | Sym], known_types: set[str] | None) -> list[tuple[str, tuple[str, ...], int]]:
-    """Parse `a b - t c - (either u v) d` into (name, types, line); untyped names are 'object'."""
-    out: list[tuple[str, tuple[str, ...], int]] = []
-    pending: list[tuple[str, int]] = []
-    i = 0
-    while i < len(items):
-        item = items[i]
-        name = _sym(item, "a name")
+def _list(parent: list[Node], i: int, what: str) -> list[Node]:
+    """The list at parent[i], or an error naming what was expected."""
+    item = parent[i]
+    if not isinstance(item, list):
+        raise Located(f"expected {what}, found {item!r}", (parent, i))
+    return item
+
+
+TypedName = tuple[str, tuple[str, ...], Where]
+
+
+def _typed_list(lst: list[Node], start: int, known_types: set[str] | None) -> list[TypedName]:
+    """Parse `a b - t c - (either u v) d` from lst[start:] into (name, types, where); untyped names
+    are 'object'."""
+    out: list[TypedName] = []
+    pending: list[tuple[str, Where]] = []
+    i = start
+    n = len(lst)
+    while i < n:
+        name = lst[i]
+        if isinstance(name, list):
+            raise Located("expected a name, found a list", name)
         if name == "-":
-            if i + 1 >= len(items) or not pending:
-                raise PddlError("'-' must sit between names and a type", item.line)
-            types = _type_spec(items[i + 1], known_types)
-            out.extend((n, types, line) for n, line in pending)
+            if i + 1 >= n or not pending:
+                raise Located("'-' must sit between names and a type", (lst, i))
+            types = _type_spec(lst, i + 1, known_types)
+            out.extend([(p, types, w) for p, w in pending])
             pending = []
             i += 2
             continue
-        pending.append((name, item.line))
+        pending.append((name, (lst, i)))
         i += 1
-    out.extend((n, ("object",), line) for n, line in pending)
+    out.extend([(p, ("object",), w) for p, w in pending])
     return out
 
 
-def _type_spec(item: SList | Sym, known_types: set[str] | None) -> tuple[str, ...]:
+def _type_spec(parent: list[Node], i: int, known_types: set[str] | None) -> tuple[str, ...]:
     """A type name or `(either t...)`, checked against the declared types when they are known."""
+    item = parent[i]
     names: tuple[str, ...]
-    if isinstance(item, Sym):
-        names = (item.text,)
-    elif item.head() == "either":
-        names = tuple(_sym(x, "a type name") for x in item.items[1:])
+    if isinstance(item, str):
+        names = (item,)
+    elif _head(item) == "either":
+        names = tuple([_sym(item, j, "a type name") for j in range(1, len(item))])
     else:
-        raise _outside(f"'({item.head()} ...)' as a type", item.line)
+        raise _outside(f"'({_head(item)} ...)' as a type", item)
     if known_types is not None:
-        for n in names:
-            if n not in known_types:
-                raise PddlError(f"unknown type {n!r}", item.line)
+        for t in names:
+            if t not in known_types:
+                raise Located(f"unknown type {t!r}", (parent, i) if isinstance(item, str) else item)
     return names
 
 
@@ -95,51 +113,53 @@ def _type_names(supertype: dict[str, str]) -> set[str]:
     return set(supertype) | set(supertype.values()) | {"object"}
 
 
-def _requirements(section: SList) -> None:
+def _requirements(section: list[Node]) -> None:
     """Accept only the requirements of the supported fragment."""
-    for item in section.items[1:]:
-        req = _sym(item, "a requirement")
+    for i in range(1, len(section)):
+        req = _sym(section, i, "a requirement")
         if req not in SUPPORTED_REQUIREMENTS:
-            raise _outside(f"requirement {req}", item.line)
+            raise _outside(f"requirement {req}", (section, i))
 
 
-def _atom(item: SList | Sym, predicates: dict[str, int], terms: set[str] | None) -> Atom:
+def _atom(lst: list[Node], predicates: dict[str, int], terms: set[str] | None) -> Atom:
     """A predicate applied to terms, or an equality `(= a b)`; `terms` (when given) are the names
     allowed as arguments.  The common case runs without per-argument calls (parsing's hot path)."""
-    lst = _list(item, "an atom")
-    items = lst.items
-    if not items:
-        raise PddlError("empty atom '()'", lst.line)
-    pred = _sym(items[0], "a predicate name")
+    if not lst:
+        raise Located("empty atom '()'", lst)
+    pred = _sym(lst, 0, "a predicate name")
     arity = predicates.get(pred)
     if arity is None:
         if pred in NUMERIC:
-            raise _outside(f"numeric fluents ('{pred}')", lst.line)
+            raise _outside(f"numeric fluents ('{pred}')", lst)
         if pred != "=":
-            raise PddlError(f"unknown predicate {pred!r}", lst.line)
-        if any(isinstance(a, SList) for a in items[1:]):
-            raise _outside("numeric fluents ('=' on a function)", lst.line)
+            raise Located(f"unknown predicate {pred!r}", lst)
+        if any(isinstance(a, list) for a in lst[1:]):
+            raise _outside("numeric fluents ('=' on a function)", lst)
         arity = 2
+    atom = tuple(lst)
+    if len(atom) - 1 != arity:
+        raise Located(f"predicate {pred!r} takes {arity} arguments, got {len(atom) - 1}", lst)
     try:
-        args = tuple([a.text for a in items[1:]])  # type: ignore[union-attr]
-    except AttributeError:
-        args = tuple([_sym(a, "a term") for a in items[1:]])
-    if len(args) != arity:
-        raise PddlError(f"predicate {pred!r} takes {arity} arguments, got {len(args)}", lst.line)
-    if terms is not None and not terms.issuperset(args):
-        a = next(a for a in args if a not in terms)
+        known = terms is None or terms.issuperset(atom[1:])
+    except TypeError:  # a list among the arguments is unhashable
+        sub = next(a for a in lst[1:] if isinstance(a, list))
+        raise Located("expected a term, found a list", sub) from None
+    if not known:
+        assert terms is not None
+        a = next(a for a in atom[1:] if a not in terms)
+        assert isinstance(a, str)
         kind = "variable" if a.startswith("?") else "object or constant"
-        raise PddlError(f"unknown {kind} {a!r} in ({pred} ...)", lst.line)
-    return (pred, *args)
+        raise Located(f"unknown {kind} {a!r} in ({pred} ...)", lst)
+    return atom  # type: ignore[return-value]
 
 
-def _variables(item: SList | Sym, types: set[str]) -> tuple[Parameter, ...]:
+def _variables(parent: list[Node], i: int, types: set[str]) -> tuple[Parameter, ...]:
     """A typed variable list `(?a ?b - t)`; every name must start with '?'."""
-    typed = _typed_list(_list(item, "a variable list").items, types)
-    for name, _, line in typed:
+    typed = _typed_list(_list(parent, i, "a variable list"), 0, types)
+    for name, _, where in typed:
         if not name.startswith("?"):
-            raise PddlError(f"variable {name!r} must start with '?'", line)
-    return tuple(Parameter(n, t) for n, t, _ in typed)
+            raise Located(f"variable {name!r} must start with '?'", where)
+    return tuple([Parameter(n, t) for n, t, _ in typed])
 
 
 def negate(f: Formula) -> Formula:
@@ -159,157 +179,178 @@ class _Context:
         return _Context(self.predicates, self.types, terms)
 
 
-def _formula(item: SList | Sym, ctx: _Context, where: str) -> Formula:
-    """A precondition, goal or effect condition: literals under and, or, not, imply, forall, exists."""
-    lst = _list(item, where)
-    if not lst.items:
+def _formula(parent: list[Node], i: int, ctx: _Context, where: str) -> Formula:
+    """The precondition, goal or effect condition at parent[i]: literals under and, or, not, imply,
+    forall, exists."""
+    lst = _list(parent, i, where)
+    if not lst:
         return TRUE
-    head = lst.head()
-    args = lst.items[1:]
-    if head in ("and", "or"):
-        return Junction(head, tuple(_formula(sub, ctx, where) for sub in args))  # type: ignore[arg-type]
+    head = _head(lst)
+    n = len(lst) - 1
+    if head == "and" or head == "or":
+        return Junction(head, tuple([_formula(lst, j, ctx, where) for j in range(1, n + 1)]))  # type: ignore[arg-type]
     if head == "not":
-        if len(args) != 1:
-            raise PddlError("'not' takes exactly one formula", lst.line)
-        return negate(_formula(args[0], ctx, where))
+        if n != 1:
+            raise Located("'not' takes exactly one formula", lst)
+        return negate(_formula(lst, 1, ctx, where))
     if head == "imply":
-        if len(args) != 2:
-            raise PddlError("'imply' takes two formulas", lst.line)
-        return Junction("or", (negate(_formula(args[0], ctx, where)), _formula(args[1], ctx, where)))
-    if head in ("forall", "exists"):
-        if len(args) != 2:
-            raise PddlError(f"'{head}' takes a variable list and a formula", lst.line)
-        variables = _variables(args[0], ctx.types)
-        return Quantified(head, variables, _formula(args[1], ctx.scoped(variables), where))  # type: ignore[arg-type]
+        if n != 2:
+            raise Located("'imply' takes two formulas", lst)
+        return Junction("or", (negate(_formula(lst, 1, ctx, where)), _formula(lst, 2, ctx, where)))
+    if head == "forall" or head == "exists":
+        if n != 2:
+            raise Located(f"'{head}' takes a variable list and a formula", lst)
+        variables = _variables(lst, 1, ctx.types)
+        return Quantified(head, variables, _formula(lst, 2, ctx.scoped(variables), where))  # type: ignore[arg-type]
     if head == "when":
-        raise PddlError(f"'when' in {where}: it belongs in an effect", lst.line)
+        raise Located(f"'when' in {where}: it belongs in an effect", lst)
     return Literal(_atom(lst, ctx.predicates, ctx.terms), True)
 
 
-def _cost(item: SList | Sym, ctx: _Context, functions: dict[str, int]) -> CostTerm:
-    """The amount of `(increase (total-cost) X)`: a non-negative integer or a static function term."""
-    if isinstance(item, Sym):
+def _cost(parent: list[Node], i: int, ctx: _Context, functions: dict[str, int]) -> CostTerm:
+    """The amount of `(increase (total-cost) X)` at parent[i]: a non-negative integer or a static
+    function term."""
+    item = parent[i]
+    if isinstance(item, str):
         try:
-            value = float(item.text)
+            value = float(item)
         except ValueError:
-            raise PddlError(f"action cost {item.text!r} is not a number", item.line) from None
+            raise Located(f"action cost {item!r} is not a number", (parent, i)) from None
         if value < 0 or value != int(value):
-            raise PddlError(f"action cost {item.text} must be a non-negative integer", item.line)
+            raise Located(f"action cost {item} must be a non-negative integer", (parent, i))
         return int(value)
-    fname = _sym(item.items[0], "a function name") if item.items else ""
+    fname = _sym(item, 0, "a function name") if item else ""
     if fname not in functions or fname == COST[0]:
-        raise _outside(f"numeric expression ({fname} ...) as an action cost", item.line)
-    args = tuple([_sym(a, "a term") for a in item.items[1:]])
+        raise _outside(f"numeric expression ({fname} ...) as an action cost", item)
+    args = tuple([_sym(item, j, "a term") for j in range(1, len(item))])
     if len(args) != functions[fname] or (ctx.terms is not None and not set(args) <= ctx.terms):
-        raise PddlError(f"function {fname!r} takes {functions[fname]} arguments in scope", item.line)
+        raise Located(f"function {fname!r} takes {functions[fname]} arguments in scope", item)
     return (fname, *args)
 
 
-def _effects(item: SList | Sym, ctx: _Context, functions: dict[str, int], variables: tuple[Parameter, ...] = (), condition: Formula = TRUE) -> tuple[list[Effect], list[CostTerm]]:
-    """Flatten an effect (and, forall, when, not, increase of total-cost) into literal effects with
-    their variables and condition, and the action's cost terms."""
-    lst = _list(item, "an effect")
-    head = lst.head()
-    args = lst.items[1:]
+def _is_total_cost(node: Node) -> bool:
+    """Whether a node is the function term `(total-cost)`."""
+    return isinstance(node, list) and tuple([s for s in node if isinstance(s, str)]) == COST
+
+
+def _effects(
+    parent: list[Node], i: int, ctx: _Context, functions: dict[str, int], variables: tuple[Parameter, ...] = (), condition: Formula = TRUE
+) -> tuple[list[Effect], list[CostTerm]]:
+    """Flatten the effect at parent[i] (and, forall, when, not, increase of total-cost) into literal
+    effects with their variables and condition, and the action's cost terms."""
+    lst = _list(parent, i, "an effect")
     effects: list[Effect] = []
     costs: list[CostTerm] = []
-    if not lst.items:
+    if not lst:
         return effects, costs
+    head = _head(lst)
+    n = len(lst) - 1
     if head == "and":
-        for part in args:
-            e, c = _effects(part, ctx, functions, variables, condition)
+        for j in range(1, n + 1):
+            e, c = _effects(lst, j, ctx, functions, variables, condition)
             effects += e
             costs += c
     elif head == "forall":
-        if len(args) != 2:
-            raise PddlError("'forall' takes a variable list and an effect", lst.line)
-        new = _variables(args[0], ctx.types)
-        return _effects(args[1], ctx.scoped(new), functions, variables + new, condition)
+        if n != 2:
+            raise Located("'forall' takes a variable list and an effect", lst)
+        new = _variables(lst, 1, ctx.types)
+        return _effects(lst, 2, ctx.scoped(new), functions, variables + new, condition)
     elif head == "when":
-        if len(args) != 2:
-            raise PddlError("'when' takes a condition and an effect", lst.line)
-        cond = _formula(args[0], ctx, "an effect condition")
+        if n != 2:
+            raise Located("'when' takes a condition and an effect", lst)
+        cond = _formula(lst, 1, ctx, "an effect condition")
         both = cond if condition == TRUE else Junction("and", (condition, cond))
-        return _effects(args[1], ctx, functions, variables, both)
-    elif head == "increase" and len(args) == 2 and isinstance(args[0], SList) and tuple(s.text for s in args[0].items if isinstance(s, Sym)) == COST:
+        return _effects(lst, 2, ctx, functions, variables, both)
+    elif head == "increase" and n == 2 and _is_total_cost(lst[1]):
         if variables or condition != TRUE:
-            raise _outside("an action cost under 'forall' or 'when'", lst.line)
-        costs.append(_cost(args[1], ctx, functions))
+            raise _outside("an action cost under 'forall' or 'when'", lst)
+        costs.append(_cost(lst, 2, ctx, functions))
     elif head in NUMERIC or head in ("or", "exists", "imply"):
-        raise _outside(f"numeric fluents ('{head}')" if head in NUMERIC else f"'{head}' in an effect", lst.line)
+        raise _outside(f"numeric fluents ('{head}')" if head in NUMERIC else f"'{head}' in an effect", lst)
     elif head == "not":
-        if len(args) != 1:
-            raise PddlError("'not' takes exactly one atom", lst.line)
-        effects.append(Effect(variables, condition, Literal(_effect_atom(args[0], ctx), False)))
+        if n != 1:
+            raise Located("'not' takes exactly one atom", lst)
+        effects.append(Effect(variables, condition, Literal(_effect_atom(_list(lst, 1, "an atom"), ctx), False)))
     else:
         effects.append(Effect(variables, condition, Literal(_effect_atom(lst, ctx), True)))
     return effects, costs
 
 
-def _effect_atom(item: SList | Sym, ctx: _Context) -> Atom:
+def _effect_atom(lst: list[Node], ctx: _Context) -> Atom:
     """An atom an effect adds or deletes; equality cannot be changed."""
-    atom = _atom(item, ctx.predicates, ctx.terms)
+    atom = _atom(lst, ctx.predicates, ctx.terms)
     if atom[0] == "=":
-        raise PddlError("an effect cannot change equality '='", item.line)
+        raise Located("an effect cannot change equality '='", lst)
     return atom
 
 
-def _action(section: SList, predicates: dict[str, int], types: set[str], constants: dict[str, str], functions: dict[str, int]) -> ActionSchema:
+def _action(section: list[Node], predicates: dict[str, int], types: set[str], constants: dict[str, str], functions: dict[str, int]) -> ActionSchema:
     """Parse `(:action name :parameters (...) :precondition F :effect E)`."""
-    if len(section.items) < 2:
-        raise PddlError("':action' without a name", section.line)
-    name = _sym(section.items[1], "an action name")
-    fields: dict[str, SList | Sym] = {}
-    rest = section.items[2:]
-    for key, value in zip(rest[::2], rest[1::2], strict=False):
-        k = _sym(key, "an action field")
+    if len(section) < 2:
+        raise Located("':action' without a name", section)
+    name = _sym(section, 1, "an action name")
+    fields: dict[str, int] = {}
+    for j in range(2, len(section) - 1, 2):
+        k = _sym(section, j, "an action field")
         if k not in (":parameters", ":precondition", ":effect"):
-            raise _outside(f"action field {k}", key.line)
-        fields[k] = value
-    if len(rest) % 2:
-        raise PddlError(f"action {name!r}: field without a value", rest[-1].line)
-    params = _variables(fields[":parameters"], types) if ":parameters" in fields else ()
+            raise _outside(f"action field {k}", (section, j))
+        fields[k] = j + 1
+    if (len(section) - 2) % 2:
+        raise Located(f"action {name!r}: field without a value", (section, len(section) - 1))
+    params = _variables(section, fields[":parameters"], types) if ":parameters" in fields else ()
     ctx = _Context(predicates, types, {p.name for p in params} | set(constants))
-    pre = _formula(fields[":precondition"], ctx, "a precondition") if ":precondition" in fields else TRUE
+    pre = _formula(section, fields[":precondition"], ctx, "a precondition") if ":precondition" in fields else TRUE
     if ":effect" not in fields:
-        raise PddlError(f"action {name!r} has no ':effect'", section.line)
-    effects, cost = _effects(fields[":effect"], ctx, functions)
-    return ActionSchema(name, params, pre, tuple(effects), tuple(cost), section.line)
+        raise Located(f"action {name!r} has no ':effect'", section)
+    effects, cost = _effects(section, fields[":effect"], ctx, functions)
+    return ActionSchema(name, params, pre, tuple(effects), tuple(cost))
 
 
-def _functions(section: SList, types: set[str]) -> dict[str, int]:
+def _functions(section: list[Node], types: set[str]) -> dict[str, int]:
     """`(:functions (total-cost) - number (f ?a - t) - number ...)`: names and arities."""
     out: dict[str, int] = {}
-    items = section.items[1:]
-    i = 0
-    while i < len(items):
-        decl = _list(items[i], "a function declaration")
-        fname = _sym(decl.items[0], "a function name") if decl.items else ""
+    i = 1
+    while i < len(section):
+        decl = _list(section, i, "a function declaration")
+        fname = _sym(decl, 0, "a function name") if decl else ""
         if not fname:
-            raise PddlError("empty function declaration", decl.line)
-        out[fname] = len(_typed_list(decl.items[1:], types))
+            raise Located("empty function declaration", decl)
+        out[fname] = len(_typed_list(decl, 1, types))
         i += 1
-        dash = items[i] if i < len(items) else None
-        if isinstance(dash, Sym) and dash.text == "-":
-            if i + 1 >= len(items) or _sym(items[i + 1], "a function type") != "number":
-                raise _outside("a function that is not a number", decl.line)
+        if i < len(section) and section[i] == "-":
+            if i + 1 >= len(section) or _sym(section, i + 1, "a function type") != "number":
+                raise _outside("a function that is not a number", decl)
             i += 2
     return out
 
 
-def _define(top: SList, kind: str) -> tuple[str, list[SList]]:
+def _define(top: list[Node], kind: str) -> tuple[str, list[list[Node]]]:
     """Check `(define (kind name) section...)` and return the name and the sections."""
-    if top.head() != "define" or len(top.items) < 2:
-        raise PddlError("expected '(define ...)'", top.line)
-    header = _list(top.items[1], f"({kind} name)")
-    if header.head() != kind or len(header.items) != 2:
-        raise PddlError(f"expected '({kind} name)'", header.line)
-    return _sym(header.items[1], f"a {kind} name"), [_list(s, "a section") for s in top.items[2:]]
+    if _head(top) != "define" or len(top) < 2:
+        raise Located("expected '(define ...)'", top)
+    header = _list(top, 1, f"({kind} name)")
+    if _head(header) != kind or len(header) != 2:
+        raise Located(f"expected '({kind} name)'", header)
+    return _sym(header, 1, f"a {kind} name"), [_list(top, j, "a section") for j in range(2, len(top))]
+
+
+def _parsed(text: str, build: Callable[[list[Node]], T]) -> T:
+    """Read the text and build from its tree; an error found in the tree gets its line."""
+    top = read(text)
+    try:
+        return build(top)
+    except Located as exc:
+        raise Source(text, top).locate(exc) from None
 
 
 def parse_domain(text: str) -> Domain:
     """Parse a domain; errors name the offending construct and line."""
-    name, sections = _define(read(text), "domain")
+    return _parsed(text, _domain)
+
+
+def _domain(top: list[Node]) -> Domain:
+    """The domain defined by a read tree."""
+    name, sections = _define(top, "domain")
     supertype: dict[str, str] = {}
     constants: dict[str, str] = {}
     predicates: dict[str, int] = {}
@@ -317,38 +358,38 @@ def parse_domain(text: str) -> Domain:
     actions: list[ActionSchema] = []
     declared = _type_names(supertype)
     for sec in sections:
-        head = sec.head()
+        head = _head(sec)
         if head == ":requirements":
             _requirements(sec)
         elif head == ":types":
-            for t, parents, line in _typed_list(sec.items[1:], None):
+            for t, parents, where in _typed_list(sec, 1, None):
                 if len(parents) != 1:
-                    raise _outside("'either' as a supertype", line)
+                    raise _outside("'either' as a supertype", where)
                 if t != "object":
                     supertype[t] = parents[0]
             declared = _type_names(supertype)
         elif head == ":constants":
-            for c, kinds, line in _typed_list(sec.items[1:], declared):
+            for c, kinds, where in _typed_list(sec, 1, declared):
                 if len(kinds) != 1:
-                    raise _outside("'either' as the type of a constant", line)
+                    raise _outside("'either' as the type of a constant", where)
                 constants[c] = kinds[0]
         elif head == ":predicates":
-            for p in sec.items[1:]:
-                decl = _list(p, "a predicate declaration")
-                pname = _sym(decl.items[0], "a predicate name") if decl.items else ""
+            for j in range(1, len(sec)):
+                decl = _list(sec, j, "a predicate declaration")
+                pname = _sym(decl, 0, "a predicate name") if decl else ""
                 if not pname:
-                    raise PddlError("empty predicate declaration", decl.line)
+                    raise Located("empty predicate declaration", decl)
                 if pname in RESERVED:
-                    raise PddlError(f"{pname!r} is reserved and cannot name a predicate", decl.line)
-                predicates[pname] = len(_typed_list(decl.items[1:], declared))
+                    raise Located(f"{pname!r} is reserved and cannot name a predicate", decl)
+                predicates[pname] = len(_typed_list(decl, 1, declared))
         elif head == ":functions":
             functions.update(_functions(sec, declared))
         elif head == ":action":
             actions.append(_action(sec, predicates, declared, constants, functions))
         elif head in UNSUPPORTED_SECTIONS:
-            raise _outside(UNSUPPORTED_SECTIONS[head], sec.line)
+            raise _outside(UNSUPPORTED_SECTIONS[head], sec)
         else:
-            raise _outside(f"domain section {head or '()'}", sec.line)
+            raise _outside(f"domain section {head or '()'}", sec)
     for t, parent in supertype.items():
         seen = {t}
         while parent in supertype:
@@ -362,33 +403,38 @@ def parse_domain(text: str) -> Domain:
 UNSUPPORTED_SECTIONS = {":derived": "derived predicates (':derived')", ":durative-action": "durative actions (':durative-action')"}
 
 
-def _function_value(lst: SList, domain: Domain, objects: set[str]) -> tuple[Atom, int] | None:
+def _function_value(lst: list[Node], domain: Domain, objects: set[str]) -> tuple[Atom, int] | None:
     """An initial `(= (f args) N)`: the ground function term and its value; None for total-cost."""
-    if len(lst.items) != 3 or not isinstance(lst.items[1], SList) or not isinstance(lst.items[2], Sym):
-        raise _outside("'=' in ':init' other than (= (function args) number)", lst.line)
-    term = tuple(_sym(x, "a function term") for x in lst.items[1].items)
+    if len(lst) != 3 or not isinstance(lst[1], list) or not isinstance(lst[2], str):
+        raise _outside("'=' in ':init' other than (= (function args) number)", lst)
+    fterm = lst[1]
+    term = tuple([_sym(fterm, j, "a function term") for j in range(len(fterm))])
     if not term or term[0] not in domain.functions:
-        raise PddlError(f"unknown function {term[0] if term else '()'!r}", lst.line)
+        raise Located(f"unknown function {term[0] if term else '()'!r}", lst)
     if term == COST:
         return None
     if len(term) - 1 != domain.functions[term[0]] or not set(term[1:]) <= objects:
-        raise PddlError(f"function {term[0]!r} takes {domain.functions[term[0]]} objects", lst.line)
-    value = _cost(lst.items[2], _Context({}, set(), None), {})
+        raise Located(f"function {term[0]!r} takes {domain.functions[term[0]]} objects", lst)
+    value = _cost(lst, 2, _Context({}, set(), None), {})
     assert isinstance(value, int)
     return term, value
 
 
-def _metric(sec: SList) -> bool:
+def _metric(sec: list[Node]) -> bool:
     """`(:metric minimize (total-cost))` is the one metric understood."""
-    words = [x.text if isinstance(x, Sym) else tuple(s.text for s in x.items if isinstance(s, Sym)) for x in sec.items[1:]]
+    words = [x if isinstance(x, str) else tuple([s for s in x if isinstance(s, str)]) for x in sec[1:]]
     if words != ["minimize", COST]:
-        raise _outside("a metric other than (:metric minimize (total-cost))", sec.line)
+        raise _outside("a metric other than (:metric minimize (total-cost))", sec)
     return True
 
 
 def parse_problem(text: str, domain: Domain) -> Problem:
     """Parse a problem for `domain`; errors name the offending construct and line."""
-    top = read(text)
+    return _parsed(text, lambda top: _problem(top, domain))
+
+
+def _problem(top: list[Node], domain: Domain) -> Problem:
+    """The problem defined by a read tree."""
     name, sections = _define(top, "problem")
     objects = dict(domain.constants)
     init: set[Atom] = set()
@@ -397,38 +443,40 @@ def parse_problem(text: str, domain: Domain) -> Problem:
     metric = False
     declared = _type_names(domain.supertype)
     for sec in sections:
-        head = sec.head()
+        head = _head(sec)
         if head == ":domain":
-            dname = _sym(sec.items[1], "a domain name") if len(sec.items) == 2 else ""
+            dname = _sym(sec, 1, "a domain name") if len(sec) == 2 else ""
             if dname != domain.name:
-                raise PddlError(f"problem is for domain {dname!r}, not {domain.name!r}", sec.line)
+                raise Located(f"problem is for domain {dname!r}, not {domain.name!r}", sec)
         elif head == ":requirements":
             _requirements(sec)
         elif head == ":objects":
-            for o, t, line in _typed_list(sec.items[1:], declared):
+            for o, t, where in _typed_list(sec, 1, declared):
                 if len(t) != 1:
-                    raise _outside("'either' as the type of an object", line)
+                    raise _outside("'either' as the type of an object", where)
                 objects[o] = t[0]
         elif head == ":init":
             names = set(objects)
-            for item in sec.items[1:]:
-                lst = _list(item, "an initial atom")
-                if lst.head() == "=":
+            predicates = domain.predicates
+            for j in range(1, len(sec)):
+                lst = _list(sec, j, "an initial atom")
+                first = lst[0] if lst else ""
+                if first == "=":
                     value = _function_value(lst, domain, names)
                     if value is not None:
                         values[value[0]] = value[1]
                     continue
-                if lst.head() == "not":
-                    raise _outside("'not' in ':init'", lst.line)
-                init.add(_atom(lst, domain.predicates, names))
+                if first == "not":
+                    raise _outside("'not' in ':init'", lst)
+                init.add(_atom(lst, predicates, names))
         elif head == ":goal":
-            if len(sec.items) != 2:
-                raise PddlError("':goal' takes one formula", sec.line)
-            goal = _formula(sec.items[1], _Context(domain.predicates, declared, set(objects)), "the goal")
+            if len(sec) != 2:
+                raise Located("':goal' takes one formula", sec)
+            goal = _formula(sec, 1, _Context(domain.predicates, declared, set(objects)), "the goal")
         elif head == ":metric":
             metric = _metric(sec)
         else:
-            raise _outside(f"problem section {head or '()'}", sec.line)
+            raise _outside(f"problem section {head or '()'}", sec)
     if goal is None:
-        raise PddlError("problem has no ':goal'", top.line)
+        raise Located("problem has no ':goal'", top)
     return Problem(name, domain, objects, frozenset(init), goal, values, metric)

@@ -1,14 +1,17 @@
-"""Read PDDL text into nested lists of line-tagged symbols, so later errors can name the line."""
+"""Read PDDL text into nested lists of lower-cased symbols; the line of a list or symbol is found
+from the text only when an error names it."""
 
 from __future__ import annotations
 
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeAlias
 
 from shared.errors import DomainError
 
 _TOKEN = re.compile(r"\n|;[^\n]*|\(|\)|[^\s();]+")
+_FAST_TOKEN = re.compile(r";[^\n]*|\(|\)|[^\s();]+")
 MAX_DEPTH = 100
 """Deepest nesting of parentheses accepted: real PDDL stays far below it, and it bounds the
 recursion of the later passes (formula normalisation) well inside Python's stack."""
@@ -27,24 +30,30 @@ class PddlError(DomainError):
         self.line = line
 
 
+Node: TypeAlias = str | list["Node"]
+"""A lower-cased symbol (PDDL is case-insensitive) or a parenthesised list of nodes."""
+Where: TypeAlias = list[Node] | tuple[list[Node], int]
+"""Where an error lies: a list, or a list and the index of a symbol in it."""
+
+
+class Located(PddlError):
+    """An error found in a read tree: the reader's `Source` turns `where` into its line."""
+
+    def __init__(self, message: str, where: Where) -> None:
+        super().__init__(message)
+        self.text, self.where = message, where
+
+
 @dataclass(slots=True)
-class Sym:
-    """A lower-cased PDDL symbol and the line it appears on (PDDL is case-insensitive)."""
+class _SList:
+    """A list and the line of its opening parenthesis, built only to diagnose malformed text."""
 
-    text: str
-    line: int
-
-
-@dataclass(slots=True)
-class SList:
-    """A parenthesised list and the line of its opening parenthesis."""
-
-    items: list[SList | Sym]
+    items: list[_SList | str]
     line: int
 
     def head(self) -> str:
         """The first symbol of the list, or '' when it is empty or starts with a list."""
-        return self.items[0].text if self.items and isinstance(self.items[0], Sym) else ""
+        return self.items[0] if self.items and isinstance(self.items[0], str) else ""
 
 
 def read_file(path: Path | str) -> str:
@@ -61,18 +70,94 @@ def read_file(path: Path | str) -> str:
         raise PddlError(f"not UTF-8 text: byte 0x{data[exc.start]:02x} at byte offset {exc.start}", line) from None
 
 
-def read(text: str) -> SList:
-    """Parse one top-level parenthesised expression; comments (';' to end of line) are ignored."""
-    stack: list[SList] = []
-    items: list[SList | Sym] | None = None
-    top: SList | None = None
-    unclosed: SList | None = None
+def read(text: str) -> list[Node]:
+    """Parse one top-level parenthesised expression into nested lists of symbols; comments (';' to
+    end of line) are ignored.  One pass over the tokens with no per-symbol objects (parsing is most
+    of a small task's time); malformed text is read again by `_diagnose` for a line-numbered error."""
+    root: list[Node] = []
+    cur = root
+    stack: list[list[Node]] = []
+    try:
+        for tok in _FAST_TOKEN.findall(text.lower().removeprefix("\ufeff")):
+            if tok == "(":
+                new: list[Node] = []
+                cur.append(new)
+                stack.append(cur)
+                cur = new
+                if len(stack) > MAX_DEPTH:
+                    break
+            elif tok == ")":
+                cur = stack.pop()
+            elif tok[0] != ";":
+                cur.append(tok)
+    except IndexError:
+        pass
+    else:
+        if not stack and len(root) == 1 and isinstance(root[0], list):
+            return root[0]
+    _diagnose(text)
+    raise PddlError("malformed PDDL text")  # _diagnose always raises first; kept for the type checker
+
+
+class Source:
+    """The text a tree was read from: finds the line of a list or symbol, only when an error needs it
+    (the k-th list or symbol met in document order is the k-th '(' or symbol token of the text)."""
+
+    def __init__(self, text: str, tree: list[Node]) -> None:
+        self.text, self.tree = text.removeprefix("\ufeff"), tree
+
+    def line(self, where: Where) -> int:
+        """The 1-based line of a list, or of the symbol at (list, index); 0 if it is not in the tree."""
+        target, index = (where, -1) if isinstance(where, list) else where
+        count = _position(self.tree, target, index)
+        if count is None:
+            return 0
+        offsets = (m.start() for m in _FAST_TOKEN.finditer(self.text) if m.group() != ")" and m.group()[0] != ";")
+        for k, offset in enumerate(offsets):
+            if k == count:
+                return self.text.count("\n", 0, offset) + 1
+        return 0
+
+    def locate(self, exc: Located) -> PddlError:
+        """The error with its line."""
+        return PddlError(exc.text, self.line(exc.where))
+
+
+def _position(tree: list[Node], target: list[Node], index: int) -> int | None:
+    """The count of '(' and symbol tokens before `target` (or before its symbol at `index`) in
+    document order; None when `target` is not in the tree.  Iterative, as the tree may be deep."""
+    count = 0
+    stack: list[tuple[list[Node], int]] = [(tree, 0)]
+    while stack:
+        lst, i = stack.pop()
+        if i == 0:
+            if lst is target and index < 0:
+                return count
+            count += 1
+        if lst is target and i == index:
+            return count
+        if i < len(lst):
+            stack.append((lst, i + 1))
+            item = lst[i]
+            if isinstance(item, list):
+                stack.append((item, 0))
+            else:
+                count += 1
+    return None
+
+
+def _diagnose(text: str) -> None:
+    """Read malformed text again, tracking lines, and raise the error that says where it breaks."""
+    stack: list[_SList] = []
+    items: list[_SList | str] | None = None
+    top: _SList | None = None
+    unclosed: _SList | None = None
     line = 1
     for tok in _TOKEN.findall(text.lower().removeprefix("\ufeff")):
         if tok == "(":
             if len(stack) >= MAX_DEPTH:
                 raise PddlError(f"parentheses nested deeper than {MAX_DEPTH} levels", line)
-            lst = SList([], line)
+            lst = _SList([], line)
             if items is not None:
                 items.append(lst)
             stack.append(lst)
@@ -97,29 +182,27 @@ def read(text: str) -> SList:
         else:
             if not items and tok in SECTIONS and len(stack) > 2 and unclosed is None:
                 unclosed = stack[-2]
-            items.append(Sym(tok, line))
+            items.append(tok)
     if stack:
         opened = unclosed or _last_open(stack)
         raise PddlError(f"unbalanced '(': a ')' is missing in the list opened here{_named(opened)}", opened.line)
-    if top is None:
-        raise PddlError("empty input: no PDDL definition")
-    return top
+    raise PddlError("empty input: no PDDL definition")
 
 
-def _last_open(stack: list[SList]) -> SList:
+def _last_open(stack: list[_SList]) -> _SList:
     """The list to blame for a missing ')' at the end of the text: the innermost open one, except
     that a still-open `define` points to its last section, which took define's ')' as its own."""
     if len(stack) == 1:
-        sections = [i for i in stack[0].items[2:] if isinstance(i, SList)]
+        sections = [i for i in stack[0].items[2:] if isinstance(i, _SList)]
         if sections:
             return sections[-1]
     return stack[-1]
 
 
-def _named(lst: SList) -> str:
+def _named(lst: _SList) -> str:
     """' (:action NAME ...)' or ' (HEAD ...)' to name an unclosed list in an error, '' if it has no head."""
     head = lst.head()
     if not head:
         return ""
     name = lst.items[1] if head in (":action", ":derived", ":durative-action") and len(lst.items) > 1 else None
-    return f" ({head} {name.text} ...)" if isinstance(name, Sym) else f" ({head} ...)"
+    return f" ({head} {name} ...)" if isinstance(name, str) else f" ({head} ...)"
