@@ -62,6 +62,7 @@ class AliveWatch:
 
     def __init__(self, session: zenoh.Session) -> None:
         self._alive: set[str] = set()
+        self._departures: dict[str, int] = {}
         self._changed = threading.Condition()
         self._sub = session.liveliness().declare_subscriber(f"{ALIVE_PREFIX}/**", self._on_sample, history=True)
 
@@ -72,12 +73,18 @@ class AliveWatch:
                 self._alive.add(name)
             else:
                 self._alive.discard(name)
+                self._departures[name] = self._departures.get(name, 0) + 1
             self._changed.notify_all()
 
     def is_alive(self, name: str) -> bool:
         """Whether `name` holds its token now, as far as this session has heard."""
         with self._changed:
             return name in self._alive
+
+    def departures(self, name: str) -> int:
+        """How often `name`'s token has gone since this watch began (a restart, or a lost connection)."""
+        with self._changed:
+            return self._departures.get(name, 0)
 
     def wait(self, name: str, timeout: float) -> bool:
         """Wait up to `timeout` seconds until `name` holds its token; whether it does."""

@@ -1,5 +1,7 @@
 """How a task calls the other services: through the monitoring gate, abandoned at once on pre-emption
-(the reply thread finishes on its own), and logged as a step of the task's journal."""
+(the reply thread finishes on its own), and logged as a step of the task's journal. Around each simulator call
+the task's SimWatch looks for a restart of the simulator; one seen interrupts the run (the task takes it up
+again, or fails, as the world it finds allows)."""
 
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ import msgspec
 from services.coordinator.journal import Journal
 from services.coordinator.monitoring import Monitor
 from services.coordinator.statemachine import Context
+from services.coordinator.world_watch import SimWatch
 from shared.rpc import Client, RpcError
 
 T = TypeVar("T")
@@ -24,22 +27,39 @@ class Preempted(Exception):
 class Link:
     """A task's line to the services: one client, its monitor and its journal."""
 
-    def __init__(self, client: Client, monitor: Monitor, journal: Journal) -> None:
+    def __init__(self, client: Client, monitor: Monitor, journal: Journal, world: SimWatch | None = None) -> None:
         self.client = client
         self.monitor = monitor
         self.journal = journal
+        self.world = world or SimWatch(client)
 
     def call(self, ctx: Context, service: str, method: str, request: msgspec.Struct, reply_type: type[T], detail: str) -> T:
-        """Call `service.method` for state `ctx.path`; raise Preempted if stopped, RpcError if the call failed."""
+        """Call `service.method` for state `ctx.path`; raise Preempted if stopped (or the simulator restarted
+        under the task), RpcError if the call failed."""
         if not self.monitor.gate(ctx):
             raise Preempted(ctx.path)
+        sim = service == "sim"
+        if sim and method != "reset":
+            self._check_world(ctx)
         try:
             reply = _preemptible_call(self.client, ctx, service, method, request, reply_type)
         except RpcError as exc:
             self.journal.step(ctx.path, f"{service}.{method}", detail, exc.message, None)
+            if sim:
+                self._check_world(ctx)
             raise
         self.journal.step(ctx.path, f"{service}.{method}", detail, "", reply)
+        if sim:
+            self.world.learn()
+            self._check_world(ctx)
         return reply
+
+    def _check_world(self, ctx: Context) -> None:
+        """Interrupt the run (raise Preempted) if the simulator restarted under the task, logging why as a step."""
+        if why := self.world.restarted():
+            self.journal.step(ctx.path, "sim.state", "check the simulator", why, None)
+            self.monitor.interrupt(why)
+            raise Preempted(ctx.path)
 
 
 def _preemptible_call(client: Client, ctx: Context, service: str, method: str, request: msgspec.Struct,

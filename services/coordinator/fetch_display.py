@@ -41,7 +41,7 @@ def _grounding(g: GraspReply) -> str:
 
 def summary(result: FetchResult) -> Table:
     """The result as a two-column table."""
-    colour = {"succeeded": "green", "failed": "red", "preempted": "yellow"}[result.outcome]
+    colour = {"succeeded": "green", "failed": "red", "preempted": "yellow", "interrupted": "yellow"}[result.outcome]
     table = Table(title=f"fetch {result.obj}: [{colour}]{result.outcome}[/{colour}]", show_header=False)
     table.add_column(style="bold")
     table.add_column()

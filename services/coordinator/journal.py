@@ -53,6 +53,27 @@ class Journal:
         self._publish = publish
         self._seq = 0
         self._lock = threading.Lock()
+        self.resumes = 0
+        self.persist: Callable[[], None] | None = None
+        """Called after every step and change of the task's state (the durable journal saves the task there)."""
+
+    def restore(self, status: TaskStatus, findings: Findings, seq: int) -> None:
+        """Take up a task saved by an earlier coordinator: its steps, findings, resumes and event numbers."""
+        with self._lock:
+            self._steps, self._seq = list(status.steps), seq
+        self.findings, self.active, self.resumes = findings, status.active, status.resumes
+
+    @property
+    def seq(self) -> int:
+        """The number of the task's latest event."""
+        with self._lock:
+            return self._seq
+
+    @property
+    def last_step(self) -> StepRecord | None:
+        """The latest call the task made, if any."""
+        with self._lock:
+            return self._steps[-1] if self._steps else None
 
     def step(self, path: str, call: str, detail: str, reason: str, reply: Any) -> None:
         """Log one call: failed when `reason` is given; sim time read from the reply when it carries it."""
@@ -101,7 +122,7 @@ class Journal:
         """The task as it is now."""
         with self._lock:
             steps = list(self._steps)
-        return TaskStatus(self.task_id, self.obj, self.priority, self.state, self.active, steps, self.result)
+        return TaskStatus(self.task_id, self.obj, self.priority, self.state, self.active, steps, self.result, self.resumes)
 
     def _emit(self, kind: str, **fields: Any) -> None:
         """Publish the next event of this task, in order."""
@@ -109,3 +130,5 @@ class Journal:
             self._seq += 1
             event = TaskEvent(self.task_id, self._seq, kind, self.state, **fields)  # type: ignore[arg-type]
             self._publish(event)
+        if kind in ("step", "task") and self.persist is not None:
+            self.persist()

@@ -1,5 +1,6 @@
 """The monitoring layer: one task's interventions from above — pause, resume and pre-emption (a cancel or a
-higher-priority request) — checked before every call the task makes."""
+higher-priority request) — checked before every call the task makes; and the task's own interruption, when the
+world changed under it (the simulator restarted), which ends the run so that the task can go on afresh."""
 
 from __future__ import annotations
 
@@ -16,6 +17,9 @@ class Monitor:
     def __init__(self) -> None:
         self.token = CancelToken()
         self.reason = ""
+        self.cancelled = False
+        self.interrupted = ""
+        """Why the run was stopped from within (to be taken up again), or ""."""
         self._running = threading.Event()
         self._running.set()
 
@@ -34,10 +38,23 @@ class Monitor:
 
     def preempt(self, reason: str) -> None:
         """Stop the task now: in-flight calls are abandoned and the machine ends "preempted"."""
-        if not self.token.preempt_requested:
+        if not self.cancelled:
             self.reason = reason
+        self.cancelled = True
         self.token.preempt()
         self._running.set()
+
+    def interrupt(self, reason: str) -> None:
+        """End the current run as preempted, to be taken up again (`rearm`) unless the user preempts meanwhile."""
+        self.interrupted = reason
+        self.token.preempt()
+
+    def rearm(self) -> bool:
+        """A fresh token for the next run of an interrupted task; False if the user preempted it meanwhile."""
+        if self.cancelled:
+            return False
+        self.token, self.interrupted = CancelToken(), ""
+        return True
 
     def gate(self, ctx: Context) -> bool:
         """Wait while paused; False if the state was preempted (before or while waiting)."""

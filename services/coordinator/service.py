@@ -1,10 +1,12 @@
 """The coordinator as a service "coordinator": start a fetch task (returns its id), status, pause, resume and
 cancel; every task's events are published on srs/v1/coordinator/events and as log lines on viz/log, both logged on
-the simulator's timeline (the clock of its latest state)."""
+the simulator's timeline (the clock of its latest state). Every task is kept on disk (tasks/ in the service's
+state directory): a coordinator restarted after a crash answers for them and takes up the one that was running."""
 
 from __future__ import annotations
 
-from services.coordinator.scheduler import Scheduler
+from services.coordinator.scheduler import KEPT_TASKS, Scheduler
+from services.coordinator.task_store import TaskStore
 from services.coordinator.viz import event_log
 from shared.keys import topic_key
 from shared.messages.coordinator import (
@@ -28,10 +30,11 @@ def build(ctx: ServiceContext) -> None:
         ctx.publish("events", event, now)
         ctx.publish("viz/log", event_log(event, now), now)
 
-    scheduler = Scheduler(ctx.client, publish)
+    scheduler = Scheduler(ctx.client, publish, TaskStore(ctx.data_dir / "tasks", KEPT_TASKS))
     ctx.on_close(scheduler.close)
     ctx.server.add("start", StartRequest, StartReply, scheduler.start)
     ctx.server.add("status", TaskRequest, TaskStatus, scheduler.status, idempotent=True)
     ctx.server.add("pause", TaskRequest, TaskStatus, scheduler.pause, idempotent=True)
     ctx.server.add("resume", TaskRequest, TaskStatus, scheduler.resume, idempotent=True)
     ctx.server.add("cancel", TaskRequest, TaskStatus, scheduler.cancel, idempotent=True)
+    scheduler.take_up()

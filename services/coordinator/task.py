@@ -1,5 +1,10 @@
-"""One fetch task on its own worker thread: its monitor (pause, resume, pre-emption), its journal, and the
-machine the configuration layer builds for it."""
+"""One fetch task on its own worker thread: its monitor (pause, resume, pre-emption), its journal (kept on disk
+when the coordinator has a task store), and the machine the configuration layer builds for it.
+
+A task goes on after a restart under it, from what the KB knows (the fetch plans again, so it re-localises,
+re-grounds and re-detects before acting): after the simulator restarted, if the world it finds still holds what
+the task did there; after the coordinator restarted (a task taken up from the store), the same, and the task is
+reported `interrupted` with its last step when it cannot go on."""
 
 from __future__ import annotations
 
@@ -11,25 +16,60 @@ from services.coordinator.configuration import check_request, task_machine
 from services.coordinator.journal import Journal
 from services.coordinator.monitoring import Monitor
 from services.coordinator.outcomes import COUNTERS, SUCCEEDED
-from services.coordinator.statemachine import PREEMPTED, run
+from services.coordinator.statemachine import PREEMPTED, StateMachine, run
+from services.coordinator.task_store import TaskRecord, TaskStore
+from services.coordinator.world_watch import SimWatch
+from shared.messages import kb
 from shared.messages.coordinator import Outcome, StartRequest, TaskEvent, TaskStatus
-from shared.rpc import Client
+from shared.rpc import Client, RpcError
 
 OUTCOMES: dict[str, Outcome] = {SUCCEEDED: "succeeded", PREEMPTED: "preempted"}
+MAX_RESUMES = 3
+"""How often one task goes on after a restart under it; past that it ends (a restart loop is not progress)."""
+KB_TIMEOUT_S = 10.0
 
 
 class Task:
-    """A task ready to run; ValueError at construction if its request cannot be run."""
+    """A task ready to run; ValueError at construction if its request cannot be run. With `restored`, the task
+    an earlier coordinator saved in `store`, taken up again."""
 
-    def __init__(self, task_id: str, req: StartRequest, client: Client, publish: Callable[[TaskEvent], None]) -> None:
+    def __init__(self, task_id: str, req: StartRequest, client: Client, publish: Callable[[TaskEvent], None],
+                 store: TaskStore | None = None, restored: TaskRecord | None = None) -> None:
         self.id = task_id
         self.request = req
         self.scenario = check_request(req)
         self.monitor = Monitor()
         self.journal = Journal(task_id, req.obj, req.priority, publish)
-        self.machine = task_machine(req, self.scenario, Link(client, self.monitor, self.journal))
-        self.machine.validate("TASK")
+        self.counts = dict.fromkeys(COUNTERS, 0)
+        self.store = store
+        fresh = True
+        if restored is not None:
+            self.journal.restore(restored.status, restored.findings, restored.seq)
+            self.counts.update(restored.counts)
+            fresh = not any(s.path.startswith("TASK/FETCH") for s in restored.status.steps)  # still setting up: do it again
+        self.world = SimWatch(client, "" if fresh else restored.sim_boot if restored is not None else "")
+        self.link = Link(client, self.monitor, self.journal, self.world)
+        self.resumed = restored is not None
+        self.machine = self._machine(fresh)
+        if restored is not None and restored.status.state == "paused":
+            self.monitor.pause()
+            self.journal.state = "paused"
+        if store is not None:
+            self.journal.persist = self._save
         self._thread = threading.Thread(target=self._run, name=f"task-{task_id}", daemon=True)
+
+    def _machine(self, with_setup: bool) -> StateMachine:
+        """The task's machine: set the world up (if it has a scenario and `with_setup`) and fetch; validated."""
+        machine = task_machine(self.request, self.scenario if with_setup else None, self.link)
+        machine.validate("TASK")
+        return machine
+
+    def _save(self) -> None:
+        """Write the task to the store as it is now."""
+        assert self.store is not None
+        self.store.save(TaskRecord(request=self.request, status=self.journal.status(), findings=self.journal.findings,
+                                   counts=dict(self.counts), resumes=self.journal.resumes, sim_boot=self.world.boot,
+                                   seq=self.journal.seq))
 
     @property
     def running(self) -> bool:
@@ -37,17 +77,72 @@ class Task:
         return self.journal.result is None
 
     def start(self) -> None:
-        """Run the task on its worker thread."""
+        """Save the task (it exists from now on, whatever happens to the coordinator) and run it on its thread."""
+        if self.store is not None:
+            self._save()
         self._thread.start()
 
     def _run(self) -> None:
-        """Run the machine under the monitor's token (its counters at 0 in the root userdata), then close the journal
-        with the outcome and the counts."""
-        counts = dict.fromkeys(COUNTERS, 0)
-        ended = run(self.machine, counts, token=self.monitor.token, listeners=[self.journal.on_event], label="TASK")
-        outcome = OUTCOMES.get(ended, "failed")
+        """Run the machine under the monitor's token (its counters in the root userdata), again from the KB's belief
+        after each restart under it that left its work in place; then close the journal with the outcome."""
+        machine: StateMachine | None = self.machine
+        why, gave_up_as = "", "failed"
+        if self.resumed:
+            (machine, why), gave_up_as = self._go_on("the coordinator restarted"), "interrupted"
+        ended = PREEMPTED
+        while machine is not None:
+            ended = run(machine, self.counts, token=self.monitor.token, listeners=[self.journal.on_event], label="TASK")
+            cause = self.monitor.interrupted
+            if ended != PREEMPTED or not cause or not self.monitor.rearm():
+                break
+            (machine, why), gave_up_as = self._go_on(cause), "failed"
+        outcome: Outcome = gave_up_as if why else OUTCOMES.get(ended, "failed")  # type: ignore[assignment]
+        if why:
+            self.journal.fail(why)
         self.journal.finish(outcome, self.scenario.name if self.scenario else "",
-                            self.monitor.reason if outcome == "preempted" else "", counts)
+                            self.monitor.reason if outcome == "preempted" else "", self.counts)
+
+    def abandon(self, why: str) -> None:
+        """End a task taken up from the store without running it: interrupted, with its last step."""
+        self.journal.fail(f"{why}; stopped {self._after()}")
+        self.journal.finish("interrupted", self.scenario.name if self.scenario else "", "", self.counts)
+
+    def _after(self) -> str:
+        """Where the task had got to, for the user: its last step."""
+        last = self.journal.last_step
+        return f"after step {last.index} ({last.call}: {last.detail})" if last is not None else "before its first step"
+
+    def _go_on(self, cause: str) -> tuple[StateMachine | None, str]:
+        """After a restart (`cause`): the machine to take the task up with, or None and why it cannot go on."""
+        if self.journal.resumes >= MAX_RESUMES:
+            return None, f"{cause}; stopped {self._after()}: {self.journal.resumes} restarts under this task already"
+        self.journal.resumes += 1
+        if not self.world.boot:  # nothing done in the simulator yet: start from the top
+            return self._machine(True), ""
+        if lost := self.world.world_lost(self.request.obj, self.journal.status().steps):
+            return None, f"{cause} and the simulator's world was lost: {lost}; stopped {self._after()}"
+        self._tell_kb_what_the_sim_holds()
+        return self._machine(False), ""
+
+    def _tell_kb_what_the_sim_holds(self) -> None:
+        """A grasp whose reply never reached the task (the coordinator died during it) still holds the object:
+        tell the KB, so that the plan goes on from the tray rather than grasping again."""
+        try:
+            state = self.world.state()
+        except RpcError:
+            return
+        done = {s.call for s in self.journal.status().steps if s.ok}
+        obj = self.request.obj
+        change: kb.Change | None = None
+        if state.holding == obj and "sim.grasp" not in done:
+            change = kb.Grasped(obj)
+        elif obj in state.tray and "sim.put_on_tray" not in done:
+            change = kb.OnTray(obj)
+        if change is not None:
+            try:
+                self.link.client.call("kb", "update", kb.UpdateRequest(change), kb.UpdateReply, KB_TIMEOUT_S)
+            except RpcError:
+                return
 
     def pause(self) -> None:
         """Hold the task before its next call."""
@@ -64,7 +159,8 @@ class Task:
     def cancel(self, reason: str, wait_s: float) -> None:
         """Preempt the task and wait up to `wait_s` for it to end."""
         self.monitor.preempt(reason)
-        self._thread.join(wait_s)
+        if self._thread.is_alive():
+            self._thread.join(wait_s)
 
     def status(self) -> TaskStatus:
         """The task as it is now."""

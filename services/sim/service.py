@@ -1,6 +1,7 @@
 """The simulator as a service "sim": each core action is an RPC method, and the state is published on
 srs/v1/sim/state after every action, the viewer channels on srs/v1/sim/viz/... (viz.py), all on the sim's timeline.
-Options: gui=1 opens a PyBullet window, scenario=NAME resets at start, pace=F drives navigation over wall time at real-time factor F (0, the default: at once) so `stop` can interrupt it."""
+Options: gui=1 opens a PyBullet window, scenario=NAME resets at start, pace=F drives navigation over wall time at real-time factor F (0, the default: at once) so `stop` can interrupt it.
+While nobody coordinates the base it does not drive: when the coordinator's liveliness token goes (it died), a drive under way stops."""
 
 from __future__ import annotations
 
@@ -8,9 +9,11 @@ from collections.abc import Callable
 from typing import Any
 
 import msgspec
+import zenoh
 
 from services.sim.simulation import Simulation
 from services.sim.viz import SimViz
+from shared.keys import alive_key
 from shared.messages import sim as m
 from shared.service import ServiceContext
 
@@ -31,7 +34,9 @@ def build(ctx: ServiceContext) -> None:
     options = ctx.typed_options(SimOptions)
     sim = Simulation(gui=options.gui, pace=options.pace)
     ctx.on_close(sim.close)
-    viz = SimViz(sim, ctx.publish, ctx.name.partition("/")[2])  # sim/<robot> in a fleet: frames <robot>/base_link
+    robot = ctx.name.partition("/")[2]
+    viz = SimViz(sim, ctx.publish, robot)  # sim/<robot> in a fleet: frames <robot>/base_link
+    stop_when_unattended(ctx, sim, f"coordinator/{robot}" if robot else "coordinator")
 
     def serve(method: str, request_type: type, reply_type: type, action: Callable[[Any], Any], idempotent: bool = True) -> None:
         """Register one method (a SimFailure is answered with its code); the state is published after success.
@@ -60,3 +65,15 @@ def build(ctx: ServiceContext) -> None:
     if options.scenario:
         request = m.ResetRequest(options.scenario)
         viz.after(request, sim.reset(request))
+
+
+def stop_when_unattended(ctx: ServiceContext, sim: Simulation, coordinator: str) -> None:
+    """Stop the drive under way when `coordinator`'s liveliness token goes: a base nobody coordinates must not
+    keep driving (the callback only sets the drive's stop flag, it never waits)."""
+
+    def on_token(sample: zenoh.Sample) -> None:
+        if sample.kind == zenoh.SampleKind.DELETE:
+            sim.halt()
+
+    watch = ctx.session.liveliness().declare_subscriber(alive_key(coordinator), on_token)
+    ctx.on_close(watch.undeclare)

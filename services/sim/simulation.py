@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+import uuid
 from collections.abc import Callable
 
 import numpy as np
@@ -83,6 +84,8 @@ class Simulation:
         self.epoch_ns = 0
         """The wall-clock time (ns) that sim time 0 of this scenario stands for on the logs' timeline."""
         self.watch: Watcher | None = None
+        self.boot = uuid.uuid4().hex[:12]
+        """This process's restart identity, in every state (a restarted simulator has a new one)."""
 
     # ---- set-up -------------------------------------------------------------------------------
 
@@ -172,7 +175,7 @@ class Simulation:
             assert self.scenario is not None
             human = self.human.position(self.sim_time) if self.human is not None else None
             return m.SimState(self.scenario.name, world.robot.base_pose(), self.sim_time, self.holding, list(self.tray), human,
-                              self.clock_ns())
+                              self.clock_ns(), self.boot)
 
     def localise(self) -> m.LocaliseReply:
         """The true base pose plus noise up to e_nav (and a small heading error)."""
@@ -331,6 +334,10 @@ class Simulation:
         with self.lock:
             world = self._ready()
             return m.StopReply(moving, world.robot.base_pose(), 0.0, self.sim_time)
+
+    def halt(self) -> None:
+        """Stop a paced drive under way without waiting for anything (safe in a Zenoh callback): it ends "stopped"."""
+        self.stop_flag.set()
 
     @staticmethod
     def _region_heading(region: m.RegionGoal, at: tuple[float, float], current: float) -> float:

@@ -11,8 +11,10 @@ from shared.environment import Scenario
 from shared.geometry import Point3D, Pose2D
 from shared.messages.grounding import GraspReply, ReachReply
 
-TaskState = Literal["running", "paused", "succeeded", "failed", "preempted"]
-Outcome = Literal["succeeded", "failed", "preempted"]
+TaskState = Literal["running", "paused", "succeeded", "failed", "preempted", "interrupted"]
+Outcome = Literal["succeeded", "failed", "preempted", "interrupted"]
+"""interrupted: the coordinator restarted under the task and could not safely go on with it (the reason says
+after which step)."""
 Approach = Literal["region", "pose"]
 """region: drive into the grounded base region (done on entry); pose: drive to the exact optimal pose."""
 
@@ -91,7 +93,8 @@ class FetchResult(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True
 
 
 class TaskStatus(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
-    """A task now: its state, the state-machine path running, the calls so far and, once over, its result."""
+    """A task now: its state, the state-machine path running, the calls so far and, once over, its result;
+    `resumes`: how often it went on after a restart (of the coordinator, or of the simulator under it)."""
 
     task_id: str
     obj: str
@@ -100,6 +103,7 @@ class TaskStatus(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True,
     active: str
     steps: list[StepRecord]
     result: FetchResult | None = None
+    resumes: int = 0
 
 
 class TaskEvent(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):

@@ -228,3 +228,6 @@ class SimState(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, f
     human: tuple[float, float] | None = None
     clock_ns: int = 0
     """Where `sim_time` lies on the logs' timeline (ns): what the simulator's viewer channels are logged at."""
+    boot: str = ""
+    """This simulator process's identity, new at every start: a caller that sees it change knows the simulator
+    restarted under it (and that the world it knew may be gone)."""

@@ -98,6 +98,10 @@ class Client:
                 return None
         return None
 
+    def departures(self, service: str) -> int:
+        """How often `service`'s liveliness token has gone since this client began (0 without a restart watch)."""
+        return self._alive.departures(self.aliases.get(service, service)) if self._alive is not None else 0
+
     def idempotent(self, service: str, method: str) -> bool:
         """Whether `service` declares `method` safe to call twice: from its replies, else from its `_schema`."""
         key = method_key(service, method)

@@ -1,0 +1,91 @@
+"""Faults during a fetch, with the system as `srs up` runs it (launcher, router and every service their own
+processes, a paced simulator) and parts killed for real (kill -9) mid-fetch: the coordinator's durable journal
+and the base stopped while nobody coordinates it, the simulator's restart noticed, and the bench's core."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from harness.faults import PARTS, System, bench_faults, run_part
+from shared.messages.coordinator import TaskRequest, TaskStatus
+
+
+@pytest.fixture(scope="module")
+def system(tmp_path_factory) -> Iterator[System]:
+    """The system; a restarted simulator comes back with the task's scenario loaded (robot at its start)."""
+    s = System(tmp_path_factory.mktemp("faults"))
+    try:
+        s.start()
+        yield s
+    finally:
+        s.stop()
+
+
+@pytest.fixture(scope="module")
+def forgetful(tmp_path_factory) -> Iterator[System]:
+    """The system with a simulator that comes back with no world at all."""
+    s = System(tmp_path_factory.mktemp("forgetful"), scenario="")
+    try:
+        s.start()
+        yield s
+    finally:
+        s.stop()
+
+
+def status(system: System, task_id: str) -> TaskStatus:
+    return system.call("coordinator", "status", TaskRequest(task_id), TaskStatus)
+
+
+def test_a_killed_coordinator_stops_the_base_and_its_successor_takes_the_task_up(system: System) -> None:
+    row = run_part(system, "coordinator")
+    assert row.base_stopped_s is not None and row.base_stopped_s < 1.0
+    assert row.outcome == "succeeded" and row.resumes == 1, row
+    steps = status(system, row.task_id).steps
+    assert [s.index for s in steps] == list(range(1, len(steps) + 1))  # the journal goes on where it was
+    assert steps[0].call == "sim.reset" and steps[-1].call == "kb.update"
+    saved = json.loads((system.root / "coordinator" / "tasks" / f"{row.task_id}.json").read_text())
+    assert saved["status"]["state"] == "succeeded" and len(saved["status"]["steps"]) == len(steps)
+    # an ended task is answered for by the next coordinator too
+    old = system.kill("coordinator")
+    system.back("coordinator", old, 1e12)
+    again = status(system, row.task_id)
+    assert again.state == "succeeded" and again.result is not None and len(again.steps) == len(steps)
+
+
+def test_a_restarted_simulator_is_noticed_and_the_task_localises_again(system: System) -> None:
+    row = run_part(system, "sim")
+    assert row.outcome == "succeeded" and row.resumes >= 1, row
+    steps = status(system, row.task_id).steps
+    noticed = next(i for i, s in enumerate(steps) if s.call == "sim.state" and "the simulator restarted" in s.reason)
+    after = [s.call for s in steps[noticed + 1:] if s.call != "sim.stop"]  # the drive cut short is stopped first
+    assert after[0] == "planner.plan" and "sim.localise" in after and "sim.detect" in after
+
+
+def test_a_simulator_restarted_after_the_grasp_fails_the_task_with_the_reason(system: System) -> None:
+    row = run_part(system, "sim", when=lambda e: e.kind == "step" and e.step is not None and e.step.call == "sim.put_on_tray")
+    assert row.outcome == "failed" and "MilkBox0 is no longer on the tray" in row.reason, row
+
+
+def test_a_simulator_that_lost_its_world_fails_the_task_with_the_reason(forgetful: System) -> None:
+    row = run_part(forgetful, "sim")
+    assert row.outcome == "failed" and "the simulator restarted" in row.reason and "no scenario loaded" in row.reason, row
+
+
+def test_after_the_launcher_is_killed_the_task_is_reported_interrupted_with_its_last_step(forgetful: System) -> None:
+    row = run_part(forgetful, "launcher")
+    assert row.outcome == "interrupted", row
+    assert "the coordinator restarted" in row.reason and "no scenario loaded" in row.reason and "after step" in row.reason
+
+
+@pytest.mark.slow
+def test_bench_core_runs_the_baseline_and_a_killed_part_end_to_end(tmp_path: Path) -> None:
+    figures = bench_faults(tmp_path, parts=("grounding-grasp",))
+    rows = {r["part"]: r for r in figures["rows"]}
+    assert set(rows) == {"none", "grounding-grasp"} and set(PARTS) >= {"grounding-grasp"}
+    assert rows["none"]["outcome"] == rows["grounding-grasp"]["outcome"] == "succeeded"
+    assert rows["grounding-grasp"]["restart_s"] > 0 and rows["grounding-grasp"]["records_lost"] == 0
+    assert figures["target_met"] and figures["baseline_s"] > 0
