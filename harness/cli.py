@@ -95,5 +95,30 @@ def bench_scale(seconds: float, kill_seconds: float) -> None:
         emit("scale", run(Path(d), seconds, kill_seconds))
 
 
+@click.command("faults")
+@click.option("--part", "parts", multiple=True, metavar="NAME",
+              help="kill only this part (repeatable; default every one: kb, planner, grounding-grasp, grounding-scan, sim, "
+                   "recorder, coordinator, launcher)")
+@click.option("--data-root", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="where the system's state, logs and MCAP log go (default: a temporary folder)")
+def bench_faults(parts: tuple[str, ...], data_root: Path | None) -> None:
+    """A fetch per part of the system with that part killed (kill -9) mid-fetch: restart time, task outcome, time to outcome, records lost."""
+    import tempfile
+
+    from rich.console import Console
+
+    from harness.faults import PARTS, table
+    from harness.faults import bench_faults as run
+    from shared.bench import emit
+
+    if unknown := [p for p in parts if p not in PARTS]:
+        raise click.BadParameter(f"unknown part {', '.join(unknown)}; known: {', '.join(PARTS)}", param_hint="--part")
+    console = Console()
+    with tempfile.TemporaryDirectory(prefix="srs-faults-") as tmp:
+        figures = run(data_root or Path(tmp), tuple(parts) or PARTS, lambda part: console.print(f"[dim]killing {part}…[/dim]"))
+    console.print(table(figures))
+    emit("faults", figures)
+
+
 commands: list[click.Command] = [demo]
-benches: list[click.Command] = [bench_fetch, bench_scale]
+benches: list[click.Command] = [bench_fetch, bench_scale, bench_faults]

@@ -3,7 +3,8 @@
 Zenoh callbacks only enqueue. One writer thread owns the file: it creates a channel per key (with a
 JSON Schema asked of the service that owns the key), writes messages and closes a chunk at least
 every `flush_s` seconds, so a SIGKILL loses at most about that much. Drops are counted two ways:
-records the writer queue could not take, and gaps in each process's `seq` (lost before arriving).
+records the writer queue could not take, and gaps in each process's `seq` (lost before arriving); a restarted
+recorder also counts what its predecessor received but never wrote, from the ledger kept beside the log (ledger.py).
 An existing log is never overwritten: a restarted recorder continues in `<stem>-2.mcap` (and says so, in
 its log, its `_health` and the new file's `continues` metadata). A file that cannot be written (full
 disk) makes the recorder unhealthy; it retries every second in a new file, rewriting first what had not
@@ -28,6 +29,7 @@ from mcap.writer import CompressionType, Writer
 from shared.keys import PREFIX, RECORD_PREFIX
 from shared.messages.backbone import SchemaReply, SchemaRequest
 from shared.recording import validate
+from shared.recording.ledger import Ledger, ledger_path
 from shared.recording.pairing import PAIR_WINDOW_S, Pairing
 from shared.recording.schema import attached_log_time, exchange_schema
 from shared.recording.topics import topic_schema
@@ -96,10 +98,13 @@ class Recorder:
         self.problem: str | None = None
         self._last_seq: dict[str, tuple[int, int]] = {}  # process -> (seq, when it arrived, ns)
         self._unflushed: list[tuple[str, str, bytes, int]] = []  # written since the last chunk reached the OS
+        self._unflushed_owners: list[str] = []  # whose numbered records those are (a joined record: both ends')
+        self._owners: dict[str, list[str]] = {}  # exchange id -> the processes whose records of it arrived
         self._queue: queue.Queue[tuple[str, str, bytes, int] | None] = queue.Queue(capacity)
         self._schemas = Client(session, "recorder")  # not recorded: it would record its own schema look-ups
         path.parent.mkdir(parents=True, exist_ok=True)
         self.first = path
+        self._ledger = Ledger(ledger_path(path))
         actual = next_free(path)
         if actual != path:
             log.warning("recorder: %s holds an earlier recorder's log; continuing in %s", path, actual)
@@ -147,6 +152,7 @@ class Recorder:
                 if self._unflushed and time.monotonic() - last_flush >= self.flush_s:
                     self._out.flush()
                     self._unflushed.clear()
+                    self._on_disk()
                     last_flush = time.monotonic()
             except OSError as exc:
                 self._continue_elsewhere(exc)
@@ -163,16 +169,23 @@ class Recorder:
         except validate.Refused as exc:
             self._refuse(item[0], item[1], str(exc))
             return
+        self._owners.setdefault(rec.id, []).append(rec.process)
         self._release(self._pairs.arrive(rec, item))
 
     def _release(self, items: Iterator[tuple[str, str, bytes, int]]) -> None:
         for item in items:
             self._put(item)
 
+    def _on_disk(self) -> None:
+        """The records written so far reached the OS: account for them in the ledger, and save it."""
+        self._ledger.written(self._unflushed_owners)
+        self._unflushed_owners.clear()
+        self._ledger.save()
+
     def _put(self, item: tuple[str, str, bytes, int]) -> None:
         """Write one record (refusing a bad one); an OSError is the file's, left to the caller."""
         try:
-            self._write(*item)
+            self._unflushed_owners += self._write(*item)
         except validate.Refused as exc:
             self._refuse(item[0], item[1], str(exc))
             return
@@ -204,6 +217,7 @@ class Recorder:
                 for item in pending:
                     self._write(*item)
                 attempt.flush()
+                self._on_disk()
             except OSError as again:
                 attempt.abandon(remove=True)
                 self.written = written
@@ -219,7 +233,9 @@ class Recorder:
         if self.refused <= 20 or self.refused % 100 == 0:
             log.warning("recorder: refused a %s on %s (%d refused so far): %s", kind, key[:200], self.refused, why)
 
-    def _write(self, kind: str, key: str, data: bytes, recv_ns: int) -> None:
+    def _write(self, kind: str, key: str, data: bytes, recv_ns: int) -> list[str]:
+        """Write one record; the processes whose numbered records it holds (for the ledger)."""
+        owners: list[str] = []
         if kind == "exchange":
             head = validate.exchange(key, data, recv_ns)
             channel = self._channel(head.key, lambda: self._method_schema(head.callee, head.method))
@@ -230,6 +246,20 @@ class Recorder:
             log_time = publish_time = recv_ns
         self._out.writer.add_message(channel, log_time=log_time, data=data, publish_time=publish_time)
         self.written += 1
+        if kind == "exchange":
+            owners = self._take_owners(head.id, head.process, head.side == "both")
+        return owners
+
+    def _take_owners(self, rid: str, process: str, joined: bool) -> list[str]:
+        """The processes whose records of exchange `rid` a written record holds: both ends' for a joined one."""
+        if joined:
+            return self._owners.pop(rid, [process])
+        left = self._owners.get(rid, [])
+        if process in left:
+            left.remove(process)
+        if not left:
+            self._owners.pop(rid, None)
+        return [process]
 
     def _count_gap(self, process: str, seq: int, recv_ns: int) -> None:
         """Count the records lost between two of a process's records. The first one this recorder sees is where
@@ -237,14 +267,17 @@ class Recorder:
         is forged and refused (it would count a billion losses and hide real ones)."""
         if (last := self._last_seq.get(process)) is None:
             self._last_seq[process] = (seq, recv_ns)
+            self.gaps += self._ledger.joined(process, seq)  # what the recorder before this one lost of it
             return
         last_seq, last_ns = last
         if seq <= last_seq:
             self.gaps += seq - 1  # restarted: what it sent before this one went missing
+            self._ledger.restarted(process, seq)
         elif seq - last_seq - 1 > MAX_SEQ_RATE * max(recv_ns - last_ns, 0) / 1e9 + MAX_BURST:
             raise validate.Refused(f"seq jumps from {last_seq} to {seq}")
         else:
             self.gaps += seq - last_seq - 1
+            self._ledger.arrived(process, seq, seq - last_seq - 1)
         self._last_seq[process] = (seq, recv_ns)
 
     def _channel(self, topic: str, schema: Any) -> int:
@@ -289,6 +322,7 @@ class Recorder:
             self._out.writer.add_metadata("recorder", {k: str(v) for k, v in self.stats().items()})
             self._out.writer.finish()
             self._out.file.close()
+            self._on_disk()
         except OSError:
             log.exception("recorder: could not finish %s; `srs log recover` reads what it holds", self.path)
             self._out.abandon()

@@ -93,6 +93,44 @@ def test_a_restarted_recorder_keeps_the_old_log_and_nothing_made_meanwhile_is_lo
     assert meta["continues"] == {"from": str(log)}
 
 
+def test_records_a_killed_recorder_had_not_written_are_counted_lost_by_the_next(router, tmp_path):
+    log = tmp_path / "run.mcap"
+    first = spawn_service("recorder", router, {"log": str(log), "flush_s": "2"}, registry=ECHO_REGISTRY, data_root=tmp_path)
+    wait_alive(router, "recorder", 30)
+    second = None
+    polls = 0
+    try:
+        with running_service("echo", build, router), running_service("caller", lambda ctx: None, router) as caller:
+            for i in range(10):
+                caller.client.call("echo", "echo", Echo("x", i), Echo)
+            _until(lambda: (tmp_path / "run.mcap.seqs").exists(), what="the first flush and its ledger")
+            for i in range(10, 20):  # received, not yet flushed when the recorder dies
+                caller.client.call("echo", "echo", Echo("x", i), Echo)
+
+            def written() -> bool:
+                nonlocal polls
+                polls += 1
+                return _health(router).extra["written"] >= 20
+            _until(written, what="20 written")
+            os.kill(first.pid, signal.SIGKILL)
+            first.wait(10)
+            wait_alive(router, "recorder", 10, present=False)
+            second = _spawn_recorder(router, log, tmp_path)
+            for i in range(20, 25):
+                caller.client.call("echo", "echo", Echo("x", i), Echo)
+            h = _until(lambda: (h := _health(router)).extra["written"] >= 5 and h, what="the rest written")
+    finally:
+        stop_process(first)
+        if second is not None:
+            stop_process(second)
+    kept = _echo_ns(log) + _echo_ns(tmp_path / "run-2.mcap")
+    lost = 25 - len(kept)
+    assert lost >= 10 and kept[-5:] == list(range(20, 25))
+    # each lost call is two records (the caller's and the echo's); the dead recorder's own records of the health
+    # polls it served after its last flush are lost too
+    assert 2 * lost <= h.extra["gaps"] <= 2 * lost + polls + 2
+
+
 def _forged(process: str, seq: int) -> bytes:
     now = time.time_ns()
     return msgspec.json.encode(Exchange(id=uuid.uuid4().hex, caller=process, callee="echo", method="echo",
