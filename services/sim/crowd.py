@@ -1,19 +1,25 @@
 """Driving among walking people: the base follows its path in steps of DT sim seconds and goes on only while
 that keeps CLEARANCE (edge to edge) from every person; otherwise it stands, or backs along its path when a
-person comes towards it, and gives up after PATIENCE_S of waiting (a person standing in the only way or
-region). People walk their routes; they only stop, and walk on later, where one more step would bring them
-within PERSONAL_GAP of the base (people do not walk into a robot), so their walks come out delayed.
+person comes towards it. Held up for REPLAN_S it plans again around the people where they stand (navigation's
+discs), so a person who stopped in a corridor or in part of a goal region is driven round; it gives up after
+`patience` seconds without progress (a person standing in the only way or region); held up by someone who waits
+for it (the base stands in their way) it gives way instead: drives to the nearest spot clear of where they are about
+to walk, waits there and then plans its way on. People walk their routes;
+they only stop, and walk on later, where one more step would bring them within PERSONAL_GAP of the base (people
+pass a robot closer than it keeps from them, but do not walk into it), so their walks come out delayed. Turning
+or aligning on the spot brings the base nearer to nobody, so it goes on whoever is about. The unpaced and the paced drive step the same way.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 from services.sim.human import HumanWalk
-from services.sim.navigation import Path
+from services.sim.navigation import Disc, NavMap, Path
 from services.sim.timing import TimeModel
+from shared.geometry import Pose2D, wrap_deg
 
 DT = 0.1
 CLEARANCE = 0.5
@@ -22,20 +28,13 @@ LOOKAHEAD_S = 3.0
 """The base steps on only to where it could stand this long without a person coming within CLEARANCE."""
 LOOK_STEP = 0.25
 PERSONAL_GAP = 0.1
+REPLAN_S = 2.0
+GIVE_WAY_S = 6.0
+"""Giving way, the base keeps clear of where a waiting person will walk over this many seconds."""
+"""Held up this long, the base plans a new way around the people where they stand (and again as often)."""
 
-
-@dataclass(frozen=True)
-class Drive:
-    """How a move among people went: the sim time it took, how far along it got (its elapsed move time), the
-    seconds spent waiting, who blocked it for good (None if it arrived) and the smallest gap to a person."""
-
-    duration_s: float
-    elapsed_s: float
-    waited_s: float
-    blocked_by: str | None
-    closest: float
-    walks: tuple[HumanWalk, ...]
-    """The people's walks afterwards: delayed by however long they stood aside for the base."""
+Replan = Callable[[Pose2D, Sequence[Disc]], tuple[Path, Pose2D] | None]
+"""A new path and goal pose from where the base stands around the discs, or None if they leave none."""
 
 
 def gap(xy: tuple[float, float], walks: Sequence[HumanWalk], t: float, base_radius: float) -> tuple[float, str]:
@@ -48,52 +47,136 @@ def gap(xy: tuple[float, float], walks: Sequence[HumanWalk], t: float, base_radi
     return best, who
 
 
-def step_people(walks: list[HumanWalk], xy: tuple[float, float], t: float, base_radius: float) -> None:
-    """Let each person take their step from sim time t to t + DT unless it brings them within PERSONAL_GAP of a
-    base at xy: then they stand (their walk starts DT later)."""
+def discs(walks: Sequence[HumanWalk], t: float) -> list[Disc]:
+    """The people where they are at sim time t, as discs the base keeps CLEARANCE from."""
+    return [Disc(w.name, *w.position(t), w.radius, CLEARANCE) for w in walks]
+
+
+def step_people(walks: list[HumanWalk], xy: tuple[float, float], t: float, base_radius: float) -> set[str]:
+    """Let each person take their step from sim time t to t + DT unless it brings them within PERSONAL_GAP of a base
+    at xy: then they stand (their walk starts DT later). Returns who stood for the base."""
+    held = set()
     for k, w in enumerate(walks):
         there = w.position(t + DT)
         if math.dist(there, xy) - w.radius - base_radius < PERSONAL_GAP and math.dist(there, xy) < math.dist(w.position(t), xy):
             walks[k] = replace(w, start_time=w.start_time + DT)
+            held.add(w.name)
+    return held
 
 
-def stand_among(walks: Sequence[HumanWalk], xy: tuple[float, float], start: float, duration: float, base_radius: float) -> tuple[HumanWalk, ...]:
-    """The people's walks after the base stood at xy for `duration` sim seconds from `start`."""
+def stand_among(walks: Sequence[HumanWalk], xy: tuple[float, float], start: float, duration: float, base_radius: float) -> tuple[tuple[HumanWalk, ...], float]:
+    """The people's walks after the base stood at xy for `duration` sim seconds from `start`, and the smallest gap
+    to a person meanwhile."""
     out = list(walks)
-    t = start
+    t, closest = start, gap(xy, out, start, base_radius)[0]
     while t < start + duration:
         step_people(out, xy, t, base_radius)
         t += DT
-    return tuple(out)
+        closest = min(closest, gap(xy, out, t, base_radius)[0])
+    return tuple(out), closest
 
 
-def drive_among(path: Path, turn: float, duration: float, time: TimeModel, start: float, walks: Sequence[HumanWalk], base_radius: float) -> Drive:
-    """Follow a move of `duration` sim seconds (path, turn) from sim time `start` among the walks."""
+class CrowdDrive:
+    """One move among people, stepped DT sim seconds at a time from sim time `t0`: its legs (the planned path, then
+    each new way round the people), where the base is, the seconds it waited, who blocked it for good and the
+    smallest gap to a person. `people` is the walks list, delayed in place as people stand aside."""
 
-    def at(elapsed: float) -> tuple[float, float]:
-        return path.prefix(time.progress(elapsed, path.length, turn)).points[-1]
+    def __init__(self, path: Path, goal: Pose2D, start: Pose2D, exact: bool, time: TimeModel, t0: float, people: list[HumanWalk],
+                 nav: NavMap, replan: Replan, patience: float = PATIENCE_S) -> None:
+        self.time, self.exact, self.nav, self.replan, self.patience = time, exact, nav, replan, patience
+        self.base_radius = nav.radius
+        self.people, self.held, self.aside = people, set[str](), False
+        self.t, self.waited, self.stuck, self.since_round, self.blocked_by = t0, 0.0, 0.0, 0.0, ""
+        self.driven: list[tuple[float, float]] = [path.points[0]]
+        self._leg(path, goal, start, 0.0)
+        self.closest = gap(self.xy(), people, t0, self.base_radius)[0]
 
-    def soon(xy: tuple[float, float], now: float) -> float:
+    def _leg(self, path: Path, goal: Pose2D, start: Pose2D, elapsed: float, aside: bool = False) -> None:
+        """Set out on a path to a goal from a pose, `elapsed` seconds into the move already (no second start-up);
+        `aside`: only out of someone's way (no final alignment, the move goes on from there)."""
+        self.path, self.start, self.aside = path, start, aside
+        if not aside:
+            self.goal = goal
+        self.turn = wrap_deg(goal.yaw - start.yaw)
+        self.duration = max(elapsed, self.time.travel(path.length, self.turn, self.exact and not aside))
+        self.elapsed = self.furthest = elapsed
+
+    def _progress(self, elapsed: float) -> float:
+        """The fraction of this leg done `elapsed` seconds into it."""
+        return self.time.progress(elapsed, self.path.length, self.turn)
+
+    def _at(self, elapsed: float) -> tuple[float, float]:
+        """Where the base is `elapsed` seconds into this leg."""
+        return self.path.prefix(self._progress(elapsed)).points[-1]
+
+    def xy(self) -> tuple[float, float]:
+        """Where the base is now."""
+        return self._at(self.elapsed)
+
+    def pose(self) -> Pose2D:
+        """The base's pose now (heading turned as far as the leg has come)."""
+        x, y = self.xy()
+        return Pose2D(x, y, wrap_deg(self.start.yaw + self._progress(self.elapsed) * self.turn))
+
+    def trail(self) -> list[tuple[float, float]]:
+        """The polyline driven so far, over every leg."""
+        return self.driven + self.path.prefix(self._progress(self.elapsed)).points[1:]
+
+    @property
+    def arrived(self) -> bool:
+        """Whether the move is over at its goal."""
+        return self.elapsed >= self.duration and not self.blocked_by and not self.aside
+
+    def _soon(self, xy: tuple[float, float], now: float) -> float:
         """The smallest gap a base standing at xy would have over the next LOOKAHEAD_S seconds."""
-        return min(gap(xy, people, now + k * LOOK_STEP, base_radius)[0] for k in range(int(LOOKAHEAD_S / LOOK_STEP) + 1))
+        return min(gap(xy, self.people, now + k * LOOK_STEP, self.base_radius)[0] for k in range(int(LOOKAHEAD_S / LOOK_STEP) + 1))
 
-    people = list(walks)
-    t, elapsed, furthest, waited, stuck = start, 0.0, 0.0, 0.0, 0.0
-    closest, _ = gap(at(0.0), people, t, base_radius)
-    while elapsed < duration:
-        ahead = min(duration, elapsed + DT)
+    def _round(self) -> bool:
+        """Plan a new leg around the people where they stand now; whether there is one."""
+        found = self.replan(self.pose(), discs(self.people, self.t))
+        if found is None:
+            return False
+        path, goal = found
+        self.driven = self.trail()
+        self._leg(path, goal, self.pose(), min(self.elapsed, self.time.startup_s))
+        return True
+
+    def _give_way(self) -> bool:
+        """Drive out of the way of the people waiting for the base: to the nearest spot clear of where they will
+        walk over GIVE_WAY_S; whether there is one."""
+        waiting = [w for w in self.people if w.name in self.held]
+        keep = [(*w.position(self.t + k * LOOK_STEP), w.radius + self.base_radius + CLEARANCE)
+                for w in waiting for k in range(int(GIVE_WAY_S / LOOK_STEP) + 1)]
+        path = self.nav.avoiding(discs([w for w in self.people if w.name not in self.held], self.t)).away_from(self.xy(), keep)
+        if path is None:
+            return False
+        here = self.pose()
+        self.driven = self.trail()
+        self._leg(path, Pose2D(*path.points[-1], here.yaw), here, min(self.elapsed, self.time.startup_s), aside=True)
+        return True
+
+    def step(self) -> bool:
+        """Drive DT seconds on (or stand, or back off); False once the move is over: arrived or blocked."""
+        if self.arrived or self.blocked_by:
+            return False
+        ahead = min(self.duration, self.elapsed + DT)
         step = ahead
-        if soon(at(ahead), t + DT) < CLEARANCE:  # stand, back off or (a person coming from behind) go on, whichever keeps furthest
-            moves = (elapsed, max(0.0, elapsed - DT), ahead)
-            step = max(moves, key=lambda e: (gap(at(e), people, t + DT, base_radius)[0], e == elapsed))
-        if step > furthest:
-            furthest, stuck = step, 0.0
+        near = self._soon(self._at(ahead), self.t + DT)
+        if self._at(ahead) != self.xy() and near < CLEARANCE and near < self._soon(self.xy(), self.t + DT):  # stand, back off or (a person coming from behind) go on, whichever keeps furthest
+            moves = (self.elapsed, max(0.0, self.elapsed - DT), ahead)
+            step = max(moves, key=lambda e: (gap(self._at(e), self.people, self.t + DT, self.base_radius)[0], e == self.elapsed))
+        if step > self.furthest:
+            self.furthest, self.stuck, self.since_round = step, 0.0, 0.0
         else:
-            waited, stuck = waited + DT, stuck + DT
-            if stuck > PATIENCE_S:
-                _, who = gap(at(elapsed), people, t, base_radius)
-                return Drive(t - start, elapsed, waited, who, closest, tuple(people))
-        step_people(people, at(step), t, base_radius)
-        elapsed, t = step, t + DT
-        closest = min(closest, gap(at(elapsed), people, t, base_radius)[0])
-    return Drive(t - start, elapsed, waited, None, closest, tuple(people))
+            self.waited, self.stuck, self.since_round = self.waited + DT, self.stuck + DT, self.since_round + DT
+            if self.stuck > self.patience:
+                self.blocked_by = gap(self.xy(), self.people, self.t, self.base_radius)[1]
+                return False
+            if self.since_round >= REPLAN_S - 1e-9:
+                self.since_round = 0.0
+                if self._give_way() if self.held else self._round():
+                    step = self.elapsed
+        self.held = step_people(self.people, self._at(step), self.t, self.base_radius)
+        self.elapsed, self.t = step, self.t + DT
+        self.closest = min(self.closest, gap(self.xy(), self.people, self.t, self.base_radius)[0])
+        return not self.arrived

@@ -9,8 +9,10 @@ next to it, to its nearest point.
 
 from __future__ import annotations
 
+import copy
 import heapq
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,10 +25,14 @@ from shared.environment import Environment
 
 RESOLUTION = 0.05
 SOFT_BAND = 0.1
+SOFT_COST = 5.0
+"""How much more a step on a soft cell costs on a map with discs (leave a person's clearance the short way)."""
 ENTRY_STEP = 0.01
 ENTRY_REACH = 2 * RESOLUTION
 CLEARANCE_TOL = 1e-3
 MAP_MARGIN = 1.0
+AWAY_WITHIN = 3.0
+"""How far the base looks for a spot to give way from."""
 FREE, SOFT, HARD = 0, 1, 2
 NEIGHBOURS = [(dx, dy, math.hypot(dx, dy)) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy]
 
@@ -57,6 +63,18 @@ class Path:
         return Path(out)
 
 
+@dataclass(frozen=True)
+class Disc:
+    """Something round on the floor that moves (a person, another robot) where it stands now: its body radius r
+    and the clearance `keep` the base keeps from it, edge to edge."""
+
+    name: str
+    x: float
+    y: float
+    r: float
+    keep: float = 0.0
+
+
 def obstacle_shapes(env: Environment) -> list[tuple[str, BaseGeometry]]:
     """Every obstacle of a map as a named floor geometry: furniture footprints, cylinders, wall segments."""
     shapes: list[tuple[str, BaseGeometry]] = [(f.name, Polygon(f.box().corners())) for f in env.furniture]
@@ -71,6 +89,7 @@ class NavMap:
     def __init__(self, env: Environment, radius: float, resolution: float = RESOLUTION) -> None:
         self.radius = radius
         self.res = resolution
+        self.discs: tuple[Disc, ...] = ()
         self.shapes = obstacle_shapes(env)
         self.union = shapely.union_all([g for _, g in self.shapes])
         shapely.prepare(self.union)
@@ -89,6 +108,26 @@ class NavMap:
         self.state = np.full(xs.shape, HARD, dtype=np.int8)
         self.state[clearance >= radius - SOFT_BAND] = SOFT
         self.state[clearance >= radius] = FREE
+
+    def avoiding(self, discs: Sequence[Disc]) -> NavMap:
+        """This map with discs standing on it: cells within a disc's body plus the base radius are hard, those
+        within its clearance on top soft (a base already there may leave, none may enter), so a path goes around
+        them and a region's part they cover is no goal. A path from within a clearance leaves it cell by cell, the
+        soft cells costing SOFT_COST times more, so it backs away rather than skirting the person."""
+        if not discs:
+            return self
+        out = copy.copy(self)
+        out.discs = tuple(discs)
+        out.shapes = self.shapes + [(d.name, Point(d.x, d.y).buffer(d.r + d.keep)) for d in discs]
+        out.union = shapely.union_all([self.union] + [g for _, g in out.shapes[len(self.shapes):]])
+        shapely.prepare(out.union)
+        out.keepout = out.union.buffer(self.radius + CLEARANCE_TOL)
+        out.state = self.state.copy()
+        for d in discs:
+            centre = np.hypot(self.cx - d.x, self.cy - d.y)
+            out.state[(centre < d.r + d.keep + self.radius) & (out.state == FREE)] = SOFT
+            out.state[centre < d.r + self.radius] = HARD
+        return out
 
     def clearance(self, x: float, y: float) -> float:
         """Distance from a floor point to the nearest obstacle."""
@@ -132,7 +171,7 @@ class NavMap:
                 s = state[nxt]
                 if s == HARD or (s == SOFT and not cur_soft and not done[nxt]):
                     continue
-                ng = g + step
+                ng = g + (step * SOFT_COST if self.discs and s == SOFT else step)
                 if ng < best.get(nxt, math.inf):
                     best[nxt] = ng
                     parent[nxt] = cur
@@ -149,7 +188,7 @@ class NavMap:
         out, i = [pts[0]], 0
         while i < len(pts) - 1:
             j = len(pts) - 1
-            while j > i + 1 and not self._visible(pts[i], pts[j], min(clr[i], clr[j])):
+            while j > i + 1 and ((self.discs and min(clr[i], clr[j]) < self.radius) or not self._visible(pts[i], pts[j], min(clr[i], clr[j]))):
                 j -= 1
             out.append(pts[j])
             i = j
@@ -175,6 +214,20 @@ class NavMap:
         done[self.cell(*goal)] = True
         cells = self._route(start, goal, done)
         return Path(self._smooth([start] + [self._centre(c) for c in cells[1:-1]] + [goal]))
+
+    def away_from(self, start: tuple[float, float], keep: Sequence[tuple[float, float, float]], within: float = AWAY_WITHIN) -> Path | None:
+        """A path to the nearest free spot within `within` of the start whose centre is at least r from every point
+        (x, y, r) of `keep` (where people are about to walk), to give way; None if there is none."""
+        x0, y0 = start
+        done = (self.state == FREE) & (np.hypot(self.cx - x0, self.cy - y0) <= within)
+        for x, y, r in keep:
+            done &= np.hypot(self.cx - x, self.cy - y) >= r
+        if not done.any():
+            return None
+        cells = self._astar(self.cell(*start), self.cell(*start), done)
+        if cells is None:
+            return None
+        return Path(self._smooth([start] + [self._centre(c) for c in cells[1:]]))
 
     def into_region(self, start: tuple[float, float], region: Polygon) -> Path:
         """Path that ends where it first enters the collision-free part of `region` (on the grid to a free cell in

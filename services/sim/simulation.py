@@ -9,23 +9,24 @@ are served meanwhile. Failures raise SimFailure with an RPC error code and the r
 
 from __future__ import annotations
 
+import functools
 import math
 import threading
 import time
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import pybullet as p
 from shapely.geometry import Polygon
 
-from services.sim.crowd import drive_among, stand_among
+from services.sim.crowd import CrowdDrive, stand_among
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
 from services.sim.grasp_motion import Failed, GraspMotion, furthest
 from services.sim.grasping import GRASP_TYPES
 from services.sim.human import HumanWalk
-from services.sim.navigation import NavMap, Path
+from services.sim.navigation import Disc, NavMap, Path
 from services.sim.robot import ARM_PARK, BASE_RADIUS
 from services.sim.timing import TimeModel
 from services.sim.world import World
@@ -42,6 +43,8 @@ STOP_WAIT_S = 0.5
 """How long `stop` waits for the interrupted drive to come to rest (one step is enough)."""
 WATCH_PERIOD_S = 0.1
 """Simulated seconds between two moments of a motion shown to a watcher (10 Hz of sim time)."""
+WALK_HUMAN = "person"
+"""The name of the person walk_human starts (one at a time: a new walk replaces theirs)."""
 Watcher = Callable[[float, bool], None]
 """Told (under the action lock) the sim time of each moment of a motion, and whether the arm moved."""
 
@@ -76,9 +79,10 @@ class Simulation:
         self.holding: str | None = None
         self.grip: tuple[tuple[float, float, float], tuple[float, float, float, float]] | None = None
         self.tray: list[str] = []
-        self.human: HumanWalk | None = None
         self.people: list[HumanWalk] = []
-        """The scenario's walkers (and the one walk_human starts): navigation yields to them."""
+        """The scenario's walkers and the person walk_human starts: navigation yields to them all."""
+        self.human_name: str | None = None
+        """Which of them walk_human started."""
         self.closest_person = math.inf
         """The smallest gap (m, edge to edge) between the base and a person since the reset."""
         self.epoch_ns = 0
@@ -116,7 +120,7 @@ class Simulation:
             self.rng = np.random.default_rng(scenario.seed)
             self.epoch_ns = max(time.time_ns(), self.clock_ns() + 1_000_000)  # never back in time from the last run
             self.sim_time = 0.0
-            self.holding, self.grip, self.tray, self.human = None, None, [], None
+            self.holding, self.grip, self.tray, self.human_name = None, None, [], None
             self.people = [HumanWalk.of(w) for w in scenario.people]
             self.closest_person = math.inf
             self.world.robot.set_arm(ARM_PARK)
@@ -145,9 +149,15 @@ class Simulation:
         base where it is, unless the action moved them already); returns the duration."""
         if self.people and not people_done and self.world is not None:
             base = self.world.robot.base_pose()
-            self.people = list(stand_among(self.people, (base.x, base.y), self.sim_time, duration, BASE_RADIUS))
+            walks, closest = stand_among(self.people, (base.x, base.y), self.sim_time, duration, BASE_RADIUS)
+            self.people, self.closest_person = list(walks), min(self.closest_person, closest)
         self.sim_time += duration
         return duration
+
+    @property
+    def human(self) -> HumanWalk | None:
+        """The person walk_human started, as they walk now (None if none)."""
+        return next((w for w in self.people if w.name == self.human_name), None) if self.human_name else None
 
     def clock_ns(self, sim_time: float | None = None) -> int:
         """Where sim time `sim_time` (default now) lies on the logs' timeline: the epoch plus the sim time."""
@@ -205,12 +215,15 @@ class Simulation:
                 world = self._ready()
                 start = world.robot.base_pose()
                 path, goal = self._path(req, start)
+                assert self.nav is not None
                 exact = req.pose is not None
                 turn = wrap_deg(goal.yaw - start.yaw)
                 duration = self.time.travel(path.length, turn, exact)
                 self.stop_flag.clear()
-                if self.people and self.pace <= 0.0:
-                    return self._among_people(start, path, goal, turn, duration, exact)
+                crowd = CrowdDrive(path, goal, start, exact, self.time, self.sim_time, self.people, self.nav,
+                                   functools.partial(self._round, req)) if self.people else None
+            if crowd is not None:
+                return self._among_people(crowd)
             driven = self._drive(start, path, turn, duration)
             with self.lock:
                 if driven < duration:
@@ -221,31 +234,61 @@ class Simulation:
         finally:
             self.driving.release()
 
-    def _among_people(self, start: Pose2D, path: Path, goal: Pose2D, turn: float, duration: float, exact: bool) -> m.NavigateReply:
-        """The move with people walking about (crowd.py): the base yields to keep CLEARANCE from them and stops
-        for good, outcome "blocked", after PATIENCE_S of waiting; the closest gap is kept for the reports."""
+    def _among_people(self, crowd: CrowdDrive) -> m.NavigateReply:
+        """The move with people walking about (crowd.py), at once or paced over wall time like any drive: the base
+        yields to keep CLEARANCE from them, drives round those who stand in its way, and stops for good, outcome
+        "blocked", after PATIENCE_S without progress; the closest gap is kept for the reports."""
         assert self.world is not None
-        drive = drive_among(path, turn, duration, self.time, self.sim_time, self.people, BASE_RADIUS)
-        self.closest_person = min(self.closest_person, drive.closest)
-        self.people = list(drive.walks)
-        self._advance(drive.duration_s, people_done=True)
-        if drive.blocked_by is not None:
-            done = path.prefix(self.time.progress(drive.elapsed_s, path.length, turn))
-            self._move_along(start, path, turn, drive.elapsed_s)
-            return m.NavigateReply(self.world.robot.base_pose(), Point2.of(done.points), done.length, exact, drive.duration_s, self.sim_time,
-                                   "blocked", drive.blocked_by, drive.closest)
-        self._place_base(goal)
-        return m.NavigateReply(goal, Point2.of(path.points), path.length, exact, drive.duration_s, self.sim_time, closest_person=drive.closest)
+        sim0, wall0 = self.sim_time, time.monotonic()
+        with self.lock:
+            self.moving = self.pace > 0.0
+        try:
+            going, stopped = True, False
+            while going and not stopped:
+                stopped = self.pace > 0.0 and self.stop_flag.wait(PACE_STEP_S)
+                with self.lock:
+                    until = math.inf if self.pace <= 0.0 else sim0 + (time.monotonic() - wall0) * self.pace
+                    while going and crowd.t < until - 1e-9:
+                        going = crowd.step()
+                        if self.watch is not None:
+                            self.world.robot.set_base(crowd.pose())
+                            self._show(crowd.t)
+                    self.world.robot.set_base(crowd.pose())
+                    self._carry()
+                    self._advance(crowd.t - self.sim_time, people_done=True)
+        finally:
+            with self.lock:
+                self.moving = False
+        with self.lock:
+            self.closest_person = min(self.closest_person, crowd.closest)
+            trail = crowd.trail()
+            length = sum(math.dist(a, b) for a, b in zip(trail, trail[1:]))
+            exact, duration = crowd.exact, crowd.t - sim0
+            if not crowd.arrived:
+                return m.NavigateReply(self.world.robot.base_pose(), Point2.of(trail), length, exact, duration, self.sim_time,
+                                       "blocked" if crowd.blocked_by else "stopped", crowd.blocked_by, crowd.closest)
+            self._place_base(crowd.goal)
+            return m.NavigateReply(crowd.goal, Point2.of(trail), length, exact, duration, self.sim_time, closest_person=crowd.closest)
 
-    def _path(self, req: m.NavigateRequest, start: Pose2D) -> tuple[Path, Pose2D]:
-        """The planned path of a valid request and its goal pose (a region's heading is set where it is entered)."""
+    def _round(self, req: m.NavigateRequest, here: Pose2D, discs: Sequence[Disc]) -> tuple[Path, Pose2D] | None:
+        """A new way to a navigation goal from `here` around discs standing on the map, or None if they leave none."""
         assert self.nav is not None
+        try:
+            return self._path(req, here, self.nav.avoiding(discs))
+        except SimFailure:
+            return None
+
+    def _path(self, req: m.NavigateRequest, start: Pose2D, nav: NavMap | None = None) -> tuple[Path, Pose2D]:
+        """The planned path of a valid request and its goal pose (a region's heading is set where it is entered), on
+        the map or on `nav` (the map with people on it)."""
+        nav = nav or self.nav
+        assert nav is not None
         if req.pose is not None:
-            return self.nav.to_pose((start.x, start.y), (req.pose.x, req.pose.y)), req.pose
+            return nav.to_pose((start.x, start.y), (req.pose.x, req.pose.y)), req.pose
         assert req.region is not None
         if len(req.region.polygon) < 3:
             raise SimFailure("bad_request", f"a region needs at least 3 vertices, got {len(req.region.polygon)}")
-        path = self.nav.into_region((start.x, start.y), Polygon(Point2.pairs(req.region.polygon)))
+        path = nav.into_region((start.x, start.y), Polygon(Point2.pairs(req.region.polygon)))
         return path, Pose2D(*path.points[-1], self._region_heading(req.region, path.points[-1], start.yaw))
 
     def _drive(self, start: Pose2D, path: Path, turn: float, duration: float) -> float:
@@ -392,7 +435,7 @@ class Simulation:
         the first fields, everyone in `people`."""
         with self.lock:
             world = self._ready()
-            everyone = ([self.human] if self.human is not None else []) + self.people
+            everyone = self.people
             if not everyone:
                 raise SimFailure("not_found", "no person in the scene: start one with walk_human")
             base = world.robot.base_pose()
@@ -407,8 +450,9 @@ class Simulation:
             raise SimFailure("bad_request", "a walk needs at least 2 waypoints, a positive speed and a non-negative delay")
         with self.lock:
             self._ready()
-            walk = HumanWalk(tuple(Point2.pairs(req.path)), req.speed, self.sim_time + req.delay_s)
-            self.human = walk
+            walk = HumanWalk(tuple(Point2.pairs(req.path)), req.speed, self.sim_time + req.delay_s, name=WALK_HUMAN)
+            self.people = [w for w in self.people if w.name != WALK_HUMAN] + [walk]
+            self.human_name = WALK_HUMAN
             length = sum(math.dist(a, b) for a, b in zip(walk.path, walk.path[1:]))
             return m.HumanWalkReply(walk.start_time, walk.start_time + length / walk.speed, 0.0, self.sim_time)
 

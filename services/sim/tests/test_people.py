@@ -1,5 +1,6 @@
 """People walking through the home during a task (issue 15 §3): scenario data, seen by the human sensing; the
-base yields to keep 0.5 m from them and gives up, "blocked", when one stands in its way past its patience."""
+base yields to keep 0.5 m from them, drives round those who stand in its way, gives way to those who wait for it,
+paced or not, and gives up, "blocked", when one stands at its goal past its patience."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import math
 
 import msgspec
 import pytest
+import shapely
 
 from services.sim.bench import SEARCH_POSE
 from services.sim.crowd import CLEARANCE, PATIENCE_S
@@ -24,6 +26,12 @@ def sim() -> Simulation:
     s = Simulation()
     yield s
     s.close()
+
+
+STANDING = Walker("Dora", Point2.of([(-1.2, 0.3), (-1.2, 0.31)]), pauses=[300.0])
+"""Stands on the straight way from the origin to the search pose, with room to pass her."""
+HEAD_ON = Walker("Eve", Point2.of([(-2.2, 0.1), (1.5, 0.0)]), speed=0.6, start_s=3.0)
+"""Walks from the search pose through the robot's start: someone has to give way."""
 
 
 def run(sim: Simulation, *people: Walker) -> m.NavigateReply:
@@ -55,3 +63,46 @@ def test_the_human_sensing_sees_every_walker_with_their_velocity(sim: Simulation
     (anna,) = seen.people
     assert anna.name == "Anna" and anna.walking
     assert anna.vx == pytest.approx(0.0, abs=1e-6) and anna.vy == pytest.approx(0.5, abs=1e-6)
+
+
+def test_the_base_drives_round_a_person_standing_in_its_way(sim: Simulation) -> None:
+    alone = run(sim)
+    reply = run(sim, STANDING)
+    assert reply.outcome == "arrived" and reply.length > alone.length + 0.3, "a detour, not a wait"
+    assert reply.closest_person is not None and reply.closest_person >= CLEARANCE - 0.01
+    for a, b in zip(reply.path, reply.path[1:]):
+        seg = shapely.LineString([(a.x, a.y), (b.x, b.y)])
+        assert seg.distance(shapely.Point(-1.2, 0.31)) >= 0.3 + 0.25 + CLEARANCE - 0.06
+
+
+def test_the_base_gives_way_to_a_person_walking_at_it_and_both_get_there(sim: Simulation) -> None:
+    reply = run(sim, HEAD_ON)
+    assert reply.outcome == "arrived" and reply.closest_person is not None and reply.closest_person > 0
+    (eve,) = sim.people
+    assert not eve.walking(sim.sim_time) and eve.position(sim.sim_time) == (1.5, 0.0), "she got through too"
+
+
+def test_the_walk_human_person_is_yielded_to_as_any_walker(sim: Simulation) -> None:
+    alone = run(sim)
+    sim.reset(m.ResetRequest("exp1"))
+    sim.walk_human(m.HumanWalkRequest(CROSSING.route, CROSSING.speed, CROSSING.start_s))
+    reply = sim.navigate(m.NavigateRequest(pose=SEARCH_POSE))
+    assert reply.outcome == "arrived" and reply.duration_s > alone.duration_s + 1.0
+    assert reply.closest_person is not None and reply.closest_person > 0
+    assert sim.sense_human().people[0].name == "person"
+
+
+def test_a_paced_drive_among_people_steps_as_the_unpaced_one() -> None:
+    unpaced = run_with(Simulation(), HEAD_ON)
+    paced = run_with(Simulation(pace=40.0), HEAD_ON)
+    assert paced.outcome == unpaced.outcome == "arrived"
+    assert paced.duration_s == pytest.approx(unpaced.duration_s, abs=1e-6)
+    assert paced.closest_person == pytest.approx(unpaced.closest_person)
+
+
+def run_with(sim: Simulation, *people: Walker) -> m.NavigateReply:
+    """One drive in a simulation of its own, closed afterwards."""
+    try:
+        return run(sim, *people)
+    finally:
+        sim.close()
