@@ -16,6 +16,7 @@ from shared.messages.coordinator import (
     TaskRequest,
     TaskStatus,
 )
+from shared.rpc import MAX_REQUEST_BYTES
 from shared.service import ServiceContext
 from shared.viz.clock import SimClock
 
@@ -32,7 +33,7 @@ def build(ctx: ServiceContext) -> None:
 
     scheduler = Scheduler(ctx.client, publish, TaskStore(ctx.data_dir / "tasks", KEPT_TASKS))
     ctx.on_close(scheduler.close)
-    ctx.server.add("start", StartRequest, StartReply, scheduler.start)
+    ctx.server.add("start", StartRequest, StartReply, scheduler.start, max_bytes=MAX_REQUEST_BYTES)  # an inline scenario
     ctx.server.add("status", TaskRequest, TaskStatus, scheduler.status, idempotent=True)
     ctx.server.add("pause", TaskRequest, TaskStatus, scheduler.pause, idempotent=True)
     ctx.server.add("resume", TaskRequest, TaskStatus, scheduler.resume, idempotent=True)

@@ -11,6 +11,7 @@ from services.grounding.answers import answer_grasp, answer_reach
 from services.grounding.backbone import grasp_from_kb
 from services.grounding.viz import grasp_scene
 from shared.messages.grounding import GraspReply, GraspRequest, ReachReply, ReachRequest
+from shared.rpc import MAX_REQUEST_BYTES
 from shared.service import ServiceContext
 from shared.viz.clock import ANY_SIM, SimClock
 
@@ -27,5 +28,5 @@ def build(ctx: ServiceContext) -> None:
         ctx.publish("viz/grounding", grasp_scene(scene, reply, now), now)
         return reply
 
-    ctx.server.add("ground", GraspRequest, GraspReply, ground, idempotent=True)
+    ctx.server.add("ground", GraspRequest, GraspReply, ground, idempotent=True, max_bytes=MAX_REQUEST_BYTES)  # a scene
     ctx.server.add("reach", ReachRequest, ReachReply, answer_reach, idempotent=True)

@@ -10,6 +10,7 @@ from services.grounding.answers import answer_scan
 from services.grounding.backbone import scan_from_kb
 from services.grounding.viz import scan_scene
 from shared.messages.grounding import ScanReply, ScanRequest
+from shared.rpc import MAX_REQUEST_BYTES
 from shared.service import ServiceContext
 from shared.viz.clock import ANY_SIM, SimClock
 
@@ -25,4 +26,4 @@ def build(ctx: ServiceContext) -> None:
         ctx.publish("viz/scan", scan_scene(reply, now), now)
         return reply
 
-    ctx.server.add("ground", ScanRequest, ScanReply, ground, idempotent=True)
+    ctx.server.add("ground", ScanRequest, ScanReply, ground, idempotent=True, max_bytes=MAX_REQUEST_BYTES)  # a scene

@@ -14,7 +14,7 @@ from services.planner.worker import SolverPool
 from shared.errors import BadOptions
 from shared.messages.kb import FactsReply, FactsRequest
 from shared.messages.planner import PlanReply, PlanRequest, SolveReply, SolveRequest
-from shared.rpc import RpcError
+from shared.rpc import MAX_REQUEST_BYTES, RpcError
 from shared.service import ServiceContext
 
 SOLVE_BACKLOG = 16  # requests waiting for a solver; more are refused `unavailable`
@@ -64,6 +64,6 @@ def build(ctx: ServiceContext) -> None:
     ctx.health_extra = lambda: dataclasses.asdict(pool.stats)
     ctx.server.add_lane("solve", workers=caps.solvers, backlog=SOLVE_BACKLOG)
     ctx.server.add("plan", PlanRequest, PlanReply, lambda req: plan_task(ctx, pool, req, caps), idempotent=True,
-                   lane="solve")
+                   lane="solve", max_bytes=MAX_REQUEST_BYTES)
     ctx.server.add("solve", SolveRequest, SolveReply, lambda req: solve_text(pool, req, caps), idempotent=True,
-                   lane="solve")
+                   lane="solve", max_bytes=MAX_REQUEST_BYTES)

@@ -15,6 +15,7 @@ from services.sim.simulation import Simulation
 from services.sim.viz import SimViz
 from shared.keys import alive_key
 from shared.messages import sim as m
+from shared.rpc import DEFAULT_REQUEST_BYTES, MAX_REQUEST_BYTES
 from shared.service import ServiceContext
 
 
@@ -38,7 +39,8 @@ def build(ctx: ServiceContext) -> None:
     viz = SimViz(sim, ctx.publish, robot)  # sim/<robot> in a fleet: frames <robot>/base_link
     stop_when_unattended(ctx, sim, f"coordinator/{robot}" if robot else "coordinator")
 
-    def serve(method: str, request_type: type, reply_type: type, action: Callable[[Any], Any], idempotent: bool = True) -> None:
+    def serve(method: str, request_type: type, reply_type: type, action: Callable[[Any], Any], idempotent: bool = True,
+              max_bytes: int = DEFAULT_REQUEST_BYTES) -> None:
         """Register one method (a SimFailure is answered with its code); the state is published after success.
         Idempotent unless said otherwise: resets, reads and moves to an absolute goal do the same done twice."""
 
@@ -49,9 +51,9 @@ def build(ctx: ServiceContext) -> None:
             viz.after(req, reply)
             return reply
 
-        ctx.server.add(method, request_type, reply_type, handler, idempotent)
+        ctx.server.add(method, request_type, reply_type, handler, idempotent, max_bytes=max_bytes)
 
-    serve("reset", m.ResetRequest, m.ResetReply, sim.reset)
+    serve("reset", m.ResetRequest, m.ResetReply, sim.reset, max_bytes=MAX_REQUEST_BYTES)  # an inline scenario
     serve("localise", m.LocaliseRequest, m.LocaliseReply, lambda _: sim.localise())
     serve("navigate", m.NavigateRequest, m.NavigateReply, sim.navigate)
     serve("stop", m.StopRequest, m.StopReply, lambda _: sim.stop())

@@ -45,6 +45,8 @@ WATCH_PERIOD_S = 0.1
 """Simulated seconds between two moments of a motion shown to a watcher (10 Hz of sim time)."""
 WALK_HUMAN = "person"
 """The name of the person walk_human starts (one at a time: a new walk replaces theirs)."""
+MIN_WALK_SPEED = 0.01
+"""m/s: a person slower than this is not walking (and a walk at a speed near 0 would end at an infinite time)."""
 Watcher = Callable[[float, bool], None]
 """Told (under the action lock) the sim time of each moment of a motion, and whether the arm moved."""
 
@@ -446,8 +448,9 @@ class Simulation:
 
     def walk_human(self, req: m.HumanWalkRequest) -> m.HumanWalkReply:
         """Start a person walking a polyline."""
-        if len(req.path) < 2 or not req.speed > 0 or not math.isfinite(req.speed) or req.delay_s < 0:
-            raise SimFailure("bad_request", "a walk needs at least 2 waypoints, a positive speed and a non-negative delay")
+        if len(req.path) < 2 or not req.speed >= MIN_WALK_SPEED or not math.isfinite(req.speed) or req.delay_s < 0:
+            raise SimFailure("bad_request", f"a walk needs at least 2 waypoints, a speed of at least {MIN_WALK_SPEED:g} m/s "
+                                            "and a non-negative delay")
         with self.lock:
             self._ready()
             walk = HumanWalk(tuple(Point2.pairs(req.path)), req.speed, self.sim_time + req.delay_s, name=WALK_HUMAN)

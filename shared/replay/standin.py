@@ -16,7 +16,7 @@ from collections.abc import Iterable
 import msgspec
 
 from shared.replay.log_reader import Recorded, canonical
-from shared.rpc import RpcError
+from shared.rpc import MAX_REQUEST_BYTES, RpcError
 from shared.service import Build, ServiceContext
 
 
@@ -61,5 +61,6 @@ def standin_build(answers: RecordedAnswers) -> Build:
     """A build function that serves every recorded method of the service from `answers`."""
     def build(ctx: ServiceContext) -> None:
         for method in answers.methods:
-            ctx.server.add(method, msgspec.Raw, msgspec.Raw, functools.partial(answers.answer_raw, method))
+            ctx.server.add(method, msgspec.Raw, msgspec.Raw, functools.partial(answers.answer_raw, method),
+                           max_bytes=MAX_REQUEST_BYTES)  # whatever the recorded service took
     return build

@@ -36,7 +36,8 @@ log = logging.getLogger(__name__)
 _encode = msgspec.json.Encoder().encode
 _json_check = msgspec.json.Decoder().decode
 MAX_MESSAGE = 1000
-MAX_REQUEST_BYTES = 1 << 20  # what a method takes unless it says otherwise (published in its _schema)
+DEFAULT_REQUEST_BYTES = 64 << 10  # what a method takes unless it says otherwise (published in its _schema)
+MAX_REQUEST_BYTES = 1 << 20  # what the methods that carry a scene, a scenario or PDDL text take
 MAX_MAGNITUDE = 1e6  # no real quantity of this domain (metres, seconds, megabytes, degrees) is larger
 
 
@@ -117,7 +118,7 @@ class Server:
         self._lanes[name] = _Lane(self, name, workers, backlog)
 
     def add(self, name: str, request_type: type, reply_type: type, handler: Callable[[Any], Any],
-            idempotent: bool = False, lane: str = "rpc", max_bytes: int = MAX_REQUEST_BYTES) -> None:
+            idempotent: bool = False, lane: str = "rpc", max_bytes: int = DEFAULT_REQUEST_BYTES) -> None:
         """Serve `handler(request) -> reply` on srs/v1/<service>/<name>; `idempotent`: twice has the effect of once;
         a request over `max_bytes` is refused (bad_request) before it is decoded."""
         if name in self.methods:

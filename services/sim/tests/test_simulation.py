@@ -160,6 +160,15 @@ def test_human_walks_the_path_in_sim_time(sim: Simulation) -> None:
     assert not sim.sense_human().walking and sim.sense_human().y == pytest.approx(1.0)
 
 
+@pytest.mark.parametrize("speed", [0.0, 2.2e-311, 0.001])
+def test_a_walk_too_slow_to_end_is_a_bad_request(sim: Simulation, speed: float) -> None:
+    """A near-zero speed would put the walk's end at an infinite time, a reply that breaks its own type."""
+    sim.reset(m.ResetRequest("exp1"))
+    with pytest.raises(SimFailure, match="at least 0.01 m/s") as err:
+        sim.walk_human(m.HumanWalkRequest(Point2.of([(-14.5, -0.5), (0.0, 0.8)]), speed=speed))
+    assert err.value.code == "bad_request"
+
+
 def test_actions_before_reset_are_unavailable() -> None:
     sim = Simulation()
     with pytest.raises(SimFailure) as err:
