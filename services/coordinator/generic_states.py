@@ -16,6 +16,7 @@ from shapely.geometry import MultiPolygon, Polygon
 
 from services.coordinator.calls import Link, Preempted
 from services.coordinator.outcomes import (
+    BLOCKED,
     FAILED,
     FOUND,
     GRASP_ATTEMPTS,
@@ -26,7 +27,7 @@ from services.coordinator.outcomes import (
 )
 from services.coordinator.statemachine import PREEMPTED, Context, State, UserDataView
 from shared.environment import Place
-from shared.geometry import Point2, Point3D, Pose2D
+from shared.geometry import Box, Point2, Point3D, Pose2D
 from shared.messages import grounding as g
 from shared.messages import kb, sim
 from shared.messages import planner as pl
@@ -38,6 +39,16 @@ DELIVERY_RADIUS = 0.5
 """How close to the user the base stops to hand over the tray (inside the sim's 1 m reach)."""
 STOP_TIMEOUT_S = 1.0
 """How long a preempted move waits for the simulator to stop the base."""
+PEOPLE_WAIT_S = 10.0
+"""How long a drive into the grasp region waits for people in the region or the way before the task grounds
+again around them (at most the task's people patience)."""
+BASE_SPEED = 0.3
+STARTUP_S = 4.0
+"""The base's speed (m/s) and start-up (s), to tell the grounding when the robot will arrive where people walk."""
+CLUTTER_REACH = 0.35
+SAME_SURFACE = 0.15
+"""Other objects seen within CLUTTER_REACH (m) of the object, their centres within SAME_SURFACE (m) of its altitude,
+are clutter on its surface for the grounding (docs/clutter.md)."""
 
 log = logging.getLogger(__name__)
 
@@ -176,12 +187,28 @@ class GroundGrasp(CallState[g.GraspRequest, g.GraspReply]):
     service, method, reply_type = "grounding-grasp", "ground", g.GraspReply
 
     def __init__(self, link: Link, obj: str, config: StartRequest) -> None:
-        super().__init__(link, input_keys=("robot",), output_keys=("grounding",))
+        super().__init__(link, input_keys=("robot", "people", "clutter", "detection"), output_keys=("grounding",))
         self.obj, self.config = obj, config
+        self.around = True
 
     def request(self, ud: UserDataView) -> g.GraspRequest:
         c = self.config
-        return g.GraspRequest(ud["robot"], object_id=self.obj, e_nav=c.e_nav, e_obj=c.e_obj, profile=c.profile)
+        if not self.around:
+            return g.GraspRequest(ud["robot"], object_id=self.obj, e_nav=c.e_nav, e_obj=c.e_obj, profile=c.profile)
+        robot, seen = ud["robot"], ud.get("detection")
+        arrive_s = STARTUP_S + (math.hypot(seen.x - robot.x, seen.y - robot.y) / BASE_SPEED if seen is not None else 0.0)
+        return g.GraspRequest(robot, object_id=self.obj, e_nav=c.e_nav, e_obj=c.e_obj, profile=c.profile,
+                              clutter=ud.get("clutter", []), people=ud.get("people", []), arrive_s=arrive_s)
+
+    def execute(self, ud: UserDataView, ctx: Context) -> str:
+        """Ground among the clutter and the people seen; when they leave no grounding, ground as the thesis does
+        (an empty surface, nobody about): navigation still keeps clear of people and the grasp finds its way."""
+        self.around = True
+        outcome = super().execute(ud, ctx)
+        if outcome == FAILED and (ud.get("clutter") or ud.get("people")):
+            self.around = False
+            outcome = super().execute(ud, ctx)
+        return outcome
 
     def detail(self, request: g.GraspRequest) -> str:
         return f"ground(near, base_region(grasp({self.obj})))"
@@ -239,11 +266,22 @@ class Navigate(CallState[sim.NavigateRequest, sim.NavigateReply]):
         self.link.journal.step(path, "sim.stop", "stop the base", "", reply)
 
     def keep(self, ud: UserDataView, reply: sim.NavigateReply) -> str:
-        """A drive stopped short (by someone else's stop) fails; one that arrived goes on."""
+        """A drive stopped short (by someone else's stop) or held up by a person past the simulator's patience
+        fails; one that arrived goes on. The closest gap to a person is kept for the result."""
+        f = self.link.journal.findings
+        if reply.closest_person is not None:
+            f.closest_person = reply.closest_person if f.closest_person is None else min(f.closest_person, reply.closest_person)
         if reply.outcome == "stopped":
             self.link.journal.fail(f"the base was stopped at {fmt_pose(reply.pose)} before its goal")
             return FAILED
+        if reply.outcome == "blocked":
+            return self.blocked(reply)
         return self.arrived(ud, reply)
+
+    def blocked(self, reply: sim.NavigateReply) -> str:
+        """The outcome of a drive a person kept from its goal."""
+        self.link.journal.fail(f"{reply.blocked_by} stood in the way at {fmt_pose(reply.pose)} for longer than the simulator's patience")
+        return FAILED
 
     def arrived(self, ud: UserDataView, reply: sim.NavigateReply) -> str:
         """Store what an arrival brings; return the outcome."""
@@ -264,15 +302,24 @@ class NavigateToGrasp(Navigate):
     """Drive into the grounded base region (done on entry), or to the exact optimal pose; the time it takes
     is the experiments' time to reach."""
 
-    def __init__(self, link: Link, approach: Approach) -> None:
-        super().__init__(link, input_keys=("grounding",))
+    def __init__(self, link: Link, approach: Approach, people_patience_s: float) -> None:
+        super().__init__(link, outcomes=(SUCCEEDED, FAILED, BLOCKED), input_keys=("grounding",))
         self.approach = approach
+        self.patience_s = min(PEOPLE_WAIT_S, people_patience_s)
 
     def request(self, ud: UserDataView) -> sim.NavigateRequest:
         grounding: g.GraspReply = ud["grounding"]
         if self.approach == "pose":
-            return sim.NavigateRequest(pose=grounding.pose)
-        return sim.NavigateRequest(region=grounded_region_goal(grounding))
+            return sim.NavigateRequest(pose=grounding.pose, patience_s=self.patience_s)
+        return sim.NavigateRequest(region=grounded_region_goal(grounding), patience_s=self.patience_s)
+
+    def blocked(self, reply: sim.NavigateReply) -> str:
+        """People in the region or the way: BLOCKED, to ground again around them (the time held up is counted)."""
+        f = self.link.journal.findings
+        f.people_waited_s += reply.duration_s
+        f.people_blocked_by = reply.blocked_by
+        f.reach_time_s += reply.duration_s
+        return BLOCKED
 
     def arrived(self, ud: UserDataView, reply: sim.NavigateReply) -> str:
         self.link.journal.findings.reach_time_s += reply.duration_s
@@ -307,7 +354,7 @@ class Detect(CallState[sim.DetectRequest, sim.DetectReply]):
     service, method, reply_type = "sim", "detect", sim.DetectReply
 
     def __init__(self, link: Link, obj: str) -> None:
-        super().__init__(link, outcomes=(FOUND, NOT_SEEN, FAILED), output_keys=("detection",))
+        super().__init__(link, outcomes=(FOUND, NOT_SEEN, FAILED), output_keys=("detection", "clutter"))
         self.obj = obj
 
     def request(self, ud: UserDataView) -> sim.DetectRequest:
@@ -319,10 +366,43 @@ class Detect(CallState[sim.DetectRequest, sim.DetectReply]):
     def keep(self, ud: UserDataView, reply: sim.DetectReply) -> str:
         seen = next(d for d in reply.detections if d.name == self.obj)
         ud["detection"] = self.link.journal.findings.detected = Point3D(seen.x, seen.y, seen.z)
+        ud["clutter"] = clutter_around(seen, reply.detections)
         return FOUND
 
     def refused(self, error: RpcError) -> str:
         return NOT_SEEN if error.code == "not_found" else FAILED
+
+
+def clutter_around(target: sim.Detection, seen: Iterable[sim.Detection]) -> list[Box]:
+    """The other objects seen on the target's surface near it, as the grounding takes clutter: footprint, yaw and
+    top height."""
+    return [Box(d.name, d.x, d.y, d.yaw, d.l, d.w, d.z + d.h / 2) for d in seen
+            if d.name != target.name and d.l > 0 and d.w > 0 and abs(d.z - target.z) <= SAME_SURFACE
+            and math.hypot(d.x - target.x, d.y - target.y) <= CLUTTER_REACH]
+
+
+class SensePeople(CallState[sim.SenseHumanRequest, sim.HumanReply]):
+    """Ask the human sensing who is about, with their velocities, for the grounding (nobody is no error)."""
+
+    service, method, reply_type = "sim", "sense_human", sim.HumanReply
+
+    def __init__(self, link: Link) -> None:
+        super().__init__(link, output_keys=("people",))
+
+    def request(self, ud: UserDataView) -> sim.SenseHumanRequest:
+        return sim.SenseHumanRequest()
+
+    def detail(self, request: sim.SenseHumanRequest) -> str:
+        return "sense the people about"
+
+    def keep(self, ud: UserDataView, reply: sim.HumanReply) -> str:
+        ud["people"] = [g.Person(p.x, p.y, p.vx, p.vy, p.r, p.name) for p in reply.people]
+        return SUCCEEDED
+
+    def refused(self, error: RpcError) -> str:
+        if error.code == "not_found":
+            return SUCCEEDED
+        return FAILED
 
 
 class Grasp(CallState[sim.GraspRequest, sim.GraspReply]):

@@ -36,6 +36,11 @@ class Findings:
     reach_time_s: float = 0.0
     grasp_type: str = ""
     reason: str = ""
+    people_regroundings: int = 0
+    people_waited_s: float = 0.0
+    """Sim seconds people kept the base from its grasp region (drives that ended "blocked"), and the last of them."""
+    people_blocked_by: str = ""
+    closest_person: float | None = None
 
 
 class Journal:
@@ -113,7 +118,7 @@ class Journal:
             groundings=f.groundings, reach_checks=f.reach_checks, regroundings=counts[REGROUNDINGS],
             grasped_from=f.grasped_from, reach_time_s=f.reach_time_s, grasp_type=f.grasp_type,
             grasp_attempts=counts[GRASP_ATTEMPTS], replans=counts[REPLANS], steps=len(steps),
-            sim_time_s=sum(s.duration_s for s in steps))
+            sim_time_s=sum(s.duration_s for s in steps), people_regroundings=f.people_regroundings, closest_person=f.closest_person)
         self.state = outcome
         self._emit("task", result=self.result)
         return self.result

@@ -18,10 +18,12 @@ from services.coordinator.generic_states import (
     NavigateToPlace,
     NavigateToScanPose,
     PutOnTray,
+    SensePeople,
     TellKb,
 )
 from services.coordinator.outcomes import (
     AGAIN,
+    BLOCKED,
     EXHAUSTED,
     FAILED,
     FOUND,
@@ -59,19 +61,19 @@ def tell_detected(link: Link, obj: str, workspace: str) -> TellKb:
 def search(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMachine:
     """move(base, near, workspace_of(Obj)) and search(Obj): ground the scan poses, then move and look pose by
     pose until the object is seen; tell the KB where it is (SUCCEEDED) or that it is not there (NOT_FOUND)."""
-    look = StateMachine(outcomes=(FOUND, NOT_SEEN, FAILED), input_keys=("scan_pose",), output_keys=("detection",))
+    look = StateMachine(outcomes=(FOUND, NOT_SEEN, FAILED), input_keys=("scan_pose",), output_keys=("detection", "clutter"))
     look.add("MOVE", NavigateToScanPose(link), {SUCCEEDED: "AT_WORKSPACE", FAILED: NOT_SEEN})
     look.add("AT_WORKSPACE", TellKb(link, lambda ud: kb.Moved(workspace)), {SUCCEEDED: "DETECT"})
     look.add("DETECT", Detect(link, obj))
     scan = Iterator(outcomes=(FOUND, EXHAUSTED, FAILED), items_key="scan_poses", item_key="scan_pose", body=look,
-                    continue_outcomes=(NOT_SEEN,), output_keys=("detection", "scan_pose"), body_label="POSE")
+                    continue_outcomes=(NOT_SEEN,), output_keys=("detection", "clutter", "scan_pose"), body_label="POSE")
 
     def found_from(ud: UserDataView, ctx: Context) -> str:
         """Note the scan pose the object was seen from."""
         link.journal.findings.found_from = ud["scan_pose"]
         return SUCCEEDED
 
-    sm = StateMachine(outcomes=(SUCCEEDED, NOT_FOUND, FAILED), output_keys=("detection",))
+    sm = StateMachine(outcomes=(SUCCEEDED, NOT_FOUND, FAILED), output_keys=("detection", "clutter"))
     sm.add("LOCALISE", Localise(link), {SUCCEEDED: "GROUND_SCAN_POSES"})
     sm.add("GROUND_SCAN_POSES", GroundScan(link, obj, workspace, config.profile), {SUCCEEDED: "SCAN"})
     sm.add("SCAN", scan, {FOUND: "FOUND", EXHAUSTED: "TELL_NOT_FOUND"})
@@ -82,10 +84,22 @@ def search(link: Link, obj: str, workspace: str, config: StartRequest) -> StateM
 
 
 def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMachine:
-    """move(base, near, Obj) as in Fig. 4.9: ground the grasp region from the KB's location, move into it (or to
-    the exact pose p*, asked for or when the region cannot be entered), detect the object again and tell the KB,
-    then check the reach from here; below the threshold, ground again from the new detection, up to
-    `max_regroundings` times."""
+    """move(base, near, Obj) as in Fig. 4.9: ground the grasp region from the KB's location among the clutter seen
+    and the people about, move into it (or to the exact pose p*, asked for or when the region cannot be entered),
+    detect the object again and tell the KB, then check the reach from here; below the threshold, ground again from
+    the new detection, up to `max_regroundings` times. People who keep the base out of the region or off the way
+    past the simulator's patience make it ground again around them, until they have done so for
+    `people_patience_s` in all: then the fetch fails naming who stood there."""
+
+    def around_people(ud: UserDataView, ctx: Context) -> str:
+        """Ground again around the people (AGAIN) unless they have held the base up past the patience (GIVE_UP)."""
+        f = link.journal.findings
+        if f.people_waited_s >= config.people_patience_s:
+            link.journal.fail(f"{f.people_blocked_by} stood in the grasp region of {obj} or the way there for longer than the "
+                              f"patience of {config.people_patience_s:g} s ({f.people_regroundings} re-groundings around people)")
+            return GIVE_UP
+        f.people_regroundings += 1
+        return AGAIN
 
     def reground(ud: UserDataView, ctx: Context) -> str:
         """Ground again (AGAIN) unless the re-grounding limit is reached (GIVE_UP, with the reason)."""
@@ -98,12 +112,15 @@ def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> Stat
         return AGAIN
 
     move = "MOVE" if config.approach == "region" else "MOVE_TO_POSE"
-    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=(REGROUNDINGS,), output_keys=("robot", REGROUNDINGS))
-    sm.add("LOCALISE", Localise(link), {SUCCEEDED: "GROUND_REGION"})
+    keys = ("detection", "clutter", REGROUNDINGS)
+    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=keys, output_keys=("robot", *keys))
+    sm.add("LOCALISE", Localise(link), {SUCCEEDED: "SENSE_PEOPLE"})
+    sm.add("SENSE_PEOPLE", SensePeople(link), {SUCCEEDED: "GROUND_REGION"})
     sm.add("GROUND_REGION", GroundGrasp(link, obj, config), {SUCCEEDED: move})
     if config.approach == "region":
-        sm.add("MOVE", NavigateToGrasp(link, "region"), {SUCCEEDED: "DETECT", FAILED: "MOVE_TO_POSE"})
-    sm.add("MOVE_TO_POSE", NavigateToGrasp(link, "pose"), {SUCCEEDED: "DETECT"})
+        sm.add("MOVE", NavigateToGrasp(link, "region", config.people_patience_s), {SUCCEEDED: "DETECT", FAILED: "MOVE_TO_POSE", BLOCKED: "PEOPLE"})
+    sm.add("MOVE_TO_POSE", NavigateToGrasp(link, "pose", config.people_patience_s), {SUCCEEDED: "DETECT", BLOCKED: "PEOPLE"})
+    sm.add("PEOPLE", FunctionState(around_people, (AGAIN, GIVE_UP)), {AGAIN: "LOCALISE", GIVE_UP: FAILED})
     sm.add("DETECT", Detect(link, obj), {FOUND: "TELL_DETECTED", NOT_SEEN: FAILED})
     sm.add("TELL_DETECTED", tell_detected(link, obj, workspace), {SUCCEEDED: "LOCALISE_HERE"})
     sm.add("LOCALISE_HERE", Localise(link), {SUCCEEDED: "CHECK_REACH"})
@@ -125,7 +142,7 @@ def grasp(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMa
         return AGAIN
 
     counters = (GRASP_ATTEMPTS, REGROUNDINGS)  # the re-approach grounds again too
-    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=("robot", *counters), output_keys=counters)
+    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=("robot", "detection", "clutter", *counters), output_keys=counters)
     sm.add("GRASP", Grasp(link, obj), {SUCCEEDED: "TELL_GRASPED", FAILED: "RETRY"})
     sm.add("RETRY", FunctionState(retry, (AGAIN, GIVE_UP), input_keys=(GRASP_ATTEMPTS,)), {AGAIN: "REAPPROACH", GIVE_UP: FAILED})
     sm.add("REAPPROACH", approach(link, obj, workspace, config), {SUCCEEDED: "GRASP"})

@@ -20,7 +20,7 @@ import numpy as np
 import pybullet as p
 from shapely.geometry import Polygon
 
-from services.sim.crowd import CrowdDrive, stand_among
+from services.sim.crowd import PATIENCE_S, CrowdDrive, stand_among
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
 from services.sim.grasp_motion import Failed, GraspMotion, furthest
@@ -223,7 +223,7 @@ class Simulation:
                 duration = self.time.travel(path.length, turn, exact)
                 self.stop_flag.clear()
                 crowd = CrowdDrive(path, goal, start, exact, self.time, self.sim_time, self.people, self.nav,
-                                   functools.partial(self._round, req)) if self.people else None
+                                   functools.partial(self._round, req), req.patience_s or PATIENCE_S) if self.people else None
             if crowd is not None:
                 return self._among_people(crowd)
             driven = self._drive(start, path, turn, duration)
@@ -425,7 +425,8 @@ class Simulation:
                 pos = world.object_position(name)
                 if visible(world.robot, (pos.x, pos.y, pos.z), body):
                     dx, dy = disc(self.rng, self.scenario.e_obj)
-                    seen.append(m.Detection(name, self.truth[name].cls, pos.x + dx, pos.y + dy, pos.z))
+                    o = self.truth[name]
+                    seen.append(m.Detection(name, o.cls, pos.x + dx, pos.y + dy, pos.z, o.l, o.w, o.h, o.yaw))
             duration = self._advance(self.time.detect_s)
             if req.object and req.object not in {d.name for d in seen}:
                 pose = world.robot.base_pose()

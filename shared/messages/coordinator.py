@@ -38,6 +38,9 @@ class StartRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
     """Navigation error (m), as in GraspRequest: 0 to 1 m."""
     e_obj: Annotated[float, msgspec.Meta(ge=0, le=1)] = 0.005
     profile: str = "cob3"
+    people_patience_s: Annotated[float, msgspec.Meta(gt=0, le=3600)] = 60.0
+    """How long (sim seconds, summed) people may keep the base out of its grasp region, re-grounding around them
+    each time, before the fetch fails saying who stood there."""
 
 
 class StartReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
@@ -90,6 +93,10 @@ class FetchResult(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True
     replans: int
     steps: int
     sim_time_s: float
+    people_regroundings: int = 0
+    """How often a person in the region or the path held the base up and the grasp was grounded again around them."""
+    closest_person: float | None = None
+    """The smallest gap (m, edge to edge) between the base and a person on its drives, if people walked about."""
 
 
 class TaskStatus(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):

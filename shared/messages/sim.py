@@ -3,7 +3,7 @@ time the action took (`duration_s`) and the sim clock after it (`sim_time`)."""
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import msgspec
 
@@ -58,6 +58,8 @@ class NavigateRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=
 
     pose: Pose2D | None = None
     region: RegionGoal | None = None
+    patience_s: Annotated[float, msgspec.Meta(gt=0)] | None = None
+    """How long the base waits for people in its way or its region before it gives up, "blocked" (default 20 s)."""
 
 
 class NavigateReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
@@ -96,13 +98,18 @@ class DetectRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tr
 
 
 class Detection(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
-    """One object seen: its name, class and measured centre (noise up to e_obj on the floor plane)."""
+    """One object seen: its name, class and measured centre (noise up to e_obj on the floor plane), and its box:
+    footprint l x w (m) turned by yaw (degrees), height h."""
 
     name: str
     cls: str
     x: float
     y: float
     z: float
+    l: float = 0.0
+    w: float = 0.0
+    h: float = 0.0
+    yaw: float = 0.0
 
 
 class DetectReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):

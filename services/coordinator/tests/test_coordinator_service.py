@@ -52,7 +52,7 @@ def test_happy_path_runs_the_thesis_flow_and_reports_it(system: System) -> None:
     assert r is not None and r.outcome == "succeeded", r
     flow = [c for c in calls(status) if c not in ("sim.localise", "kb.update", "kb.places")]
     assert flow == ["sim.reset", "kb.reset", "planner.plan", "grounding-scan.ground", "sim.navigate", "sim.detect",
-                    "grounding-grasp.ground", "sim.navigate", "sim.detect", "grounding-grasp.reach", "sim.grasp",
+                    "sim.sense_human", "grounding-grasp.ground", "sim.navigate", "sim.detect", "grounding-grasp.reach", "sim.grasp",
                     "sim.put_on_tray", "sim.navigate", "sim.deliver"]
     assert r.workspaces == ["Dishwasher0"] and r.found_from is not None
     assert (r.found_from.x, r.found_from.y, r.found_from.yaw) == pytest.approx((-2.3, 0.159, 0.0))
