@@ -51,7 +51,7 @@ def faulty_sim(faults: SimFaults) -> Callable[[ServiceContext], None]:
 
     def build(ctx: ServiceContext) -> None:
         add = ctx.server.add
-        ctx.server.add = lambda name, req, rep, handler, *rest: add(name, req, rep, faults.wrap(name, handler), *rest)
+        ctx.server.add = lambda name, req, rep, handler, *rest, **kw: add(name, req, rep, faults.wrap(name, handler), *rest, **kw)
         registered_build("sim")(ctx)
 
     return build
