@@ -18,7 +18,7 @@ from typing import IO
 import msgspec
 
 from services.kb.errors import KbError, QueryCrashed, QueryTimeout
-from services.kb.sparql_worker import read_frame, write_frame
+from shared.frames import read_frame, write_frame
 from shared.messages.kb import SparqlReply
 
 Snapshot = tuple[int, bytes]

@@ -8,49 +8,16 @@ in; ["ok", SparqlReply] or ["error", code, message] out. The parent kills it at 
 
 from __future__ import annotations
 
-import struct
 import sys
-from typing import IO, Any
 
-import msgspec
 from pyoxigraph import QueryBoolean, QuerySolutions, RdfFormat, Store
 
 from services.kb.no_network import forbid_network
 from services.kb.sparql_check import check_query
 from services.kb.vocabulary import PREFIXES
 from shared.errors import DomainError
+from shared.frames import read_frame, write_frame
 from shared.messages.kb import Row, SparqlReply
-
-_HEADER = struct.Struct("<I")
-
-
-def write_frame(stream: IO[bytes], payload: object) -> None:
-    """Send one msgpack-encoded value."""
-    data = msgspec.msgpack.encode(payload)
-    stream.write(_HEADER.pack(len(data)) + data)
-    stream.flush()
-
-
-def read_frame(stream: IO[bytes]) -> Any:
-    """Receive one value; EOFError when the other side is gone."""
-    header = _read_exactly(stream, _HEADER.size)
-    if len(header) < _HEADER.size:
-        raise EOFError("the other side closed the pipe")
-    (size,) = _HEADER.unpack(header)
-    data = _read_exactly(stream, size)
-    if len(data) < size:
-        raise EOFError("the other side closed the pipe mid-frame")
-    return msgspec.msgpack.decode(data)
-
-
-def _read_exactly(stream: IO[bytes], size: int) -> bytes:
-    """`size` bytes, or fewer only at end of stream: an unbuffered pipe returns what it holds (64 KB at most)."""
-    parts: list[bytes] = []
-    left = size
-    while left > 0 and (part := stream.read(left)):
-        parts.append(part)
-        left -= len(part)
-    return b"".join(parts)
 
 
 def evaluate(store: Store, query: str, max_rows: int) -> SparqlReply:

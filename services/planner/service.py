@@ -4,8 +4,6 @@ its limits in every phase; the service's threads only wait, so `_health` answers
 
 from __future__ import annotations
 
-import dataclasses
-
 import msgspec
 
 from services.planner.fetch import TASKS, fetch_domain
@@ -61,7 +59,7 @@ def build(ctx: ServiceContext) -> None:
     fetch_domain()
     pool = SolverPool(spares=caps.solvers)
     ctx.on_close(pool.close)
-    ctx.health_extra = lambda: dataclasses.asdict(pool.stats)
+    ctx.health_extra = pool.status
     ctx.server.add_lane("solve", workers=caps.solvers, backlog=SOLVE_BACKLOG)
     ctx.server.add("plan", PlanRequest, PlanReply, lambda req: plan_task(ctx, pool, req, caps), idempotent=True,
                    lane="solve", max_bytes=MAX_REQUEST_BYTES)

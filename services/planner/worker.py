@@ -1,18 +1,20 @@
-"""Every solve in a child process of its own, so a request's limits hold in every phase (parsing, grounding,
-compiling, search) by construction: the child's address space is capped (RLIMIT_AS) at its idle size plus the
+"""Every solve in a child process, so a request's limits hold in every phase (parsing, grounding, compiling,
+search) by construction: the child's address space is capped (RLIMIT_AS) at its size before the request plus the
 request's `memory_limit_mb`, and the parent kills it at the request's `time_limit_s`. The planner's own process
 only waits, so its `_health` answers meanwhile.
 
-The parent keeps one child started ahead (`python -m services.planner.worker`: imports done, the fetch domain
-parsed), so a request does not wait for an interpreter. A child serves one request and exits: it writes one ready
-byte, reads the request (msgpack: [kind, request, time_s, memory_mb]) until its stdin closes, and writes the
-answer (["ok", reply] or ["error", code, message]) before it exits. A child whose parent dies leaves within
+The parent keeps children started ahead (`python -m services.planner.worker PARENT_PID`: imports done, the fetch
+domain parsed), so a request does not wait for an interpreter, and gives a child the next request while it stays
+near its idle size (a child that was killed, hit its memory limit or grew is replaced). They talk in frames
+(shared/frames.py): the child says ["ready", idle_mb], then answers each [kind, request, time_s, memory_mb] with
+[status, reply or code, message, peak_mb, rss_mb], status "ok" or "error". A child whose parent dies leaves within
 PARENT_POLL_S (it watches its parent's pid), and its CPU limit (RLIMIT_CPU, the time limit plus a margin) backs that.
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import os
 import resource
@@ -32,13 +34,14 @@ from services.planner.planner import solve
 from services.planner.search import Limits, NoPlan
 from services.planner.sexpr import PddlError
 from shared.errors import DomainError
+from shared.frames import read_frame, write_frame
 from shared.messages.planner import FetchStep, PlanReply, PlanRequest, SolveReply, SolveRequest, Step
 from shared.rpc import RpcError
 
-READY = b"+"
 START_S = 60.0  # how long a child may take to start on a loaded machine
 CPU_MARGIN_S = 5  # an orphaned child's CPU allowance beyond its time limit
 PARENT_POLL_S = 0.2
+REUSE_GROWTH_MB = 64.0  # a child grown more than this over its idle size is replaced rather than given more work
 _PAGE = os.sysconf("SC_PAGE_SIZE")
 
 
@@ -87,13 +90,22 @@ def _memory_limit(limit_mb: float) -> str:
 
 
 def _limit_self(limits: Limits) -> None:
-    """Cap this process: address space at its present size plus the memory limit; CPU at the time limit plus a
-    margin (only an orphan meets it: the parent kills at the time limit)."""
+    """Cap this process: address space at its present size plus the memory limit; CPU at what it used so far plus
+    the time limit and a margin (only an orphan meets it: the parent kills at the time limit)."""
+    resource.setrlimit(resource.RLIMIT_AS, (_size_bytes() + int(limits.memory_mb * 2**20), resource.RLIM_INFINITY))
+    used = resource.getrusage(resource.RUSAGE_SELF)
+    cpu = math.ceil(used.ru_utime + used.ru_stime + limits.time_s) + CPU_MARGIN_S
+    resource.setrlimit(resource.RLIMIT_CPU, (cpu, resource.RLIM_INFINITY))  # the soft limit's SIGXCPU ends it
+
+
+def _size_bytes() -> int:
     with open("/proc/self/statm") as f:
-        size = int(f.read().split()[0]) * _PAGE
-    resource.setrlimit(resource.RLIMIT_AS, (size + int(limits.memory_mb * 2**20), resource.RLIM_INFINITY))
-    cpu = math.ceil(limits.time_s) + CPU_MARGIN_S
-    resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu + 1))
+        return int(f.read().split()[0]) * _PAGE
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * _PAGE / 2**20
 
 
 def _leave_with(parent: int) -> None:
@@ -103,102 +115,123 @@ def _leave_with(parent: int) -> None:
     os._exit(1)
 
 
-def main() -> None:
-    """Child side: get ready, take one request, answer it, exit."""
-    threading.Thread(target=_leave_with, args=(int(sys.argv[1]),), daemon=True).start()
-    fetch_domain()
-    out = sys.stdout.buffer
-    out.write(READY)
-    out.flush()
-    data = sys.stdin.buffer.read()
-    if not data:
-        return  # the parent closed without a request (it shut down, or died)
-    kind, request, time_s, memory_mb = msgspec.msgpack.decode(data)
-    limits = Limits(time_s, memory_mb)
-    answer: list[Any]
+def _serve(kind: str, request: Any, limits: Limits) -> list[Any]:
+    """One request within `limits`: [status, reply or code, message]."""
     try:
         _limit_self(limits)
-        answer = ["ok", _answer(kind, request, limits)]
+        return ["ok", _answer(kind, request, limits), ""]
     except DomainError as exc:
-        answer = ["error", exc.code, exc.message]
+        return ["error", exc.code, exc.message]
     except MemoryError:
-        answer = ["error", "no_solution", _memory_limit(memory_mb)]
+        return ["error", "no_solution", _memory_limit(limits.memory_mb)]
     except Exception as exc:  # a bug: told as internal, one line
-        answer = ["error", "internal", f"{type(exc).__name__}: {exc}"]
-    resource.setrlimit(resource.RLIMIT_AS, (resource.RLIM_INFINITY, resource.RLIM_INFINITY))  # room to answer
-    out.write(msgspec.msgpack.encode(answer))
-    out.flush()
+        return ["error", "internal", f"{type(exc).__name__}: {exc}"]
+    finally:
+        resource.setrlimit(resource.RLIMIT_AS, (resource.RLIM_INFINITY, resource.RLIM_INFINITY))  # room to answer
+
+
+def main() -> None:
+    """Child side: get ready, then answer requests until the parent closes the pipe."""
+    threading.Thread(target=_leave_with, args=(int(sys.argv[1]),), daemon=True).start()
+    fetch_domain()
+    stdin, stdout = sys.stdin.buffer, sys.stdout.buffer
+    write_frame(stdout, ["ready", _rss_mb()])
+    while True:
+        try:
+            kind, request, time_s, memory_mb = read_frame(stdin)
+        except EOFError:
+            return
+        answer = _serve(kind, request, Limits(time_s, memory_mb))
+        write_frame(stdout, [*answer, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, _rss_mb()])
 
 
 @dataclass
 class PoolStats:
-    """What `_health` tells about the solves: how many run now, how many were stopped at a limit, and the peak
-    resident memory of the last finished one."""
+    """What `_health` tells about the requests: how many run now, how many ended (answered or not), how many were
+    stopped at their time limit, and the peak resident memory of the child that ran the last one."""
 
     solving: int = 0
-    solved: int = 0
+    ended: int = 0
     stopped: int = 0
     last_peak_mb: float = 0.0
 
 
+@dataclass
+class _Child:
+    """A started child process and its resident size when idle."""
+
+    proc: subprocess.Popen[bytes]
+    idle_mb: float
+
+
 class SolverPool:
-    """Runs each request in a fresh child process, keeping `spares` children started ahead."""
+    """Runs each request in a child process, keeping `spares` children ready."""
 
     def __init__(self, spares: int = 1) -> None:
         self.spares = spares
         self.stats = PoolStats()
-        self._ready: list[subprocess.Popen[bytes]] = []
+        self._ready: list[_Child] = []
         self._starting = 0
         self._closed = False
         self._lock = threading.Lock()
         self._refill()
 
+    def status(self) -> dict[str, Any]:
+        """The stats and how many children wait ready, for `_health`."""
+        with self._lock:
+            return {**dataclasses.asdict(self.stats), "ready": len(self._ready)}
+
     def run(self, kind: str, request: msgspec.Struct, limits: Limits) -> dict[str, Any] | list[Any]:
         """The reply (as builtins) of `request` run by a child within `limits`; an RpcError otherwise."""
-        proc = self._take()
+        child = self._take()
         with self._lock:
             self.stats.solving += 1
         try:
-            return self._exchange(proc, kind, request, limits)
+            return self._exchange(child, kind, request, limits)
         finally:
             with self._lock:
                 self.stats.solving -= 1
+                self.stats.ended += 1
 
-    def _exchange(self, proc: subprocess.Popen[bytes], kind: str, request: msgspec.Struct,
-                  limits: Limits) -> dict[str, Any] | list[Any]:
+    def _exchange(self, child: _Child, kind: str, request: msgspec.Struct, limits: Limits) -> dict[str, Any] | list[Any]:
+        proc = child.proc
         assert proc.stdin is not None and proc.stdout is not None
         deadline = time.monotonic() + limits.time_s
         try:
-            proc.stdin.write(msgspec.msgpack.encode([kind, request, limits.time_s, limits.memory_mb]))
-            proc.stdin.close()
-        except BrokenPipeError:
-            pass  # it died before reading: told below from its empty answer
-        data, in_time = _read_all(proc.stdout.fileno(), deadline)
-        if not in_time:
-            proc.kill()
-        peak_mb, code = _reap(proc)
-        with self._lock:
+            write_frame(proc.stdin, [kind, request, limits.time_s, limits.memory_mb])
+            answer = read_frame(proc.stdout) if _readable(proc.stdout.fileno(), deadline) else None
+        except (BrokenPipeError, EOFError):
+            peak_mb, code = _stop(proc)  # it died: the kernel's kill, or no room left even to answer
             self.stats.last_peak_mb = peak_mb
-            self.stats.solved += 1
-            self.stats.stopped += not in_time
-        if not in_time:
-            raise RpcError("no_solution", f"time limit of {limits.time_s:g} s reached; the solve was stopped")
-        try:
-            answer = msgspec.msgpack.decode(data)
-        except msgspec.DecodeError:
-            if code == -9 or peak_mb >= limits.memory_mb:  # killed by the kernel, or no room left even to answer
+            if code == -9 or peak_mb >= limits.memory_mb:
                 raise RpcError("no_solution", _memory_limit(limits.memory_mb)) from None
             raise RpcError("internal", f"the solve process ended without an answer (exit code {code})") from None
-        if answer[0] == "error":
-            raise RpcError(answer[1], answer[2])
-        return answer[1]
+        if answer is None:
+            self.stats.last_peak_mb, _ = _stop(proc)
+            self.stats.stopped += 1
+            raise RpcError("no_solution", f"time limit of {limits.time_s:g} s reached; the solve was stopped")
+        status, body, message, self.stats.last_peak_mb, rss_mb = answer
+        self._give_back(child, message != _memory_limit(limits.memory_mb), rss_mb - child.idle_mb)
+        if status == "error":
+            raise RpcError(body, message)
+        return body
 
-    def _take(self) -> subprocess.Popen[bytes]:
-        """A started child: one kept ready, else a new one (waited for); the spare is started again behind."""
+    def _give_back(self, child: _Child, sound: bool, growth_mb: float) -> None:
+        """Keep a child for the next request while it is sound and near its idle size; else stop it."""
         with self._lock:
-            proc = self._ready.pop() if self._ready else None
+            keep = sound and growth_mb <= REUSE_GROWTH_MB and not self._closed and len(self._ready) < self.spares
+            if keep:
+                self._ready.append(child)
+        if not keep:
+            _stop(child.proc)
+            self._refill()
+
+    def _take(self) -> _Child:
+        """A started child: one kept ready, else a new one (waited for); a spare is started again behind."""
+        with self._lock:
+            child = self._ready.pop() if self._ready else None
         self._refill()
-        return proc if proc is not None else _start()
+        return child if child is not None else _start()
 
     def _refill(self) -> None:
         with self._lock:
@@ -211,53 +244,53 @@ class SolverPool:
 
     def _start_spare(self) -> None:
         try:
-            proc: subprocess.Popen[bytes] | None = _start()
+            child: _Child | None = _start()
         except RpcError:
-            proc = None  # the next request starts its own and says why
+            child = None  # the next request starts its own and says why
         with self._lock:
             self._starting -= 1
-            if proc is not None and not self._closed:
-                self._ready.append(proc)
-                proc = None
-        if proc is not None:
-            _stop(proc)
+            if child is not None and not self._closed and len(self._ready) < self.spares:
+                self._ready.append(child)
+                child = None
+        if child is not None:
+            _stop(child.proc)
 
     def close(self) -> None:
         """Stop the children kept ready (a running solve ends with its request)."""
         with self._lock:
             self._closed = True
             ready, self._ready = self._ready, []
-        for proc in ready:
-            _stop(proc)
+        for child in ready:
+            _stop(child.proc)
 
 
-def _start() -> subprocess.Popen[bytes]:
+def _start() -> _Child:
     """A child that is ready for a request."""
     proc = subprocess.Popen([sys.executable, "-m", "services.planner.worker", str(os.getpid())], stdin=subprocess.PIPE,
                             stdout=subprocess.PIPE, bufsize=0)
     assert proc.stdout is not None
-    ready, _, _ = select.select([proc.stdout], [], [], START_S)
-    if not ready or proc.stdout.read(1) != READY:
-        _stop(proc)
-        raise RpcError("unavailable", f"the planner's solve process did not start within {START_S:g} s")
-    return proc
+    try:
+        if _readable(proc.stdout.fileno(), time.monotonic() + START_S):
+            hello, idle_mb = read_frame(proc.stdout)
+            if hello == "ready":
+                return _Child(proc, idle_mb)
+    except (EOFError, ValueError):
+        pass
+    _stop(proc)
+    raise RpcError("unavailable", f"the planner's solve process did not start within {START_S:g} s")
 
 
-def _read_all(fd: int, deadline: float) -> tuple[bytes, bool]:
-    """Everything readable from `fd` until end of file, and whether that came before `deadline`."""
-    parts: list[bytes] = []
+def _readable(fd: int, deadline: float) -> bool:
+    """Wait until `fd` has something to read (or its end) before `deadline`; whether it has."""
     while (left := deadline - time.monotonic()) > 0:
-        ready, _, _ = select.select([fd], [], [], left)
-        if not ready:
-            continue
-        if not (part := os.read(fd, 1 << 16)):
-            return b"".join(parts), True
-        parts.append(part)
-    return b"".join(parts), False
+        if select.select([fd], [], [], left)[0]:
+            return True
+    return False
 
 
-def _reap(proc: subprocess.Popen[bytes]) -> tuple[float, int]:
-    """Wait for the child; its peak resident memory (MB) and exit code (negative: the signal that ended it)."""
+def _stop(proc: subprocess.Popen[bytes]) -> tuple[float, int]:
+    """Kill the child and wait for it; its peak resident memory (MB) and exit code (negative: the signal)."""
+    proc.kill()
     _, status, usage = os.wait4(proc.pid, 0)
     proc.returncode = os.waitstatus_to_exitcode(status)
     for pipe in (proc.stdin, proc.stdout):
@@ -265,11 +298,6 @@ def _reap(proc: subprocess.Popen[bytes]) -> tuple[float, int]:
             with contextlib.suppress(OSError):
                 pipe.close()
     return usage.ru_maxrss / 1024, proc.returncode
-
-
-def _stop(proc: subprocess.Popen[bytes]) -> None:
-    proc.kill()
-    _reap(proc)
 
 
 if __name__ == "__main__":

@@ -13,8 +13,8 @@ from collections.abc import Iterator
 import pytest
 
 from services.kb.knowledge_base import KnowledgeBase
-from services.kb.sparql_worker import read_frame, write_frame
 from shared.errors import DomainError
+from shared.frames import read_frame, write_frame
 
 # {u}: an HTTP endpoint on loopback that counts what reaches it.
 SPELLINGS = [

@@ -50,6 +50,9 @@ def _health(client: Client) -> Health:
 def _solve_wide(client: Client, time_s: float, memory_mb: float) -> tuple[RemoteError, float, list[float]]:
     """Solve the wide task under the limits while another thread polls `_health`: the error, the solve's
     wall time, and every health poll's latency meanwhile."""
+    deadline = time.monotonic() + 60
+    while _health(client).extra["ready"] == 0 and time.monotonic() < deadline:  # a child started ahead
+        time.sleep(0.05)
     polls: list[float] = []
     done = threading.Event()
 
