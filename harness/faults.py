@@ -33,15 +33,12 @@ from shared.liveliness import alive_services
 from shared.messages import sim
 from shared.messages.backbone import Health, HealthRequest
 from shared.messages.coordinator import StartReply, StartRequest, TaskEvent, TaskRequest, TaskStatus
+from shared.messages.record import Exchange
 from shared.rpc import Client, RpcError
 from shared.testing import free_port
 from shared.zconfig import open_client
 
 PARTS = ("kb", "planner", "grounding-grasp", "grounding-scan", "sim", "recorder", "coordinator", "launcher")
-KILL_AT: dict[str, str] = {"planner": "/PLAN", "grounding-scan": "/GROUND_SCAN_POSES", "grounding-grasp": "/GROUND_REGION",
-                           "kb": "/AT_WORKSPACE"}
-"""The state whose start a part is killed at (the one that calls it); the others are killed as the base drives."""
-DRIVING = "/MOVE"
 DRIVE_DELAY_S = 0.5
 """How far into a drive the parts killed while driving are killed."""
 PACE = 4.0
@@ -260,29 +257,43 @@ def entering(path_end: str) -> Callable[[TaskEvent], bool]:
     return lambda e: e.kind == "enter" and e.path.endswith(path_end)
 
 
+def called(call: str) -> Callable[[TaskEvent], bool]:
+    """An event telling of a call just done (its exchange records just sent to the recorder)."""
+    return lambda e: e.kind == "step" and e.step is not None and e.step.call == call
+
+
+DRIVING = entering("/MOVE")
+KILL_AT: dict[str, Callable[[TaskEvent], bool]] = {
+    "planner": entering("/PLAN"), "grounding-scan": entering("/GROUND_SCAN_POSES"),
+    "grounding-grasp": entering("/GROUND_REGION"), "kb": entering("/AT_WORKSPACE"), "recorder": called("sim.navigate")}
+"""Where a part is killed: as the state that calls it starts, the recorder just after a call (its records on the
+way in); the others DRIVE_DELAY_S into the first drive."""
+
+
 def run_part(system: System, part: str, when: Callable[[TaskEvent], bool] | None = None, task_s: float = TASK_S) -> Row:
     """One fetch with `part` killed mid-fetch ("none": the baseline), at the task's first event matching `when`
     (default: where KILL_AT says, else DRIVE_DELAY_S into the first drive); what came of it."""
     before = system.recorder_losses()
-    t_start = time.monotonic()
+    t_start, start_ns = time.monotonic(), time.time_ns()
+    kill_ns = start_ns
     task_id = system.call("coordinator", "start", StartRequest(OBJECT, scenario=SCENARIO), StartReply).task_id
     row = Row(part, task_id)
     t_kill = t_start
     if part != "none":
-        at = KILL_AT.get(part, DRIVING)
-        system.wait_event(lambda e: e.task_id == task_id and (when or entering(at))(e), 60.0)
-        if when is None and at == DRIVING:
+        at = when or KILL_AT.get(part, DRIVING)
+        system.wait_event(lambda e: e.task_id == task_id and at(e), 60.0)
+        if at is DRIVING:
             time.sleep(DRIVE_DELAY_S)
         if part == "launcher":
             before = 0  # every counter starts again with the new recorder
-            t_kill = time.monotonic()
+            t_kill, kill_ns = time.monotonic(), time.time_ns()
             system.kill("launcher")
             assert system.up is not None
             system.up.wait(30)
             system.disconnect()
             row.restart_s = system.start()
         else:
-            t_kill = time.monotonic()
+            t_kill, kill_ns = time.monotonic(), time.time_ns()
             old = system.kill(part)
             if part == "coordinator":
                 stopped = base_stopped(system, t_kill + 10.0)
@@ -302,9 +313,57 @@ def run_part(system: System, part: str, when: Callable[[TaskEvent], bool] | None
     row.time_to_outcome_s = time.monotonic() - t_kill
     row.extra["task_s"] = time.monotonic() - t_start
     row.outcome, row.reason, row.resumes = status.result.outcome, status.result.reason, status.resumes
-    time.sleep(1.0)  # the last records reach the recorder (its pairing window, a flush)
+    end_ns = time.time_ns()
+    time.sleep(1.5)  # the last records reach the disk (the recorder's pairing window, then a flush)
     row.records_lost = system.recorder_losses() - before
+    if part not in ("coordinator", "launcher"):  # the coordinator numbers its records afresh when it restarts
+        missing, last_kept = missing_around(coordinator_records(system.root), start_ns, end_ns)
+        row.extra["coordinator_records_missing"] = missing
+        if last_kept is not None:
+            row.extra["loss_window_s"] = (kill_ns - last_kept) / 1e9
     return row
+
+
+def coordinator_records(root: Path) -> list[tuple[int, int]]:
+    """(seq, reply ns: about when it was sent) of the coordinator's records in the logs under `root` (run.mcap and its continuations, each
+    read as `srs log recover` reads a file cut short). The coordinator's records are never joined into another
+    process's (only the bench, which records nothing, calls it), so every one sent is there unless lost."""
+    from mcap.reader import make_reader
+
+    from shared.recording.logfile import recover
+
+    decode = msgspec.json.Decoder(Exchange).decode
+    found = []
+    for n, log_file in enumerate(sorted(root.glob("run*.mcap"))):
+        fixed = root / "recovered" / f"{n}.mcap"
+        fixed.parent.mkdir(exist_ok=True)
+        try:
+            recover(log_file, fixed)
+        except Exception:
+            continue
+        with open(fixed, "rb") as f:
+            for _, _, message in make_reader(f).iter_messages():  # by content: sim/state is a method's and a topic's key
+                try:
+                    rec = decode(message.data)
+                except msgspec.DecodeError:
+                    continue
+                if rec.process == "coordinator":
+                    found.append((rec.seq, rec.reply_ns))
+    return found
+
+
+def missing_around(records: list[tuple[int, int]], start_ns: int, end_ns: int) -> tuple[int, int | None]:
+    """Of the seqs between the first and the last record sent from `start_ns` to `end_ns` (one run of the process):
+    how many are in no log, and when the kept record just before the first missing one was sent (what was lost
+    was sent after it)."""
+    sent = {seq: ns for seq, ns in records}
+    inside = [seq for seq, ns in records if start_ns <= ns <= end_ns]
+    if not inside:
+        return 0, None
+    gone = [seq for seq in range(min(inside), max(inside) + 1) if seq not in sent]
+    if not gone:
+        return 0, None
+    return len(gone), max((ns for seq, ns in records if seq < gone[0]), default=None)
 
 
 def bench_faults(root: Path, parts: tuple[str, ...] = PARTS, progress: Callable[[str], None] = lambda _: None) -> dict[str, Any]:
@@ -322,20 +381,26 @@ def bench_faults(root: Path, parts: tuple[str, ...] = PARTS, progress: Callable[
     sim_row = next((r for r in rows if r.part == "sim"), None)
     sim_ok = sim_row is None or sim_row.outcome == "succeeded" or bool(sim_row.reason)
     return {"rows": [msgspec.to_builtins(r) for r in rows], "baseline_s": base, "target_met": target and sim_ok,
-            "records_lost_outside_recorder_kill": sum(r.records_lost or 0 for r in rows if r.part not in ("recorder", "launcher"))}
+            "records_lost_outside_recorder_kill": sum(r.records_lost or 0 for r in rows if r.part not in ("recorder", "launcher")),
+            "recorder_loss_window_s": next((r.extra.get("loss_window_s") for r in rows if r.part == "recorder"), None)}
 
 
 def table(figures: dict[str, Any]) -> Any:
     """The rows as a rich table."""
     from rich.table import Table
 
-    t = Table(title=f"bench faults (baseline fetch {figures['baseline_s']:.1f} s)")
-    for col in ("killed", "restart", "task", "time to outcome", "× baseline", "records lost", "resumes", "reason"):
+    window = figures.get("recorder_loss_window_s")
+    t = Table(title=f"bench faults: baseline fetch {figures['baseline_s']:.1f} s" +
+              (f"; the killed recorder lost only what was sent in its last ≤ {window:.2f} s" if window is not None else ""))
+    for col in ("killed", "restart", "task", "time to outcome", "task × baseline", "records lost (counted / coordinator's missing)",
+                "resumes", "reason"):
         t.add_column(col)
     for r in figures["rows"]:
         ratio = r["extra"].get("slower_than_baseline")
+        stopped = f"base stopped {r['base_stopped_s']:.2f} s after the kill" if r["base_stopped_s"] is not None else ""
         t.add_row(r["part"], "—" if r["restart_s"] is None else f"{r['restart_s']:.2f} s", r["outcome"],
                   "—" if r["time_to_outcome_s"] is None else f"{r['time_to_outcome_s']:.1f} s",
-                  "—" if ratio is None else f"{ratio:.2f}", "—" if r["records_lost"] is None else str(r["records_lost"]),
-                  str(r["resumes"]), (r["reason"] or "")[:90] + (f" (base stopped in {r['base_stopped_s']:.2f} s)" if r["base_stopped_s"] is not None else ""))
+                  "—" if ratio is None else f"{ratio:.2f}",
+                  f"{'—' if r['records_lost'] is None else r['records_lost']} / {r['extra'].get('coordinator_records_missing', '—')}",
+                  str(r["resumes"]), "; ".join(x for x in (r["reason"], stopped) if x))
     return t

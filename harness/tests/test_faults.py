@@ -82,10 +82,14 @@ def test_after_the_launcher_is_killed_the_task_is_reported_interrupted_with_its_
 
 
 @pytest.mark.slow
-def test_bench_core_runs_the_baseline_and_a_killed_part_end_to_end(tmp_path: Path) -> None:
-    figures = bench_faults(tmp_path, parts=("grounding-grasp",))
+def test_bench_core_runs_the_baseline_and_killed_parts_end_to_end(tmp_path: Path) -> None:
+    figures = bench_faults(tmp_path, parts=("grounding-grasp", "recorder"))
     rows = {r["part"]: r for r in figures["rows"]}
-    assert set(rows) == {"none", "grounding-grasp"} and set(PARTS) >= {"grounding-grasp"}
-    assert rows["none"]["outcome"] == rows["grounding-grasp"]["outcome"] == "succeeded"
-    assert rows["grounding-grasp"]["restart_s"] > 0 and rows["grounding-grasp"]["records_lost"] == 0
-    assert figures["target_met"] and figures["baseline_s"] > 0
+    assert set(rows) == {"none", "grounding-grasp", "recorder"} and set(PARTS) >= set(rows) - {"none"}
+    assert all(r["outcome"] == "succeeded" for r in rows.values()) and figures["target_met"]
+    assert rows["grounding-grasp"]["restart_s"] > 0 and figures["baseline_s"] > 0
+    for quiet in ("none", "grounding-grasp"):  # nothing lost while the recorder runs, and the log agrees
+        assert rows[quiet]["records_lost"] == 0 and rows[quiet]["extra"]["coordinator_records_missing"] == 0
+    # killed just after a call, the recorder may lose that call's records: its successor counts every one lost
+    killed = rows["recorder"]
+    assert killed["records_lost"] >= killed["extra"]["coordinator_records_missing"]

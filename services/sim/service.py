@@ -39,6 +39,10 @@ def build(ctx: ServiceContext) -> None:
     viz = SimViz(sim, ctx.publish, robot)  # sim/<robot> in a fleet: frames <robot>/base_link
     stop_when_unattended(ctx, sim, f"coordinator/{robot}" if robot else "coordinator")
 
+    if options.scenario:  # before any method is served: a call must not meet the world loaded but not yet drawn
+        request = m.ResetRequest(options.scenario)
+        viz.after(request, sim.reset(request))
+
     def serve(method: str, request_type: type, reply_type: type, action: Callable[[Any], Any], idempotent: bool = True,
               max_bytes: int = DEFAULT_REQUEST_BYTES) -> None:
         """Register one method (a SimFailure is answered with its code); the state is published after success.
@@ -64,9 +68,6 @@ def build(ctx: ServiceContext) -> None:
     serve("walk_human", m.HumanWalkRequest, m.HumanWalkReply, sim.walk_human, idempotent=False)
     serve("sense_human", m.SenseHumanRequest, m.HumanReply, lambda _: sim.sense_human())
     serve("state", m.StateRequest, m.SimState, lambda _: sim.state())
-    if options.scenario:
-        request = m.ResetRequest(options.scenario)
-        viz.after(request, sim.reset(request))
 
 
 def stop_when_unattended(ctx: ServiceContext, sim: Simulation, coordinator: str) -> None:

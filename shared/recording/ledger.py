@@ -5,7 +5,6 @@ recorder taking a process's first record it sees for where it joined)."""
 
 from __future__ import annotations
 
-import contextlib
 import logging
 import os
 from collections.abc import Iterable
@@ -36,7 +35,7 @@ class Ledger:
         self.accounted: dict[str, int] = {}
         self.before: dict[str, tuple[int, int]] = {}
         """The predecessor's (top, accounted) of the processes not heard from yet."""
-        with contextlib.suppress(FileNotFoundError):
+        if path.exists():
             try:
                 self.before = dict(msgspec.json.decode(path.read_bytes(), type=_Saved).processes)
             except (OSError, msgspec.DecodeError) as exc:
