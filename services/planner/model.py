@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import Literal as Kind
+from typing import NamedTuple
 
 from services.planner.sexpr import PddlError
 
@@ -12,39 +13,34 @@ Atom = tuple[str, ...]
 """A predicate name followed by its arguments (variables start with '?'); '=' is equality."""
 
 
-@dataclass(frozen=True, slots=True)
-class Literal:
+class Literal(NamedTuple):
     """An atom that must hold (positive) or must not hold (negative)."""
 
     atom: Atom
     positive: bool
 
 
-@dataclass(frozen=True, slots=True)
-class Parameter:
+class Parameter(NamedTuple):
     """An action parameter or quantified variable and the types it may take (more than one for `either`)."""
 
     name: str
     types: tuple[str, ...]
 
 
-@dataclass(frozen=True, slots=True)
-class Junction:
+class Junction(NamedTuple):
     """`(and ...)` or `(or ...)` of formulas; an empty `and` is true, an empty `or` false."""
 
     kind: Kind["and", "or"]
     parts: tuple[Formula, ...]
 
 
-@dataclass(frozen=True, slots=True)
-class Not:
+class Not(NamedTuple):
     """The negation of a formula that is not an atom (a negated atom is a negative Literal)."""
 
     part: Formula
 
 
-@dataclass(frozen=True, slots=True)
-class Quantified:
+class Quantified(NamedTuple):
     """`(forall (vars) body)` or `(exists (vars) body)` over the problem's objects of the vars' types."""
 
     kind: Kind["forall", "exists"]
@@ -59,8 +55,7 @@ CostTerm = int | Atom
 """What `(increase (total-cost) X)` adds: a constant, or a static function term such as (road-length ?a ?b)."""
 
 
-@dataclass(frozen=True, slots=True)
-class Effect:
+class Effect(NamedTuple):
     """One literal an action adds (positive) or deletes, for every binding of `variables` (forall)
     under which `condition` (when) holds in the state the action is applied to."""
 
@@ -69,8 +64,7 @@ class Effect:
     literal: Literal
 
 
-@dataclass(frozen=True, slots=True)
-class ActionSchema:
+class ActionSchema(NamedTuple):
     """An operator schema: typed parameters, a precondition formula, effects, and its cost terms."""
 
     name: str

@@ -7,7 +7,7 @@ conjunctions (the conditional effects themselves are compiled per ground action,
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from services.planner.model import Atom, CostTerm, Formula, Junction, Literal, Not, Parameter, Problem
 from services.planner.sexpr import PddlError
@@ -20,8 +20,7 @@ GOAL_ACTION = "#goal"
 appear in a PDDL name, so it cannot clash); it is dropped from the plan."""
 
 
-@dataclass(frozen=True, slots=True)
-class CondEffect:
+class CondEffect(NamedTuple):
     """A literal effect for every binding of `variables` under which the literals `condition` hold."""
 
     variables: tuple[Parameter, ...]
@@ -29,8 +28,7 @@ class CondEffect:
     literal: Literal
 
 
-@dataclass(frozen=True, slots=True)
-class StripsSchema:
+class StripsSchema(NamedTuple):
     """One STRIPS variant of an action: the first `shown` parameters are the action's own (what a
     plan step prints), the rest come from existential quantifiers."""
 

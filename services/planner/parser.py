@@ -233,47 +233,51 @@ def _is_total_cost(node: Node) -> bool:
     return isinstance(node, list) and tuple([s for s in node if isinstance(s, str)]) == COST
 
 
-def _effects(
-    parent: list[Node], i: int, ctx: _Context, functions: dict[str, int], variables: tuple[Parameter, ...] = (), condition: Formula = TRUE
-) -> tuple[list[Effect], list[CostTerm]]:
+def _effects(parent: list[Node], i: int, ctx: _Context, functions: dict[str, int]) -> tuple[list[Effect], list[CostTerm]]:
     """Flatten the effect at parent[i] (and, forall, when, not, increase of total-cost) into literal
     effects with their variables and condition, and the action's cost terms."""
-    lst = _list(parent, i, "an effect")
     effects: list[Effect] = []
     costs: list[CostTerm] = []
+    _collect(parent, i, ctx, functions, (), TRUE, effects, costs)
+    return effects, costs
+
+
+def _collect(
+    parent: list[Node], i: int, ctx: _Context, functions: dict[str, int], variables: tuple[Parameter, ...], condition: Formula,
+    effects: list[Effect], costs: list[CostTerm],
+) -> None:
+    """Append the literal effects and cost terms of the effect at parent[i] under `variables` and `condition`."""
+    lst = _list(parent, i, "an effect")
     if not lst:
-        return effects, costs
+        return
     head = _head(lst)
     n = len(lst) - 1
     if head == "and":
         for j in range(1, n + 1):
-            e, c = _effects(lst, j, ctx, functions, variables, condition)
-            effects += e
-            costs += c
+            _collect(lst, j, ctx, functions, variables, condition, effects, costs)
+    elif head == "not":
+        if n != 1:
+            raise Located("'not' takes exactly one atom", lst)
+        effects.append(Effect(variables, condition, Literal(_effect_atom(_list(lst, 1, "an atom"), ctx), False)))
     elif head == "forall":
         if n != 2:
             raise Located("'forall' takes a variable list and an effect", lst)
         new = _variables(lst, 1, ctx.types)
-        return _effects(lst, 2, ctx.scoped(new), functions, variables + new, condition)
+        _collect(lst, 2, ctx.scoped(new), functions, variables + new, condition, effects, costs)
     elif head == "when":
         if n != 2:
             raise Located("'when' takes a condition and an effect", lst)
         cond = _formula(lst, 1, ctx, "an effect condition")
         both = cond if condition == TRUE else Junction("and", (condition, cond))
-        return _effects(lst, 2, ctx, functions, variables, both)
+        _collect(lst, 2, ctx, functions, variables, both, effects, costs)
     elif head == "increase" and n == 2 and _is_total_cost(lst[1]):
         if variables or condition != TRUE:
             raise _outside("an action cost under 'forall' or 'when'", lst)
         costs.append(_cost(lst, 2, ctx, functions))
     elif head in NUMERIC or head in ("or", "exists", "imply"):
         raise _outside(f"numeric fluents ('{head}')" if head in NUMERIC else f"'{head}' in an effect", lst)
-    elif head == "not":
-        if n != 1:
-            raise Located("'not' takes exactly one atom", lst)
-        effects.append(Effect(variables, condition, Literal(_effect_atom(_list(lst, 1, "an atom"), ctx), False)))
     else:
         effects.append(Effect(variables, condition, Literal(_effect_atom(lst, ctx), True)))
-    return effects, costs
 
 
 def _effect_atom(lst: list[Node], ctx: _Context) -> Atom:

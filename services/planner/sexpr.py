@@ -12,6 +12,8 @@ from shared.errors import DomainError
 
 _TOKEN = re.compile(r"\n|;[^\n]*|\(|\)|[^\s();]+")
 _FAST_TOKEN = re.compile(r";[^\n]*|\(|\)|[^\s();]+")
+_COMMENT = re.compile(r";[^\n]*")
+_PARENS = re.compile(r"([()])")
 MAX_DEPTH = 100
 """Deepest nesting of parentheses accepted: real PDDL stays far below it, and it bounds the
 recursion of the later passes (formula normalisation) well inside Python's stack."""
@@ -72,24 +74,28 @@ def read_file(path: Path | str) -> str:
 
 def read(text: str) -> list[Node]:
     """Parse one top-level parenthesised expression into nested lists of symbols; comments (';' to
-    end of line) are ignored.  One pass over the tokens with no per-symbol objects (parsing is most
-    of a small task's time); malformed text is read again by `_diagnose` for a line-numbered error."""
-    root: list[Node] = []
+    end of line) are ignored.  The text is split at parentheses, so Python steps once per list and
+    the symbols between are split off in C (parsing is most of a small task's time); malformed text
+    is read again by `_diagnose` for a line-numbered error."""
+    parts = _PARENS.split(_COMMENT.sub("", text.lower().removeprefix("\ufeff")))
+    root: list[Node] = parts[0].split()  # type: ignore[assignment]
     cur = root
     stack: list[list[Node]] = []
+    it = iter(parts)
+    next(it)
     try:
-        for tok in _FAST_TOKEN.findall(text.lower().removeprefix("\ufeff")):
-            if tok == "(":
+        for paren, chunk in zip(it, it, strict=True):
+            if paren == "(":
                 new: list[Node] = []
                 cur.append(new)
                 stack.append(cur)
                 cur = new
                 if len(stack) > MAX_DEPTH:
                     break
-            elif tok == ")":
+            else:
                 cur = stack.pop()
-            elif tok[0] != ";":
-                cur.append(tok)
+            if chunk and not chunk.isspace():
+                cur.extend(chunk.split())
     except IndexError:
         pass
     else:
