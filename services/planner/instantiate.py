@@ -58,47 +58,83 @@ def fluent_predicates(schemas: list[StripsSchema]) -> set[str]:
 
 
 class _Schema:
-    """An action schema with its atoms as templates over [parameter values..., constants..., predicates...]."""
+    """An action schema with its atoms as templates over [parameter values..., constants..., predicates...],
+    and the order its parameters are bound in: each next one proposed by a static atom whose other
+    parameters are bound already where one exists (a join order, as classical translators use),
+    else the one with the fewest objects."""
 
-    def __init__(self, schema: StripsSchema, statics: set[str], init: frozenset[Atom]) -> None:
+    def __init__(self, schema: StripsSchema, statics: set[str], init: frozenset[Atom], sizes: list[int]) -> None:
         self.schema = schema
         names = [p.name for p in schema.parameters]
         atoms = [lit.atom for lit in schema.precondition] + list(schema.add + schema.delete)
-        constants = sorted({t for atom in atoms for t in atom[1:] if not t.startswith("?")})
+        constants = sorted({t for atom in atoms for t in atom[1:] if t[0] != "?"})
         predicates = sorted({atom[0] for atom in atoms})
         self.fixed = constants + predicates
         slot = {n: i for i, n in enumerate(names)}
         slot.update((c, len(names) + i) for i, c in enumerate(constants))
-        pred_slot = {p: len(names) + len(constants) + i for i, p in enumerate(predicates)}
-
-        def template(atom: Atom) -> Template:
-            """The atom as a getter (a zero-arity atom is a one-item slice, so values must be a tuple)."""
-            p = pred_slot[atom[0]]
-            return itemgetter(p, *[slot[t] for t in atom[1:]]) if len(atom) > 1 else itemgetter(slice(p, p + 1))
-
+        self._slot = slot
+        self._pred_slot = {p: len(names) + len(constants) + i for i, p in enumerate(predicates)}
         n = len(names)
         self.static_ok = True
+        static: list[tuple[Literal, list[int]]] = []
+        for lit in schema.precondition:
+            if lit.atom[0] in statics:
+                slots = [slot[t] for t in lit.atom[1:]]
+                if any(i < n for i in slots):
+                    static.append((lit, slots))
+                elif (lit.atom in init) != lit.positive:
+                    self.static_ok = False
+        self.order: list[int] = []
         self.static_checks: list[list[tuple[Template, bool]]] = [[] for _ in range(n)]
         self.generators: list[tuple[str, int, tuple[int, ...]] | None] = [None] * n
-        self.pre_pos: list[Template] = []
-        self.pre_neg: list[Template] = []
-        for lit in schema.precondition:
-            if lit.atom[0] not in statics:
-                (self.pre_pos if lit.positive else self.pre_neg).append(template(lit.atom))
+        if not self.static_ok:
+            return
+        bound: set[int] = set()
+        while len(self.order) < n:
+            pick = None
+            for lit, slots in static:
+                if not lit.positive:
+                    continue
+                free = [i for i in slots if i < n and i not in bound]
+                if len(free) == 1 and slots.count(free[0]) == 1:
+                    pick = free[0]
+                    pos = slots.index(pick)
+                    self.generators[pick] = (lit.atom[0], pos, tuple(slots[:pos] + slots[pos + 1 :]))
+                    break
+            if pick is None:
+                pick = min((i for i in range(n) if i not in bound), key=lambda i: sizes[i])
+            self.order.append(pick)
+            bound.add(pick)
+        position = {p: k for k, p in enumerate(self.order)}
+        for lit, slots in static:
+            last = max(position[i] for i in slots if i < n)
+            gen = self.generators[self.order[last]]
+            if gen is not None and lit.positive and gen[0] == lit.atom[0] and len(slots) == len(gen[2]) + 1 and _is_generator(slots, gen):
                 continue
-            slots = [slot[t] for t in lit.atom[1:]]
-            params = [i for i in slots if i < n]
-            if not params:
-                self.static_ok &= (lit.atom in init) == lit.positive
-                continue
-            i = max(params)
-            if lit.positive and self.generators[i] is None and slots.count(i) == 1:
-                pos = slots.index(i)
-                self.generators[i] = (lit.atom[0], pos, tuple(slots[:pos] + slots[pos + 1 :]))
-            else:
-                self.static_checks[i].append((template(lit.atom), lit.positive))
-        self.add = [template(a) for a in schema.add]
-        self.delete = [template(a) for a in schema.delete]
+            self.static_checks[last].append((self.template(lit.atom), lit.positive))
+
+    def template(self, atom: Atom) -> Template:
+        """The atom as a getter (a zero-arity atom is a one-item slice, so values must be a tuple)."""
+        p = self._pred_slot[atom[0]]
+        slot = self._slot
+        return itemgetter(p, *[slot[t] for t in atom[1:]]) if len(atom) > 1 else itemgetter(slice(p, p + 1))
+
+    def templates(self, statics: set[str]) -> tuple[list[Template], list[Template], list[Template], list[Template]]:
+        """Getters of the fluent preconditions (positive, negative), adds and deletes; built only for
+        schemas that have bindings."""
+        pre = [lit for lit in self.schema.precondition if lit.atom[0] not in statics]
+        return (
+            [self.template(lit.atom) for lit in pre if lit.positive],
+            [self.template(lit.atom) for lit in pre if not lit.positive],
+            [self.template(a) for a in self.schema.add],
+            [self.template(a) for a in self.schema.delete],
+        )
+
+
+def _is_generator(slots: list[int], gen: tuple[str, int, tuple[int, ...]]) -> bool:
+    """Whether a static atom's argument slots are exactly those the generator was made from."""
+    _, pos, others = gen
+    return tuple(slots[:pos] + slots[pos + 1 :]) == others
 
 
 class _StaticIndex:
@@ -125,17 +161,22 @@ class _StaticIndex:
 
 
 def _bindings(s: _Schema, domains: list[list[str]], init: frozenset[Atom], index: _StaticIndex) -> list[tuple[str, ...]]:
-    """All value tuples (parameters, constants, predicates) over `domains` satisfying the static preconditions."""
+    """All value tuples (parameters, constants, predicates) over `domains` satisfying the static
+    preconditions, binding the parameters in the schema's join order."""
     n = len(domains)
+    if not s.static_ok:
+        return []
+    order = s.order
     allowed = [set(d) for d in domains]
     values: list[str] = [""] * n + s.fixed
     out: list[tuple[str, ...]] = []
 
-    def extend(i: int) -> None:
-        """Bind parameter i to each candidate in turn, pruning on the static literals."""
-        if i == n:
+    def extend(k: int) -> None:
+        """Bind the k-th parameter of the join order to each candidate in turn, pruning on the static literals."""
+        if k == n:
             out.append(tuple(values))
             return
+        i = order[k]
         gen = s.generators[i]
         if gen is None:
             candidates = domains[i]
@@ -143,17 +184,16 @@ def _bindings(s: _Schema, domains: list[list[str]], init: frozenset[Atom], index
             pred, pos, others = gen
             ok = allowed[i]
             candidates = [o for o in index.completions(pred, pos, tuple([values[j] for j in others])) if o in ok]
-        checks = s.static_checks[i]
+        checks = s.static_checks[k]
         for obj in candidates:
             values[i] = obj
             for t, positive in checks:
                 if (t(values) in init) != positive:
                     break
             else:
-                extend(i + 1)
+                extend(k + 1)
 
-    if s.static_ok:
-        extend(0)
+    extend(0)
     return out
 
 
@@ -238,22 +278,26 @@ def instantiate(problem: Problem) -> GroundTask:
     objects: dict[tuple[str, ...], list[str]] = {}
     actions: list[GroundAction] = []
     for schema in schemas:
-        s = _Schema(schema, statics, init)
         n = len(schema.parameters)
         names = [p.name for p in schema.parameters]
         for p in schema.parameters:
             if p.types not in objects:
                 objects[p.types] = problem.objects_of(p.types)
         domains = [objects[p.types] for p in schema.parameters]
+        s = _Schema(schema, statics, init, [len(d) for d in domains])
+        bindings = _bindings(s, domains, init, index)
+        if not bindings:
+            continue
+        t_pos, t_neg, t_add, t_delete = s.templates(statics)
         fixed_cost = problem.cost_of(schema.cost, {}) if all(isinstance(t, int) for t in schema.cost) else None
-        for values in _bindings(s, domains, init, index):
+        for values in bindings:
             shown = values[: schema.shown]
             binding = dict(zip(names, values[:n], strict=True)) if schema.conditional or fixed_cost is None else {}
             cost = fixed_cost if fixed_cost is not None else problem.cost_of(schema.cost, binding)
-            pre_pos = frozenset([t(values) for t in s.pre_pos])
-            pre_neg = frozenset([t(values) for t in s.pre_neg]) if s.pre_neg else _EMPTY
-            add = frozenset([t(values) for t in s.add])
-            delete = frozenset([t(values) for t in s.delete])
+            pre_pos = frozenset([t(values) for t in t_pos])
+            pre_neg = frozenset([t(values) for t in t_neg]) if t_neg else _EMPTY
+            add = frozenset([t(values) for t in t_add])
+            delete = frozenset([t(values) for t in t_delete])
             if not schema.conditional:
                 actions.append(GroundAction(schema.name, shown, pre_pos, pre_neg, add, delete if add.isdisjoint(delete) else delete - add, cost))
                 continue
