@@ -3,7 +3,7 @@ code its RPC reply carries; the RPC server maps it to an ErrorReply and the `srs
 
 from __future__ import annotations
 
-from shared.messages.errors import ERROR_CODES, ErrorCode
+from shared.messages.error_codes import ERROR_CODES, ErrorCode
 
 
 class DomainError(ValueError):

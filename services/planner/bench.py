@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import logging
 import multiprocessing as mp
+import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -23,9 +25,10 @@ from services.planner.fetch import DOMAIN_FILE, fetch_domain, plan_fetch
 from services.planner.ipc import PYPERPLAN_DOMAINS, task_paths
 from services.planner.parser import parse_domain, parse_problem
 from services.planner.planner import SEARCHES as OUR_SEARCHES
-from services.planner.planner import SearchName, solve
+from services.planner.planner import solve
 from services.planner.search import Limits
 from services.planner.sexpr import read_file
+from shared.messages.planner import SearchName
 
 PYPERPLAN_SEARCH = {"astar": ("astar", "hmax"), "gbfs": ("gbf", "hff")}
 FETCH_OBJECTS = {"item": ["MilkBox0"], "workspace": ["Dishwasher0", "Table0", "Fridge0", "Sink0"], "place": ["home", "order", "charging"]}
@@ -128,20 +131,36 @@ def fetch_latencies(n: int) -> list[float]:
     return samples
 
 
+def children_cpu() -> float:
+    """CPU seconds (user + system) used so far by this process's finished children."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def startup_overheads(runs: int) -> dict[str, float]:
-    """Median wall milliseconds that `srs plan --help` and a small `srs plan` (gripper task 1)
-    take beyond the bare interpreter, all three started as fresh processes in this run."""
+    """Median milliseconds that `srs plan --help` and a small `srs plan` (gripper task 1) take
+    beyond the bare interpreter, all three started as fresh processes in this run: CPU time (steady
+    on a loaded machine) and wall time.  Byte code is cached in a temporary directory even where
+    PYTHONDONTWRITEBYTECODE is set, as an installed package has it, and one untimed round fills it."""
     srs = [sys.executable, "-m", "shared.cli"]
     ((dom, prob),) = task_paths("gripper", [1])
     commands = {"bare": [sys.executable, "-c", "pass"], "plan_help": [*srs, "plan", "--help"], "plan_small": [*srs, "plan", "--domain", str(dom), "--problem", str(prob)]}
-    samples: dict[str, list[float]] = {k: [] for k in commands}
-    for _ in range(runs):
-        for key, argv in commands.items():
-            t0 = time.perf_counter()
-            subprocess.run(argv, check=True, capture_output=True)
-            samples[key].append(time.perf_counter() - t0)
-    bare = statistics.median(samples["bare"])
-    return {"bare_interpreter_ms": bare * 1e3} | {f"{k}_over_bare_ms": (statistics.median(v) - bare) * 1e3 for k, v in samples.items() if k != "bare"}
+    cpu: dict[str, list[float]] = {k: [] for k in commands}
+    wall: dict[str, list[float]] = {k: [] for k in commands}
+    with tempfile.TemporaryDirectory() as cache:
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"} | {"PYTHONPYCACHEPREFIX": cache}
+        for round_ in range(runs + 1):
+            for key, argv in commands.items():
+                c0, t0 = children_cpu(), time.perf_counter()
+                subprocess.run(argv, check=True, capture_output=True, env=env)
+                if round_:
+                    wall[key].append(time.perf_counter() - t0)
+                    cpu[key].append(children_cpu() - c0)
+    out = {"bare_interpreter_cpu_ms": statistics.median(cpu["bare"]) * 1e3, "bare_interpreter_wall_ms": statistics.median(wall["bare"]) * 1e3}
+    for kind, samples in (("cpu", cpu), ("wall", wall)):
+        bare = statistics.median(samples["bare"])
+        out |= {f"{k}_over_bare_{kind}_ms": (statistics.median(v) - bare) * 1e3 for k, v in samples.items() if k != "bare"}
+    return out
 
 
 @dataclass(frozen=True, slots=True)

@@ -6,14 +6,13 @@ from __future__ import annotations
 
 import importlib.util
 import re
-import resource
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-from services.planner.bench import Run
-from services.planner.planner import SearchName
+from services.planner.bench import Run, children_cpu
+from shared.messages.planner import SearchName
 
 CONFIGS: dict[SearchName, list[str]] = {
     "gbfs": ["--evaluator", "h=ff()", "--search", "lazy_greedy([h], preferred=[h])"],
@@ -33,12 +32,6 @@ def driver() -> Path | None:
     return script if script.is_file() else None
 
 
-def _children_cpu() -> float:
-    """CPU seconds (user + system) used so far by this process's finished children."""
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
-
-
 def fd_run(domain_file: Path, problem_file: Path, search: SearchName, timeout_s: float, config: list[str] | None = None) -> Run:
     """One whole Fast Downward call: its CPU time (driver, translator, search), plan length and cost;
     `config` replaces the configuration comparable to `search`."""
@@ -48,12 +41,12 @@ def fd_run(domain_file: Path, problem_file: Path, search: SearchName, timeout_s:
     with tempfile.TemporaryDirectory() as work:
         plan = Path(work) / "plan"
         argv = [sys.executable, str(script), "--plan-file", str(plan), str(domain_file.resolve()), str(problem_file.resolve()), *(config or CONFIGS[search])]
-        before = _children_cpu()
+        before = children_cpu()
         try:
             done = subprocess.run(argv, cwd=work, capture_output=True, text=True, timeout=timeout_s, check=False)
         except subprocess.TimeoutExpired:
             return Run(None, None)
-        seconds = _children_cpu() - before
+        seconds = children_cpu() - before
         if done.returncode != 0 or not plan.is_file():
             last = (done.stdout.strip().splitlines() or ["no output"])[-1]
             return Run(None, None, None, f"exit {done.returncode}: {last[:100]}")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from services.planner.compact import CompactTask, compile_task
 from services.planner.heuristics import Relaxation
@@ -13,7 +14,9 @@ from services.planner.model import Problem
 from services.planner.normalize import GOAL_ACTION
 from services.planner.search import Limits, SearchResult, astar, greedy_best_first
 from services.planner.validate import InvalidPlan, validate
-from shared.messages.planner import SearchName
+
+if TYPE_CHECKING:
+    from shared.messages.planner import SearchName
 
 Search = Callable[[CompactTask, Relaxation, Limits], SearchResult]
 SEARCHES: dict[SearchName, Search] = {

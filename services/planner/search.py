@@ -13,7 +13,7 @@ from services.planner.compact import CompactTask
 from services.planner.heuristics import INF
 from services.planner.successors import SuccessorGenerator, true_facts
 from shared.errors import DomainError
-from shared.messages.errors import ErrorCode
+from shared.messages.error_codes import ErrorCode
 
 Heuristic = Callable[[int, list[int]], float]
 NODE_BYTES = 230

@@ -4,7 +4,6 @@ from the text only when an error names it."""
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TypeAlias
 
@@ -46,12 +45,13 @@ class Located(PddlError):
         self.text, self.where = message, where
 
 
-@dataclass(slots=True)
 class _SList:
     """A list and the line of its opening parenthesis, built only to diagnose malformed text."""
 
-    items: list[_SList | str]
-    line: int
+    __slots__ = ("items", "line")
+
+    def __init__(self, items: list[_SList | str], line: int) -> None:
+        self.items, self.line = items, line
 
     def head(self) -> str:
         """The first symbol of the list, or '' when it is empty or starts with a list."""

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Literal
-
 import msgspec
 
-ErrorCode = Literal["bad_request", "not_found", "unreachable", "no_solution", "timeout", "unavailable", "internal"]
-ERROR_CODES: tuple[str, ...] = ErrorCode.__args__  # type: ignore[attr-defined]
+from shared.messages.error_codes import ERROR_CODES, ErrorCode
+
+__all__ = ["ERROR_CODES", "ErrorCode", "ErrorReply"]
 
 
 class ErrorReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):

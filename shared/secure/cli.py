@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import ipaddress
-import logging
 import os
 from pathlib import Path
 
@@ -40,6 +39,8 @@ def check_exposure(listen: str, insecure: bool) -> None:
     if not insecure:
         raise click.UsageError(f"--listen {listen} is reachable from other hosts: give --secure DIR "
                                "(see `srs secure init`), or --insecure to run unauthenticated anyway")
+    import logging  # only here: every srs command imports this module
+
     logging.getLogger("srs.secure").warning("listening on %s WITHOUT authentication or access control (--insecure): "
                                             "anyone who reaches it can drive the robot and read the log", listen)
 

@@ -12,9 +12,10 @@ import pytest
 
 from services.planner.model import Problem
 from services.planner.parser import parse_domain, parse_problem
-from services.planner.planner import SEARCHES, SearchName, solve
+from services.planner.planner import SEARCHES, solve
 from services.planner.sexpr import PddlError
 from services.planner.validate import effects, holds
+from shared.messages.planner import SearchName
 
 BRIEFCASE = """(define (domain briefcase)
   (:requirements :adl :equality)

@@ -13,8 +13,9 @@ from pyperplan.planner import HEURISTICS, SEARCHES, _ground, _parse
 
 from services.planner.ipc import task_paths
 from services.planner.parser import parse_domain, parse_problem
-from services.planner.planner import SearchName, solve
+from services.planner.planner import solve
 from services.planner.sexpr import read_file
+from shared.messages.planner import SearchName
 
 ASTAR_TASKS = {
     "blocks": [1, 2, 3, 4],
