@@ -22,6 +22,7 @@ from services.kb.semantic_map import map_triples, ontology_triples
 from services.kb.sparql_sandbox import Snapshot, SparqlSandbox
 from services.kb.vocabulary import KB_NAME, srs, text
 from shared.environment import load_environment
+from shared.geometry import Point2
 from shared.messages.kb import (
     Change,
     FactsReply,
@@ -161,8 +162,9 @@ class KnowledgeBase:
         with self._lock:
             items = [reads.object_info(self._store, obj)] if obj is not None else reads.objects(self._store)
             candidates = {i.name: [w.furniture.name for w in reads.workspaces(self._store, i)] for i in items}
-            return facts(items, candidates, [f.name for f in reads.furniture(self._store)],
-                         [p.name for p in reads.places(self._store)], reads.robot_at(self._store))
+            pieces, places = reads.furniture(self._store), reads.places(self._store)
+            positions = {f.name: Point2(f.x, f.y) for f in pieces} | {p.name: Point2(p.x, p.y) for p in places}
+            return facts(items, candidates, [f.name for f in pieces], [p.name for p in places], reads.robot_at(self._store), positions)
 
     def sparql_snapshot(self) -> Snapshot:
         """(version, N-Quads dump) of the current state, cached until the next change."""

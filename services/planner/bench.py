@@ -21,18 +21,25 @@ from pathlib import Path
 
 from pyperplan.planner import HEURISTICS, SEARCHES, search_plan
 
-from services.planner.fetch import DOMAIN_FILE, fetch_domain, plan_fetch
+from services.planner.fetch import DOMAIN_FILE, distances, fetch_domain, plan_fetch
 from services.planner.ipc import PYPERPLAN_DOMAINS, task_paths
 from services.planner.parser import parse_domain, parse_problem
 from services.planner.planner import SEARCHES as OUR_SEARCHES
 from services.planner.planner import solve
 from services.planner.search import Limits
 from services.planner.sexpr import read_file
+from shared.environment import load_environment
 from shared.messages.planner import SearchName
 
 PYPERPLAN_SEARCH = {"astar": ("astar", "hmax"), "gbfs": ("gbf", "hff")}
 FETCH_OBJECTS = {"item": ["MilkBox0"], "workspace": ["Dishwasher0", "Table0", "Fridge0", "Sink0"], "place": ["home", "order", "charging"]}
 """The KB's usual start state for 'get milk'."""
+
+
+def fetch_positions() -> dict[str, tuple[float, float]]:
+    """Where the fetch task's workspaces and places are on the IPA kitchen map, as the KB gives them."""
+    env = load_environment("ipa-kitchen")
+    return {f.name: (f.x, f.y) for f in env.furniture} | {p.name: (p.x, p.y) for p in env.places}
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,15 +125,17 @@ def timed(solver: Solver, domain_file: Path, problem_file: Path, search: SearchN
 
 
 def fetch_latencies(n: int) -> list[float]:
-    """Seconds to plan 'get milk' from the KB's usual start state, n times in this process (the
-    domain is parsed once beforehand, as the service does when it starts)."""
+    """Seconds to plan 'get milk' from the KB's usual start state with the map's positions (one
+    plan per candidate, the cheapest kept), n times in this process (the domain is parsed once
+    beforehand, as the service does when it starts)."""
     fetch_domain()
     objects = FETCH_OBJECTS
+    positions = fetch_positions()
     atoms = [["robot-at", "home"], ["gripper-empty"], ["user-at", "order"]] + [["candidate", "MilkBox0", w] for w in objects["workspace"]]
     samples = []
     for _ in range(n):
         t0 = time.perf_counter()
-        plan_fetch("MilkBox0", objects, atoms, "astar", Limits())
+        plan_fetch("MilkBox0", objects, atoms, "astar", Limits(), positions)
         samples.append(time.perf_counter() - t0)
     return samples
 
@@ -227,14 +236,16 @@ def summarise(rows: list[Row], timeout_s: float) -> dict[str, object]:
 
 
 def fetch_problem_pddl() -> str:
-    """The fetch task the latency benchmark plans, as PDDL (its first candidate, the problem the
-    planner solves first), so Fast Downward can be given the same task."""
+    """The fetch task the latency benchmark plans, as PDDL with its travel costs (its first
+    candidate: one of the problems the planner solves), so Fast Downward can be given the same task."""
     workspaces = " ".join(FETCH_OBJECTS["workspace"])
+    locations = [*FETCH_OBJECTS["workspace"], *FETCH_OBJECTS["place"]]
+    values = " ".join(f"(= (distance {a} {b}) {c})" for (_, a, b), c in (distances(locations, fetch_positions()) or {}).items())
     return (
         "(define (problem get-milk) (:domain fetch)\n"
         f"  (:objects MilkBox0 - item {workspaces} - workspace home order charging - place)\n"
-        f"  (:init (robot-at home) (gripper-empty) (user-at order) (candidate MilkBox0 {FETCH_OBJECTS['workspace'][0]}))\n"
-        "  (:goal (delivered MilkBox0)))\n"
+        f"  (:init (robot-at home) (gripper-empty) (user-at order) (candidate MilkBox0 {FETCH_OBJECTS['workspace'][0]}) {values})\n"
+        "  (:goal (delivered MilkBox0)) (:metric minimize (total-cost)))\n"
     )
 
 

@@ -5,17 +5,20 @@ in the KB's likelihood order, and present the plan in the thesis's notation with
 from __future__ import annotations
 
 import functools
+import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from services.planner.model import Domain, Literal, Problem
+from services.planner.model import Atom, Domain, Literal, Problem
 from services.planner.parser import parse_domain
-from services.planner.planner import Plan, SearchName, solve
+from services.planner.planner import Plan, solve
 from services.planner.search import GoalUnreachable, Limits
 from services.planner.sexpr import read_file
 from shared.errors import DomainError
-from shared.messages.errors import ErrorCode
+from shared.messages.error_codes import ErrorCode
+from shared.messages.planner import SearchName
 
 DOMAIN_FILE = Path(__file__).parent / "domains" / "fetch" / "domain.pddl"
 TASKS = ("fetch",)
@@ -45,8 +48,21 @@ def fetch_domain() -> Domain:
     return parse_domain(read_file(DOMAIN_FILE))
 
 
-def fetch_problem(domain: Domain, item: str, objects: dict[str, list[str]], atoms: list[list[str]]) -> Problem:
-    """The problem 'deliver `item`' over the given typed objects and initial atoms."""
+Positions = Mapping[str, tuple[float, float]]
+"""Where each location is on the floor plan, (x, y) in metres, as the KB's geometry says."""
+
+
+def distances(locations: list[str], positions: Positions) -> dict[Atom, int] | None:
+    """(distance a b) in whole centimetres between every two locations, straight line; None when
+    a location has no position (the problem then has no metric: every action costs 1)."""
+    if not all(loc in positions for loc in locations):
+        return None
+    return {("distance", a, b): round(100 * math.dist(positions[a], positions[b])) for a in locations for b in locations}
+
+
+def fetch_problem(domain: Domain, item: str, objects: dict[str, list[str]], atoms: list[list[str]], positions: Positions | None = None) -> Problem:
+    """The problem 'deliver `item`' over the given typed objects and initial atoms; with the
+    locations' positions, moving costs its distance and the metric minimises the total."""
     typed: dict[str, str] = {}
     for kind, names in objects.items():
         if kind not in domain.supertype:
@@ -63,7 +79,9 @@ def fetch_problem(domain: Domain, item: str, objects: dict[str, list[str]], atom
     if typed.get(item) != "item":
         raise UnknownObject(f"unknown object {item!r}: not an item of the facts")
     goal = Literal(("delivered", item), True)
-    return Problem(f"fetch-{item}", domain, typed, frozenset(tuple(a) for a in atoms), goal)
+    locations = [n for n, kind in typed.items() if domain.is_subtype(kind, "location")]
+    values = distances(locations, positions) if positions else None
+    return Problem(f"fetch-{item}", domain, typed, frozenset(tuple(a) for a in atoms), goal, values or {}, values is not None)
 
 
 def _is_candidate_of(atom: list[str], item: str) -> bool:
@@ -82,21 +100,33 @@ def _searched_workspace(plan: Plan) -> str:
 
 
 def plan_fetch(
-    item: str, objects: dict[str, list[str]], atoms: list[list[str]], search: SearchName, limits: Limits
+    item: str, objects: dict[str, list[str]], atoms: list[list[str]], search: SearchName, limits: Limits, positions: Positions | None = None
 ) -> FetchPlan:
-    """Plan delivering `item`, committing to the first candidate workspace that admits a plan."""
+    """Plan delivering `item` through one candidate workspace: the KB's believed one when it admits
+    a plan; else, with positions, the one whose plan travels least, i.e. the nearest (one small
+    search per candidate, quicker than one over all of them; ties go to the KB's more likely one);
+    else the first in the KB's order that admits a plan.  A candidate the KB drops after a miss is
+    not planned again, so replanning takes the next."""
     domain = fetch_domain()
-    full = fetch_problem(domain, item, objects, atoms)
+    full = fetch_problem(domain, item, objects, atoms, positions)
     deadline = time.perf_counter() + limits.time_s
     others = [a for a in atoms if not _is_candidate_of(a, item)]
-    for workspace in candidates(item, atoms):
-        problem = fetch_problem(domain, item, objects, others + [["candidate", item, workspace]])
+    listed = candidates(item, atoms)
+    believed = [w for w in listed if ["believed", item, w] in atoms]
+    best: FetchPlan | None = None
+    for workspace in believed + [w for w in listed if w not in believed]:
+        problem = fetch_problem(domain, item, objects, others + [["candidate", item, workspace]], positions)
         remaining = Limits(max(deadline - time.perf_counter(), 0.0), limits.memory_mb)
         try:
             plan = solve(problem, search, remaining)
         except GoalUnreachable:
             continue
-        return FetchPlan(plan, _searched_workspace(plan))
+        if not problem.metric or workspace in believed:
+            return FetchPlan(plan, _searched_workspace(plan))
+        if best is None or plan.cost < best.plan.cost:
+            best = FetchPlan(plan, _searched_workspace(plan))
+    if best is not None:
+        return best
     try:
         plan = solve(full, search, Limits(max(deadline - time.perf_counter(), 0.0), limits.memory_mb))
     except GoalUnreachable as exc:

@@ -68,7 +68,7 @@ def plan_state(req: PlanRequest, limits: Limits) -> PlanReply:
     """Plan the fetch of `req.obj` from `req.state` (the service fills it from the KB when the caller did not)."""
     assert req.state is not None
     try:
-        found = plan_fetch(req.obj, req.state.objects, req.state.atom_lists(), req.search, limits)
+        found = plan_fetch(req.obj, req.state.objects, req.state.atom_lists(), req.search, limits, req.state.position_table())
     except UnknownObject as exc:
         raise RpcError("not_found", str(exc)) from exc
     except BadFacts as exc:

@@ -11,7 +11,7 @@ from typing import Literal
 import msgspec
 
 from shared.environment import Furniture, GraspableObject, Place
-from shared.geometry import Cylinder, Point3D, Wall
+from shared.geometry import Cylinder, Point2, Point3D, Wall
 
 ObjectStatus = Literal["on_workspace", "grasped", "on_tray", "delivered", "unknown"]
 
@@ -112,14 +112,20 @@ class Atom(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, froze
 
 
 class FactsReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
-    """PDDL objects by type ("item", "workspace", "place") and ground atoms."""
+    """PDDL objects by type ("item", "workspace", "place") and ground atoms; `positions` says where
+    each workspace and place is on the floor plan, so the planner can weigh travel by distance."""
 
     objects: dict[str, list[str]]
     atoms: list[Atom]
+    positions: dict[str, Point2] = {}
 
     def atom_lists(self) -> list[list[str]]:
         """The atoms as [predicate, arg...] lists, as the planner takes them."""
         return [a.terms for a in self.atoms]
+
+    def position_table(self) -> dict[str, tuple[float, float]]:
+        """The positions as (x, y) in metres, as the planner takes them."""
+        return {name: (p.x, p.y) for name, p in self.positions.items()}
 
 
 class Detected(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="detected"):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from services.kb.knowledge_base import KnowledgeBase
-from shared.environment import load_scenario
+from shared.environment import load_environment, load_scenario
 from shared.messages.kb import Delivered, Detected, Grasped, Moved, NotFound, OnTray, Reset
 
 from .conftest import Recorder
@@ -71,7 +71,7 @@ def test_facts_follow_a_whole_fetch(kb: KnowledgeBase) -> None:
         "place": ["charging", "home", "order"],
     }
     assert facts.atom_lists() == [["robot-at", "home"], ["candidate", "MilkBox0", "Table0"], ["candidate", "MilkBox0", "Fridge0"],
-                           ["candidate", "MilkBox0", "Dishwasher0"], ["gripper-empty"], ["user-at", "order"]]
+                           ["candidate", "MilkBox0", "Dishwasher0"], ["believed", "MilkBox0", "Table0"], ["gripper-empty"], ["user-at", "order"]]
     kb.update(Moved("Table0"))
     kb.update(Detected("MilkBox0", "Table0", 0.65, 0.79, 0.84))
     kb.update(Grasped("MilkBox0"))
@@ -94,6 +94,21 @@ def test_facts_for_one_item_only(kb: KnowledgeBase) -> None:
     assert facts.objects["item"] == ["Cup1"]
     assert {a[1] for a in facts.atom_lists() if a[0] == "candidate"} == {"Cup1"}
     assert len(kb.facts().objects["item"]) == 8
+
+
+def test_facts_give_the_position_of_every_workspace_and_place(kb: KnowledgeBase) -> None:
+    facts = kb.facts("MilkBox0")
+    env = load_environment("ipa-kitchen")
+    assert set(facts.positions) == set(facts.objects["workspace"]) | set(facts.objects["place"])
+    assert facts.position_table()["Fridge0"] == next((f.x, f.y) for f in env.furniture if f.name == "Fridge0")
+    assert facts.position_table()["order"] == next((p.x, p.y) for p in env.places if p.name == "order")
+
+
+def test_the_belief_is_marked_until_a_search_for_the_item_fails(kb: KnowledgeBase) -> None:
+    kb.reset(Reset("ipa-kitchen", objects=load_scenario("exp1").belief))
+    assert [a for a in kb.facts("MilkBox0").atom_lists() if a[0] == "believed"] == [["believed", "MilkBox0", "Dishwasher0"]]
+    kb.update(NotFound("MilkBox0", "Dishwasher0"))
+    assert [a for a in kb.facts("MilkBox0").atom_lists() if a[0] == "believed"] == []
 
 
 def test_every_change_is_an_event_in_version_order(kb: KnowledgeBase, events: Recorder) -> None:

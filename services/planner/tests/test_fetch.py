@@ -3,6 +3,8 @@ replanning from changed states, and the typed failures."""
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from services.planner.fetch import BadFacts, UnknownObject, mental_actions, plan_fetch, symbol
@@ -36,6 +38,39 @@ def test_get_milk_gives_the_thesis_sequence_with_its_mental_actions() -> None:
     ]
     assert found.plan.steps[0] == ("move-to-workspace", ("MilkBox0", "Dishwasher0", "home"))
     assert found.workspace == "Dishwasher0"
+
+
+POSITIONS = {"home": (0.0, 0.0), "order": (1.47, -0.7), "charging": (-1.0, -1.4), "Table0": (0.65, 1.21), "Fridge0": (-3.2, 1.36), "Dishwasher0": (-3.2, 0.159)}
+"""The ipa-kitchen map's positions of the workspaces and places (metres)."""
+
+
+def _cm(a: str, b: str) -> int:
+    """The straight-line distance between two positions in whole centimetres."""
+    return round(100 * math.dist(POSITIONS[a], POSITIONS[b]))
+
+
+@pytest.mark.parametrize("search", list(SEARCHES))
+def test_with_positions_the_nearest_candidate_comes_first_and_the_plan_costs_its_travel(search: str) -> None:
+    found = plan_fetch("MilkBox0", OBJECTS, _milk("Fridge0", "Dishwasher0", "Table0"), search, Limits(), POSITIONS)
+    assert found.workspace == "Table0"  # the least likely but the nearest to home
+    assert found.plan.cost == _cm("home", "Table0") + _cm("Table0", "order")
+    after_miss = _milk("Fridge0", "Dishwasher0") + [["robot-at", "Table0"]]
+    after_miss.remove(["robot-at", "home"])
+    again = plan_fetch("MilkBox0", OBJECTS, after_miss, search, Limits(), POSITIONS)
+    assert again.workspace == "Dishwasher0"  # nearer to Table0 than the Fridge, though less likely
+    assert again.plan.cost == _cm("Table0", "Dishwasher0") + _cm("Dishwasher0", "order")
+
+
+def test_a_believed_workspace_comes_first_however_far() -> None:
+    atoms = _milk("Fridge0", "Table0") + [["believed", "MilkBox0", "Fridge0"]]
+    assert plan_fetch("MilkBox0", OBJECTS, atoms, "astar", Limits(), POSITIONS).workspace == "Fridge0"
+
+
+def test_without_every_position_the_kb_order_decides_and_every_action_costs_one() -> None:
+    partial = {k: v for k, v in POSITIONS.items() if k != "Fridge0"}
+    found = plan_fetch("MilkBox0", OBJECTS, _milk("Fridge0", "Table0"), "astar", Limits(), partial)
+    assert found.workspace == "Fridge0"
+    assert found.plan.cost == len(found.plan.steps)
 
 
 @pytest.mark.parametrize("search", list(SEARCHES))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 
 import pytest
@@ -36,7 +37,10 @@ def test_plan_from_the_kb_then_replan_after_a_miss(client: Client) -> None:
     client.call("kb", "update", UpdateRequest(NotFound("MilkBox0", first)), UpdateReply)
     again = client.call("planner", "plan", PlanRequest("fetch", "MilkBox0", search="gbfs"), PlanReply)
     assert again.workspace != first
-    assert again.workspace == [a[2] for a in client.call("kb", "facts", FactsRequest(obj="MilkBox0"), FactsReply).atom_lists() if a[0] == "candidate"][0]
+    after = client.call("kb", "facts", FactsRequest(obj="MilkBox0"), FactsReply)
+    at, xy = next(a[1] for a in after.atom_lists() if a[0] == "robot-at"), after.position_table()
+    left = [a[2] for a in after.atom_lists() if a[0] == "candidate"]
+    assert again.workspace == min(left, key=lambda w: math.dist(xy[at], xy[w]) + math.dist(xy[w], xy["order"]))  # the nearest, not the next likely
 
 
 def test_plan_from_an_explicit_state(client: Client) -> None:
