@@ -2,7 +2,8 @@
 that keeps CLEARANCE (edge to edge) from every person; otherwise it stands, or backs along its path when a
 person comes towards it. Held up for REPLAN_S it plans again around the people where they stand (navigation's
 discs), so a person who stopped in a corridor or in part of a goal region is driven round; it gives up after
-`patience` seconds without progress (a person standing in the only way or region); held up by someone who waits
+`patience` seconds without progress (a person standing in the only way or region), or after WAIT_ROUNDS times
+that in waits all told (people who keep it dancing round them); held up by someone who waits
 for it (the base stands in their way) it gives way instead: drives to the nearest spot clear of where they are about
 to walk, waits there and then plans its way on. People walk their routes;
 they only stop, and walk on later, where one more step would bring them within PERSONAL_GAP of the base (people
@@ -29,6 +30,7 @@ LOOKAHEAD_S = 3.0
 LOOK_STEP = 0.25
 PERSONAL_GAP = 0.1
 REPLAN_S = 2.0
+WAIT_ROUNDS = 3
 GIVE_WAY_S = 6.0
 """Giving way, the base keeps clear of where a waiting person will walk over this many seconds."""
 """Held up this long, the base plans a new way around the people where they stand (and again as often)."""
@@ -118,6 +120,10 @@ class CrowdDrive:
         x, y = self.xy()
         return Pose2D(x, y, wrap_deg(self.start.yaw + self._progress(self.elapsed) * self.turn))
 
+    def closest_now(self) -> float:
+        """The gap from the base to the nearest person now."""
+        return gap(self.xy(), self.people, self.t, self.base_radius)[0]
+
     def trail(self) -> list[tuple[float, float]]:
         """The polyline driven so far, over every leg."""
         return self.driven + self.path.prefix(self._progress(self.elapsed)).points[1:]
@@ -155,21 +161,30 @@ class CrowdDrive:
         self._leg(path, Pose2D(*path.points[-1], here.yaw), here, min(self.elapsed, self.time.startup_s), aside=True)
         return True
 
+    def _may_go(self, there: tuple[float, float]) -> bool:
+        """Whether the base may step on to `there`: it keeps CLEARANCE over the look-ahead, or (within someone's
+        clearance already, leaving it) it comes no nearer to anyone now and has no worse a look-ahead than here."""
+        soon = self._soon(there, self.t + DT)
+        if soon >= CLEARANCE:
+            return True
+        here = self.xy()
+        now = gap(there, self.people, self.t + DT, self.base_radius)[0]
+        return now >= min(CLEARANCE, gap(here, self.people, self.t, self.base_radius)[0]) and soon >= self._soon(here, self.t + DT)
+
     def step(self) -> bool:
         """Drive DT seconds on (or stand, or back off); False once the move is over: arrived or blocked."""
         if self.arrived or self.blocked_by:
             return False
         ahead = min(self.duration, self.elapsed + DT)
         step = ahead
-        near = self._soon(self._at(ahead), self.t + DT)
-        if self._at(ahead) != self.xy() and near < CLEARANCE and near < self._soon(self.xy(), self.t + DT):  # stand, back off or (a person coming from behind) go on, whichever keeps furthest
+        if self._at(ahead) != self.xy() and not self._may_go(self._at(ahead)):  # stand, back off or (a person coming from behind) go on, whichever keeps furthest
             moves = (self.elapsed, max(0.0, self.elapsed - DT), ahead)
             step = max(moves, key=lambda e: (gap(self._at(e), self.people, self.t + DT, self.base_radius)[0], e == self.elapsed))
         if step > self.furthest:
             self.furthest, self.stuck, self.since_round = step, 0.0, 0.0
         else:
             self.waited, self.stuck, self.since_round = self.waited + DT, self.stuck + DT, self.since_round + DT
-            if self.stuck > self.patience:
+            if self.stuck > self.patience or self.waited > WAIT_ROUNDS * self.patience:
                 self.blocked_by = gap(self.xy(), self.people, self.t, self.base_radius)[1]
                 return False
             if self.since_round >= REPLAN_S - 1e-9:

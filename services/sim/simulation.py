@@ -20,7 +20,7 @@ import numpy as np
 import pybullet as p
 from shapely.geometry import Polygon
 
-from services.sim.crowd import PATIENCE_S, CrowdDrive, stand_among
+from services.sim.crowd import CLEARANCE, PATIENCE_S, CrowdDrive, gap, stand_among
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
 from services.sim.grasp_motion import Failed, GraspMotion, furthest
@@ -270,6 +270,10 @@ class Simulation:
                 return m.NavigateReply(self.world.robot.base_pose(), Point2.of(trail), length, exact, duration, self.sim_time,
                                        "blocked" if crowd.blocked_by else "stopped", crowd.blocked_by, crowd.closest)
             self._place_base(crowd.goal)
+            here = self.world.robot.base_pose()
+            if gap((here.x, here.y), self.people, self.sim_time, BASE_RADIUS)[0] < min(CLEARANCE, crowd.closest_now()):
+                self.world.robot.set_base(crowd.goal)  # the execution error never puts the base nearer to a person
+                self._carry()
             return m.NavigateReply(crowd.goal, Point2.of(trail), length, exact, duration, self.sim_time, closest_person=crowd.closest)
 
     def _round(self, req: m.NavigateRequest, here: Pose2D, discs: Sequence[Disc]) -> tuple[Path, Pose2D] | None:
