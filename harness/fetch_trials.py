@@ -402,14 +402,19 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
                        fallbacks, detected, sim.state().pose, None if goal is None else goal.pose,
                        () if goal is None or goal.region is None else tuple(Point2.pairs(goal.region.polygon)), people_regroundings, closest)
 
+    unseen = False  # the people left no grounding, or only one the base cannot reach: ground once without them, as the coordinator does
     while True:
         robot = sim.localise().pose
-        around = people_seen(sim) if ours and people_regroundings else []  # re-grounding after a person blocked the way
+        around = people_seen(sim) if ours and people_regroundings and not unseen else []  # re-grounding after a person blocked the way
+        unseen = False
         t = time.perf_counter()
         try:
             goal = ground(method, sim, trial, seen, robot, samples, clutter, around)
         except DomainError as exc:
             times.append(time.perf_counter() - t)
+            if around:
+                unseen = True
+                continue
             if clutter:  # the clutter model is conservative: ground again as the thesis does, on an empty surface
                 clutter, regroundings = [], regroundings + 1
                 continue
@@ -418,6 +423,9 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
         try:
             duration, fell_back, blocked_by = drive(sim, goal)
         except SimFailure as exc:
+            if around:
+                unseen = True
+                continue
             if ours and clutter:  # the open types left only places the base cannot reach: as above
                 clutter, regroundings = [], regroundings + 1
                 continue
@@ -513,7 +521,9 @@ def summarise(outcomes: list[Outcome], targets: dict[str, float] = TARGETS) -> d
 def table(figures: dict) -> Table:
     """The figures as a table: one row per map and method."""
     out = Table(title=f"srs bench fetch: {figures['trials']} trials")
-    for col in ("map", "method", "success", "regroundings/task", "grounding p50 ms", "p99 ms", "reach s", "pose fall-backs", "failures"):
+    people = any(s["human_clearance_min"] is not None for by_env in figures["methods"].values() for s in by_env.values())
+    for col in ("map", "method", "success", "regroundings/task", "grounding p50 ms", "p99 ms", "reach s", "pose fall-backs",
+                *(("people regroundings/task", "human clearance min m", "collisions") if people else ()), "failures"):
         out.add_column(col, justify="left" if col in ("map", "method") else "right")
     for env in ("all", *ENVIRONMENTS):
         for method, by_env in figures["methods"].items():
@@ -524,6 +534,9 @@ def table(figures: dict) -> Table:
             out.add_row(env, method, f"{s['success']:.1%} of {s['trials']}", f"{s['regroundings_per_task']:.2f}",
                         f"{g['p50_ms']:.2f}" if g else "-", f"{g['p99_ms']:.2f}" if g else "-",
                         f"{s['reach_s']:.1f}" if s["reach_s"] is not None else "-", str(s["pose_fallbacks"]),
+                        *((f"{s['people_regroundings_per_task']:.2f}",
+                           f"{s['human_clearance_min']:.2f}" if s["human_clearance_min"] is not None else "-",
+                           str(s["human_collisions"])) if people else ()),
                         ", ".join(f"{p} {k}" for p, k in s["failures"].items()) or "-")
         out.add_section()
     return out

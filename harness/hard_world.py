@@ -29,7 +29,9 @@ from harness.fetch_trials import (
     scene,
     seen_from_a_scan_pose,
 )
+from services.sim.crowd import CLEARANCE
 from services.sim.errors import SimFailure
+from services.sim.navigation import Disc
 from services.sim.simulation import Simulation
 from shared.environment import Furniture, GraspableObject, Scenario, Walker
 from shared.geometry import Point2, Point3D
@@ -50,7 +52,10 @@ PAUSE_MAX_S = 15.0
 START_MAX_S = 40.0
 NEAR = (0.55, 1.0)
 """A walker's route passes this far from the target (where a base would stand) and stands there a while."""
-WANDER = 3.0
+WANDER = (2.5, 4.0)
+"""Routes start and end this far from the target: beyond the scan poses and the grasp region, where a person who
+stays (before setting off, after arriving) does not stand for good where the robot must work."""
+PERSON_RADIUS = 0.25
 AWAY_FROM_HOME = 1.5
 """Routes start and end this far from the robot's start, so that nobody walks into a robot that has not moved."""
 
@@ -95,24 +100,39 @@ def _free_point(sim: Simulation, cx: float, cy: float, lo: float, hi: float, rng
     return None
 
 
+def leaves_a_way(sim: Simulation, stay: tuple[float, float], near: tuple[float, float]) -> bool:
+    """Whether a person standing for good at `stay` leaves the robot a way from its start to `near` (beside the
+    target) that keeps its clearance from them: nobody stays in a doorway the robot must pass."""
+    assert sim.nav is not None and sim.scenario is not None
+    start = sim.scenario.robot
+    try:
+        sim.nav.avoiding([Disc("stays", *stay, PERSON_RADIUS, CLEARANCE)]).to_pose((start.x, start.y), near)
+    except SimFailure:
+        return False
+    return True
+
+
 def walkers_around(sim: Simulation, target: GraspableObject, rng: np.random.Generator) -> tuple[Walker, ...]:
-    """1 or 2 people walking through the home during the task: from somewhere within WANDER of the target to a
-    spot beside it (where a base would stand), standing there up to PAUSE_MAX_S, then on elsewhere; routes
+    """1 or 2 people walking through the home during the task: from somewhere WANDER from the target to a spot
+    beside it (where a base would stand), standing there up to PAUSE_MAX_S, then on to somewhere WANDER away, where
+    they stand before and after leaving the robot a way to the target (leaves_a_way); routes
     along collision-free paths, speeds 0.3 to 1.2 m/s, setting off within START_MAX_S."""
     assert sim.nav is not None
     out = []
     for k in range(int(rng.integers(WALKERS[0], WALKERS[1] + 1))):
-        a, b, c = (_free_point(sim, target.x, target.y, 1.0, WANDER, rng), _free_point(sim, target.x, target.y, *NEAR, rng),
-                   _free_point(sim, target.x, target.y, 1.0, WANDER, rng))
+        a, b, c = (_free_point(sim, target.x, target.y, *WANDER, rng), _free_point(sim, target.x, target.y, *NEAR, rng),
+                   _free_point(sim, target.x, target.y, *WANDER, rng))
         if a is None or b is None or c is None:
             continue
         try:
             there, on = sim.nav.to_pose(a, b).points, sim.nav.to_pose(b, c).points
         except SimFailure:
             continue
+        if not all(leaves_a_way(sim, stay, b) for stay in (a, c)):
+            continue
         route = [*there, *on[1:]]
         pauses = [0.0] * (len(there) - 1) + [float(rng.uniform(0.0, PAUSE_MAX_S))]
-        out.append(Walker(f"Person{k + 1}", Point2.of(route), float(rng.uniform(*WALK_SPEED)), pauses, float(rng.uniform(0.0, START_MAX_S))))
+        out.append(Walker(f"Person{k + 1}", Point2.of(route), float(rng.uniform(*WALK_SPEED)), pauses, float(rng.uniform(0.0, START_MAX_S)), PERSON_RADIUS))
     return tuple(out)
 
 

@@ -11,12 +11,13 @@ import pytest
 from click.testing import CliRunner
 
 from harness.cli import bench_fetch
-from harness.fetch_trials import ENVIRONMENTS, run_trials
+from harness.fetch_trials import ENVIRONMENTS, run_trials, stats
 from harness.hard_world import (
     CLUTTER_COUNT,
     CLUTTER_RADIUS,
     E_NAV_MAX,
     E_OBJ_MAX,
+    WANDER,
     footprint,
     load_trials,
     make_hard_trials,
@@ -74,3 +75,15 @@ def test_a_bad_trials_file_is_one_line(tmp_path: Path) -> None:
     bad.write_text("[{]")
     result = CliRunner().invoke(bench_fetch, ["--trials-file", str(bad)])
     assert result.exit_code != 0 and "cannot read trials" in result.output and "Traceback" not in result.output
+
+
+def test_people_stay_away_from_the_target_and_the_robot_never_touches_them() -> None:
+    walked = make_hard_trials(3, seed=5, people=True)
+    assert all(t.people for t in walked)
+    for t in walked:
+        for w in t.people:
+            for stay in (w.route[0], w.route[-1]):
+                assert WANDER[0] <= math.hypot(stay.x - t.obj.x, stay.y - t.obj.y) <= WANDER[1]
+    outcomes = run_trials(walked, ["ours"])
+    figures = stats(outcomes)
+    assert figures["human_collisions"] == 0 and figures["human_clearance_min"] is not None and figures["human_clearance_min"] > 0
