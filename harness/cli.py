@@ -120,5 +120,33 @@ def bench_faults(parts: tuple[str, ...], data_root: Path | None) -> None:
     emit("faults", figures)
 
 
+@click.command("load")
+@click.option("--seconds", default=30.0, show_default=True, type=click.FloatRange(min=0.5),
+              help="seconds of calls per (callers, SPARQL off/on) cell")
+@click.option("--callers", "caller_counts", default="1,4,16", show_default=True, metavar="N,N,...",
+              help="how many grounding callers, and as many KB readers, in each cell")
+def bench_load(seconds: float, caller_counts: str) -> None:
+    """grounding-grasp/ground and kb/location_of under 1, 4, 16 callers each, without and with heavy SPARQL beside
+    them: calls/s, p50/p99, errors, records lost; KB reads' p99 with SPARQL over without (target at most 2)."""
+    import tempfile
+
+    from rich.console import Console
+
+    from harness.load import bench_load as run
+    from harness.load import table
+    from shared.bench import emit
+
+    try:
+        counts = tuple(int(c) for c in caller_counts.split(","))
+    except ValueError:
+        raise click.BadParameter(f"{caller_counts!r} is not a list of numbers such as 1,4,16", param_hint="--callers") from None
+    if not counts or min(counts) < 1:
+        raise click.BadParameter("every count must be at least 1", param_hint="--callers")
+    with tempfile.TemporaryDirectory(prefix="srs-load-") as tmp:
+        figures = run(Path(tmp), seconds, counts)
+    Console(width=200).print(table(figures))
+    emit("load", figures)
+
+
 commands: list[click.Command] = [demo]
-benches: list[click.Command] = [bench_fetch, bench_scale, bench_faults]
+benches: list[click.Command] = [bench_fetch, bench_scale, bench_faults, bench_load]

@@ -1,0 +1,201 @@
+"""`srs bench load`: 1, 4 and 16 callers on grasp grounding (`grounding-grasp/ground`) and as many on KB reads
+(`kb/location_of`) at once, for some seconds a cell, without and then with heavy SPARQL beside them (callers
+looping a query that runs to the KB's time cap); throughput, p50/p99, errors and records lost on the way to the
+recorder, side by side. The figure: KB reads' p99 with SPARQL over their p99 without, at the same callers
+(target at most 2: SPARQL has a lane of its own in the KB, so location reads should not wait on it).
+
+The system (router, recorder, kb, grounding-grasp) runs under the launcher's Supervisor, each service its own OS
+process. Each kind of caller runs in a process of its own (threads sharing one service-style Client that records
+its calls), so callers of one kind do not take the interpreter from the others' measurements.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import random
+import threading
+import time
+from collections import Counter
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import msgspec
+
+from harness.scale import groundable, scenes
+from shared.bench import percentiles
+from shared.launcher.registry import DEFAULT_REGISTRY, RECORDER, load_registry
+from shared.launcher.supervisor import Supervisor
+from shared.messages.backbone import Health, HealthRequest
+from shared.messages.grounding import GraspReply, GraspRequest
+from shared.messages.kb import LocationRequest, ObjectInfo, ObjectsReply, ObjectsRequest, SparqlReply, SparqlRequest
+from shared.recording.emitter import ExchangeEmitter
+from shared.rpc import Client, RpcError
+from shared.testing import free_port
+from shared.zconfig import open_client
+from shared.zenoh_cli import ZenohOptions
+
+SERVICES = (RECORDER, "kb", "grounding-grasp")
+HEAVY_SPARQL = "SELECT (COUNT(*) AS ?n) WHERE { ?a ?p ?b . ?c ?q ?d . ?e ?r ?f }"
+"""A cross product of the store with itself three times: it runs until the KB's time cap stops it."""
+SPARQL_CALLERS = 4
+REFUSED_PAUSE_S = 0.01  # a SPARQL caller refused (the lane is full) tries again after this
+P99_RATIO_MAX = 2.0
+
+Kind = str  # "ground", "read" or "sparql"
+
+
+@contextmanager
+def system(data_root: Path) -> Iterator[str]:
+    """Router, recorder, kb and grounding-grasp under a Supervisor on a free port; yields the endpoint."""
+    specs = [s for s in load_registry(DEFAULT_REGISTRY) if s.name in SERVICES]
+    network = ZenohOptions(listen=f"tcp/127.0.0.1:{free_port()}")
+    sup = Supervisor(specs, network, data_root, DEFAULT_REGISTRY, {RECORDER: {"log": str(data_root / "load.mcap")}})
+    sup.start()
+    try:
+        if missing := sup.wait_ready(120):
+            raise TimeoutError(f"not ready: {', '.join(missing)} (see {data_root / 'logs'})")
+        yield network.listen
+    finally:
+        sup.stop()
+
+
+def _one_call(client: Client, kind: Kind, payloads: list[bytes], i: int) -> None:
+    if kind == "ground":
+        client.call_raw("grounding-grasp", "ground", payloads[i % len(payloads)], GraspReply, timeout=30.0)
+    elif kind == "read":
+        client.call_raw("kb", "location_of", payloads[i % len(payloads)], ObjectInfo, timeout=30.0)
+    else:
+        client.call_raw("kb", "sparql", payloads[0], SparqlReply, timeout=30.0)
+
+
+def callers(endpoint: str, kind: Kind, threads: int, payloads: list[bytes], seconds: float, ready: Any, go: Any,
+            results: Any) -> None:
+    """A process of `threads` callers of one kind, calling back to back for `seconds` once `go` is set; puts
+    (kind, latencies in s, error codes, records sent, records dropped) on `results`."""
+    session = open_client(endpoint)
+    emitter = ExchangeEmitter(session, f"bench-load-{kind}")
+    client = Client(session, f"bench-load-{kind}", emitter)
+    latencies: list[float] = []
+    errors: Counter[str] = Counter()
+    lock = threading.Lock()
+
+    def loop(offset: int, deadline: float) -> None:
+        i = offset
+        while time.monotonic() < deadline:
+            t0 = time.perf_counter()
+            try:
+                _one_call(client, kind, payloads, i)
+                took = time.perf_counter() - t0
+                with lock:
+                    latencies.append(took)
+            except RpcError as exc:
+                with lock:
+                    errors[exc.code] += 1
+                if kind == "sparql" and exc.code in ("unavailable", "timeout"):
+                    time.sleep(REFUSED_PAUSE_S)
+            i += 7
+
+    try:
+        ready.set()
+        go.wait()
+        deadline = time.monotonic() + seconds
+        workers = [threading.Thread(target=loop, args=(k * 13, deadline)) for k in range(threads)]
+        for w in workers:
+            w.start()
+        for w in workers:
+            w.join()
+        emitter.close()
+        results.put((kind, latencies, dict(errors), emitter.sent, emitter.dropped))
+    finally:
+        session.close()
+
+
+def _drops(client: Client) -> dict[str, int]:
+    """Records lost so far: dropped by the services before sending, and by or before the recorder."""
+    rec = client.call(RECORDER, "_health", HealthRequest(), Health).extra
+    services = sum(client.call(s, "_health", HealthRequest(), Health).records_dropped for s in SERVICES if s != RECORDER)
+    return {"services": services, "recorder": int(rec["dropped"]) + int(rec["gaps"])}
+
+
+def cell(endpoint: str, client: Client, n: int, sparql: bool, seconds: float, work: dict[Kind, list[bytes]]) -> dict[str, Any]:
+    """One cell: `n` grounding callers and `n` KB readers at once, with SPARQL_CALLERS heavy SPARQL callers or not."""
+    ctx = mp.get_context("spawn")  # this process holds Zenoh's threads: no fork
+    go, results = ctx.Event(), ctx.Queue()
+    kinds = [("ground", n), ("read", n)] + ([("sparql", SPARQL_CALLERS)] if sparql else [])
+    readies = [ctx.Event() for _ in kinds]
+    procs = [ctx.Process(target=callers, args=(endpoint, kind, threads, work[kind], seconds, ready, go, results))
+             for (kind, threads), ready in zip(kinds, readies)]
+    for p in procs:
+        p.start()
+    for r in readies:
+        r.wait(120)
+    before = _drops(client)
+    started = time.perf_counter()
+    go.set()
+    got = {kind: results.get(timeout=seconds + 120) for kind, _ in kinds}
+    wall = time.perf_counter() - started
+    for p in procs:
+        p.join(30)
+    time.sleep(1.0)  # the records' last flight to the recorder
+    after = _drops(client)
+    out: dict[str, Any] = {"callers": n, "with_sparql": sparql}
+    for kind, (_, latencies, errors, _sent, _dropped) in got.items():
+        stats = percentiles(latencies) if latencies else {"p50_ms": 0.0, "p99_ms": 0.0, "mean_ms": 0.0, "n": 0}
+        out[kind] = {"calls_per_s": len(latencies) / wall, **stats, "errors": errors}
+    out["records_sent"] = sum(g[3] for g in got.values())
+    out["records_dropped"] = sum(g[4] for g in got.values()) + sum(after[k] - before[k] for k in after)
+    return out
+
+
+def workload(client: Client) -> dict[Kind, list[bytes]]:
+    """The requests each kind of caller sends, encoded once: groundings the service can answer (every object of
+    the three maps from a few poses), the KB's objects, the heavy query."""
+    encode = msgspec.json.encode
+    grounds: list[GraspRequest] = groundable(client, scenes(random.Random(0), poses=1))
+    objects = [o.name for o in client.call("kb", "objects", ObjectsRequest(), ObjectsReply).objects]
+    return {"ground": [encode(r) for r in grounds], "read": [encode(LocationRequest(o)) for o in objects],
+            "sparql": [encode(SparqlRequest(HEAVY_SPARQL, max_rows=1))]}
+
+
+def bench_load(data_root: Path, seconds: float, caller_counts: tuple[int, ...] = (1, 4, 16)) -> dict[str, Any]:
+    """Every (callers, SPARQL off/on) cell and the p99 ratios of KB reads and groundings with SPARQL over without."""
+    with system(data_root) as endpoint:
+        session = open_client(endpoint)
+        try:
+            client = Client(session, "bench-load")
+            work = workload(client)
+            cells = {f"callers_{n}_{'with' if s else 'without'}_sparql": cell(endpoint, client, n, s, seconds, work)
+                     for n in caller_counts for s in (False, True)}
+        finally:
+            session.close()
+    out: dict[str, Any] = {"cells": cells, "seconds_per_cell": seconds, "sparql_callers": SPARQL_CALLERS,
+                           "cores": os.cpu_count(), "load_average_1min": os.getloadavg()[0],
+                           "targets": {"kb_read_p99_ratio_max": P99_RATIO_MAX}}
+    for n in caller_counts:
+        without, with_ = cells[f"callers_{n}_without_sparql"], cells[f"callers_{n}_with_sparql"]
+        for kind in ("read", "ground"):
+            out[f"{kind}_p99_ratio_callers_{n}"] = with_[kind]["p99_ms"] / max(without[kind]["p99_ms"], 1e-6)
+    out["kb_read_p99_ratio_worst"] = max(out[f"read_p99_ratio_callers_{n}"] for n in caller_counts)
+    return out
+
+
+def table(figures: dict[str, Any]) -> Any:
+    """The cells side by side, as a rich Table."""
+    from rich.table import Table
+
+    t = Table(title=f"srs bench load: {figures['seconds_per_cell']:g} s a cell, {figures['sparql_callers']} SPARQL callers "
+                    f"when on, {figures['cores']} cores, load {figures['load_average_1min']:.1f}")
+    for col in ("callers", "SPARQL", "ground/s", "ground p50", "ground p99", "ground err", "read/s", "read p50",
+                "read p99", "read err", "sparql answers", "records lost"):
+        t.add_column(col, justify="right")
+    for c in figures["cells"].values():
+        g, r, s = c["ground"], c["read"], c.get("sparql")
+        t.add_row(str(c["callers"]), "on" if c["with_sparql"] else "off", f"{g['calls_per_s']:.1f}", f"{g['p50_ms']:.1f} ms",
+                  f"{g['p99_ms']:.1f} ms", str(sum(g["errors"].values())), f"{r['calls_per_s']:.1f}",
+                  f"{r['p50_ms']:.1f} ms", f"{r['p99_ms']:.1f} ms", str(sum(r["errors"].values())),
+                  ", ".join(f"{k} {v}" for k, v in {"ok": s["n"], **s["errors"]}.items()) if s else "-",
+                  f"{c['records_dropped']} of {c['records_sent']}")
+    return t
