@@ -43,3 +43,10 @@ def test_a_person_standing_by_the_region_past_the_patience_fails_the_fetch_sayin
     assert result.outcome == "failed"
     assert result.reason.startswith("Anna stood in the grasp region of MilkBox0") and "patience of 5 s" in result.reason
     assert result.closest_person is not None and result.closest_person > 0, "nobody touched"
+
+
+def test_a_paced_simulator_holds_the_base_back_from_the_person_the_same_way(paced: System) -> None:
+    result, flow = fetch(paced, stand_s=300.0, patience_s=5.0)
+    assert result.outcome == "failed" and result.reason.startswith("Anna stood in the grasp region of MilkBox0"), result.reason
+    assert flow.count("grounding-grasp.ground") == 1
+    assert result.closest_person is not None and result.closest_person > 0, "nobody touched"
