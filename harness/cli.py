@@ -103,6 +103,7 @@ def bench_scale(seconds: float, kill_seconds: float) -> None:
               help="where the system's state, logs and MCAP log go (default: a temporary folder)")
 def bench_faults(parts: tuple[str, ...], data_root: Path | None) -> None:
     """A fetch per part of the system with that part killed (kill -9) mid-fetch: restart time, task outcome, time to outcome, records lost."""
+    import sys
     import tempfile
 
     from rich.console import Console
@@ -113,7 +114,7 @@ def bench_faults(parts: tuple[str, ...], data_root: Path | None) -> None:
 
     if unknown := [p for p in parts if p not in PARTS]:
         raise click.BadParameter(f"unknown part {', '.join(unknown)}; known: {', '.join(PARTS)}", param_hint="--part")
-    console = Console()
+    console = Console(width=None if sys.stdout.isatty() else 180)
     with tempfile.TemporaryDirectory(prefix="srs-faults-") as tmp:
         figures = run(data_root or Path(tmp), tuple(parts) or PARTS, lambda part: console.print(f"[dim]killing {part}…[/dim]"))
     console.print(table(figures))
