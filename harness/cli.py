@@ -42,7 +42,8 @@ def demo(experiment: str, zenoh: ZenohOptions, connect_given: bool, data_root: P
 @click.option("--trials-file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="run the trials saved in this file (by --save-trials) instead of drawing new ones")
 @click.option("--save-trials", type=click.Path(dir_okay=False, path_type=Path), default=None, help="write the trials run to this file")
-@click.option("--people/--no-people", default=False, show_default=True, help="hard world: people walk routes through the home (work in progress)")
+@click.option("--people/--no-people", default=True, show_default=True,
+              help="hard world: 1 or 2 people walk routes through the home, past the target, during each trial")
 @click.option("--pictures", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="draw one failed trial per failure category of ours into this folder")
 def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_file: Path | None, save_trials: Path | None, people: bool,
