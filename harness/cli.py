@@ -150,5 +150,31 @@ def bench_load(seconds: float, caller_counts: str) -> None:
     emit("load", figures)
 
 
+
+@click.command("fleet")
+@click.option("--tasks", default=20, show_default=True, type=click.IntRange(1), help="fetch tasks, arriving at random (Poisson) sim times")
+@click.option("--seed", default=0, show_default=True, help="seed of the objects' places and the arrival times")
+@click.option("--robots", default="1,2,4", show_default=True, help="fleet sizes to run, the first is the baseline")
+def bench_fleet(tasks: int, seed: int, robots: str) -> None:
+    """Fetch tasks in salford-house served by 1, 2 and 4 robots in one world: tasks per sim hour, time to deliver,
+    robot-robot near misses (< 0.3 m) and collisions."""
+    from rich.progress import Progress
+
+    from harness.fleet import bench_fleet as run
+    from shared.bench import emit
+
+    try:
+        counts = tuple(int(n) for n in robots.split(","))
+    except ValueError as exc:
+        raise click.BadParameter(f"comma-separated robot counts, got {robots!r}", param_hint="--robots") from exc
+    if not counts or min(counts) < 1 or max(counts) > 4:
+        raise click.BadParameter("each fleet has 1 to 4 robots", param_hint="--robots")
+    with Progress() as progress:
+        placing = progress.add_task("placing objects", total=tasks)
+        serving = progress.add_task("serving tasks", total=tasks * len(counts))
+        figures = run(tasks, seed, counts, lambda: progress.advance(serving), lambda: progress.advance(placing))
+    emit("fleet", figures)
+
+
 commands: list[click.Command] = [demo]
-benches: list[click.Command] = [bench_fetch, bench_scale, bench_faults, bench_load]
+benches: list[click.Command] = [bench_fetch, bench_scale, bench_faults, bench_load, bench_fleet]

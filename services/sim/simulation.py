@@ -117,17 +117,27 @@ class Simulation:
             hit = self.nav.blocker(scenario.robot.x, scenario.robot.y)
             if hit is not None:
                 raise SimFailure("bad_request", f"robot start ({scenario.robot.x:.2f}, {scenario.robot.y:.2f}) collides with {hit}")
-            self.scenario = scenario
-            self.truth = {o.name: o for o in scenario.truth}
-            self.rng = np.random.default_rng(scenario.seed)
-            self.epoch_ns = max(time.time_ns(), self.clock_ns() + 1_000_000)  # never back in time from the last run
-            self.sim_time = 0.0
-            self.holding, self.grip, self.tray, self.human_name = None, None, [], None
-            self.people = [HumanWalk.of(w) for w in scenario.people]
-            self.closest_person = math.inf
-            self.world.robot.set_arm(ARM_PARK)
-            self.world.robot.set_base(scenario.robot)
+            self.begin(scenario, {o.name: o for o in scenario.truth}, scenario.robot, scenario.seed)
             return m.ResetReply(scenario.name, env.name, scenario.robot, [o.name for o in scenario.truth], 0.0, 0.0)
+
+    def begin(self, scenario: Scenario, truth: dict[str, GraspableObject], start: Pose2D, seed: int) -> None:
+        """Start this robot on a loaded world: its clock at 0, nothing held, the arm parked, the base at `start`.
+        A fleet's robots share one `truth` (and world) and each begin on their own start and noise seed."""
+        assert self.world is not None
+        self.scenario, self.truth = scenario, truth
+        self.rng = np.random.default_rng(seed)
+        self.epoch_ns = max(time.time_ns(), self.clock_ns() + 1_000_000)  # never back in time from the last run
+        self.sim_time = 0.0
+        self.holding, self.grip, self.tray, self.human_name = None, None, [], None
+        self.people = [HumanWalk.of(w) for w in scenario.people]
+        self.closest_person = math.inf
+        self.world.robot.set_arm(ARM_PARK)
+        self.world.robot.set_base(start)
+
+    def wait(self, seconds: float) -> None:
+        """Stand still for `seconds` of sim time (a fleet robot waiting for a task or for another to pass)."""
+        with self.lock:
+            self._advance(max(0.0, seconds))
 
     def _build(self, env: Environment) -> None:
         """A fresh world for a new map; the same map reuses its world and only clears its objects."""

@@ -35,10 +35,15 @@ class World:
             shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=c.r, height=CYLINDER_HEIGHT, physicsClientId=self.client)
             body = p.createMultiBody(0, shape, basePosition=(c.x, c.y, CYLINDER_HEIGHT / 2), physicsClientId=self.client)
             self.names[body] = f"cylinder{i}"
-        self.robot = Robot(self.client)
-        for finger in self.robot.fingers:
-            p.changeDynamics(self.robot.body, finger, lateralFriction=FINGER_PAD_FRICTION, spinningFriction=PAD_SPIN, physicsClientId=self.client)
-        self.names[self.robot.body] = "robot"
+        self.robot = self.add_robot("robot")
+
+    def add_robot(self, name: str) -> Robot:
+        """A robot body (a fleet has several in one world), its finger pads' friction set, named `name`."""
+        robot = Robot(self.client)
+        for finger in robot.fingers:
+            p.changeDynamics(robot.body, finger, lateralFriction=FINGER_PAD_FRICTION, spinningFriction=PAD_SPIN, physicsClientId=self.client)
+        self.names[robot.body] = name
+        return robot
 
     def add_box(self, box: Box, base_z: float = 0.0) -> int:
         """A static box from the floor (or base_z) up to its top height h."""

@@ -1,0 +1,27 @@
+"""Regions other robots are heading for, as obstacles to a robot's grounding (a fleet in one home): a robot may
+stand anywhere in its reserved region R*, so another's base centre must keep out of R* grown by both bodies'
+radii and the clearance between them; that, as the smallest box around it, is an obstacle like a piece of
+furniture (thesis eq. 4.6), so two robots' grounded regions never put their bodies closer than the clearance."""
+
+from __future__ import annotations
+
+import math
+
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from shared.geometry import Box
+
+RESERVED_HEIGHT = 2.0
+"""A reserved footprint blocks at every height (a robot's body, not a low table)."""
+
+
+def reserved_box(name: str, region: BaseGeometry, margin: float) -> Box:
+    """The obstacle a region reserved by robot `name` is: the minimum rotated box around the region grown by
+    `margin` (the two bodies' radii and the clearance kept between them)."""
+    rect = shapely.minimum_rotated_rectangle(region.buffer(margin))
+    (x0, y0), (x1, y1), (x2, y2) = list(rect.exterior.coords)[:3]
+    length, width = math.dist((x0, y0), (x1, y1)), math.dist((x1, y1), (x2, y2))
+    centre = rect.centroid
+    yaw = math.degrees(math.atan2(y1 - y0, x1 - x0))
+    return Box(f"reserved by {name}", float(centre.x), float(centre.y), yaw, length, width, RESERVED_HEIGHT)

@@ -1,0 +1,216 @@
+"""Several robots in one simulated world: one PyBullet world and one truth, a body and a Simulation per robot (its
+own clock, noise, gripper and tray), and each robot's track over sim time, so the others can treat it as a
+moving obstacle. Tracks are walkers (human.py's interface): whatever keeps the base clear of people (crowd.gap)
+keeps it clear of another robot. Beyond the last moment a robot has simulated, it stands where it is.
+
+A move is committed in the order of the robots' clocks (the fleet's caller steps the robot that is furthest
+behind), so every track a move is checked against is known up to at least the move's start: a move that would
+come within CLEARANCE of another robot waits (yields to the moves committed before it), and a robot standing
+still in the way is driven round (`around`: the map with the standing robots as round obstacles).
+"""
+
+from __future__ import annotations
+
+import bisect
+import copy
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+
+from services.sim.crowd import gap
+from services.sim.human import HumanWalk
+from services.sim.navigation import CLEARANCE_TOL, FREE, HARD, SOFT, NavMap
+from services.sim.robot import BASE_RADIUS, Robot
+from services.sim.simulation import Simulation
+from services.sim.world import World
+from shared.environment import Scenario
+from shared.geometry import Pose2D
+from shared.messages import sim as m
+
+NEAR_MISS = 0.3
+"""Closer than this (edge to edge) two robots have a near miss; below 0 they collide."""
+CLEARANCE = 0.35
+"""What a move keeps between two robots' bodies (edge to edge): the near-miss distance and the sim's execution noise."""
+CHECK_STEP_S = 0.1
+"""Sim seconds between two moments of a planned move checked against the other robots' tracks."""
+KEPT_MAPS = 64
+
+
+@dataclass(frozen=True)
+class Track(HumanWalk):
+    """A robot's positions over sim time: `path[k]` at `times[k]` (ascending), straight between them; it stands at
+    the first before `times[0]` and at the last after the end (what has not been simulated yet)."""
+
+    times: tuple[float, ...] = ()
+
+    def position(self, t: float) -> tuple[float, float]:
+        """Where the robot is at sim time t (shifted by start_time - times[0], as a walk is delayed)."""
+        if not self.times:
+            return self.path[-1]
+        t -= self.start_time - self.times[0]
+        k = bisect.bisect_right(self.times, t)
+        if k == 0:
+            return self.path[0]
+        if k == len(self.times):
+            return self.path[-1]
+        (t0, a), (t1, b) = (self.times[k - 1], self.path[k - 1]), (self.times[k], self.path[k])
+        f = (t - t0) / (t1 - t0) if t1 > t0 else 1.0
+        return (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]))
+
+    @property
+    def end_time(self) -> float:
+        """The last moment simulated."""
+        return self.start_time + (self.times[-1] - self.times[0] if self.times else 0.0)
+
+
+@dataclass
+class Body:
+    """One robot of the fleet: its name, its Simulation (on the shared world) and its track so far."""
+
+    name: str
+    sim: Simulation
+    times: list[float] = field(default_factory=list)
+    points: list[tuple[float, float]] = field(default_factory=list)
+
+    def mark(self) -> None:
+        """Add where the base is now, at the robot's clock, to its track."""
+        self.mark_at(self.sim.sim_time)
+
+    def mark_at(self, t: float) -> None:
+        """Add where the base is now to its track at sim time t (a later mark at the same time replaces it)."""
+        assert self.sim.world is not None
+        pose = self.sim.world.robot.base_pose()
+        if self.times and self.times[-1] >= t:
+            self.times.pop()
+            self.points.pop()
+        self.times.append(t)
+        self.points.append((pose.x, pose.y))
+
+    def track(self) -> Track:
+        """The track so far, as a walker."""
+        return Track(tuple(self.points), 1.0, self.times[0], BASE_RADIUS, name=self.name, times=tuple(self.times))
+
+
+class BodyView:
+    """The shared world as one robot's Simulation sees it: everything of the world, with `robot` its own body."""
+
+    def __init__(self, world: World, robot: Robot) -> None:
+        self.world = world
+        self.robot = robot
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self.world, name)
+
+    def close(self) -> None:
+        """The world is the fleet's to close, not one robot's."""
+
+
+class Fleet:
+    """Robots `names` in one world: `reset` loads a scenario with every robot at its own start pose."""
+
+    def __init__(self, names: Sequence[str]) -> None:
+        if not names or len(set(names)) != len(names):
+            raise ValueError(f"a fleet needs distinct robot names, got {list(names)}")
+        first = Simulation()
+        self.bodies = {n: Body(n, first if k == 0 else Simulation()) for k, n in enumerate(names)}
+        self.first = first
+        self._maps: dict[tuple[tuple[float, float], ...], NavMap] = {}
+
+    def reset(self, scenario: Scenario, starts: Sequence[Pose2D]) -> None:
+        """Load `scenario` (its robot pose is the first robot's) and start every other robot at its pose."""
+        if len(starts) != len(self.bodies):
+            raise ValueError(f"{len(self.bodies)} robots need as many start poses, got {len(starts)}")
+        self.first.reset(m.ResetRequest(inline=scenario))
+        world = self.first.world
+        assert world is not None and self.first.nav is not None
+        for k, (body, start) in enumerate(zip(self.bodies.values(), starts, strict=True)):
+            sim = body.sim
+            if sim is not self.first:
+                view = sim.world if isinstance(sim.world, BodyView) and sim.world.world is world else None
+                if view is None:
+                    view = BodyView(world, world.add_robot(f"robot {body.name}"))
+                sim.world, sim.nav, sim.lock = view, self.first.nav, self.first.lock  # type: ignore[assignment]
+                sim.begin(scenario, self.first.truth, start, scenario.seed + k)
+            else:
+                world.robot.set_base(start)
+            hit = self.first.nav.blocker(start.x, start.y)
+            if hit is not None:
+                raise ValueError(f"robot {body.name} starts at ({start.x:.2f}, {start.y:.2f}) on {hit}")
+            body.times, body.points = [], []
+            body.mark()
+        self._maps.clear()
+
+    def others(self, name: str) -> list[Track]:
+        """Every other robot's track."""
+        return [b.track() for n, b in self.bodies.items() if n != name]
+
+    def standing(self, name: str, t0: float, t1: float) -> list[tuple[float, float]]:
+        """Where the other robots stand still from sim time t0 to t1 (by their tracks; beyond them they stand)."""
+        out = []
+        for track in self.others(name):
+            here = track.position(t0)
+            if track.end_time <= t0 or all(math.dist(here, track.position(t)) < 1e-3 for t in (t1, *track.times) if t0 <= t <= t1):
+                out.append(here)
+        return out
+
+    def around(self, spots: list[tuple[float, float]]) -> NavMap:
+        """The navigation map with robots standing at `spots` as round obstacles the base keeps CLEARANCE from (the
+        same grid: cells where the bodies would touch are hard, those within the clearance soft)."""
+        key = tuple(sorted((round(x, 2), round(y, 2)) for x, y in spots))
+        if key not in self._maps:
+            if len(self._maps) >= KEPT_MAPS:
+                self._maps.pop(next(iter(self._maps)))
+            plain = self.first.nav
+            assert plain is not None
+            out = copy.copy(plain)
+            discs = [(f"robot at ({x:.2f}, {y:.2f})", shapely.Point(x, y).buffer(BASE_RADIUS + CLEARANCE)) for x, y in key]
+            out.shapes = plain.shapes + discs
+            out.union = shapely.union_all([plain.union, *(g for _, g in discs)])
+            shapely.prepare(out.union)
+            out.keepout = out.union.buffer(plain.radius + CLEARANCE_TOL)
+            out.state = plain.state.copy()
+            for x, y in key:  # as navigation's own soft band: a base already too near may leave, none may come nearer
+                centre = np.hypot(plain.cx - x, plain.cy - y)
+                out.state[(centre < 2 * BASE_RADIUS + CLEARANCE) & (out.state == FREE)] = SOFT
+                out.state[centre < 2 * BASE_RADIUS] = HARD
+            self._maps[key] = out
+        return self._maps[key]
+
+    def conflict(self, name: str, moments: Sequence[tuple[float, tuple[float, float]]]) -> tuple[float, str] | None:
+        """The first moment (sim time, other robot) at which robot `name` at the given timed positions would come
+        within CLEARANCE of another robot's track, nearer than they were at the first moment (drawing away from a
+        robot already too near is no conflict); None if it keeps clear throughout."""
+        (t0, xy0), *_ = moments
+        for track in self.others(name):
+            first = gap(xy0, [track], t0, BASE_RADIUS)[0]
+            for t, xy in moments:
+                d = gap(xy, [track], t, BASE_RADIUS)[0]
+                if d < CLEARANCE and d < first - 1e-6:
+                    return t, track.name
+        return None
+
+    def close(self) -> None:
+        """Disconnect the shared world."""
+        self.first.close()
+
+
+def closest_approaches(tracks: Sequence[Track], t0: float, t1: float, step: float = 0.1) -> list[tuple[str, str, float, int, int]]:
+    """For each pair of robots: (a, b, the smallest edge-to-edge gap over [t0, t1], how many separate times it
+    fell below NEAR_MISS (near misses), how many below 0 (collisions)), sampled every `step` sim seconds."""
+    out = []
+    n = max(1, math.ceil((t1 - t0) / step))
+    for i, a in enumerate(tracks):
+        for b in tracks[i + 1:]:
+            least, misses, hits, near, touching = math.inf, 0, 0, False, False
+            for k in range(n + 1):
+                t = t0 + k * step
+                d = math.dist(a.position(t), b.position(t)) - a.radius - b.radius
+                least = min(least, d)
+                misses += d < NEAR_MISS and not near
+                hits += d < 0 and not touching
+                near, touching = d < NEAR_MISS, d < 0
+            out.append((a.name, b.name, least, misses, hits))
+    return out
