@@ -12,17 +12,13 @@ still in the way is driven round (`around`: the map with the standing robots as 
 from __future__ import annotations
 
 import bisect
-import copy
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-import numpy as np
-import shapely
-
 from services.sim.crowd import gap
 from services.sim.human import HumanWalk
-from services.sim.navigation import CLEARANCE_TOL, FREE, HARD, SOFT, NavMap
+from services.sim.navigation import Disc, NavMap
 from services.sim.robot import BASE_RADIUS, Robot
 from services.sim.simulation import Simulation
 from services.sim.world import World
@@ -157,26 +153,14 @@ class Fleet:
         return out
 
     def around(self, spots: list[tuple[float, float]]) -> NavMap:
-        """The navigation map with robots standing at `spots` as round obstacles the base keeps CLEARANCE from (the
-        same grid: cells where the bodies would touch are hard, those within the clearance soft)."""
+        """The navigation map with robots standing at `spots` as discs the base keeps CLEARANCE from (navigation's
+        own `avoiding`, as for people standing in the way)."""
         key = tuple(sorted((round(x, 2), round(y, 2)) for x, y in spots))
         if key not in self._maps:
             if len(self._maps) >= KEPT_MAPS:
                 self._maps.pop(next(iter(self._maps)))
-            plain = self.first.nav
-            assert plain is not None
-            out = copy.copy(plain)
-            discs = [(f"robot at ({x:.2f}, {y:.2f})", shapely.Point(x, y).buffer(BASE_RADIUS + CLEARANCE)) for x, y in key]
-            out.shapes = plain.shapes + discs
-            out.union = shapely.union_all([plain.union, *(g for _, g in discs)])
-            shapely.prepare(out.union)
-            out.keepout = out.union.buffer(plain.radius + CLEARANCE_TOL)
-            out.state = plain.state.copy()
-            for x, y in key:  # as navigation's own soft band: a base already too near may leave, none may come nearer
-                centre = np.hypot(plain.cx - x, plain.cy - y)
-                out.state[(centre < 2 * BASE_RADIUS + CLEARANCE) & (out.state == FREE)] = SOFT
-                out.state[centre < 2 * BASE_RADIUS] = HARD
-            self._maps[key] = out
+            assert self.first.nav is not None
+            self._maps[key] = self.first.nav.avoiding([Disc(f"robot at ({x:.2f}, {y:.2f})", x, y, BASE_RADIUS, CLEARANCE) for x, y in key])
         return self._maps[key]
 
     def conflict(self, name: str, moments: Sequence[tuple[float, tuple[float, float]]]) -> tuple[float, str] | None:
