@@ -88,6 +88,9 @@ class CrowdDrive:
         self.time, self.exact, self.nav, self.replan, self.patience = time, exact, nav, replan, patience
         self.base_radius = nav.radius
         self.people, self.held, self.aside = people, set[str](), False
+        self.closer_moves = 0
+        """Steps where the base's own move left it nearer than CLEARANCE to a person and nearer than standing would
+        have (navigation's promise is that there are none)."""
         self.t, self.waited, self.stuck, self.since_round, self.blocked_by = t0, 0.0, 0.0, 0.0, ""
         self.driven: list[tuple[float, float]] = [path.points[0]]
         self._leg(path, goal, start, 0.0)
@@ -191,7 +194,11 @@ class CrowdDrive:
                 self.since_round = 0.0
                 if self._give_way() if self.held else self._round():
                     step = self.elapsed
-        self.held = step_people(self.people, self._at(step), self.t, self.base_radius)
+        here, there = self.xy(), self._at(step)
+        self.held = step_people(self.people, there, self.t, self.base_radius)
+        if there != here:
+            moved, stood = (gap(xy, self.people, self.t + DT, self.base_radius)[0] for xy in (there, here))
+            self.closer_moves += moved < min(CLEARANCE, stood) - 1e-9
         self.elapsed, self.t = step, self.t + DT
         self.closest = min(self.closest, gap(self.xy(), self.people, self.t, self.base_radius)[0])
         return not self.arrived

@@ -5,16 +5,23 @@ paced or not, and gives up, "blocked", when one stands at its goal past its pati
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import msgspec
+import numpy as np
 import pytest
 import shapely
 
 from services.sim.bench import SEARCH_POSE
-from services.sim.crowd import CLEARANCE, PATIENCE_S
+from services.sim.crowd import CLEARANCE, PATIENCE_S, CrowdDrive
+from services.sim.errors import SimFailure
+from services.sim.human import HumanWalk
+from services.sim.navigation import FREE, Disc, NavMap, Path
+from services.sim.robot import BASE_RADIUS
 from services.sim.simulation import Simulation
-from shared.environment import Walker, load_scenario
-from shared.geometry import Point2
+from services.sim.timing import TimeModel
+from shared.environment import Walker, load_environment, load_scenario
+from shared.geometry import Point2, Pose2D
 from shared.messages import sim as m
 
 CROSSING = Walker("Anna", Point2.of([(-1.0, -1.2), (-1.0, 1.2)]), speed=0.5, start_s=5.0)
@@ -106,3 +113,33 @@ def run_with(sim: Simulation, *people: Walker) -> m.NavigateReply:
         return run(sim, *people)
     finally:
         sim.close()
+
+
+def test_the_base_never_moves_nearer_than_its_clearance_to_anyone_among_random_walkers() -> None:
+    nav = NavMap(load_environment("ipa-kitchen"), BASE_RADIUS)
+    centres = [(float(nav.cx[i, j]), float(nav.cy[i, j])) for i, j in np.argwhere(nav.state == FREE)]
+    south = [c for c in centres if -2.0 < c[0] < -0.5 and -1.5 < c[1] < -0.5]
+    north = [c for c in centres if -2.0 < c[0] < -0.5 and 0.6 < c[1] < 1.5]
+    rng = np.random.default_rng(7)
+    goal = SEARCH_POSE
+
+    def replan(here: Pose2D, discs: Sequence[Disc]) -> tuple[Path, Pose2D] | None:
+        try:
+            return nav.avoiding(discs).to_pose((here.x, here.y), (goal.x, goal.y)), goal
+        except SimFailure:
+            return None
+
+    near = 0
+    for k in range(12):
+        walks = []
+        for n in range(2):
+            a, b = south[rng.integers(len(south))], north[rng.integers(len(north))]
+            route = nav.to_pose(a, b).points if n else nav.to_pose(b, a).points
+            walks.append(HumanWalk(tuple(route), float(rng.uniform(0.3, 1.2)), float(rng.uniform(0.0, 25.0)), name=f"P{k}{n}"))
+        crowd = CrowdDrive(nav.to_pose((0.0, 0.0), (goal.x, goal.y)), goal, Pose2D(0.0, 0.0, 0.0), True, TimeModel(), 0.0, walks, nav, replan)
+        while crowd.step():
+            pass
+        assert crowd.closer_moves == 0, f"drive {k}: the base moved towards someone {crowd.closer_moves} times"
+        assert crowd.closest > 0, f"drive {k}: touched"
+        near += crowd.closest < CLEARANCE
+    assert near >= 4, "people came close often enough to tell"
