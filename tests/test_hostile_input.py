@@ -37,11 +37,12 @@ from shared.messages.coordinator import TaskRequest, TaskStatus
 from shared.messages.errors import ERROR_CODES, ErrorReply
 from shared.messages.grounding import ReachReply, ReachRequest, ScanReply, ScanRequest
 from shared.messages.kb import ObjectsReply, ObjectsRequest, PlacesReply, PlacesRequest, Reset, ResetReply
+from shared.messages.launcher import LauncherStatus, StatusRequest
 from shared.messages.planner import SolveReply, SolveRequest
 from shared.messages.sim import ResetReply as SimResetReply
 from shared.messages.sim import ResetRequest as SimResetRequest
 from shared.recording.schema import foxglove_schema
-from shared.rpc import Client, RemoteError
+from shared.rpc import DEFAULT_REQUEST_BYTES, Client, RemoteError
 from shared.testing import free_port, stop_process
 from shared.zconfig import open_client
 from tests.hostile_inputs import classics, generated
@@ -133,6 +134,8 @@ def methods(client: Client) -> list[Method]:
             got = client.call(spec.name, "_schema", SchemaRequest(method=name), SchemaReply)
             assert got.request is not None and got.max_bytes is not None, (spec.name, name)
             found.append(Method(spec.name, name, got.request, _reply_type(got.names[1], got.reply, types), got.max_bytes))
+    # the launcher serves its process table too (it has no _schema: its types are known here)
+    found.append(Method("launcher", "status", foxglove_schema(StatusRequest), LauncherStatus, DEFAULT_REQUEST_BYTES))
     return found
 
 
@@ -248,11 +251,13 @@ def _probe_all(client: Client) -> dict[str, tuple[Any, float]]:
 
 
 def _pids(client: Client) -> dict[str, int]:
-    return {s.name: client.call(s.name, "_health", HealthRequest(), Health).pid for s in load_registry()}
+    """Each service's process, and the launcher's."""
+    pids = {s.name: client.call(s.name, "_health", HealthRequest(), Health).pid for s in load_registry()}
+    return {**pids, "launcher": client.call("launcher", "status", StatusRequest(), LauncherStatus).pid}
 
 
 def test_every_method_of_every_service_survives_hostile_input(client: Client, methods: list[Method]) -> None:
-    assert {m.service for m in methods} == {s.name for s in load_registry()}
+    assert {m.service for m in methods} == {s.name for s in load_registry()} | {"launcher"}
     t_start = time.perf_counter()
     names = _names(client)
     work: dict[str, list[tuple[Method, bytes]]] = {}
