@@ -1,4 +1,5 @@
-"""`srs frs build` (the simulated robot's FRS, thesis Ch. 3) and `srs bench sim`."""
+"""`srs frs build` (the simulated robot's FRS, thesis Ch. 3), `srs frs types` (its per-type rings from the grasp
+motion) and `srs bench sim`."""
 
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ def build(resolution: float, z_min: float, z_max: float, z_step: float, out: Pat
     from rich.progress import Progress
 
     from services.sim.frs import SIM_PROFILE, BuildGrid, build_altitudes, fit_profile
+    from services.sim.frs_motion import distances, with_motion_rings
     from services.sim.frs_plot import plot_all
 
     grid = BuildGrid(resolution=resolution)
@@ -33,7 +35,8 @@ def build(resolution: float, z_min: float, z_max: float, z_step: float, out: Pat
     with Progress() as progress:
         task = progress.add_task("grasping at grid cells", total=len(altitudes) * xs.size * ys.size)
         results = build_altitudes(altitudes, grid, lambda: progress.advance(task))
-    profile = fit_profile(results, resolution=resolution)
+        moving = progress.add_task("grasp motions along the working direction", total=len(altitudes) * distances().size)
+        profile = with_motion_rings(fit_profile(results, resolution=resolution), altitudes, lambda: progress.advance(moving))
     out = out or SIM_PROFILE
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_bytes(msgspec.json.format(msgspec.json.encode(profile), indent=1) + b"\n")
@@ -43,6 +46,31 @@ def build(resolution: float, z_min: float, z_max: float, z_step: float, out: Pat
         click.echo(f"{layer.name}: {ring}")
     click.echo(f"orientation tolerance {profile.orientation_tolerance_deg:g} deg, working direction {profile.working_direction_deg:g} deg")
     click.echo(f"wrote {out} and {len(pictures)} pictures in {plots}")
+
+
+@frs.command()
+@click.option("--z-min", default=0.3, show_default=True, help="lowest object altitude tried (m)")
+@click.option("--z-max", default=1.5, show_default=True, help="highest object altitude tried (m)")
+@click.option("--z-step", default=0.05, show_default=True, help="altitude step (m)")
+@click.option("--profile", "path", type=click.Path(dir_okay=False, path_type=Path), default=None, help="profile file [default: shared/profiles/sim.json]")
+def types(z_min: float, z_max: float, z_step: float, path: Path | None) -> None:
+    """Re-read each grasp type's ring off the grasp motion (pre-grasp, approach, lift, retreat), keeping the HDZ-g."""
+    import msgspec
+    from rich.progress import Progress
+
+    from services.sim.frs import SIM_PROFILE, load_sim_profile
+    from services.sim.frs_motion import distances, with_motion_rings
+
+    path = path or SIM_PROFILE
+    altitudes = [round(z_min + k * z_step, 4) for k in range(int(round((z_max - z_min) / z_step)) + 1)]
+    with Progress() as progress:
+        task = progress.add_task("grasp motions along the working direction", total=len(altitudes) * distances().size)
+        profile = with_motion_rings(load_sim_profile(path), altitudes, lambda: progress.advance(task))
+    path.write_bytes(msgspec.json.format(msgspec.json.encode(profile), indent=1) + b"\n")
+    for layer in profile.layers:
+        rings = ", ".join(f"{r.grasp_type} {r.r_c - r.support:.3f}-{r.r_c + r.support:.3f}" for r in layer.grasp_types)
+        click.echo(f"{layer.name}: {rings or '-'}")
+    click.echo(f"wrote {path}")
 
 
 @click.command("sim")

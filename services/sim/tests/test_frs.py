@@ -69,15 +69,15 @@ def test_build_command_writes_profile_and_pictures(tmp_path: Path) -> None:
 
 
 def test_each_grasp_type_keeps_its_own_ring_around_the_hdz_g(coarse: list[AltitudeResult]) -> None:
+    """By the final-configuration check (the shipped profile's per-type rings come from the motion instead:
+    test_frs_motion.py)."""
     fitted = fit_profile(coarse, resolution=0.05)
-    shipped = load_sim_profile()
-    for profile, cell in ((fitted, 0.05), (shipped, 0.025)):
-        for layer in (lay for lay in profile.layers if lay.reachable):
-            assert sorted(r.grasp_type for r in layer.grasp_types) == sorted(GRASP_TYPES)
-            for ring in layer.grasp_types:  # a type's workspace holds the HDZ-g, so its band holds the HDZ-g's
-                assert ring.r_c - ring.support <= layer.r_c - layer.support + cell
-                assert ring.r_c + ring.support >= layer.r_c + layer.support - cell
-            assert layer.for_types(list(GRASP_TYPES)) == layer
-            front = next(r for r in layer.grasp_types if r.grasp_type == "front")
-            alone = layer.for_types(["front"])
-            assert (alone.r_c, alone.plateau, alone.support) == (front.r_c, front.plateau, front.support)
+    for layer in (lay for lay in fitted.layers if lay.reachable):
+        assert sorted(r.grasp_type for r in layer.grasp_types) == sorted(GRASP_TYPES)
+        for ring in layer.grasp_types:  # a type's workspace holds the HDZ-g, so its band holds the HDZ-g's
+            assert ring.r_c - ring.support <= layer.r_c - layer.support + 0.05
+            assert ring.r_c + ring.support >= layer.r_c + layer.support - 0.05
+        assert layer.for_types(list(GRASP_TYPES)) == layer
+        front = next(r for r in layer.grasp_types if r.grasp_type == "front")
+        alone = layer.for_types(["front"])
+        assert (alone.r_c, alone.plateau, alone.support) == (front.r_c, front.plateau, front.support)
