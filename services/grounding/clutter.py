@@ -5,7 +5,9 @@ left, right; thesis 3.1.1) comes in along a corridor on one side of the object, 
 side of it, a top grasp lowers its fingers on both sides of it. Seen from the object, a base at bearing phi approaches front from phi, left from
 phi - 90 deg and right from phi + 90 deg; the top grasp's fingers close across phi. A type is closed at a
 bearing when a clutter footprint that stands high enough reaches into its corridor there. Footprint
-outlines are sampled every SAMPLE metres, so a corridor is missed by at most that much.
+outlines are sampled every SAMPLE metres, so a corridor is missed by at most that much. When the target's own
+footprint yaw is known, a side grasp is also closed where its approach is not square to a face of the target:
+the hand meets the box's corner otherwise.
 """
 
 from __future__ import annotations
@@ -37,7 +39,20 @@ SIDE_CLEAR_BELOW = 0.05
 TOP_HALF_ACROSS = 0.09
 TOP_HALF_ALONG = 0.03
 """The top grasp's fingers come down in a box this long across the bearing and this wide along it."""
+TOP_FINGERS_ABOVE = 0.045
+"""The top grasp's finger tips stop this far above the object's centre (a 0.2 m milk box held 3 cm under its top,
+the tips 2.5 cm further down): clutter whose top is lower leaves them room."""
+TOP_SWEEP_ALONG = (0.065, 0.285)
+TOP_SWEEP_ACROSS = (0.04, 0.16)
+TOP_SWEEP_ABOVE = 0.09
+"""On the way to a top grasp's pre-grasp the open fingers sweep down over the base's side of the object: two strips
+this far along towards the base and this far either side of the approach line, meeting clutter whose top comes
+within 1 cm of the object's (the milk box's top is 0.1 m above its centre)."""
 OFFSET_DEG = {"front": 0.0, "left": -90.0, "right": 90.0}
+SQUARE_TOL_DEG = 6.0
+"""How far off square to a face of the target a side grasp may come in. The simulated hand plans a side grasp of
+the milk box up to 9 deg off square and not at 12 deg (its palm meets the corner, services/sim/tests/
+test_frs_motion.py); 6 deg keeps a base e_nav = 5 cm off at 0.8 m (3.6 deg of bearing) inside that."""
 
 
 @dataclass(frozen=True)
@@ -57,10 +72,10 @@ class Openings:
         """Whether some grasp type is open at each bearing."""
         return np.logical_or.reduce([self.open[t] for t in GRASP_TYPES])
 
-    def closed_sectors(self, cx: float, cy: float, radius: float) -> BaseGeometry:
-        """The wedges around (cx, cy), out to `radius`, of the bearings where every type is closed: one polygon per
-        run of closed bearings (so that neighbouring bearings leave no slivers between them)."""
-        shut = ~self.any_open
+    def closed_sectors(self, cx: float, cy: float, radius: float, types: Sequence[str] = GRASP_TYPES) -> BaseGeometry:
+        """The wedges around (cx, cy), out to `radius`, of the bearings where every type of `types` is closed: one
+        polygon per run of closed bearings (so that neighbouring bearings leave no slivers between them)."""
+        shut = ~np.logical_or.reduce([self.open[t] for t in types])
         if not shut.any():
             return shapely.Polygon()
         n = len(shut)
@@ -81,38 +96,46 @@ class Openings:
             angles = np.radians(lo + BEARING_STEP_DEG * np.arange(len(run) + 1))
             arc = [(cx + far * math.cos(a), cy + far * math.sin(a)) for a in angles]
             wedges.append(shapely.Polygon([(cx, cy), *arc]))
-        return shapely.union_all(wedges)
+        return shapely.MultiPolygon(wedges)  # runs apart from each other: the wedges meet at the centre only
 
 
 def _outline_points(boxes: Sequence[Box]) -> np.ndarray:
-    """Points every SAMPLE metres on the footprint outlines (x, y, top height)."""
+    """Points at most SAMPLE metres apart on the footprint outlines (x, y, top height)."""
     out = []
     for box in boxes:
-        ring = shapely.LineString([*box.corners(), box.corners()[0]])
-        n = max(4, math.ceil(ring.length / SAMPLE))
-        pts = shapely.get_coordinates(shapely.line_interpolate_point(ring, np.linspace(0.0, ring.length, n, endpoint=False)))
+        corners = np.array(box.corners())
+        ends = np.roll(corners, -1, axis=0)
+        n = max(1, math.ceil(max(box.l, box.w) / SAMPLE))
+        f = np.arange(n)[None, :, None] / n
+        pts = (corners[:, None, :] + (ends - corners)[:, None, :] * f).reshape(-1, 2)
         out.append(np.column_stack([pts, np.full(len(pts), box.h)]))
     return np.concatenate(out) if out else np.zeros((0, 3))
 
 
-def openings(obj: Point3D, clutter: Sequence[Box]) -> Openings:
+def openings(obj: Point3D, clutter: Sequence[Box], target_yaw: float | None = None) -> Openings:
     """The grasp types each bearing leaves open around the object at `obj` among `clutter` (footprints with
-    their top heights); all open with no clutter."""
+    their top heights) and, if its footprint's yaw (deg) is given, square to its faces (a box whose sides both fit
+    between the open fingers, as every object of the maps does); all open with neither."""
     bearings = np.arange(0.0, 360.0, BEARING_STEP_DEG)
+    square = np.ones(bearings.size, dtype=bool)
+    if target_yaw is not None:
+        off = (bearings - target_yaw + 45.0) % 90.0 - 45.0
+        square = np.abs(off) <= SQUARE_TOL_DEG
     pts = _outline_points(clutter)
     if len(pts) == 0:
-        return Openings(bearings, {t: np.ones(bearings.size, dtype=bool) for t in GRASP_TYPES})
+        return Openings(bearings, {t: np.ones(bearings.size, dtype=bool) if t == "top" else square.copy() for t in GRASP_TYPES})
     dx, dy = pts[:, 0] - obj.x, pts[:, 1] - obj.y
     side_high = pts[:, 2] > obj.z - SIDE_CLEAR_BELOW
-    top_high = pts[:, 2] > obj.z
     along, across = _towards(dx, dy, bearings)
     forearm = (along >= 0) & (along <= FOREARM_LENGTH) & (np.abs(across) <= FOREARM_HALF_WIDTH) & side_high
+    turned = {"front": (along, across), "left": (-across, along), "right": (across, -along)}  # the bearing turned by OFFSET_DEG
     out: dict[str, np.ndarray] = {}
-    for t, offset in OFFSET_DEG.items():
-        along, across = _towards(dx, dy, bearings + offset)
-        out[t] = _clear(((along >= -SIDE_BEHIND) & (along <= SIDE_LENGTH) & (np.abs(across) <= SIDE_HALF_WIDTH) & side_high) | forearm)
-    along, across = _towards(dx, dy, bearings)
-    out["top"] = _clear((np.abs(along) <= TOP_HALF_ALONG) & (np.abs(across) <= TOP_HALF_ACROSS) & top_high)
+    for t, (a, c) in turned.items():
+        out[t] = _clear(((a >= -SIDE_BEHIND) & (a <= SIDE_LENGTH) & (np.abs(c) <= SIDE_HALF_WIDTH) & side_high) | forearm) & square
+    fingers = (np.abs(along) <= TOP_HALF_ALONG) & (np.abs(across) <= TOP_HALF_ACROSS) & (pts[:, 2] > obj.z + TOP_FINGERS_ABOVE)
+    sweep = ((along >= TOP_SWEEP_ALONG[0]) & (along <= TOP_SWEEP_ALONG[1]) & (np.abs(across) >= TOP_SWEEP_ACROSS[0])
+             & (np.abs(across) <= TOP_SWEEP_ACROSS[1]) & (pts[:, 2] > obj.z + TOP_SWEEP_ABOVE))
+    out["top"] = _clear(fingers | sweep)
     return Openings(bearings, {t: out[t] for t in GRASP_TYPES})
 
 

@@ -10,7 +10,7 @@ from services.grounding.cutsets import CutSets
 from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import reachability
 from services.grounding.obstacles import Obstacles
-from services.grounding.optimum import OptimalPose, optimal_pose
+from services.grounding.optimum import OptimalPose, optimal_pose, ring_clearance
 from services.grounding.region import Region, optimal_region, reach_of_margin
 from shared.geometry import Box, Point3D, Pose2D
 from shared.messages.grounding import GRASP_TYPES
@@ -20,7 +20,7 @@ from shared.profile import RobotProfile
 @dataclass(frozen=True)
 class GraspGrounding:
     """ground(near, base_region(grasp(Obj))): the FRS layer used, p* and R*, and the grasp types the ring and
-    the region were built from (all four without clutter)."""
+    the region were built from (all four, the HDZ-g, when nothing is known of the surface; else the one chosen)."""
 
     layer: str
     pose: OptimalPose
@@ -38,26 +38,54 @@ class ReachCheck:
     layer: str
 
 
-def ground_grasp(obj: Point3D, robot: Pose2D, obstacles: Obstacles, profile: RobotProfile, e: float,
-                 clutter: Sequence[Box] = ()) -> GraspGrounding:
-    """Ground a grasp of the object at `obj` among `obstacles`, error budget e = e_nav + e_obj. Objects of
-    `clutter` on the same surface close the grasp types whose approach they block (clutter.py): the ring is
-    that of the types left open and the bearings where none is open are left out (docs/clutter.md); with no
-    clutter this is the thesis's construction."""
-    layer = profile.layer_at(obj.z)
-    closed = None
-    open_types: list[str] = list(GRASP_TYPES)
-    if clutter:
-        gaps = openings(obj, clutter)
-        open_types = gaps.types
-        if not open_types:
-            raise NoCollisionFreePose(f"clutter blocks every grasp type of the object at ({obj.x:g}, {obj.y:g}) from every side")
-        layer = layer.for_types(open_types)
-        closed = gaps.closed_sectors(obj.x, obj.y, 2 * (layer.r_c + 2 * layer.support))
-    reach_of_margin(e, layer)
-    cuts = CutSets(obj.x, obj.y, layer, obstacles, (robot.x, robot.y), closed)
+def _ground_on(cuts: CutSets, robot: Pose2D, profile: RobotProfile, e: float, types: list[str]) -> GraspGrounding:
+    """p* and R* on the ring of `cuts` (thesis Chs. 4 and 5)."""
     pose = optimal_pose(cuts, profile, (robot.x, robot.y))
-    return GraspGrounding(layer.name, pose, optimal_region(cuts, pose.c, e), open_types)
+    return GraspGrounding(cuts.layer.name, pose, optimal_region(cuts, pose.c, e), types)
+
+
+def _rank(cuts: CutSets) -> float:
+    """c* of a ring as sampled (optimum.ring_clearance: within its gap of the exact value), 0 if no base location
+    of the ring is on the robot's side of the walls or clutter leaves it no bearing."""
+    if len(cuts.idx) == 0:
+        return 0.0 if cuts.within(cuts.layer.r_in, cuts.layer.r_out).is_empty else 1.0
+    best_seen, _, _ = ring_clearance(cuts)
+    return min(1.0, best_seen / cuts.d_max)
+
+
+def ground_grasp(obj: Point3D, robot: Pose2D, obstacles: Obstacles, profile: RobotProfile, e: float,
+                 clutter: Sequence[Box] = (), target_yaw: float | None = None, exclude: Sequence[str] = ()) -> GraspGrounding:
+    """Ground a grasp of the object at `obj` among `obstacles`, error budget e = e_nav + e_obj. With nothing known
+    of the surface this is the thesis's construction on the HDZ-g. Objects of `clutter` on the same surface, the
+    target's own footprint yaw and the types already `exclude`d (a grasp with them failed) close grasp types by
+    bearing (clutter.py); then each open type's own ring, less the bearings where it is closed, is ranked by its
+    sampled c* (then the wider ring, then the order of GRASP_TYPES), and the best that has a pose gives p* and R*
+    (docs/clutter.md)."""
+    layer = profile.layer_at(obj.z)
+    if not clutter and target_yaw is None and not exclude:
+        reach_of_margin(e, layer)
+        return _ground_on(CutSets(obj.x, obj.y, layer, obstacles, (robot.x, robot.y)), robot, profile, e, list(GRASP_TYPES))
+    gaps = openings(obj, clutter, target_yaw)
+    open_types = [t for t in gaps.types if t not in exclude]
+    if not open_types:
+        raise NoCollisionFreePose(f"clutter blocks every grasp type of the object at ({obj.x:g}, {obj.y:g}) from every side"
+                                  + (f" left untried ({', '.join(exclude)} failed)" if exclude else ""))
+    why: list[str] = []
+    ranked: list[tuple[float, float, int, CutSets, str]] = []
+    for k, t in enumerate(open_types):
+        ring = layer.for_types([t])
+        if e >= ring.support - ring.plateau:
+            why.append(f"{t}: its ring ({ring.r_c - ring.support:.2f}-{ring.r_c + ring.support:.2f} m) is too thin for errors of {e:g} m")
+            continue
+        closed = gaps.closed_sectors(obj.x, obj.y, 2 * (ring.r_c + 2 * ring.support), [t])
+        cuts = CutSets(obj.x, obj.y, ring, obstacles, (robot.x, robot.y), closed)
+        ranked.append((-_rank(cuts) if len(open_types) > 1 else 0.0, -ring.support, k, cuts, t))
+    for _, _, _, cuts, t in sorted(ranked, key=lambda r: r[:3]):
+        try:
+            return _ground_on(cuts, robot, profile, e, [t])
+        except NoCollisionFreePose as exc:
+            why.append(f"{t}: {exc}")
+    raise NoCollisionFreePose("no grasp type leaves a base pose: " + "; ".join(why))
 
 
 def reach_check(pose: Pose2D, obj: Point3D, profile: RobotProfile, e: float, open_types: Sequence[str] = GRASP_TYPES) -> ReachCheck:

@@ -45,6 +45,9 @@ class GraspRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
     clutter: list[Box] = []
     """Other objects on the object's surface (footprint, yaw and top height h): they close the grasp types whose
     approach they block (docs/clutter.md)."""
+    object_yaw: float | None = None
+    """The object's own footprint yaw (deg), if known: a side grasp comes in only square to one of its faces, and the
+    region is then built per grasp type (docs/clutter.md)."""
     people: list[Person] = []
     arrive_s: float = 0.0
     """People around and the time until the robot arrives: each is an obstacle grown along their velocity over

@@ -11,8 +11,10 @@ import pytest
 import shapely
 
 from services.grounding.answers import answer_grasp
-from services.grounding.clutter import BEARING_STEP_DEG, Openings, openings
+from services.grounding.clutter import BEARING_STEP_DEG, SQUARE_TOL_DEG, Openings, openings
 from services.grounding.errors import NoCollisionFreePose
+from services.grounding.grasp import ground_grasp
+from services.grounding.obstacles import Obstacles
 from shared.geometry import Box, Point3D, Pose2D
 from shared.messages.grounding import GraspRequest
 from shared.profile import load_profile
@@ -52,26 +54,55 @@ def test_a_box_beside_the_object_closes_the_approaches_that_pass_it() -> None:
     gaps = openings(OBJ, [milk("Bottle1", 0.15, 0.0)])
     assert not gaps.open["front"][at(0)] and gaps.open["front"][at(180)] and gaps.open["front"][at(90)]
     assert not gaps.open["left"][at(90)] and not gaps.open["right"][at(-90)]
-    assert gaps.open["top"].all(), "15 cm away it leaves the top grasp's fingers room"
+    assert gaps.open["top"][at(0)] and gaps.open["top"][at(180)], "15 cm away it leaves the top grasp's fingers room"
+    assert not gaps.open["top"][at(40)] and not gaps.open["top"][at(-40)], "the open fingers sweep down past it on the way"
     low = openings(OBJ, [milk("Book1", 0.15, 0.0, h=0.04)])
-    assert low.open["front"].all(), "a side approach passes over a flat book"
+    assert low.open["front"].all() and low.open["top"].all(), "a side approach passes over a flat book, the fingers too"
+    short = openings(OBJ, [milk("Medicine1", 0.15, 0.0, h=0.12)])
+    assert short.open["top"].all() and not short.open["front"][at(0)], "a box lower than the finger tips stops only side grasps"
 
 
-def test_the_base_stands_only_where_some_grasp_type_is_open() -> None:
+def test_a_side_grasp_is_open_only_square_to_the_target() -> None:
+    gaps = openings(OBJ, [], target_yaw=30.0)
+    assert gaps.open["top"].all()
+    for t in ("front", "left", "right"):
+        assert [int(b) for b in gaps.bearings[gaps.open[t]]] == [b for b in range(0, 360, 2) if abs((b - 30 + 45) % 90 - 45) <= SQUARE_TOL_DEG]
+
+
+def test_the_base_stands_only_where_the_chosen_grasp_type_is_open() -> None:
     cups = [milk(f"Cup{k}", 0.1 * math.cos(math.radians(a)), 0.1 * math.sin(math.radians(a)), h=0.25) for k, a in enumerate((330, 0, 30))]
     gaps = openings(OBJ, cups)
     assert gaps.types == ["front", "top"] and 0 < gaps.any_open.sum() < len(gaps.bearings) / 2
     reply, plain = answer_grasp(scene(*cups)), answer_grasp(scene())
-    assert open_at(gaps, math.degrees(math.atan2(reply.pose.y - OBJ.y, reply.pose.x - OBJ.x)) % 360)
+    (chosen,) = reply.open_types
+    assert chosen in gaps.types
+    one = Openings(gaps.bearings, {t: gaps.open[chosen] for t in gaps.open})
+    assert open_at(one, math.degrees(math.atan2(reply.pose.y - OBJ.y, reply.pose.x - OBJ.x)) % 360)
     region = shapely.MultiPolygon([shapely.Polygon(p[0], p[1:]) for p in reply.region.coordinates()])
     pts = np.array([pt for p in reply.region.coordinates() for pt in p[0]])
     bearings = np.degrees(np.arctan2(pts[:, 1] - OBJ.y, pts[:, 0] - OBJ.x)) % 360
-    assert region.area > 0 and all(open_at(gaps, b) for b in bearings)
-    assert reply.open_types == ["front", "top"]
+    assert region.area > 0 and all(open_at(one, b) for b in bearings)
     layer = load_profile("sim").layer_at(OBJ.z)
-    both = layer.for_types(["front", "top"])
-    assert (both.r_c, both.support) != (layer.r_c, layer.support), "the ring of the open types, not the HDZ-g's"
+    ring = layer.for_types([chosen])
+    assert (ring.r_c, ring.support) != (layer.r_c, layer.support), "the chosen type's own ring, not the HDZ-g's"
+    assert ring.r_c - ring.support < reply.band[0] < reply.band[1] < ring.r_c + ring.support
     assert reply.band != plain.band
+
+
+def test_the_type_best_placed_is_chosen_and_a_failed_one_is_left_out() -> None:
+    """On an empty surface with the target's yaw known every type is open (the sides square to it); the grounding
+    ranks the types by c* and a type that failed is not grounded again."""
+    req = msgspec.structs.replace(scene(), object_yaw=0.0)
+    first = answer_grasp(req)
+    (chosen,) = first.open_types
+    layer = load_profile("sim").layer_at(OBJ.z)
+    again = ground_grasp(OBJ, req.robot, Obstacles([TABLE]), load_profile("sim"), 0.025, (), 0.0, (chosen,))
+    assert again.open_types != [chosen] and again.open_types[0] in ("front", "top")
+    for g in (first, again):
+        ring = layer.for_types(list(g.open_types))
+        assert ring.r_c - ring.support < math.hypot(g.pose.x - OBJ.x, g.pose.y - OBJ.y) < ring.r_c + ring.support
+    with pytest.raises(NoCollisionFreePose, match="left untried"):
+        ground_grasp(OBJ, req.robot, Obstacles([TABLE]), load_profile("sim"), 0.025, (), 0.0, ("front", "top", "left", "right"))
 
 
 def test_clutter_that_closes_everything_is_a_clear_error() -> None:
