@@ -1,14 +1,16 @@
 """`srs bench grounding`: grasp-grounding latency in-process and over Zenoh, side by side with baselines.
 
 Baselines, run in the same process on the same scenes: a dense-grid search of the same optimum
-(C~ sampled on the plateau ring every GRID_STEP m, best value then nearest to the robot), and over
-Zenoh the `reach` method, a round trip with almost no work, which isolates the transport cost.
+(C~ sampled on the plateau ring every GRID_STEP m, best value then nearest to the robot), the thesis's
+construction of the same scene without its clutter and people (for the hard-world case), and over Zenoh
+the `reach` method, a round trip with almost no work, which isolates the transport cost.
 """
 
 from __future__ import annotations
 
 import math
 
+import msgspec
 import numpy as np
 
 from services.grounding.answers import answer_grasp
@@ -17,7 +19,7 @@ from services.grounding.optimum import TIE
 from services.grounding.scene import scenario_scene
 from shared.bench import emit, percentiles, time_calls
 from shared.geometry import Box, Cylinder, Point3D, Pose2D
-from shared.messages.grounding import GraspReply, GraspRequest, ReachReply, ReachRequest
+from shared.messages.grounding import GraspReply, GraspRequest, Person, ReachReply, ReachRequest
 from shared.profile import load_profile
 
 GRID_STEP = 0.005
@@ -81,6 +83,29 @@ def _case(req: GraspRequest, n: int) -> dict:
     }
 
 
+def cluttered(req: GraspRequest) -> GraspRequest:
+    """The scene with the hard world's load (issue 15): five boxes and bottles within 0.25 m of the object on its
+    surface, its footprint yaw known, a sim profile with per-type rings and two people walking nearby."""
+    assert req.object is not None  # the scene is built with one
+    o = req.object
+    top = o.z - 0.1  # the milk box's supporting surface
+    spots = [(0.2, 60.0, 0.12), (0.18, 150.0, 0.2), (0.22, 230.0, 0.22), (0.16, 300.0, 0.12), (0.24, 100.0, 0.2)]
+    clutter = [Box(f"C{k}", o.x + r * math.cos(math.radians(a)), o.y + r * math.sin(math.radians(a)), 15.0 * k, 0.07, 0.07, top + h)
+               for k, (r, a, h) in enumerate(spots)]
+    people = [Person(o.x + 1.8, o.y - 1.2, -0.4, 0.1, 0.25, "P1"), Person(o.x - 1.5, o.y - 1.6, 0.3, -0.3, 0.25, "P2")]
+    return msgspec.structs.replace(req, clutter=clutter, object_yaw=0.0, people=people, arrive_s=6.0, profile="sim")
+
+
+def _hard_case(req: GraspRequest, n: int) -> dict:
+    """Ours on the cluttered scene with people against the thesis's construction of the bare scene."""
+    hard = cluttered(req)
+    bare = msgspec.structs.replace(req, profile="sim")
+    ours = percentiles(time_calls(lambda: answer_grasp(hard), n))
+    thesis = percentiles(time_calls(lambda: answer_grasp(bare), n))
+    return {"ours": ours, "thesis_bare_scene": thesis, "ratio_p50": ours["p50_ms"] / thesis["p50_ms"],
+            "open_types": answer_grasp(hard).open_types}
+
+
 def _over_zenoh(req: GraspRequest, n: int) -> dict:
     """ground and reach through a loopback router and the real grounding-grasp service."""
     from services.grounding.grasp_service import build
@@ -105,6 +130,7 @@ def run(samples: int, zenoh_samples: int) -> None:
         figures[f"kitchen_{name}"] = _case(req, samples)
     for n in track([10, 50, 200], description="rooms in-process"):
         figures[f"room_{n}"] = _case(room(n), samples)
+    figures["kitchen_exp2_clutter_people"] = _hard_case(kitchen["exp2"], samples)
     figures["zenoh_kitchen_exp1"] = _over_zenoh(kitchen["exp1"], zenoh_samples)
-    figures["targets_ms"] = {"kitchen_in_process_p50": 2.0, "kitchen_zenoh_p50": 5.0, "room_50_p50": 10.0}
+    figures["targets_ms"] = {"kitchen_in_process_p50": 2.0, "kitchen_zenoh_p50": 5.0, "room_50_p50": 10.0, "kitchen_clutter_people_p50": 5.0}
     emit("grounding", figures)

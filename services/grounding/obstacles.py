@@ -54,6 +54,20 @@ def offset_template(pts: tuple[tuple[float, float], ...]) -> tuple[np.ndarray, n
     return np.array(base), np.array(dirs)
 
 
+def _core_segments(cores: Sequence[tuple[tuple[float, float], ...]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every core as segments (start, direction, owner index): a box's four edges, a segment, a point as a
+    segment of length 0."""
+    starts, dirs, owners = [], [], []
+    for i, pts in enumerate(cores):
+        k = len(pts)
+        sides = [(pts[0], pts[0])] if k == 1 else [(pts[0], pts[1])] if k == 2 else [(pts[j], pts[(j + 1) % k]) for j in range(k)]
+        for (ax, ay), (bx, by) in sides:
+            starts.append((ax, ay))
+            dirs.append((bx - ax, by - ay))
+            owners.append(i)
+    return np.array(starts).reshape(-1, 2), np.array(dirs).reshape(-1, 2), np.array(owners, dtype=int)
+
+
 @dataclass(frozen=True)
 class Capsule:
     """A moving obstacle's footprint: the points within r of the segment a-b (a disc when a == b)."""
@@ -93,6 +107,7 @@ class Obstacles:
         self.radii = np.array([0.0] * len(boxes) + [c.r for c in cylinders] + [c.r for c in moving] + [0.0] * len(walls))
         self.max_radius = float(self.radii.max()) if len(self.radii) else 0.0
         self.tree = STRtree(self.cores)
+        self._segments = _core_segments(self.vertex_lists)
 
     def __len__(self) -> int:
         return len(self.names)
@@ -116,9 +131,23 @@ class Obstacles:
         return max(0.0, float(gaps.min()))
 
     def clearances(self, xs: np.ndarray, ys: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        """Distances from each point (xs[k], ys[k]) to the nearest footprint of `idx` (which is not empty)."""
-        gaps = shapely.distance(self.cores[idx][:, None], shapely.points(xs, ys)[None, :]) - self.radii[idx][:, None]
-        return np.maximum(gaps.min(axis=0), 0.0)
+        """Distances from each point (xs[k], ys[k]) to the nearest footprint of `idx` (which is not empty), in numpy:
+        to the cores' edges (a point's or a segment's own), less the radius, 0 inside a box's footprint."""
+        a, u, owner = self._segments
+        pick = np.isin(owner, idx)
+        a, u, owner = a[pick], u[pick], owner[pick]
+        px, py = xs[None, :] - a[:, :1], ys[None, :] - a[:, 1:]
+        length2 = np.maximum((u * u).sum(axis=1), 1e-300)[:, None]
+        f = np.clip((px * u[:, :1] + py * u[:, 1:]) / length2, 0.0, 1.0)
+        d = np.hypot(px - f * u[:, :1], py - f * u[:, 1:])
+        cross = u[:, :1] * py - u[:, 1:] * px
+        first = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])  # owners come in runs, in order
+        gap = np.minimum.reduceat(d, first, axis=0) - self.radii[owner[first]][:, None]
+        inside = np.logical_and.reduceat(cross >= 0, first, axis=0) | np.logical_and.reduceat(cross <= 0, first, axis=0)
+        box = np.diff(np.r_[first, len(owner)]) > 2  # a box: inside when on the inner side of every edge
+        gap[box] = np.where(inside[box], 0.0, gap[box])
+        out = gap.min(axis=0)
+        return np.maximum(out, 0.0)
 
     def constraint(self, x: float, y: float, d_max: float) -> float:
         """C~(l) = min_i C_i(l): 0 on a footprint, rising linearly to 1 at d_max from every footprint."""

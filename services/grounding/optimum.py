@@ -139,21 +139,10 @@ class DepthSets:
         return lo, max(lo - TIE, lo / 2)
 
     def bracket(self) -> tuple[float, float]:
-        """Bounds on t* < d_max from D sampled on three circles of the ring: D is 1-Lipschitz, so the best
-        sample is within `gap` (half the sample spacing, diagonally) of t*; the lower bound takes the best
-        sample in the domain and backs off by the polygons' tolerance so that S(lo) is non-empty."""
-        radii = np.array([self.layer.r_in, self.layer.r_c, self.layer.r_out])
-        angles = np.linspace(0.0, 2 * math.pi, BRACKET_SAMPLES, endpoint=False)
-        xs = self.cuts.ox + np.outer(radii, np.cos(angles)).ravel()
-        ys = self.cuts.oy + np.outer(radii, np.sin(angles)).ravel()
-        clear = self.cuts.obstacles.clearances(xs, ys, self.cuts.idx)
-        if self.cuts.domain is not None:
-            seen = shapely.covers(self.cuts.domain.area, shapely.points(xs, ys))
-            best_seen = float(clear[seen].max()) if seen.any() else 0.0
-        else:
-            best_seen = float(clear.max())
-        gap = math.hypot(math.pi * self.layer.r_out / BRACKET_SAMPLES, self.layer.plateau / 2)
-        return max(0.0, best_seen - TIE), min(self.d_max, float(clear.max()) + gap)
+        """Bounds on t* < d_max from D sampled on three circles of the ring (ring_clearance); the lower bound backs
+        off by the polygons' tolerance so that S(lo) is non-empty."""
+        best_seen, best, gap = ring_clearance(self.cuts)
+        return max(0.0, best_seen - TIE), min(self.d_max, best + gap)
 
     def nearest(self, t: float, rx: float, ry: float) -> tuple[float, float]:
         """The point of S(t) nearest to the robot at (rx, ry), among the critical points of its boundary."""
@@ -168,6 +157,25 @@ class DepthSets:
             if len(hit):
                 return float(chunk[hit[0], 0]), float(chunk[hit[0], 1])
         raise AssertionError(f"S({t:g}) has no critical point although its polygon is not empty")
+
+
+def ring_clearance(cuts: CutSets) -> tuple[float, float, float]:
+    """D (the clearance from the obstacles) sampled on three circles of the ring: its best in the walls' domain,
+    its best anywhere and `gap`, half the sample spacing diagonally. D is 1-Lipschitz, so the best sample is within
+    `gap` of the best D on the ring."""
+    layer = cuts.layer
+    radii = np.array([layer.r_in, layer.r_c, layer.r_out])
+    angles = np.linspace(0.0, 2 * math.pi, BRACKET_SAMPLES, endpoint=False)
+    xs = cuts.ox + np.outer(radii, np.cos(angles)).ravel()
+    ys = cuts.oy + np.outer(radii, np.sin(angles)).ravel()
+    clear = cuts.obstacles.clearances(xs, ys, cuts.idx)
+    if cuts.domain is not None:
+        seen = shapely.covers(cuts.domain.area, shapely.points(xs, ys))
+        best_seen = float(clear[seen].max()) if seen.any() else 0.0
+    else:
+        best_seen = float(clear.max())
+    gap = math.hypot(math.pi * layer.r_out / BRACKET_SAMPLES, layer.plateau / 2)
+    return best_seen, float(clear.max()), gap
 
 
 def _meeting_band(
