@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from services.grounding.answers import answer_grasp
@@ -15,14 +15,14 @@ from services.grounding.cutsets import CutSets
 from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import closeness, reachability
 from services.grounding.obstacles import Obstacles
-from services.grounding.optimum import DepthSets
+from services.grounding.optimum import TIE, DepthSets
 from shared.geometry import Box, Cylinder, Point3D, Pose2D
 from shared.messages.grounding import GraspReply, GraspRequest
 from shared.profile import load_profile
 
 COB3 = load_profile("cob3")
 POLYGON_TOL = 5e-3  # R*'s polygon lies inside the true set; thin wedges at p* may be lost (seen: 3.8 mm)
-TIE_SPREAD = 0.02  # seen: 13.6 mm in 1200 scenes; see test_result_moves_with_the_scene
+DEPTH_TOL = 2e-3  # t* comes from polygons good to ~1.4 mm, and that error is not the same once the scene is rotated
 SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -126,19 +126,49 @@ def _moved(req: GraspRequest, dx: float, dy: float, phi: float) -> GraspRequest:
     ), tf
 
 
+def _depth_sets(req: GraspRequest) -> DepthSets:
+    assert req.object is not None
+    layer = COB3.layer_at(req.object.z)
+    return DepthSets(CutSets(req.object.x, req.object.y, layer, Obstacles(req.furniture, req.cylinders, req.walls), (req.robot.x, req.robot.y)))
+
+
+def _depth(sets: DepthSets, x: float, y: float) -> float:
+    """The depth t of a location (optimum.py: the largest t with it in S(t)), by bisection on the exact membership."""
+    lo, hi = 0.0, sets.d_max + sets.layer.plateau
+    while hi - lo > 1e-6:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if sets.members(np.array([x]), np.array([y]), mid)[0] else (lo, mid)
+    return lo
+
+
+NEAR_TIE = GraspRequest(  # two optima 0.3 m apart as seen from the robot, the nearer one 0.1 mm under the tie level
+    robot=Pose2D(3.6958099014946466, -0.14314180174680724, 0.0), object=Point3D(-0.3041900985053534, -0.14314180174680724, 0.8),
+    furniture=[Box("Table", 0.0, 0.0, 115.5, 0.400390625, 0.9375, 0.74), Box("B0", -0.3041900985053534, -0.14314180174680724, 86.75, 0.38671875, 1.0, 0.8)],
+    cylinders=[Cylinder(-0.3041900985053534, -0.14314180174680724, 0.125)])
+
+
 @settings(max_examples=15, deadline=None)
 @given(scenes(), st.floats(-5, 5), st.floats(-5, 5), st.floats(-180, 180))
+@example(NEAR_TIE, 0.0, 0.0, 1.0)
 def test_result_moves_with_the_scene(req: GraspRequest, dx: float, dy: float, phi: float) -> None:
+    """The values at the optimum move with the scene; the pose does too, except between near-tied optima. p* is the
+    nearest point whose depth is within TIE of the best t*, a threshold rule, so a second optimum lying at the
+    threshold is in or out by the polygons' error in t*, which a rotation changes (NEAR_TIE: rotating it by 1 deg
+    moves p* from 4.21 to 3.91 m from the robot). Then both poses are tied optima of the moved scene, and the one
+    nearer the robot was left out by no more than that error."""
     a = _ground(req)
     moved, tf = _moved(req, dx, dy, phi)
     b = answer_grasp(moved)
     ex, ey = tf(a.pose.x, a.pose.y)
     assert (b.c, b.c_star, b.RL) == pytest.approx((a.c, a.c_star, a.RL), abs=2e-3)
-    if math.hypot(b.pose.x - ex, b.pose.y - ey) > 5e-3:  # only a tie between equally near optima may differ,
-        # and the tie set's nearest point is exact but its level t* - TIE is not: t* comes from polygons good
-        # to ~1.4 mm, and moving a thin sliver's level by that moves its tip by up to ~1 cm along it
+    if math.hypot(b.pose.x - ex, b.pose.y - ey) > 5e-3:
+        sets = _depth_sets(moved)
+        t_star, t_tie = sets.ties()
+        depth_a, depth_b = _depth(sets, ex, ey), _depth(sets, b.pose.x, b.pose.y)
+        assert depth_b >= t_tie - 1e-5 and depth_a >= t_star - TIE - DEPTH_TOL, "both are tied optima"
         rx, ry = moved.robot.x, moved.robot.y
-        assert math.hypot(b.pose.x - rx, b.pose.y - ry) == pytest.approx(math.hypot(ex - rx, ey - ry), abs=TIE_SPREAD)
+        nearer = depth_a if math.hypot(ex - rx, ey - ry) < math.hypot(b.pose.x - rx, b.pose.y - ry) else depth_b
+        assert nearer == pytest.approx(t_tie, abs=DEPTH_TOL), "the nearer one lies at the tie level"
     else:
         assert abs((b.pose.yaw - a.pose.yaw - phi + 180) % 360 - 180) < 0.5
     assert b.branch == a.branch and b.band == pytest.approx(a.band, abs=1e-3)
@@ -164,3 +194,23 @@ def test_the_nearest_tied_point_is_exact_where_the_ring_meets_a_grown_edge() -> 
     x, y = sets.nearest(0.1, 0.0, 3.0)
     assert y == pytest.approx(0.2, abs=1e-12)
     assert abs(x) == pytest.approx(math.sqrt(layer.r_in**2 - 0.2**2), abs=1e-12)
+
+
+@SETTINGS
+@given(scenes(), st.floats(0.0, 1.5), st.floats(0.1, 0.5))
+def test_clearances_are_the_exact_distances(req: GraspRequest, walk: float, r: float) -> None:
+    """The vectorised clearances (numpy, used on the ring samples) agree with shapely's exact distances, a person's
+    capsule and the walls included."""
+    from services.grounding.obstacles import Capsule
+    from shared.geometry import Wall
+
+    assert req.object is not None
+    o = req.object
+    walls = [Wall((o.x - 2, o.y - 1.5), (o.x + 2, o.y - 1.5))]
+    obstacles = Obstacles(req.furniture, req.cylinders, walls, [Capsule("P", (o.x + 1, o.y), (o.x + 1 + walk, o.y + walk), r)])
+    rng = np.random.default_rng(0)
+    xs, ys = o.x + rng.uniform(-2.5, 2.5, 400), o.y + rng.uniform(-2.5, 2.5, 400)
+    idx = np.arange(len(obstacles))
+    exact = shapely.distance(obstacles.cores[:, None], shapely.points(xs, ys)[None, :]) - obstacles.radii[:, None]
+    assert obstacles.clearances(xs, ys, idx) == pytest.approx(np.maximum(exact.min(axis=0), 0.0), abs=1e-12)
+    assert obstacles.clearances(xs, ys, idx[1:2]) == pytest.approx(np.maximum(exact[1], 0.0), abs=1e-12)
