@@ -20,7 +20,6 @@ import shapely
 from rich.table import Table
 
 from services.grounding.baselines import naive_pose, sampled_pose, srs_pose
-from services.grounding.clutter import openings
 from services.grounding.frs import working_heading
 from services.grounding.grasp import ground_grasp, reach_check
 from services.grounding.obstacles import Obstacles
@@ -298,11 +297,13 @@ def clutter_boxes(trial: Trial, seen: list[m.Detection]) -> list[Box]:
             for d in seen if d.name in by_name]
 
 
-def error_budget(trial: Trial, seen: Point3D, clutter: list[Box]) -> float:
-    """e = e_nav + e_obj of the trial's sensors, held under ERROR_SHARE of the ring's support margin s - p (eq. 5.9
-    needs e < s - p; larger errors are left to the reach re-check and re-grounding)."""
-    layer = sim_profile().layer_at(seen.z).for_types(openings(seen, clutter).types if clutter else list(GRASP_TYPES))
-    return min(trial.e_nav + trial.e_obj, ERROR_SHARE * (layer.support - layer.plateau))
+def error_budget(trial: Trial, seen: Point3D, per_type: bool) -> float:
+    """e = e_nav + e_obj of the trial's sensors, held under ERROR_SHARE of the support margin s - p of the HDZ-g or,
+    grounding `per_type`, of the widest type's ring (eq. 5.9 needs e < s - p; a thinner type's ring is left out of
+    the grounding, larger errors are left to the reach re-check and re-grounding)."""
+    layer = sim_profile().layer_at(seen.z)
+    margin = max([layer.support - layer.plateau] + ([r.support - r.plateau for r in layer.grasp_types] if per_type else []))
+    return min(trial.e_nav + trial.e_obj, ERROR_SHARE * margin)
 
 
 def people_seen(sim: Simulation) -> list[Person]:
@@ -313,20 +314,23 @@ def people_seen(sim: Simulation) -> list[Person]:
 
 
 def ground(method: str, sim: Simulation, trial: Trial, seen: Point3D, robot: Pose2D, samples: int, clutter: list[Box] | None = None,
-           people: list[Person] | None = None) -> Goal:
+           people: list[Person] | None = None, exclude: tuple[str, ...] = ()) -> Goal:
     """Where `method` sends the base to grasp the object detected at `seen`, the robot believing it is at `robot`;
-    ours also knows the `clutter` it saw around the object and the `people` walking about, each an obstacle grown
-    along their velocity until the robot gets there (services/grounding/people.py); the baselines do not look."""
+    ours also knows, in the hard world, the `clutter` it saw around the object and the target's footprint yaw (as
+    the KB knows an object's class and pose), so it grounds per grasp type, and the grasp types that failed
+    (`exclude`) and the `people` walking about, each an obstacle grown along their velocity until the robot gets
+    there (services/grounding/people.py); the baselines do not look."""
     sc, profile = scene(trial.env), sim_profile()
     if method in ("ours", "ours-pose"):
         boxes = clutter or []
-        e = error_budget(trial, seen, boxes)
+        per_type = bool(trial.clutter)
+        e = error_budget(trial, seen, per_type)
         obstacles = sc.obstacles
         if people:
             arrive_s = DEFAULTS_TIME.startup_s + math.hypot(seen.x - robot.x, seen.y - robot.y) / DEFAULTS_TIME.speed
             env = sc.env
             obstacles = Obstacles([f.box() for f in env.furniture], env.cylinders, env.walls, person_capsules(people, arrive_s))
-        g = ground_grasp(seen, robot, obstacles, profile, e, boxes)
+        g = ground_grasp(seen, robot, obstacles, profile, e, boxes, trial.obj.yaw if per_type else None, exclude)
         pose = Pose2D(g.pose.x, g.pose.y, g.pose.yaw)
         region = region_goal(g.region.polygon, pose, (seen.x, seen.y), profile.working_direction_deg) if method == "ours" else None
         return Goal(pose, region, e, tuple(g.open_types))
@@ -377,21 +381,42 @@ def scan(sim: Simulation, trial: Trial) -> tuple[Point3D, list[m.Detection]] | N
     return None
 
 
+def redetect(sim: Simulation, trial: Trial) -> tuple[Point3D, list[m.Detection]] | None:
+    """The object and everything else seen from where the robot stands (its sensor looks over the back, where the
+    arm works), or None if the object is not in view from there."""
+    try:
+        d = sim.detect(m.DetectRequest(trial.obj.name)).detections
+    except SimFailure:
+        return None
+    seen = next(x for x in d if x.name == trial.obj.name)
+    return Point3D(seen.x, seen.y, seen.z), [x for x in d if x.name != trial.obj.name]
+
+
+def mean_point(points: list[Point3D]) -> Point3D:
+    """The mean of independent detections of one object that has not moved."""
+    return Point3D(*(float(v) for v in np.mean([(q.x, q.y, q.z) for q in points], axis=0)))
+
+
 def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outcome:
-    """One method on one trial, as the coordinator runs a fetch: scan and detect, ground, drive, (ours) re-check
-    the reach against the detection and re-ground below the threshold (out of re-groundings, try the grasp from
-    where it stands: the arm may reach further than the ring promises), grasp (ours: a failed grasp is grounded
-    again and retried, up to the coordinator's attempts; when the clutter it saw leaves no grounding or only a
-    goal the base cannot reach, it grounds once more without the clutter, as the thesis would)."""
+    """One method on one trial, as the coordinator runs a fetch: scan and detect, ground, drive, (ours) detect again
+    from where it stands and re-check the reach against the detections (thesis Figs. 4.3 and 4.9, eq. 4.4),
+    re-grounding below the threshold (out of re-groundings, try the grasp from where it stands: the arm may reach
+    further than the ring promises), grasp. Ours grounds again after a failed grasp, without the grasp type that
+    failed and from the object's detection after it (the grasp may have moved it), up to the coordinator's
+    attempts, and without a type whose goal the base cannot reach; when the clutter it saw and the types left
+    leave no grounding, it grounds once more as on an empty surface (every type open where square to the target,
+    none excluded)."""
     sim.reset(m.ResetRequest(inline=trial.scenario()))
     found = scan(sim, trial)
     if found is None:
         return Outcome(trial.index, trial.env, method, False, "not seen from any scan pose", "scan")
     seen, others = found
+    sightings = [seen]
     clutter = clutter_boxes(trial, others)
     detected = (seen.x, seen.y)
     times: list[float] = []
     reach_s, fallbacks, regroundings, attempts, people_regroundings = 0.0, 0, 0, 0, 0
+    failed_types: tuple[str, ...] = ()
     ours = method in ("ours", "ours-pose")
 
     goal: Goal | None = None
@@ -409,14 +434,14 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
         unseen = False
         t = time.perf_counter()
         try:
-            goal = ground(method, sim, trial, seen, robot, samples, clutter, around)
+            goal = ground(method, sim, trial, seen, robot, samples, clutter, around, failed_types)
         except DomainError as exc:
             times.append(time.perf_counter() - t)
             if around:
                 unseen = True
                 continue
-            if clutter:  # the clutter model is conservative: ground again as the thesis does, on an empty surface
-                clutter, regroundings = [], regroundings + 1
+            if clutter or failed_types:  # the clutter model is conservative: ground again as on an empty surface
+                clutter, failed_types, regroundings = [], (), regroundings + 1
                 continue
             return outcome(False, f"no grounding: {exc}", "ground", attempts > 0)
         times.append(time.perf_counter() - t)
@@ -426,8 +451,8 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
             if around:
                 unseen = True
                 continue
-            if ours and clutter:  # the open types left only places the base cannot reach: as above
-                clutter, regroundings = [], regroundings + 1
+            if ours and len(goal.open_types) == 1:  # the base cannot get where this type works: ground for another
+                failed_types, regroundings = failed_types + goal.open_types, regroundings + 1
                 continue
             return outcome(False, f"cannot drive there: {exc.message}", "drive", attempts > 0)
         reach_s, fallbacks = reach_s + duration, fallbacks + fell_back
@@ -437,6 +462,11 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
             people_regroundings += 1
             continue
         if ours:
+            again = redetect(sim, trial)
+            if again is not None:
+                sightings.append(again[0])
+                seen = mean_point(sightings)
+                clutter = clutter_boxes(trial, again[1]) if clutter else clutter
             check = reach_check(sim.localise().pose, seen, sim_profile(), goal.e, goal.open_types)
             if not check.grasp_here and regroundings < DEFAULTS.max_regroundings:
                 regroundings += 1
@@ -447,6 +477,11 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
         except SimFailure as exc:
             if ours and attempts < DEFAULTS.max_grasp_attempts:
                 regroundings += 1
+                if len(goal.open_types) == 1:
+                    failed_types += goal.open_types
+                again = redetect(sim, trial)  # the failed grasp may have moved the object
+                if again is not None:
+                    seen, sightings = again[0], [again[0]]
                 continue
             return outcome(False, f"grasp failed: {exc.message}", f"grasp: {exc.phase or 'motion'}")
         return outcome(True, "grasped", "")
