@@ -276,7 +276,7 @@ class Run:
         if seen is None:
             raise SimFailure("not_found", f"{name} not seen from any scan pose")
         clutter = clutter_boxes(trial, others)
-        e = error_budget(trial, seen, clutter)
+        e = error_budget(trial, seen, bool(clutter))
         for attempt in range(1, MAX_GRASPS + 1):
             g = yield from self.ground(body, seen, e, clutter)
             goal = region_goal(g.region.polygon, Pose2D(g.pose.x, g.pose.y, g.pose.yaw), (seen.x, seen.y), self.profile.working_direction_deg)
