@@ -19,6 +19,7 @@ import math
 import os
 import resource
 import select
+import signal
 import subprocess
 import sys
 import threading
@@ -117,17 +118,19 @@ def _leave_with(parent: int) -> None:
 
 def _serve(kind: str, request: Any, limits: Limits) -> list[Any]:
     """One request within `limits`: [status, reply or code, message]."""
+    out_of_memory = _memory_limit(limits.memory_mb)  # made before the cap: there may be no room for it after
     try:
         _limit_self(limits)
-        return ["ok", _answer(kind, request, limits), ""]
+        try:
+            return ["ok", _answer(kind, request, limits), ""]
+        finally:  # before any handler below runs: room to tell what happened
+            resource.setrlimit(resource.RLIMIT_AS, (resource.RLIM_INFINITY, resource.RLIM_INFINITY))
     except DomainError as exc:
         return ["error", exc.code, exc.message]
     except MemoryError:
-        return ["error", "no_solution", _memory_limit(limits.memory_mb)]
+        return ["error", "no_solution", out_of_memory]
     except Exception as exc:  # a bug: told as internal, one line
         return ["error", "internal", f"{type(exc).__name__}: {exc}"]
-    finally:
-        resource.setrlimit(resource.RLIMIT_AS, (resource.RLIM_INFINITY, resource.RLIM_INFINITY))  # room to answer
 
 
 def main() -> None:
@@ -290,7 +293,8 @@ def _readable(fd: int, deadline: float) -> bool:
 
 def _stop(proc: subprocess.Popen[bytes]) -> tuple[float, int]:
     """Kill the child and wait for it; its peak resident memory (MB) and exit code (negative: the signal)."""
-    proc.kill()
+    with contextlib.suppress(ProcessLookupError):
+        os.kill(proc.pid, signal.SIGKILL)  # not proc.kill(): it reaps a child that already ended, and its usage with it
     _, status, usage = os.wait4(proc.pid, 0)
     proc.returncode = os.waitstatus_to_exitcode(status)
     for pipe in (proc.stdin, proc.stdout):
