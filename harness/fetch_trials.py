@@ -117,6 +117,9 @@ class Outcome:
     """How often a person in the way made the method ground again (or, for the baselines, drive again)."""
     closest_person: float | None = None
     """The smallest gap (m, edge to edge) between the base and a person over the run, if people walked about."""
+    closer_moves: int = 0
+    """Steps where the base's own move took it within 0.5 m of a person, nearer than standing (none, if navigation
+    keeps its clearance; a person may still walk up to a robot that stands)."""
 
 
 @dataclass(frozen=True)
@@ -425,7 +428,8 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
         closest = sim.closest_person if math.isfinite(sim.closest_person) else None
         return Outcome(trial.index, trial.env, method, success, reason, phase, regroundings, tuple(times), reach_s if reached else None,
                        fallbacks, detected, sim.state().pose, None if goal is None else goal.pose,
-                       () if goal is None or goal.region is None else tuple(Point2.pairs(goal.region.polygon)), people_regroundings, closest)
+                       () if goal is None or goal.region is None else tuple(Point2.pairs(goal.region.polygon)), people_regroundings, closest,
+                       sim.closer_moves)
 
     unseen = False  # the people left no grounding, or only one the base cannot reach: ground once without them, as the coordinator does
     while True:
@@ -515,6 +519,7 @@ def stats(outcomes: list[Outcome]) -> dict:
         "people_regroundings_per_task": sum(o.people_regroundings for o in outcomes) / len(outcomes),
         "human_clearance_min": min(near) if (near := [o.closest_person for o in outcomes if o.closest_person is not None]) else None,
         "human_collisions": sum(o.closest_person is not None and o.closest_person < 0 for o in outcomes),
+        "base_moves_within_clearance": sum(o.closer_moves for o in outcomes),
         "grounding": percentiles(ground_s) if ground_s else None,
         "reach_s": float(np.mean(reached)) if reached else None,
         "pose_fallbacks": sum(o.pose_fallbacks for o in outcomes),

@@ -87,3 +87,4 @@ def test_people_stay_away_from_the_target_and_the_robot_never_touches_them() -> 
     outcomes = run_trials(walked, ["ours"])
     figures = stats(outcomes)
     assert figures["human_collisions"] == 0 and figures["human_clearance_min"] is not None and figures["human_clearance_min"] > 0
+    assert figures["base_moves_within_clearance"] == 0

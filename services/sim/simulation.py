@@ -87,6 +87,8 @@ class Simulation:
         """Which of them walk_human started."""
         self.closest_person = math.inf
         """The smallest gap (m, edge to edge) between the base and a person since the reset."""
+        self.closer_moves = 0
+        """Steps since the reset where the base's own move left it within CLEARANCE of a person, nearer than standing."""
         self.epoch_ns = 0
         """The wall-clock time (ns) that sim time 0 of this scenario stands for on the logs' timeline."""
         self.watch: Watcher | None = None
@@ -130,7 +132,7 @@ class Simulation:
         self.sim_time = 0.0
         self.holding, self.grip, self.tray, self.human_name = None, None, [], None
         self.people = [HumanWalk.of(w) for w in scenario.people]
-        self.closest_person = math.inf
+        self.closest_person, self.closer_moves = math.inf, 0
         self.world.robot.set_arm(ARM_PARK)
         self.world.robot.set_base(start)
 
@@ -273,6 +275,7 @@ class Simulation:
                 self.moving = False
         with self.lock:
             self.closest_person = min(self.closest_person, crowd.closest)
+            self.closer_moves += crowd.closer_moves
             trail = crowd.trail()
             length = sum(math.dist(a, b) for a, b in zip(trail, trail[1:]))
             exact, duration = crowd.exact, crowd.t - sim0
