@@ -10,14 +10,26 @@ import socket
 import subprocess
 import sys
 import tempfile
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 from shared.launcher.registry import find, load_registry
 from shared.liveliness import wait_alive
 from shared.rpc import Client
 from shared.service import Build, ServiceContext, open_service
 from shared.zconfig import open_client, open_router
+
+
+def until(pred: Callable[[], Any], timeout: float = 20.0, what: str = "condition", every: float = 0.1) -> Any:
+    """What `pred` returns once it is truthy, asked every `every` seconds; AssertionError after `timeout`."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if got := pred():
+            return got
+        time.sleep(every)
+    raise AssertionError(f"timed out waiting for {what}")
 
 
 def free_port() -> int:

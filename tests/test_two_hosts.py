@@ -14,6 +14,7 @@ from shared.launcher.registry import DEFAULT_REGISTRY, load_registry
 from shared.recording.traffic import link_traffic
 from shared.replay.log_reader import read
 from shared.testing import stop_process
+from shared.testing import until as wait_for
 from tests.netns import Host, spawn, two_hosts
 
 PORT = 7447
@@ -36,15 +37,6 @@ def status(host: Host, timeout: float = 60.0) -> dict:
     out = subprocess.run(host.srs("status", "--json", "--connect", f"tcp/{host.address}:{PORT}"),
                          capture_output=True, text=True, timeout=timeout)
     return json.loads(out.stdout) if out.stdout.strip().startswith("{") else {}
-
-
-def wait_for(pred, timeout: float, what: str):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if got := pred():
-            return got
-        time.sleep(0.5)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 def pids(report: dict) -> dict[str, tuple[int, int]]:

@@ -5,13 +5,15 @@ and the base stopped while nobody coordinates it, the simulator's restart notice
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
 from harness.faults import PARTS, System, bench_faults, run_part
-from shared.messages.coordinator import TaskRequest, TaskStatus
+from shared.messages.coordinator import StartReply, StartRequest, TaskRequest, TaskStatus
+from shared.testing import until
 
 
 @pytest.fixture(scope="module")
@@ -40,6 +42,7 @@ def status(system: System, task_id: str) -> TaskStatus:
     return system.call("coordinator", "status", TaskRequest(task_id), TaskStatus)
 
 
+
 def test_a_killed_coordinator_stops_the_base_and_its_successor_takes_the_task_up(system: System) -> None:
     row = run_part(system, "coordinator")
     assert row.base_stopped_s is not None and row.base_stopped_s < 1.0
@@ -54,6 +57,24 @@ def test_a_killed_coordinator_stops_the_base_and_its_successor_takes_the_task_up
     system.back("coordinator", old, 1e12)
     again = status(system, row.task_id)
     assert again.state == "succeeded" and again.result is not None and len(again.steps) == len(steps)
+
+
+def test_a_coordinator_killed_between_the_grasp_and_telling_the_kb_goes_on_from_the_object_in_hand(system: System) -> None:
+    """Paused as it grasps, the task holds before telling the KB; killed there, the next coordinator finds the
+    object in the gripper, tells the KB, and the plan goes on from the tray instead of grasping again."""
+    task = system.call("coordinator", "start", StartRequest("MilkBox0", scenario="exp2"), StartReply).task_id
+    system.wait_event(lambda e: e.task_id == task and e.kind == "enter" and e.path.endswith("/GRASP"), 60.0)
+    system.call("coordinator", "pause", TaskRequest(task), TaskStatus)
+    held = until(lambda: (s := status(system, task)).steps[-1].call == "sim.grasp" and s, 30.0, "the grasp done, the task held")
+    assert held.state == "paused" and held.steps[-1].ok
+    system.back("coordinator", system.kill("coordinator"), time.monotonic() + 60)
+    taken_up = status(system, task)
+    assert taken_up.state == "paused" and taken_up.resumes == 1
+    system.call("coordinator", "resume", TaskRequest(task), TaskStatus)
+    done = until(lambda: (s := status(system, task)).result is not None and s, 120.0, "the task's end")
+    assert done.result.outcome == "succeeded", done.result.reason
+    calls = [s.call for s in done.steps]
+    assert calls.count("sim.grasp") == 1 and "sim.put_on_tray" in calls
 
 
 def test_a_restarted_simulator_is_noticed_and_the_task_localises_again(system: System) -> None:

@@ -65,7 +65,7 @@ class Journal:
     def restore(self, status: TaskStatus, findings: Findings, seq: int) -> None:
         """Take up a task saved by an earlier coordinator: its steps, findings, resumes and event numbers."""
         with self._lock:
-            self._steps, self._seq = list(status.steps), seq
+            self._steps, self._seq = list(status.steps), seq + 1  # the event after the last save may have gone out
         self.findings, self.active, self.resumes = findings, status.active, status.resumes
 
     @property
@@ -130,10 +130,11 @@ class Journal:
         return TaskStatus(self.task_id, self.obj, self.priority, self.state, self.active, steps, self.result, self.resumes)
 
     def _emit(self, kind: str, **fields: Any) -> None:
-        """Publish the next event of this task, in order."""
+        """Publish the next event of this task, in order; a step or a change of state is saved first (whoever
+        hears of it can count on a restarted coordinator knowing it too)."""
+        if kind in ("step", "task") and self.persist is not None:
+            self.persist()
         with self._lock:
             self._seq += 1
             event = TaskEvent(self.task_id, self._seq, kind, self.state, **fields)  # type: ignore[arg-type]
             self._publish(event)
-        if kind in ("step", "task") and self.persist is not None:
-            self.persist()

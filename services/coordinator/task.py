@@ -8,6 +8,7 @@ reported `interrupted` with its last step when it cannot go on."""
 
 from __future__ import annotations
 
+import contextlib
 import threading
 from collections.abc import Callable
 
@@ -125,24 +126,18 @@ class Task:
         return self._machine(False), ""
 
     def _tell_kb_what_the_sim_holds(self) -> None:
-        """A grasp whose reply never reached the task (the coordinator died during it) still holds the object:
-        tell the KB, so that the plan goes on from the tray rather than grasping again."""
+        """Tell the KB what the simulator holds of the task's object: a grasp (or a put on the tray) whose reply, or
+        whose telling of the KB, was lost with the coordinator still happened, so the plan goes on from there
+        rather than grasping again (a KB change sets a state: telling it twice is telling it once)."""
         try:
             state = self.world.state()
         except RpcError:
             return
-        done = {s.call for s in self.journal.status().steps if s.ok}
         obj = self.request.obj
-        change: kb.Change | None = None
-        if state.holding == obj and "sim.grasp" not in done:
-            change = kb.Grasped(obj)
-        elif obj in state.tray and "sim.put_on_tray" not in done:
-            change = kb.OnTray(obj)
+        change: kb.Change | None = kb.Grasped(obj) if state.holding == obj else kb.OnTray(obj) if obj in state.tray else None
         if change is not None:
-            try:
+            with contextlib.suppress(RpcError):
                 self.link.client.call("kb", "update", kb.UpdateRequest(change), kb.UpdateReply, KB_TIMEOUT_S)
-            except RpcError:
-                return
 
     def pause(self) -> None:
         """Hold the task before its next call."""

@@ -23,6 +23,7 @@ from shared.recording import recorder
 from shared.recording.emitter import ExchangeEmitter
 from shared.recording.logfile import recover
 from shared.testing import fill_disk, mounted_tmpfs, rpc_client, running_service, spawn_service, stop_process, wait_alive
+from shared.testing import until as _until
 from shared.tests.conftest import ECHO_REGISTRY
 from shared.tests.echo_service import Echo, build
 from shared.zconfig import open_client
@@ -31,15 +32,6 @@ from shared.zconfig import open_client
 def _health(router: str) -> Health:
     with rpc_client(router) as c:
         return c.call("recorder", "_health", HealthRequest(), Health)
-
-
-def _until(pred, timeout: float = 20.0, what: str = "condition"):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if got := pred():
-            return got
-        time.sleep(0.1)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 def _echo_ns(path: Path) -> list[int]:
