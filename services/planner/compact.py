@@ -4,7 +4,7 @@ unreachable from the start or irrelevant to the goal are dropped."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from services.planner.instantiate import GroundAction, GroundTask
 from services.planner.model import Atom
@@ -18,8 +18,7 @@ def complement(atom: Atom) -> Fact:
     return ("not", *atom)
 
 
-@dataclass(frozen=True, slots=True)
-class CompactTask:
+class CompactTask(NamedTuple):
     """A pure STRIPS task over int facts; op i has masks pre[i], add[i], delete[i]."""
 
     facts: tuple[Fact, ...]
@@ -36,8 +35,7 @@ class CompactTask:
     unit_cost: bool
 
 
-@dataclass(slots=True)
-class _Op:
+class _Op(NamedTuple):
     """An action over named facts, while compiling."""
 
     action: GroundAction

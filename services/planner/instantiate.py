@@ -12,8 +12,8 @@ import itertools
 import math
 from collections import defaultdict
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
 from operator import itemgetter
+from typing import NamedTuple
 
 from services.planner.model import Atom, Literal, Problem
 from services.planner.normalize import CondEffect, StripsSchema, goal_literals, strips_schemas
@@ -23,8 +23,7 @@ MAX_VARIANTS = 1024
 """Most STRIPS variants one ground action's conditional effects may compile into."""
 
 
-@dataclass(slots=True)
-class GroundAction:
+class GroundAction(NamedTuple):
     """One action instance over fluent atoms; `delete` excludes what `add` re-adds (add wins)."""
 
     name: str
@@ -36,8 +35,7 @@ class GroundAction:
     cost: int
 
 
-@dataclass(frozen=True, slots=True)
-class GroundTask:
+class GroundTask(NamedTuple):
     """A ground STRIPS task with negative preconditions; static atoms are already compiled away."""
 
     init: frozenset[Atom]

@@ -3,14 +3,17 @@ effects may use ADL (or, imply, forall, exists, when, equality) and action costs
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import Any, NamedTuple
 from typing import Literal as Kind
-from typing import NamedTuple
 
 from services.planner.sexpr import PddlError
 
 Atom = tuple[str, ...]
 """A predicate name followed by its arguments (variables start with '?'); '=' is equality."""
+EMPTY: Mapping[Any, int] = MappingProxyType({})
+"""The read-only empty default of a domain's functions and a problem's values."""
 
 
 class Literal(NamedTuple):
@@ -74,8 +77,7 @@ class ActionSchema(NamedTuple):
     cost: tuple[CostTerm, ...]
 
 
-@dataclass(frozen=True, slots=True)
-class Domain:
+class Domain(NamedTuple):
     """A typed domain; `supertype` maps each type to its parent ('object' is the root); `functions`
     are the static numeric functions action costs may read, with their arity."""
 
@@ -84,7 +86,7 @@ class Domain:
     constants: dict[str, str]
     predicates: dict[str, int]
     actions: tuple[ActionSchema, ...]
-    functions: dict[str, int] = field(default_factory=dict)
+    functions: Mapping[str, int] = EMPTY
 
     def action(self, name: str) -> ActionSchema | None:
         """The schema called `name`, if any."""
@@ -99,8 +101,7 @@ class Domain:
         return True
 
 
-@dataclass(frozen=True, slots=True)
-class Problem:
+class Problem(NamedTuple):
     """A problem over a domain: every object (domain constants included) with its type, init, goal;
     `values` of the static functions, and whether the metric asks to minimise total-cost (else every
     action costs 1)."""
@@ -110,7 +111,7 @@ class Problem:
     objects: dict[str, str]
     init: frozenset[Atom]
     goal: Formula
-    values: dict[Atom, int] = field(default_factory=dict)
+    values: Mapping[Atom, int] = EMPTY
     metric: bool = False
 
     def objects_of(self, types: tuple[str, ...]) -> list[str]:

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 from services.planner.compact import CompactTask, compile_task
 from services.planner.heuristics import Relaxation
@@ -26,8 +25,7 @@ SEARCHES: dict[SearchName, Search] = {
 """The one registry of searches: A* + h_max finds the cheapest plan, greedy best-first + h_FF a quick one."""
 
 
-@dataclass(frozen=True, slots=True)
-class Plan:
+class Plan(NamedTuple):
     """A validated plan, its cost (its length when the problem has no total-cost metric), and what it
     took to find."""
 

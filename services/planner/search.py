@@ -7,7 +7,7 @@ import heapq
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from services.planner.compact import CompactTask
 from services.planner.heuristics import INF
@@ -35,16 +35,14 @@ class LimitReached(NoPlan):
     """The time or memory limit stopped the search before it found a plan."""
 
 
-@dataclass(frozen=True, slots=True)
-class Limits:
+class Limits(NamedTuple):
     """Per-request bounds: wall-clock seconds, and MB of memory the search may hold."""
 
     time_s: float = 10.0
     memory_mb: float = 1024.0
 
 
-@dataclass(frozen=True, slots=True)
-class SearchResult:
+class SearchResult(NamedTuple):
     """The plan as action indices of the compact task, and how much work finding it took."""
 
     ops: list[int]
