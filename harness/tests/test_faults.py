@@ -5,6 +5,9 @@ and the base stopped while nobody coordinates it, the simulator's restart notice
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -75,6 +78,19 @@ def test_a_coordinator_killed_between_the_grasp_and_telling_the_kb_goes_on_from_
     assert done.result.outcome == "succeeded", done.result.reason
     calls = [s.call for s in done.steps]
     assert calls.count("sim.grasp") == 1 and "sim.put_on_tray" in calls
+
+
+def test_srs_fetch_rides_out_a_coordinator_restart(system: System) -> None:
+    proc = subprocess.Popen([sys.executable, "-m", "shared.cli", "fetch", "MilkBox0", "--env", "ipa-kitchen", "--scenario", "exp2", "--connect",
+                             system.endpoint], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env={**os.environ, "COLUMNS": "200"})
+    try:
+        system.wait_event(lambda e: e.kind == "enter" and e.path.endswith("/MOVE"), 60.0)
+        system.back("coordinator", system.kill("coordinator"), time.monotonic() + 60)
+        out, _ = proc.communicate(timeout=180)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0 and "fetch MilkBox0: succeeded" in out, out
 
 
 def test_a_restarted_simulator_is_noticed_and_the_task_localises_again(system: System) -> None:

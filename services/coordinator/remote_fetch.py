@@ -1,5 +1,6 @@
 """What `srs fetch` does: start a task on a running coordinator, follow its events live, cancel it on Ctrl-C,
-and print the summary; the exit code says whether the object was delivered."""
+and print the summary; the exit code says whether the object was delivered. A coordinator that restarts
+meanwhile is waited for (its successor takes the task up and answers for it)."""
 
 from __future__ import annotations
 
@@ -27,6 +28,8 @@ from shared.rpc import Client, RpcError
 from shared.zenoh_cli import ZenohOptions
 
 POLL_S = 1.0
+RESTART_WAIT_S = 30.0
+"""How long a status question waits for a restarting coordinator."""
 T = TypeVar("T")
 
 
@@ -38,7 +41,7 @@ def run_task(session: zenoh.Session, request: StartRequest, console: Console, ca
     decode = msgspec.json.Decoder(TaskEvent).decode
     coordinator = f"coordinator/{robot}" if robot else "coordinator"
     subscriber = session.declare_subscriber(topic_key(coordinator, "events"), lambda s: events.put(decode(s.payload.to_bytes())))
-    client = Client(session, caller, aliases={"coordinator": coordinator})
+    client = Client(session, caller, aliases={"coordinator": coordinator}, restart_wait_s=RESTART_WAIT_S)
     try:
         return _follow(client, _call(client, "start", request, StartReply).task_id, events, console)
     finally:
