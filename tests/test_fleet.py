@@ -9,9 +9,10 @@ import sys
 import time
 
 from shared.launcher.registry import DEFAULT_REGISTRY, load_registry
+from shared.messages.kb import RobotsReply, RobotsRequest, RobotState
 from shared.recording.traffic import link_traffic
 from shared.replay.log_reader import read
-from shared.testing import free_port, stop_process
+from shared.testing import free_port, rpc_client, stop_process
 from tests.netns import spawn
 from tests.test_two_hosts import wait_for
 
@@ -45,6 +46,9 @@ def test_two_robots_on_one_server_each_drive_their_own_sim(tmp_path):
             done = subprocess.run(_srs("fetch", "MilkBox0", "--env", "ipa-kitchen", "--robot", r, "--connect", ep),
                                   capture_output=True, text=True, timeout=300)
             assert done.returncode == 0, done.stdout[-2000:]
+            with rpc_client(server) as client:  # the KB heard the robot's own feedback: where it went, what it holds
+                known = {k.name: k for k in client.call("kb", "robots", RobotsRequest(), RobotsReply, timeout=30).robots}
+            assert known[r] == RobotState(r, "order") and known["COB3"].at == "home"  # the fetch's --env reset the rest
         refused = subprocess.run(_srs("fetch", "MilkBox0", "--env", "ipa-kitchen", "--robot", "r3", "--connect", server),
                                  capture_output=True, text=True, timeout=60)
         assert refused.returncode != 0 and "coordinator/r3" in refused.stderr + refused.stdout

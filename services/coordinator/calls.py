@@ -33,6 +33,11 @@ class Link:
         self.journal = journal
         self.world = world or SimWatch(client)
 
+    @property
+    def robot(self) -> str:
+        """The fleet robot this coordinator drives (its sim is sim/<robot>); "" for the home's one robot."""
+        return self.client.aliases.get("sim", "sim").partition("/")[2]
+
     def call(self, ctx: Context, service: str, method: str, request: msgspec.Struct, reply_type: type[T], detail: str) -> T:
         """Call `service.method` for state `ctx.path`; raise Preempted if stopped (or the simulator restarted
         under the task), RpcError if the call failed."""

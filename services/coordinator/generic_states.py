@@ -493,7 +493,7 @@ class TellKb(CallState[kb.UpdateRequest, kb.UpdateReply]):
         self.change = change
 
     def request(self, ud: UserDataView) -> kb.UpdateRequest:
-        return kb.UpdateRequest(self.change(ud))
+        return kb.UpdateRequest(self.change(ud), self.link.robot)
 
     def detail(self, request: kb.UpdateRequest) -> str:
         return f"tell the KB {fmt_change(request.change)}"

@@ -137,7 +137,7 @@ class Task:
         change: kb.Change | None = kb.Grasped(obj) if state.holding == obj else kb.OnTray(obj) if obj in state.tray else None
         if change is not None:
             with contextlib.suppress(RpcError):
-                self.link.client.call("kb", "update", kb.UpdateRequest(change), kb.UpdateReply, KB_TIMEOUT_S)
+                self.link.client.call("kb", "update", kb.UpdateRequest(change, self.link.robot), kb.UpdateReply, KB_TIMEOUT_S)
 
     def pause(self) -> None:
         """Hold the task before its next call."""

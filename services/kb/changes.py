@@ -6,11 +6,11 @@ before anything is written.
 
 from __future__ import annotations
 
-from pyoxigraph import Literal, NamedNode, Store, Triple
+from pyoxigraph import Literal, NamedNode, Quad, Store, Triple
 
 from services.kb import reads
 from services.kb.errors import UnknownName
-from services.kb.vocabulary import ROBOT_NAME, individual, srs
+from services.kb.vocabulary import RDF_TYPE, ROBOT_NAME, individual, srs
 from shared.messages.kb import Change, Delivered, Detected, Grasped, Moved, NotFound, OnTray
 
 Delta = tuple[list[Triple], list[Triple]]
@@ -63,25 +63,39 @@ def _relocate(store: Store, name: str, predicate: str, target: NamedNode) -> Del
     return _current(store, obj, _WHERE), [Triple(obj, srs(predicate), target)]
 
 
-def _moved(store: Store, c: Moved) -> Delta:
+def _moved(store: Store, c: Moved, robot: NamedNode) -> Delta:
     target = _require(store, c.to, ("NamedPlace", "FurniturePiece"), "place or furniture piece")
-    robot = individual(ROBOT_NAME)
     return _current(store, robot, ("robotAt",)), [Triple(robot, srs("robotAt"), target)]
 
 
-def delta(store: Store, change: Change) -> Delta:
-    """The triples `change` removes and adds, given the store's current content."""
-    robot = individual(ROBOT_NAME)
+def _robot(store: Store, name: str) -> tuple[NamedNode, list[Triple]]:
+    """The robot individual `name` names ("" the home's own) and the triple that makes a new one a Robot; a name
+    the map uses for something else is refused."""
+    if not name:
+        return individual(ROBOT_NAME), []
+    try:
+        node = individual(name)
+    except ValueError as exc:
+        raise UnknownName(f"robot {name!r}: {exc}") from exc
+    if reads.kind_of(store, name) is not None:
+        raise UnknownName(f"robot {name!r}: the map {reads.map_name(store)} names something else so")
+    return node, [] if Quad(node, RDF_TYPE, srs("Robot")) in store else [Triple(node, RDF_TYPE, srs("Robot"))]
+
+
+def delta(store: Store, change: Change, robot_name: str = "") -> Delta:
+    """The triples `change` (by robot `robot_name`, "" the home's own) removes and adds, given the store's content."""
+    robot, new = _robot(store, robot_name)
     match change:
         case Detected():
-            return _detected(store, change)
+            deletes, inserts = _detected(store, change)
         case NotFound():
-            return _not_found(store, change)
+            deletes, inserts = _not_found(store, change)
         case Grasped(obj=name):
-            return _relocate(store, name, "heldBy", robot)
+            deletes, inserts = _relocate(store, name, "heldBy", robot)
         case OnTray(obj=name):
-            return _relocate(store, name, "onTrayOf", robot)
+            deletes, inserts = _relocate(store, name, "onTrayOf", robot)
         case Delivered(obj=name):
-            return _relocate(store, name, "deliveredTo", _require(store, "order", ("NamedPlace",), "place"))
+            deletes, inserts = _relocate(store, name, "deliveredTo", _require(store, "order", ("NamedPlace",), "place"))
         case Moved():
-            return _moved(store, change)
+            deletes, inserts = _moved(store, change, robot)
+    return deletes, new + inserts

@@ -32,6 +32,7 @@ from shared.messages.kb import (
     PlacesReply,
     Reset,
     ResetReply,
+    RobotsReply,
     SparqlReply,
     SpatialInfoReply,
     UpdateReply,
@@ -120,12 +121,13 @@ class KnowledgeBase:
             version = self._commit(f"CLEAR ALL ; INSERT DATA {{ {_data_block(triples)} }}", request)
         return ResetReply(map=env.name, furniture=len(env.furniture), objects=len(objects), version=version)
 
-    def update(self, change: Change) -> UpdateReply:
-        """Apply one coordinator feedback; refused with not_found (and nothing written) if it names an unknown individual."""
+    def update(self, change: Change, robot: str = "") -> UpdateReply:
+        """Apply one coordinator feedback (of robot `robot`, "" the home's own); refused with not_found (and nothing
+        written) if it names an unknown individual."""
         with self._lock:
             self._writable()
             reads.map_name(self._store)
-            deletes, inserts = changes.delta(self._store, change)
+            deletes, inserts = changes.delta(self._store, change, robot)
             return UpdateReply(self._commit(
                 f"DELETE DATA {{ {_data_block(deletes)} }} ; INSERT DATA {{ {_data_block(inserts)} }}", change
             ))
@@ -156,6 +158,11 @@ class KnowledgeBase:
         """The named places and where the robot is."""
         with self._lock:
             return PlacesReply(reads.places(self._store), reads.robot_at(self._store))
+
+    def robots(self) -> RobotsReply:
+        """Where each robot is and what it holds."""
+        with self._lock:
+            return RobotsReply(reads.robots(self._store))
 
     def facts(self, obj: str | None = None) -> FactsReply:
         """The planner's initial state, for all items or only `obj`."""

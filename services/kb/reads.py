@@ -8,7 +8,7 @@ from services.kb.errors import NoMap, UnknownName
 from services.kb.vocabulary import KB_NAME, PREFIXES, RDF_TYPE, ROBOT_NAME, AnyTerm, individual, local_name, srs, text
 from shared.environment import Furniture, Place
 from shared.geometry import Cylinder, Point3D, Wall
-from shared.messages.kb import ObjectInfo, ObjectStatus, Workspace
+from shared.messages.kb import ObjectInfo, ObjectStatus, RobotState, Workspace
 
 Term = AnyTerm
 _NO_MAP = "the KB holds no map yet; call reset(map)"
@@ -154,6 +154,18 @@ def robot_at(store: Store) -> str:
     for q in store.quads_for_pattern(individual(ROBOT_NAME), srs("robotAt"), None):
         return local_name(q.object)
     raise NoMap(_NO_MAP)
+
+
+def robots(store: Store) -> list[RobotState]:
+    """Every robot: the home's own first, then by name; where it is and what it holds (by the objects' relations)."""
+    map_name(store)
+    out = []
+    for node in sorted(_nodes_of(store, "Robot"), key=lambda n: (local_name(n) != ROBOT_NAME, local_name(n))):
+        at = next((local_name(q.object) for q in store.quads_for_pattern(node, srs("robotAt"), None)), "")
+        holding = sorted(local_name(q.subject) for q in store.quads_for_pattern(None, srs("heldBy"), node))
+        tray = sorted(local_name(q.subject) for q in store.quads_for_pattern(None, srs("onTrayOf"), node))
+        out.append(RobotState(local_name(node), at, holding, tray))
+    return out
 
 
 def workspaces(store: Store, info: ObjectInfo, excluded: frozenset[str] = frozenset()) -> list[Workspace]:

@@ -23,6 +23,8 @@ from shared.messages.kb import (
     PlacesRequest,
     Reset,
     ResetReply,
+    RobotsReply,
+    RobotsRequest,
     SparqlReply,
     SparqlRequest,
     SpatialInfoReply,
@@ -71,7 +73,8 @@ def build(ctx: ServiceContext) -> None:
     add("objects", ObjectsRequest, ObjectsReply, lambda r: kb.objects(), idempotent=True)
     add("places", PlacesRequest, PlacesReply, lambda r: kb.places(), idempotent=True)
     add("facts", FactsRequest, FactsReply, lambda r: kb.facts(r.obj), idempotent=True)
-    add("update", UpdateRequest, UpdateReply, lambda r: kb.update(r.change), idempotent=True)
+    add("update", UpdateRequest, UpdateReply, lambda r: kb.update(r.change, r.robot), idempotent=True)
+    add("robots", RobotsRequest, RobotsReply, lambda r: kb.robots(), idempotent=True)
     ctx.server.add_lane("sparql", workers=1, backlog=SPARQL_BACKLOG)  # one query process: location reads never wait on it
     add("sparql", SparqlRequest, SparqlReply, lambda r: kb.sparql(r.query, r.max_rows), idempotent=True, lane="sparql")
     add("reset", Reset, ResetReply, kb.reset, idempotent=True, max_bytes=MAX_REQUEST_BYTES)  # a scenario's objects

@@ -180,9 +180,30 @@ Change = Detected | NotFound | Grasped | OnTray | Delivered | Moved
 
 
 class UpdateRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
-    """update(change): feedback from the coordinator."""
+    """update(change, robot): feedback from a coordinator; `robot` names whose (a fleet's robot, by the name its
+    keys carry), "" the home's one robot."""
 
     change: Change
+    robot: str = ""
+
+
+class RobotsRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """robots(): where each robot the KB knows is and what it holds."""
+
+
+class RobotState(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """A robot as the KB knows it: the place or furniture piece it is near, what its gripper holds, its tray."""
+
+    name: str
+    at: str = ""
+    holding: list[str] = []
+    tray: list[str] = []
+
+
+class RobotsReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """Every robot the KB knows (the home's own first), by name."""
+
+    robots: list[RobotState]
 
 
 class UpdateReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):

@@ -27,7 +27,7 @@ from shared.messages.kb import (
 from shared.rpc import NoService, RpcError
 from shared.testing import rpc_client, running_router, spawn_service, stop_process, wait_alive
 
-KB_METHODS = {"_health", "_schema", "facts", "location_of", "objects", "places", "reset", "sparql", "spatial_info_of",
+KB_METHODS = {"_health", "_schema", "facts", "location_of", "objects", "places", "reset", "robots", "sparql", "spatial_info_of",
               "update", "workspace_of"}
 
 

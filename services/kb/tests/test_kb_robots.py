@@ -1,0 +1,49 @@
+"""A fleet in one home: the KB knows where each robot is and what it holds, from the robot each change names;
+the home's own robot is unchanged by the others' feedback; over the service too."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from services.kb.knowledge_base import KnowledgeBase
+from services.kb.service import build
+from services.kb.vocabulary import ROBOT_NAME
+from shared.errors import DomainError
+from shared.messages import kb as m
+from shared.testing import rpc_client, running_router, running_service
+
+
+def test_each_robot_is_where_its_own_feedback_puts_it_and_holds_what_it_grasped(kb: KnowledgeBase) -> None:
+    assert [r.name for r in kb.robots().robots] == [ROBOT_NAME]
+    kb.update(m.Moved("Table0"), "r1")
+    kb.update(m.Grasped("MilkBox0"), "r1")
+    kb.update(m.Moved("Sofa0"), "r2")
+    robots = {r.name: r for r in kb.robots().robots}
+    assert robots["r1"] == m.RobotState("r1", "Table0", ["MilkBox0"], [])
+    assert robots["r2"] == m.RobotState("r2", "Sofa0", [], [])
+    assert robots[ROBOT_NAME].at == "home" and not robots[ROBOT_NAME].holding
+    kb.update(m.OnTray("MilkBox0"), "r1")
+    robots = {r.name: r for r in kb.robots().robots}
+    assert robots["r1"].holding == [] and robots["r1"].tray == ["MilkBox0"]
+    kb.update(m.Delivered("MilkBox0"), "r1")
+    assert {r.name: r for r in kb.robots().robots}["r1"].tray == []
+    assert kb.location_of("MilkBox0").status == "delivered"
+
+
+def test_a_robot_named_like_something_of_the_map_is_refused_and_nothing_changes(kb: KnowledgeBase) -> None:
+    before = kb.version
+    for bad in ("Table0", "no spaces"):
+        with pytest.raises(DomainError):
+            kb.update(m.Moved("Sofa0"), bad)
+    assert kb.version == before and [r.name for r in kb.robots().robots] == [ROBOT_NAME]
+
+
+def test_robots_over_the_service(tmp_path: Path) -> None:
+    with running_router() as endpoint, running_service("kb", build, endpoint, options={"store": str(tmp_path / "store")}), \
+            rpc_client(endpoint) as client:
+        client.call("kb", "reset", m.Reset("salford-house"), m.ResetReply)
+        client.call("kb", "update", m.UpdateRequest(m.Moved("order"), robot="r2"), m.UpdateReply)
+        got = client.call("kb", "robots", m.RobotsRequest(), m.RobotsReply)
+        assert [(r.name, r.at) for r in got.robots] == [(ROBOT_NAME, "home"), ("r2", "order")]
