@@ -7,7 +7,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Sequence
 
-from services.planner.model import ActionSchema, Atom, Formula, Junction, Literal, Not, Problem
+from services.planner.model import TRUE, ActionSchema, Atom, Formula, Junction, Literal, Not, Problem
 from services.planner.sexpr import PddlError
 
 
@@ -39,6 +39,10 @@ def effects(problem: Problem, action: ActionSchema, state: set[Atom] | frozenset
     add: set[Atom] = set()
     delete: set[Atom] = set()
     for effect in action.effects:
+        if not effect.variables and effect.condition == TRUE:  # a plain STRIPS effect: no binding to extend
+            lit = effect.literal
+            (add if lit.positive else delete).add((lit.atom[0], *[binding.get(t, t) for t in lit.atom[1:]]))
+            continue
         names = [v.name for v in effect.variables]
         for objs in itertools.product(*(problem.objects_of(v.types) for v in effect.variables)):
             b = dict(binding, **dict(zip(names, objs, strict=True)))
