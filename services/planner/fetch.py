@@ -7,7 +7,7 @@ from __future__ import annotations
 import functools
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -99,22 +99,43 @@ def _searched_workspace(plan: Plan) -> str:
     return next((args[1] for name, args in plan.steps if name in ("search", "grasp")), "")
 
 
+ROUNDING_CM = 2
+"""Slack for the travel bound: each move's cost is its distance rounded to a centimetre, so a plan
+of a few moves may cost a little less than the straight-line distance it covers."""
+
+
+def _travel_bound(atoms: list[list[str]], positions: Positions) -> Callable[[str], float] | None:
+    """A lower bound on the travel (cm) of any plan searching workspace w: from the robot to w, then
+    from w to the user, in straight lines (the triangle inequality); None when either is unknown."""
+    at = next((a[1] for a in atoms if a[0] == "robot-at" and len(a) == 2), None)
+    user = next((a[1] for a in atoms if a[0] == "user-at" and len(a) == 2), None)
+    if at not in positions or user not in positions:
+        return None
+    here, there = positions[at], positions[user]  # type: ignore[index]
+    return lambda w: 100 * (math.dist(here, positions[w]) + math.dist(positions[w], there)) - ROUNDING_CM
+
+
 def plan_fetch(
     item: str, objects: dict[str, list[str]], atoms: list[list[str]], search: SearchName, limits: Limits, positions: Positions | None = None
 ) -> FetchPlan:
     """Plan delivering `item` through one candidate workspace: the KB's believed one when it admits
-    a plan; else, with positions, the one whose plan travels least, i.e. the nearest (one small
-    search per candidate, quicker than one over all of them; ties go to the KB's more likely one);
-    else the first in the KB's order that admits a plan.  A candidate the KB drops after a miss is
-    not planned again, so replanning takes the next."""
+    a plan; else, with positions, the one whose plan travels least, i.e. the nearest (ties go to the
+    KB's more likely one); else the first in the KB's order that admits a plan.  With positions the
+    candidates are planned nearest first by a lower bound on their travel and the rest skipped once
+    the best plan is no dearer than the next bound (one or two small searches, not one each).  A
+    candidate the KB drops after a miss is not planned again, so replanning takes the next."""
     domain = fetch_domain()
     full = fetch_problem(domain, item, objects, atoms, positions)
     deadline = time.perf_counter() + limits.time_s
     others = [a for a in atoms if not _is_candidate_of(a, item)]
     listed = candidates(item, atoms)
     believed = [w for w in listed if ["believed", item, w] in atoms]
+    rest = [w for w in listed if w not in believed]
+    bound = _travel_bound(atoms, positions) if full.metric and positions else None
     best: FetchPlan | None = None
-    for workspace in believed + [w for w in listed if w not in believed]:
+    for workspace in believed + (sorted(rest, key=bound) if bound else rest):
+        if best is not None and bound and best.plan.cost <= bound(workspace):
+            break
         problem = fetch_problem(domain, item, objects, others + [["candidate", item, workspace]], positions)
         remaining = Limits(max(deadline - time.perf_counter(), 0.0), limits.memory_mb)
         try:
