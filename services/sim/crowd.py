@@ -7,7 +7,8 @@ that in waits all told (people who keep it dancing round them); held up by someo
 for it (the base stands in their way) it gives way instead: drives to the nearest spot clear of where they are about
 to walk, waits there and then plans its way on. People walk their routes;
 they only stop, and walk on later, where one more step would bring them within PERSONAL_GAP of the base (people
-pass a robot closer than it keeps from them, but do not walk into it), so their walks come out delayed. Turning
+pass a robot closer than it keeps from them, but do not walk into it), so their walks come out delayed; after
+TURN_BACK_S standing for the base they turn back the way they came (a robot working where they wanted to go). Turning
 or aligning on the spot brings the base nearer to nobody, so it goes on whoever is about. The unpaced and the paced drive step the same way.
 """
 
@@ -29,6 +30,8 @@ LOOKAHEAD_S = 3.0
 """The base steps on only to where it could stand this long without a person coming within CLEARANCE."""
 LOOK_STEP = 0.25
 PERSONAL_GAP = 0.1
+TURN_BACK_S = 8.0
+"""A person who has stood this long for a robot in their way turns back the way they came."""
 REPLAN_S = 2.0
 WAIT_ROUNDS = 3
 GIVE_WAY_S = 6.0
@@ -56,13 +59,17 @@ def discs(walks: Sequence[HumanWalk], t: float) -> list[Disc]:
 
 def step_people(walks: list[HumanWalk], xy: tuple[float, float], t: float, base_radius: float) -> set[str]:
     """Let each person take their step from sim time t to t + DT unless it brings them within PERSONAL_GAP of a base
-    at xy: then they stand (their walk starts DT later). Returns who stood for the base."""
+    at xy: then they stand (their walk starts DT later), and after TURN_BACK_S of that they turn back. Returns who
+    stood for the base."""
     held = set()
     for k, w in enumerate(walks):
         there = w.position(t + DT)
         if math.dist(there, xy) - w.radius - base_radius < PERSONAL_GAP and math.dist(there, xy) < math.dist(w.position(t), xy):
-            walks[k] = replace(w, start_time=w.start_time + DT)
+            w = replace(w, start_time=w.start_time + DT, held_s=w.held_s + DT)
+            walks[k] = w.turned_back(t + DT) if w.held_s >= TURN_BACK_S else w
             held.add(w.name)
+        elif w.held_s:
+            walks[k] = replace(w, held_s=0.0)
     return held
 
 

@@ -21,6 +21,8 @@ class HumanWalk:
     radius: float = 0.25
     pauses: tuple[float, ...] = ()
     name: str = "person"
+    held_s: float = 0.0
+    """How long they have been standing for a robot in their way, without a step."""
 
     @staticmethod
     def of(walker: Walker, t0: float = 0.0) -> HumanWalk:
@@ -44,6 +46,19 @@ class HumanWalk:
                 return (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]))
             left -= seg
         return self.path[-1]
+
+    def turned_back(self, t: float) -> HumanWalk:
+        """The walk of someone who gives up going on at sim time t: back from where they are along the way they
+        came, to where they set off (a way they walked, so a free one), without pauses."""
+        here = self.position(t)
+        left = max(0.0, t - self.start_time)
+        came = [self.path[0]]
+        for k, (a, b) in enumerate(zip(self.path, self.path[1:])):
+            left -= self._pause(k) + math.dist(a, b) / self.speed
+            if left < 0:
+                break
+            came.append(b)
+        return HumanWalk((here, *reversed(came)), self.speed, t, self.radius, (), self.name)
 
     def velocity(self, t: float, dt: float = 0.1) -> tuple[float, float]:
         """Their velocity (m/s) at sim time t, from where they are dt later."""

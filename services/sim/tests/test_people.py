@@ -13,7 +13,7 @@ import pytest
 import shapely
 
 from services.sim.bench import SEARCH_POSE
-from services.sim.crowd import CLEARANCE, PATIENCE_S, CrowdDrive
+from services.sim.crowd import CLEARANCE, PATIENCE_S, PERSONAL_GAP, CrowdDrive, stand_among
 from services.sim.errors import SimFailure
 from services.sim.human import HumanWalk
 from services.sim.navigation import FREE, Disc, NavMap, Path
@@ -143,3 +143,12 @@ def test_the_base_never_moves_nearer_than_its_clearance_to_anyone_among_random_w
         assert crowd.closest > 0, f"drive {k}: touched"
         near += crowd.closest < CLEARANCE
     assert near >= 4, "people came close often enough to tell"
+
+
+def test_a_person_the_standing_robot_keeps_from_their_way_turns_back_after_a_while() -> None:
+    walk = HumanWalk(((-2.0, 0.0), (2.0, 0.0)), 0.8, 0.0, name="Finn")
+    (after,), closest = stand_among([walk], (0.0, 0.0), 0.0, 40.0, BASE_RADIUS)
+    assert closest >= PERSONAL_GAP - 1e-9, "they stopped short of the robot"
+    assert after.position(40.0) == (-2.0, 0.0), "and went back where they came from"
+    here, home = walk.turned_back(1.0).path
+    assert here == pytest.approx((-1.2, 0.0)) and home == (-2.0, 0.0)
