@@ -58,8 +58,9 @@ class NavigateRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=
 
     pose: Pose2D | None = None
     region: RegionGoal | None = None
-    patience_s: Annotated[float, msgspec.Meta(gt=0)] | None = None
-    """How long the base waits for people in its way or its region before it gives up, "blocked" (default 20 s)."""
+    patience_s: Annotated[float, msgspec.Meta(gt=0, le=600)] | None = None
+    """How long the base waits for people in its way or its region before it gives up, "blocked" (default 20 s, at
+    most 10 min: a drive among people ends after 3 patiences of waiting in all)."""
 
 
 class NavigateReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
