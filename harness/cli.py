@@ -155,7 +155,9 @@ def bench_load(seconds: float, caller_counts: str) -> None:
 @click.option("--tasks", default=20, show_default=True, type=click.IntRange(1), help="fetch tasks, arriving at random (Poisson) sim times")
 @click.option("--seed", default=0, show_default=True, help="seed of the objects' places and the arrival times")
 @click.option("--robots", default="1,2,4", show_default=True, help="fleet sizes to run, the first is the baseline")
-def bench_fleet(tasks: int, seed: int, robots: str) -> None:
+@click.option("--picture", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="draw every robot's track, one panel per fleet size, into this PNG")
+def bench_fleet(tasks: int, seed: int, robots: str, picture: Path | None) -> None:
     """Fetch tasks in salford-house served by 1, 2 and 4 robots in one world: tasks per sim hour, time to deliver,
     robot-robot near misses (< 0.3 m) and collisions."""
     from rich.progress import Progress
@@ -172,7 +174,7 @@ def bench_fleet(tasks: int, seed: int, robots: str) -> None:
     with Progress() as progress:
         placing = progress.add_task("placing objects", total=tasks)
         serving = progress.add_task("serving tasks", total=tasks * len(counts))
-        figures = run(tasks, seed, counts, lambda: progress.advance(serving), lambda: progress.advance(placing))
+        figures = run(tasks, seed, counts, lambda: progress.advance(serving), lambda: progress.advance(placing), picture)
     emit("fleet", figures)
 
 

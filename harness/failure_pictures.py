@@ -8,9 +8,11 @@ import math
 import re
 import textwrap
 from pathlib import Path
+from typing import Any
 
 from harness.fetch_trials import Outcome, Trial, scene
 from harness.hard_world import footprint
+from shared.environment import Environment
 from shared.geometry import Pose2D
 
 ARROW = 0.25
@@ -27,6 +29,18 @@ def _pose(ax, pose: Pose2D, colour: str, label: str) -> None:
              color=colour, width=0.008, head_width=0.05, zorder=7, length_includes_head=True)
 
 
+def draw_map(ax: Any, env: Environment, labels: bool = True) -> None:
+    """A map's walls and furniture footprints (named) on matplotlib axes."""
+    from matplotlib.patches import Polygon
+
+    for w in env.walls:
+        ax.plot([w.a[0], w.b[0]], [w.a[1], w.b[1]], color="black", lw=2.5, zorder=3)
+    for f in env.furniture:
+        ax.add_patch(Polygon(f.box().corners(), closed=True, facecolor="0.85", edgecolor="0.3", zorder=2))
+        if labels:
+            ax.text(f.x, f.y, f.name, ha="center", va="center", fontsize=7, color="0.3", zorder=2, clip_on=True)
+
+
 def draw_failure(trial: Trial, outcome: Outcome, path: Path) -> Path:
     """Draw one failed trial of one method into `path` (PNG)."""
     import matplotlib
@@ -39,11 +53,7 @@ def draw_failure(trial: Trial, outcome: Outcome, path: Path) -> Path:
 
     env = scene(trial.env).env
     fig, ax = plt.subplots(figsize=(6.4, 6.8))
-    for w in env.walls:
-        ax.plot([w.a[0], w.b[0]], [w.a[1], w.b[1]], color="black", lw=2.5, zorder=3)
-    for f in env.furniture:
-        ax.add_patch(Polygon(f.box().corners(), closed=True, facecolor="0.85", edgecolor="0.3", zorder=2))
-        ax.text(f.x, f.y, f.name, ha="center", va="center", fontsize=7, color="0.3", zorder=2, clip_on=True)
+    draw_map(ax, env)
     for k, c in enumerate(trial.clutter):
         ax.add_patch(Polygon(list(footprint(c).exterior.coords), closed=True, facecolor="tab:brown", edgecolor="black",
                              alpha=0.8, zorder=4, label="clutter" if k == 0 else None))

@@ -18,6 +18,7 @@ import time
 from collections import deque
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TypeVar
 
 import msgspec
@@ -29,7 +30,7 @@ from services.grounding.grasp import GraspGrounding, ground_grasp
 from services.grounding.obstacles import Capsule, Obstacles
 from services.grounding.reserved import reserved_box
 from services.sim.errors import SimFailure
-from services.sim.fleet import CHECK_STEP_S, CLEARANCE, NEAR_MISS, Body, Fleet, closest_approaches
+from services.sim.fleet import CHECK_STEP_S, CLEARANCE, NEAR_MISS, Body, Fleet, Track, closest_approaches
 from services.sim.navigation import FREE, NavMap
 from services.sim.robot import BASE_RADIUS
 from services.sim.simulation import DELIVER_RANGE, Simulation
@@ -426,8 +427,8 @@ class Run:
         }
 
 
-def run_fleet(tasks: Sequence[Task], robots: int, seed: int, tick: Tick = lambda: None) -> dict:
-    """The tasks served by `robots` robots in one world; its figures and wall time."""
+def run_fleet(tasks: Sequence[Task], robots: int, seed: int, tick: Tick = lambda: None) -> tuple[dict, list[Track]]:
+    """The tasks served by `robots` robots in one world: its figures (and wall time) and the robots' tracks."""
     names = [f"r{k + 1}" for k in range(robots)]
     fleet = Fleet(names)
     try:
@@ -439,19 +440,20 @@ def run_fleet(tasks: Sequence[Task], robots: int, seed: int, tick: Tick = lambda
         fleet.reset(Scenario("fleet", ENV, parks[0], truth, seed=seed), parks)
         run = Run(fleet, parks, tasks)
         run.run(tick)
-        return {**run.figures(), "wall_s": time.perf_counter() - t0}
+        return {**run.figures(), "wall_s": time.perf_counter() - t0}, [b.track() for b in fleet.bodies.values()]
     finally:
         fleet.close()
 
 
 def bench_fleet(n_tasks: int = TASKS, seed: int = 0, counts: Sequence[int] = ROBOTS, tick: Tick = lambda: None,
-                placed: Tick = lambda: None) -> dict:
-    """The same tasks served by each fleet size, and the ratios of each to the single robot."""
+                placed: Tick = lambda: None, picture: Path | None = None) -> dict:
+    """The same tasks served by each fleet size, and the ratios of each to the single robot; with `picture`, the
+    robots' tracks drawn there."""
     tasks = make_tasks(n_tasks, seed, placed)
     out: dict = {"env": ENV, "tasks": n_tasks, "seed": seed, "mean_arrival_gap_s": MEAN_GAP_S,
                  "last_arrival_s": max(t.arrival for t in tasks), "near_miss_m": NEAR_MISS, "clearance_m": CLEARANCE, "fleets": {}}
-    for n in counts:
-        out["fleets"][str(n)] = run_fleet(tasks, n, seed, tick)
+    runs = {str(n): run_fleet(tasks, n, seed, tick) for n in counts}
+    out["fleets"] = {n: figures for n, (figures, _) in runs.items()}
     base = out["fleets"][str(counts[0])]
     for n in counts[1:]:
         f = out["fleets"][str(n)]
@@ -460,4 +462,9 @@ def bench_fleet(n_tasks: int = TASKS, seed: int = 0, counts: Sequence[int] = ROB
             out[f"time_to_deliver_{n}_vs_{counts[0]}"] = f["mean_time_to_deliver_s"] / base["mean_time_to_deliver_s"]
     out["collisions"] = sum(f["collisions"] for f in out["fleets"].values())
     out["near_misses"] = sum(f["near_misses"] for f in out["fleets"].values())
+    if picture is not None:
+        from harness.fleet_picture import draw_fleets
+
+        user = scene(ENV).env.place(USER)
+        out["picture"] = str(draw_fleets(ENV, runs, [(t.trial.obj.x, t.trial.obj.y) for t in tasks], (user.x, user.y), picture))
     return out

@@ -50,7 +50,8 @@ def _free_near(fleet, pose):
 
 
 def test_two_robots_in_one_world_serve_every_task_without_colliding(tasks):
-    figures = run_fleet(tasks, 2, seed=1)
+    figures, tracks = run_fleet(tasks, 2, seed=1)
+    assert [t.name for t in tracks] == ["r1", "r2"] and all(len(t.path) > 2 for t in tracks)
     assert figures["tasks"] == 3 and sum(figures["tasks_per_robot"].values()) == 3
     assert figures["delivered"] + len(figures["failed"]) == 3 and figures["delivered"] >= 2
     assert figures["collisions"] == 0 and figures["closest_gap_m"] > 0
