@@ -4,12 +4,18 @@ coordinator drives its own simulator only."""
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 import time
 
+import shapely
+
+from shared.environment import load_environment
+from shared.geometry import Point2
 from shared.launcher.registry import DEFAULT_REGISTRY, load_registry
 from shared.messages.kb import RobotsReply, RobotsRequest, RobotState
+from shared.messages.sim import NavigateReply, NavigateRequest, RegionGoal
 from shared.recording.traffic import link_traffic
 from shared.replay.log_reader import read
 from shared.testing import free_port, rpc_client, stop_process
@@ -49,6 +55,14 @@ def test_two_robots_on_one_server_each_drive_their_own_sim(tmp_path):
             with rpc_client(server) as client:  # the KB heard the robot's own feedback: where it went, what it holds
                 known = {k.name: k for k in client.call("kb", "robots", RobotsRequest(), RobotsReply, timeout=30).robots}
             assert known[r] == RobotState(r, "order") and known["COB3"].at == "home"  # the fetch's --env reset the rest
+        milk = next(o for o in load_environment("ipa-kitchen").objects if o.name == "MilkBox0")
+        with rpc_client(robots["r2"]) as client:  # r2 goes next to the milk: without --robot the task is r2's
+            near = client.call("sim/r2", "navigate", NavigateRequest(region=RegionGoal(Point2.of(
+                shapely.Point(milk.x, milk.y).buffer(1.0).exterior.coords[:-1]))), NavigateReply, timeout=120)
+        assert math.dist((near.pose.x, near.pose.y), (milk.x, milk.y)) < 1.1
+        chosen = subprocess.run(_srs("fetch", "MilkBox0", "--env", "ipa-kitchen", "--connect", server),
+                                capture_output=True, text=True, timeout=300)
+        assert chosen.returncode == 0 and "giving the task to robot r2" in chosen.stdout, chosen.stdout[-2000:]
         refused = subprocess.run(_srs("fetch", "MilkBox0", "--env", "ipa-kitchen", "--robot", "r3", "--connect", server),
                                  capture_output=True, text=True, timeout=60)
         assert refused.returncode != 0 and "coordinator/r3" in refused.stderr + refused.stdout
@@ -62,4 +76,4 @@ def test_two_robots_on_one_server_each_drive_their_own_sim(tmp_path):
         assert (f"coordinator/{r}", f"sim/{r}") in pairs and (f"coordinator/{r}", "grounding-grasp") in pairs
     assert not {("coordinator/r1", "sim/r2"), ("coordinator/r2", "sim/r1")} & pairs
     calls = link_traffic(log, load_registry(DEFAULT_REGISTRY))["calls"]
-    assert "sim/r1/navigate" not in calls and calls["planner/plan"]["calls"] == 2  # robot-local stays local
+    assert "sim/r1/navigate" not in calls and calls["planner/plan"]["calls"] == 3  # robot-local stays local

@@ -4,6 +4,7 @@ meanwhile is waited for (its successor takes the task up and answers for it)."""
 
 from __future__ import annotations
 
+import math
 import queue
 from typing import TypeVar
 
@@ -14,7 +15,9 @@ from rich.console import Console
 from rich.live import Live
 
 from services.coordinator.fetch_display import live_view, summary
+from shared.environment import load_environment
 from shared.keys import topic_key
+from shared.liveliness import alive_services
 from shared.messages.coordinator import (
     FetchResult,
     StartReply,
@@ -24,9 +27,13 @@ from shared.messages.coordinator import (
     TaskRequest,
     TaskStatus,
 )
+from shared.messages.kb import LocationRequest, ObjectInfo
+from shared.messages.sim import SimState, StateRequest
 from shared.rpc import Client, RpcError
 from shared.zenoh_cli import ZenohOptions
 
+USER = "order"
+"""The place a fetch delivers to (the planner's fetch domain hands over at `order`)."""
 POLL_S = 1.0
 RESTART_WAIT_S = 30.0
 """How long a status question waits for a restarting coordinator."""
@@ -48,11 +55,60 @@ def run_task(session: zenoh.Session, request: StartRequest, console: Console, ca
         subscriber.undeclare()
 
 
+def choose_robot(session: zenoh.Session, request: StartRequest) -> tuple[str, float] | None:
+    """In a fleet (robots' coordinators alive, no home coordinator): the robot with the shortest estimated drive to
+    the object (where the map puts it on a reset, else where the KB believes it) and on to the user, straight lines
+    from where its simulator has it, and that length; None in a one-robot home."""
+    alive = alive_services(session)
+    robots = sorted(s.partition("/")[2] for s in alive if s.startswith("coordinator/"))
+    if "coordinator" in alive or not robots:
+        return None
+    client = Client(session, "cli")
+    try:
+        return _nearest(client, request, robots)
+    finally:
+        client.close()
+
+
+def _nearest(client: Client, request: StartRequest, robots: list[str]) -> tuple[str, float]:
+    """The robot of `robots` with the shortest drive (see choose_robot) and its length (inf when unknown)."""
+    try:
+        env = load_environment(request.env)
+        user = env.place(USER)
+        obj = next((o for o in env.objects if o.name == request.obj), None) if request.reset else None
+        here = (obj.x, obj.y) if obj is not None else _believed(client, request.obj)
+    except (ValueError, KeyError, RpcError):
+        return robots[0], math.inf  # the start will say what is wrong
+    to_user = math.dist(here, (user.x, user.y))
+    drives = {}
+    for r in robots:
+        try:
+            pose = client.call(f"sim/{r}", "state", StateRequest(), SimState, timeout=5.0).pose
+        except RpcError:
+            continue
+        drives[r] = math.dist((pose.x, pose.y), here) + to_user
+    if not drives:
+        return robots[0], math.inf
+    best = min(drives, key=lambda r: drives[r])
+    return best, drives[best]
+
+
+def _believed(client: Client, obj: str) -> tuple[float, float]:
+    """Where the KB believes `obj` is, on the floor plan."""
+    info = client.call("kb", "location_of", LocationRequest(obj), ObjectInfo, timeout=10.0)
+    return info.location.x, info.location.y
+
+
 def fetch(zenoh: ZenohOptions, request: StartRequest, robot: str | None = None) -> None:
-    """Run one fetch task to its end, showing it; exit 1 unless it succeeded."""
+    """Run one fetch task to its end, showing it (in a fleet without `robot`, on the robot choose_robot picks);
+    exit 1 unless it succeeded."""
     console = Console()
     session = zenoh.open_client()
     try:
+        if robot is None and (chosen := choose_robot(session, request)) is not None:
+            robot, drive = chosen
+            console.print(f"giving the task to robot {robot}" + (f" (about {drive:.1f} m to drive to {request.obj} and on to the user)"
+                                                                if math.isfinite(drive) else ""))
         result = run_task(session, request, console, robot=robot)
     finally:
         session.close()
