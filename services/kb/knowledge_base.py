@@ -11,6 +11,7 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from pyoxigraph import Literal, RdfFormat, Triple
 
@@ -185,3 +186,7 @@ class KnowledgeBase:
     def sparql(self, query: str, max_rows: int) -> SparqlReply:
         """A read-only SELECT/ASK with row and time caps."""
         return self._sandbox.run(query, max_rows, self.sparql_snapshot())
+
+    def sparql_status(self) -> dict[str, Any]:
+        """The query processes: started, stopped, loads of the store on a query's path, pids (see SandboxStats)."""
+        return self._sandbox.status()

@@ -2,7 +2,8 @@
 
 Options (KbOptions): store (directory; default <data_dir>/store), map (loaded when the store is empty;
 default ipa-kitchen), sparql_timeout (seconds, default 2), sparql_rows (row cap, default 10000).
-Every accepted change is published on `srs/v1/kb/events`.
+Every accepted change is published on `srs/v1/kb/events`. `_health` tells about the SPARQL query processes
+under extra["sparql"] (services.kb.sparql_sandbox.SandboxStats).
 """
 
 from __future__ import annotations
@@ -64,6 +65,7 @@ def build(ctx: ServiceContext) -> None:
     )
     ctx.on_close(kb.close)
     ctx.health_problem = lambda: kb.problem
+    ctx.health_extra = lambda: {"sparql": kb.sparql_status()}
     if kb.is_empty():
         kb.reset(Reset(options.map))
     add = ctx.server.add  # every method is idempotent: reads, and changes that set a state (twice = once)

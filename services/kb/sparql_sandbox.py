@@ -1,19 +1,25 @@
-"""Read-only SPARQL with a row cap and a time cap that cannot take the KB down.
+"""Read-only SPARQL with a row cap and a time cap that cannot take the KB down, nor its reads' CPU.
 
 Queries run in a child process (services.kb.sparql_worker) on a copy of the store, refreshed
-when the KB's version changes; a query past its deadline is ended by killing that child, which
-the next query replaces. Updates, CONSTRUCT/DESCRIBE and federated SERVICE calls are refused by
-parsing in the child (services.kb.sparql_check, under the same time cap, so no query text can hold the
-KB's own threads), and the child has no network at all (services.kb.no_network).
+when the KB's version changes; a query past its deadline is ended by killing that child. A spare
+child is kept started ahead and loaded with the store the last query saw, so the query after a kill
+neither waits for a process start nor reloads the store; the children run at a lower CPU priority
+(SPARQL_NICENESS), so a runaway query takes what the KB's own reads leave. Updates, CONSTRUCT/DESCRIBE
+and federated SERVICE calls are refused by parsing in the child (services.kb.sparql_check, under the
+same time cap, so no query text can hold the KB's own threads), and the child has no network at all
+(services.kb.no_network).
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
 import select
 import subprocess
 import sys
 import threading
-from typing import IO
+from dataclasses import asdict, dataclass
+from typing import IO, Any
 
 import msgspec
 
@@ -23,6 +29,11 @@ from shared.messages.kb import SparqlReply
 
 Snapshot = tuple[int, bytes]
 
+SPARQL_NICENESS = 10
+"""How many steps below the KB's own CPU priority the query processes run (at most 19, the lowest)."""
+START_S = 60.0
+"""Seconds a query process may take to start or to load the store before it is given up."""
+
 
 def _pipes(proc: subprocess.Popen[bytes]) -> tuple[IO[bytes], IO[bytes]]:
     """The child's stdin and stdout, which Popen was asked to make pipes."""
@@ -30,34 +41,86 @@ def _pipes(proc: subprocess.Popen[bytes]) -> tuple[IO[bytes], IO[bytes]]:
     return proc.stdin, proc.stdout
 
 
+class _Worker:
+    """One query process and the version of the store it holds (None: empty)."""
+
+    def __init__(self) -> None:
+        self.proc = subprocess.Popen([sys.executable, "-m", "services.kb.sparql_worker"],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0)
+        with contextlib.suppress(ProcessLookupError):  # from its first instructions on: its imports are work too
+            os.setpriority(os.PRIO_PROCESS, self.proc.pid, min(19, os.getpriority(os.PRIO_PROCESS, 0) + SPARQL_NICENESS))
+        self.loaded: int | None = None
+        try:
+            hello = self.answer(START_S)
+        except (EOFError, QueryTimeout):
+            hello = f"no answer within {START_S:g} s"
+        if hello != "ready":
+            self.stop()
+            raise QueryCrashed(f"the query process did not start: {hello}")
+
+    def send(self, snapshot: bytes | None, query: str | None, max_rows: int) -> None:
+        """One request: load `snapshot` first if given, then answer `query` (None: only load)."""
+        write_frame(_pipes(self.proc)[0], [snapshot, query, max_rows])
+
+    def answer(self, timeout_s: float) -> Any:
+        """The next frame from the child; QueryTimeout if none comes within `timeout_s`, EOFError if it died."""
+        out = _pipes(self.proc)[1]
+        if not select.select([out], [], [], timeout_s)[0]:
+            raise QueryTimeout(f"the query ran longer than {timeout_s:g} s and was stopped")
+        return read_frame(out)
+
+    def load(self, snapshot: Snapshot) -> None:
+        """Hold `snapshot`'s store from now on (off any request's path: the spare's refresh)."""
+        self.send(snapshot[1], None, 0)
+        if self.answer(START_S) != "loaded":
+            raise EOFError("the query process did not load the store")
+        self.loaded = snapshot[0]
+
+    def stop(self) -> None:
+        """Kill the child and reap it."""
+        self.proc.kill()
+        self.proc.wait()
+        for pipe in _pipes(self.proc):
+            pipe.close()
+
+
+@dataclass
+class SandboxStats:
+    """What `_health` tells about the query processes: how many were started and stopped (a query past its cap, or
+    one that died), how many queries had to load the store on their own path, the processes' pids (0: none) and the
+    version of the store the spare holds (-1: none)."""
+
+    started: int = 0
+    stopped: int = 0
+    loads_on_request: int = 0
+    pid: int = 0
+    spare_pid: int = 0
+    spare_version: int = -1
+
 
 class SparqlSandbox:
-    """One child process answering read-only queries, one query at a time, each within `timeout_s`."""
+    """One child process answering read-only queries, one query at a time, each within `timeout_s`, and a spare."""
 
     def __init__(self, timeout_s: float, row_cap: int) -> None:
         self.timeout_s = timeout_s
         self.row_cap = row_cap
-        self._lock = threading.Lock()
-        self._proc: subprocess.Popen[bytes] | None = None
-        self._loaded: int | None = None
+        self.stats = SandboxStats()
+        self._lock = threading.Lock()  # one query at a time
+        self._active: _Worker | None = None
+        self._spare_changed = threading.Condition()  # guards what follows; the keeper waits on it
+        self._spare: _Worker | None = None
+        self._wanted: Snapshot | None = None  # the store the spare should hold: the one the last query saw
+        self._failure: str | None = None  # why the keeper could not make a spare (it tries again when asked)
+        self._keeper: threading.Thread | None = None
+        self._closed = False
 
-    def _start(self) -> subprocess.Popen[bytes]:
-        proc = subprocess.Popen([sys.executable, "-m", "services.kb.sparql_worker"],
-                                stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0)
-        if (hello := read_frame(_pipes(proc)[1])) != "ready":
-            proc.kill()
-            proc.wait()
-            raise QueryCrashed(f"the query process did not start: {hello}")
-        self._proc, self._loaded = proc, None
-        return proc
-
-    def _stop(self) -> None:
-        if self._proc is not None:
-            self._proc.kill()
-            self._proc.wait()
-            for pipe in _pipes(self._proc):
-                pipe.close()
-        self._proc, self._loaded = None, None
+    def status(self) -> dict[str, Any]:
+        """The stats, for `_health`."""
+        with self._spare_changed:
+            spare = self._spare
+            self.stats.spare_pid = spare.proc.pid if spare is not None else 0
+            self.stats.spare_version = spare.loaded if spare is not None and spare.loaded is not None else -1
+            return asdict(self.stats)
 
     def run(self, query: str, max_rows: int, snapshot: Snapshot) -> SparqlReply:
         """Answer `query` against `snapshot` (version, N-Quads); bad_request and timeout as typed errors."""
@@ -65,23 +128,97 @@ class SparqlSandbox:
             raise KbError(f"max_rows must be at least 0, got {max_rows}")
         version, data = snapshot
         with self._lock:
-            to_child, from_child = _pipes(self._proc or self._start())
+            self._want(snapshot)
+            worker = self._active or self._take()
+            self._active, self.stats.pid = worker, worker.proc.pid
+            if worker.loaded != version:
+                self.stats.loads_on_request += 1
             try:
-                write_frame(to_child, [data if self._loaded != version else None, query, min(max_rows, self.row_cap)])
-                ready, _, _ = select.select([from_child], [], [], self.timeout_s)
-                if not ready:
-                    self._stop()
-                    raise QueryTimeout(f"the query ran longer than {self.timeout_s:g} s and was stopped")
-                answer = read_frame(from_child)
+                worker.send(data if worker.loaded != version else None, query, min(max_rows, self.row_cap))
+                answer = worker.answer(self.timeout_s)
+            except QueryTimeout:
+                self._drop_active()
+                raise
             except (EOFError, BrokenPipeError):
-                self._stop()
-                raise QueryCrashed("the query process died; it is restarted for the next query") from None
-            self._loaded = version
+                self._drop_active()
+                raise QueryCrashed("the query process died; the next query has another") from None
+            worker.loaded = version
         if answer[0] == "error":
             raise KbError(answer[2], answer[1])
         return msgspec.convert(answer[1], SparqlReply)
 
+    def _drop_active(self) -> None:
+        """Kill the process of the query that overran or died (caller holds the query lock)."""
+        if self._active is not None:
+            self._active.stop()
+            self.stats.stopped += 1
+        self._active, self.stats.pid = None, 0
+
+    def _want(self, snapshot: Snapshot) -> None:
+        """Tell the keeper which store the spare should hold."""
+        with self._spare_changed:
+            if self._wanted is None or self._wanted[0] != snapshot[0]:
+                self._wanted = snapshot
+                self._spare_changed.notify_all()
+
+    def _take(self) -> _Worker:
+        """The spare (waited for if it is still starting); the keeper starts the next one behind it."""
+        with self._spare_changed:
+            if self._keeper is None:
+                self._keeper = threading.Thread(target=self._keep, name="kb-sparql-spare", daemon=True)
+                self._keeper.start()
+            self._failure = None
+            self._spare_changed.notify_all()
+            self._spare_changed.wait_for(lambda: self._spare is not None or self._failure is not None or self._closed)
+            worker, self._spare = self._spare, None
+            if worker is None:
+                raise QueryCrashed(f"the query process did not start: {self._failure or 'the KB is closing'}")
+            self._spare_changed.notify_all()
+            return worker
+
+    def _spare_due(self) -> bool:
+        """Whether the keeper has work: no spare (and no failure since the last ask), or one holding an old store."""
+        if self._spare is None:
+            return self._failure is None
+        return self._wanted is not None and self._spare.loaded != self._wanted[0]
+
+    def _keep(self) -> None:
+        """The keeper thread: start a spare whenever there is none, and load it with the store the queries see."""
+        while True:
+            with self._spare_changed:
+                self._spare_changed.wait_for(lambda: self._closed or self._spare_due())
+                if self._closed:
+                    return
+                spare, self._spare, wanted = self._spare, None, self._wanted  # out of reach while worked on
+            failure, started = None, spare is None
+            try:
+                spare = spare or _Worker()
+                if wanted is not None and spare.loaded != wanted[0]:
+                    spare.load(wanted)
+            except QueryCrashed as exc:
+                spare, failure, started = None, exc.message, False
+            except (EOFError, BrokenPipeError, QueryTimeout):
+                assert spare is not None
+                spare.stop()
+                spare, failure = None, "the spare query process died while loading the store"
+            with self._spare_changed:
+                self._spare, self._failure = spare, failure
+                self.stats.started += started
+                self._spare_changed.notify_all()
+
     def close(self) -> None:
-        """Stop the child process."""
+        """Stop the child processes (a running query ends first, within its cap)."""
         with self._lock:
-            self._stop()
+            if self._active is not None:
+                self._active.stop()
+                self._active = None
+        with self._spare_changed:
+            self._closed = True
+            self._spare_changed.notify_all()
+            keeper = self._keeper
+        if keeper is not None:
+            keeper.join(START_S)
+        with self._spare_changed:
+            if self._spare is not None:
+                self._spare.stop()
+                self._spare = None

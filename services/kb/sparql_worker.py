@@ -3,7 +3,8 @@
 Before anything else it takes the network away from itself (services.kb.no_network).
 It holds an in-memory copy of the store, replaced when the parent sends a new snapshot, and
 talks in length-prefixed msgpack frames on stdin/stdout: [snapshot or None, query, max_rows]
-in; ["ok", SparqlReply] or ["error", code, message] out. The parent kills it at the deadline.
+in; ["ok", SparqlReply] or ["error", code, message] out; a query of None only loads the snapshot
+("loaded" out: how the parent readies a spare). The parent kills it at the deadline.
 """
 
 from __future__ import annotations
@@ -56,6 +57,9 @@ def main() -> None:
         if snapshot is not None:
             store = Store()
             store.load(snapshot, RdfFormat.N_QUADS)
+        if query is None:
+            write_frame(stdout, "loaded")
+            continue
         try:
             check_query(query, PREFIXES)
             write_frame(stdout, ["ok", evaluate(store, query, max_rows)])

@@ -1,0 +1,105 @@
+"""The spare query process: after a query stopped at its cap, the next one runs on a process started (and loaded
+with the store) before the kill, so nothing is started or loaded on its path; the query processes run at a lower CPU
+priority than the KB; and the KB's reads keep answering through a flood of runaway queries. Real processes, real
+kills, the real kb service over Zenoh on loopback."""
+
+from __future__ import annotations
+
+import os
+import threading
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from services.kb.knowledge_base import KnowledgeBase
+from shared.errors import DomainError
+from shared.liveliness import wait_alive
+from shared.messages.backbone import Health, HealthRequest
+from shared.messages.kb import Detected, LocationRequest, ObjectInfo, SparqlReply, SparqlRequest
+from shared.rpc import Client, RpcError
+from shared.testing import rpc_client, running_router, spawn_service, stop_process, until
+
+_RUNAWAY = "SELECT (COUNT(*) AS ?n) WHERE { ?a ?b ?c . ?d ?e ?f . ?g ?h ?i . ?j ?k ?l }"
+_SMALL = "ASK { map:Table0 a srs:Table }"
+
+
+def _sparql(client: Client) -> dict[str, Any]:
+    return client.call("kb", "_health", HealthRequest(), Health).extra["sparql"]
+
+
+def _gone(pid: int) -> bool:
+    return not Path(f"/proc/{pid}").exists()
+
+
+def _spare_ready(endpoint: str, client: Client) -> dict[str, Any]:
+    """Once the kb is alive: one small query (its process starts), then the stats once a spare waits beside it."""
+    wait_alive(endpoint, "kb", 60, client.session)
+    assert client.call("kb", "sparql", SparqlRequest(_SMALL), SparqlReply, timeout=30).boolean is True
+    return until(lambda: (s := _sparql(client))["spare_pid"] and s, 60, "a spare query process")
+
+
+def test_after_a_query_stopped_at_its_cap_the_next_runs_on_the_spare_started_before(tmp_path: Path) -> None:
+    with running_router() as endpoint, rpc_client(endpoint) as client:
+        kb = spawn_service("kb", endpoint, {"sparql_timeout": "1"}, data_root=tmp_path)
+        try:
+            before = _spare_ready(endpoint, client)
+            assert before["pid"] and before["spare_pid"] != before["pid"] and before["spare_version"] >= 1
+            for pid in (before["pid"], before["spare_pid"]):
+                assert os.getpriority(os.PRIO_PROCESS, pid) > os.getpriority(os.PRIO_PROCESS, kb.pid), pid
+            with pytest.raises(RpcError) as err:
+                client.call("kb", "sparql", SparqlRequest(_RUNAWAY), SparqlReply, timeout=30)
+            assert err.value.code == "timeout" and _gone(before["pid"])
+            assert client.call("kb", "sparql", SparqlRequest(_SMALL), SparqlReply, timeout=30).boolean is True
+            after = _sparql(client)
+            assert after["pid"] == before["spare_pid"]  # the process that existed before the kill answered
+            assert after["loads_on_request"] == before["loads_on_request"]  # and held the store already
+            assert after["stopped"] == before["stopped"] + 1
+        finally:
+            stop_process(kb)
+
+
+def test_reads_keep_answering_through_a_flood_of_runaway_queries(tmp_path: Path) -> None:
+    with running_router() as endpoint, rpc_client(endpoint) as client:
+        kb = spawn_service("kb", endpoint, {"sparql_timeout": "1"}, data_root=tmp_path)
+        try:
+            before = _spare_ready(endpoint, client)
+            outcomes: Counter[str] = Counter()
+
+            def flood() -> None:
+                for _ in range(3):
+                    try:
+                        client.call("kb", "sparql", SparqlRequest(_RUNAWAY), SparqlReply, timeout=60)
+                        outcomes["answered"] += 1
+                    except RpcError as exc:
+                        outcomes[exc.code] += 1
+
+            floods = [threading.Thread(target=flood) for _ in range(4)]
+            for t in floods:
+                t.start()
+            reads = 0
+            while any(t.is_alive() for t in floods):
+                assert client.call("kb", "location_of", LocationRequest("MilkBox0"), ObjectInfo, timeout=10).parent == "Table0"
+                reads += 1
+            for t in floods:
+                t.join()
+            after = _sparql(client)
+            assert outcomes["timeout"] >= 6 and reads >= 20, (outcomes, reads)
+            assert after["stopped"] - before["stopped"] == outcomes["timeout"]
+            assert after["loads_on_request"] == before["loads_on_request"], after  # no query loaded the store itself
+        finally:
+            stop_process(kb)
+
+
+def test_the_spare_follows_the_store_when_it_changes(kb: KnowledgeBase) -> None:
+    kb.sparql(_SMALL, 1)
+    kb.update(Detected("MilkBox0", "Dishwasher0", -2.95, 0.2, 0.95))
+    assert kb.sparql("ASK { map:MilkBox0 srs:aboveOf map:Dishwasher0 }", 1).boolean is True  # the active one reloads
+    until(lambda: kb.sparql_status()["spare_version"] == kb.version, 60, "the spare to load the changed store")
+    loads = kb.sparql_status()["loads_on_request"]
+    with pytest.raises(DomainError) as err:
+        kb.sparql(_RUNAWAY, 1)
+    assert err.value.code == "timeout"
+    assert kb.sparql("ASK { map:MilkBox0 srs:aboveOf map:Dishwasher0 }", 1).boolean is True
+    assert kb.sparql_status()["loads_on_request"] == loads
