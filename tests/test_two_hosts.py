@@ -1,6 +1,8 @@
 """A robot and a server on two network stacks (namespaces joined by a veth pair), each with its own router, the
 routers connected router to router: the fetch task end to end across them, the link cut for 5 s mid-task, and
-the system answering again when it is back, without restarts; the server's recorder logs the robot's exchanges."""
+the system answering again when it is back, without restarts; the server's recorder logs the robot's exchanges.
+The same two hosts under the secure profile: TLS with mutual authentication between the routers and for every
+client, the fetch across them, and a client without a certificate refused across the link."""
 
 from __future__ import annotations
 
@@ -32,9 +34,11 @@ def paced_registry(path: Path, pace: float) -> Path:
     return path
 
 
-def status(host: Host, timeout: float = 60.0) -> dict:
-    """`srs status --json` run on `host` against its own router ({} while its router is not listening)."""
-    out = subprocess.run(host.srs("status", "--json", "--connect", f"tcp/{host.address}:{PORT}"),
+def status(host: Host, timeout: float = 60.0, secure: Path | None = None) -> dict:
+    """`srs status --json` run on `host` against its own router ({} while its router is not listening), as the
+    operator of the secure profile in `secure` if given."""
+    profile = ("--secure", str(secure)) if secure is not None else ()
+    out = subprocess.run(host.srs(*profile, "status", "--json", "--connect", f"tcp/{host.address}:{PORT}"),
                          capture_output=True, text=True, timeout=timeout)
     return json.loads(out.stdout) if out.stdout.strip().startswith("{") else {}
 
@@ -97,3 +101,30 @@ def test_robot_and_server_on_two_hosts_ride_out_a_cut_link(tmp_path):
     link = link_traffic(logs[0], load_registry(registry))
     assert link["calls"]["grounding-grasp/ground"]["reply_bytes"] > 0 and "sim/navigate" not in link["calls"]
     assert link["records"]["records"] > 0 and link["total_bytes"] > link["records"]["bytes"]
+
+
+def test_robot_and_server_on_two_hosts_under_the_secure_profile(tmp_path):
+    with two_hosts() as (server, robot):
+        creds = tmp_path / "creds"
+        subprocess.run(server.srs("secure", "init", str(creds), "--host", server.address, "--host", robot.address),
+                       check=True, capture_output=True, timeout=120)
+        up = [spawn(server.srs("up", "--role", "server", "--secure", str(creds), "--listen", f"tcp/{server.address}:{PORT}",
+                               "--data-root", str(tmp_path / "server")), tmp_path / "server.out"),
+              spawn(robot.srs("up", "--role", "robot", "--secure", str(creds), "--listen", f"tcp/{robot.address}:{PORT}",
+                              "--peer-router", f"tcp/{server.address}:{PORT}", "--data-root", str(tmp_path / "robot")),
+                    tmp_path / "robot.out")]
+        try:
+            wait_for(lambda: (s := status(robot, secure=creds)) and set(s["alive"]) >= EVERY and s, 180,
+                     "every service seen from the robot over TLS")
+            done = subprocess.run(robot.srs("--secure", str(creds), *FETCH, "--connect", f"tcp/{robot.address}:{PORT}"),
+                                  capture_output=True, text=True, timeout=240)
+            assert done.returncode == 0, done.stdout[-2000:]
+            bare = subprocess.run(robot.srs("status", "--json", "--connect", f"tcp/{server.address}:{PORT}"),
+                                  capture_output=True, text=True, timeout=60)  # no certificate, across the link
+            assert bare.returncode != 0 and "Traceback" not in bare.stderr, bare.stdout + bare.stderr
+        finally:
+            for p in reversed(up):
+                stop_process(p, timeout=30)
+    logs = list((tmp_path / "server" / "logs").glob("srs-*.mcap"))
+    pairs = {(e["caller"], e["callee"]) for r in read(logs[0]) if r.is_exchange for e in [r.exchange()]}
+    assert ("coordinator", "sim") in pairs and ("coordinator", "grounding-grasp") in pairs, "the robot's records crossed over TLS"

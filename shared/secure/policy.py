@@ -14,6 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from shared.keys import ALIVE_PREFIX, INSTANCE_PREFIX
+
 POLICY_FILE = Path(__file__).with_name("policy.toml")
 VERBS = ("serve", "call", "publish", "subscribe", "alive", "watch")
 # verb -> [(flow, messages)]
@@ -82,9 +84,11 @@ def access_control(rows: list[Row]) -> dict[str, Any]:
                           "key_exprs": ["**"]})
             ids.append(rid)
         policies.append({"id": f"policy:{row.name}", "rules": ids, "subjects": [f"cn:{row.name}"]})
-    # A peer router (the other host of a two-host deployment) enforces this same table on its own clients.
+    # A peer router (the other host of a two-host deployment) enforces this same table on its own clients. `**`
+    # matches no verbatim chunk, so the liveliness keys (@srs/...) are named, or no token crosses between routers.
     subjects.append({"id": "cn:router", "cert_common_names": ["router"]})
-    rules.append({"id": "router:all", "permission": "allow", "flows": ["ingress", "egress"], "messages": _ALL, "key_exprs": ["**"]})
+    rules.append({"id": "router:all", "permission": "allow", "flows": ["ingress", "egress"], "messages": _ALL,
+                  "key_exprs": ["**", f"{ALIVE_PREFIX}/**", f"{INSTANCE_PREFIX}/**"]})
     policies.append({"id": "policy:router", "rules": ["router:all"], "subjects": ["cn:router"]})
     return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects, "policies": policies}
 
