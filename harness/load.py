@@ -2,7 +2,10 @@
 (`kb/location_of`) at once, for some seconds a cell, without and then with heavy SPARQL beside them (callers
 looping a query that runs to the KB's time cap); throughput, p50/p99, errors and records lost on the way to the
 recorder, side by side. The figure: KB reads' p99 with SPARQL over their p99 without, at the same callers
-(target at most 2: SPARQL has a lane of its own in the KB, so location reads should not wait on it).
+(target at most 2: SPARQL has a lane of its own in the KB, so location reads should not wait on it). What the
+reads' KB got of the CPU, per cell: its CPU time and its threads' time runnable but waiting for a CPU, per read, and
+the CPU its reaped query processes took; with the 1-minute load average at the cell's start and end (a shared
+machine's noise shows there).
 
 The system (router, recorder, kb, grounding-grasp) runs under the launcher's Supervisor, each service its own OS
 process. Each kind of caller runs in a process of its own (threads sharing one service-style Client that records
@@ -120,6 +123,18 @@ def _drops(client: Client) -> dict[str, int]:
     return {"services": services, "recorder": int(rec["dropped"]) + int(rec["gaps"])}
 
 
+def kb_cpu(pid: int) -> dict[str, float]:
+    """Seconds so far of the KB process `pid` (Linux /proc): on a CPU and waiting runnable for one (summed over its
+    threads, /proc/PID/task/*/schedstat), and on a CPU in its query processes that were reaped (cutime + cstime)."""
+    run_ns = wait_ns = 0
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        ran, waited, _ = (Path(task, "schedstat").read_text().split())
+        run_ns, wait_ns = run_ns + int(ran), wait_ns + int(waited)
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    reaped = (int(fields[13]) + int(fields[14])) / os.sysconf("SC_CLK_TCK")  # cutime, cstime (fields 16, 17 of stat)
+    return {"kb_cpu_s": run_ns / 1e9, "kb_wait_s": wait_ns / 1e9, "sparql_cpu_s": reaped}
+
+
 def cell(endpoint: str, client: Client, n: int, sparql: bool, seconds: float, work: dict[Kind, list[bytes]]) -> dict[str, Any]:
     """One cell: `n` grounding callers and `n` KB readers at once, with SPARQL_CALLERS heavy SPARQL callers or not."""
     ctx = mp.get_context("spawn")  # this process holds Zenoh's threads: no fork
@@ -133,18 +148,23 @@ def cell(endpoint: str, client: Client, n: int, sparql: bool, seconds: float, wo
     for r in readies:
         r.wait(120)
     before = _drops(client)
+    kb_pid = client.call("kb", "_health", HealthRequest(), Health).pid
+    cpu_before, load_before = kb_cpu(kb_pid), os.getloadavg()[0]
     started = time.perf_counter()
     go.set()
     got = {kind: results.get(timeout=seconds + 120) for kind, _ in kinds}
     wall = time.perf_counter() - started
+    cpu = {k: v - cpu_before[k] for k, v in kb_cpu(kb_pid).items()}
     for p in procs:
         p.join(30)
     time.sleep(1.0)  # the records' last flight to the recorder
     after = _drops(client)
-    out: dict[str, Any] = {"callers": n, "with_sparql": sparql}
+    out: dict[str, Any] = {"callers": n, "with_sparql": sparql, "load_average_1min": [load_before, os.getloadavg()[0]]}
     for kind, (_, latencies, errors, _sent, _dropped) in got.items():
         stats = percentiles(latencies) if latencies else {"p50_ms": 0.0, "p99_ms": 0.0, "mean_ms": 0.0, "n": 0}
         out[kind] = {"calls_per_s": len(latencies) / wall, **stats, "errors": errors}
+    reads = max(out["read"]["n"], 1)
+    out["kb"] = {**cpu, "cpu_ms_per_read": cpu["kb_cpu_s"] * 1e3 / reads, "wait_ms_per_read": cpu["kb_wait_s"] * 1e3 / reads}
     out["records_sent"] = sum(g[3] for g in got.values())
     out["records_dropped"] = sum(g[4] for g in got.values()) + sum(after[k] - before[k] for k in after)
     return out
@@ -189,13 +209,15 @@ def table(figures: dict[str, Any]) -> Any:
     t = Table(title=f"srs bench load: {figures['seconds_per_cell']:g} s a cell, {figures['sparql_callers']} SPARQL callers "
                     f"when on, {figures['cores']} cores, load {figures['load_average_1min']:.1f}")
     for col in ("callers", "SPARQL", "ground/s", "ground p50", "ground p99", "ground err", "read/s", "read p50",
-                "read p99", "read err", "sparql answers", "records lost"):
+                "read p99", "read err", "kb CPU/read", "kb wait/read", "SPARQL CPU", "load", "sparql answers", "records lost"):
         t.add_column(col, justify="right")
     for c in figures["cells"].values():
-        g, r, s = c["ground"], c["read"], c.get("sparql")
+        g, r, s, kb = c["ground"], c["read"], c.get("sparql"), c["kb"]
         t.add_row(str(c["callers"]), "on" if c["with_sparql"] else "off", f"{g['calls_per_s']:.1f}", f"{g['p50_ms']:.1f} ms",
                   f"{g['p99_ms']:.1f} ms", str(sum(g["errors"].values())), f"{r['calls_per_s']:.1f}",
                   f"{r['p50_ms']:.1f} ms", f"{r['p99_ms']:.1f} ms", str(sum(r["errors"].values())),
+                  f"{kb['cpu_ms_per_read']:.2f} ms", f"{kb['wait_ms_per_read']:.2f} ms", f"{kb['sparql_cpu_s']:.1f} s",
+                  "{:.1f}-{:.1f}".format(*c["load_average_1min"]),
                   ", ".join(f"{k} {v}" for k, v in {"ok": s["n"], **s["errors"]}.items()) if s else "-",
                   f"{c['records_dropped']} of {c['records_sent']}")
     return t

@@ -21,8 +21,10 @@ def test_bench_load_measures_reads_and_groundings_without_and_with_sparql() -> N
         for kind in ("ground", "read"):
             assert c[kind]["n"] > 0 and c[kind]["calls_per_s"] > 0 and c[kind]["p99_ms"] >= c[kind]["p50_ms"] > 0, c
         assert isinstance(c["records_dropped"], int) and c["records_sent"] > c["ground"]["n"]
+        assert c["kb"]["kb_cpu_s"] > 0 and c["kb"]["cpu_ms_per_read"] > 0 and c["kb"]["kb_wait_s"] >= 0, c["kb"]
     heavy = figures["cells"]["callers_2_with_sparql"]["sparql"]
     assert heavy["n"] + sum(heavy["errors"].values()) > 0  # the SPARQL callers were answered or refused
+    assert figures["cells"]["callers_2_with_sparql"]["kb"]["sparql_cpu_s"] > 0  # the query processes stopped at the cap
     assert "sparql" not in figures["cells"]["callers_2_without_sparql"]
     ratio = figures["read_p99_ratio_callers_2"]
     assert ratio == figures["kb_read_p99_ratio_worst"] > 0
