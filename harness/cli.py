@@ -127,7 +127,9 @@ def bench_faults(parts: tuple[str, ...], data_root: Path | None) -> None:
               help="seconds of calls per (callers, SPARQL off/on) cell")
 @click.option("--callers", "caller_counts", default="1,4,16", show_default=True, metavar="N,N,...",
               help="how many grounding callers, and as many KB readers, in each cell")
-def bench_load(seconds: float, caller_counts: str) -> None:
+@click.option("--rounds", default=3, show_default=True, type=click.IntRange(min=1),
+              help="slices a cell's seconds are run in, without and with SPARQL taking turns (load drift hits both)")
+def bench_load(seconds: float, caller_counts: str, rounds: int) -> None:
     """grounding-grasp/ground and kb/location_of under 1, 4, 16 callers each, without and with heavy SPARQL beside
     them: calls/s, p50/p99, errors, records lost; KB reads' p99 with SPARQL over without (target at most 2)."""
     import tempfile
@@ -145,7 +147,7 @@ def bench_load(seconds: float, caller_counts: str) -> None:
     if not counts or min(counts) < 1:
         raise click.BadParameter("every count must be at least 1", param_hint="--callers")
     with tempfile.TemporaryDirectory(prefix="srs-load-") as tmp:
-        figures = run(Path(tmp), seconds, counts)
+        figures = run(Path(tmp), seconds, counts, rounds)
     Console(width=200).print(table(figures))
     emit("load", figures)
 

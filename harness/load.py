@@ -2,7 +2,8 @@
 (`kb/location_of`) at once, for some seconds a cell, without and then with heavy SPARQL beside them (callers
 looping a query that runs to the KB's time cap); throughput, p50/p99, errors and records lost on the way to the
 recorder, side by side. The figure: KB reads' p99 with SPARQL over their p99 without, at the same callers
-(target at most 2: SPARQL has a lane of its own in the KB, so location reads should not wait on it). What the
+(target at most 2: SPARQL has a lane of its own in the KB, so location reads should not wait on it). A cell runs
+in slices, without and with SPARQL taking turns, so the load of a shared machine drifting weighs on both. What the
 reads' KB got of the CPU, per cell: its CPU time and its threads' time runnable but waiting for a CPU, per read, and
 the CPU its reaped query processes took; with the 1-minute load average at the cell's start and end (a shared
 machine's noise shows there).
@@ -22,6 +23,7 @@ import time
 from collections import Counter
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -135,8 +137,22 @@ def kb_cpu(pid: int) -> dict[str, float]:
     return {"kb_cpu_s": run_ns / 1e9, "kb_wait_s": wait_ns / 1e9, "sparql_cpu_s": reaped}
 
 
-def cell(endpoint: str, client: Client, n: int, sparql: bool, seconds: float, work: dict[Kind, list[bytes]]) -> dict[str, Any]:
-    """One cell: `n` grounding callers and `n` KB readers at once, with SPARQL_CALLERS heavy SPARQL callers or not."""
+@dataclass
+class Slice:
+    """What one run of the callers gave, raw, to be merged with the other slices of its cell: per kind of caller
+    its latencies (s) and error codes, records sent and lost, wall time, the KB's CPU figures, the load average."""
+
+    latencies: dict[Kind, list[float]]
+    errors: dict[Kind, Counter[str]]
+    records_sent: int
+    records_dropped: int
+    wall_s: float
+    kb: dict[str, float]
+    load_average_1min: tuple[float, float]
+
+
+def run_slice(endpoint: str, client: Client, n: int, sparql: bool, seconds: float, work: dict[Kind, list[bytes]]) -> Slice:
+    """`n` grounding callers and `n` KB readers at once for `seconds`, with SPARQL_CALLERS heavy SPARQL callers or not."""
     ctx = mp.get_context("spawn")  # this process holds Zenoh's threads: no fork
     go, results = ctx.Event(), ctx.Queue()
     kinds = [("ground", n), ("read", n)] + ([("sparql", SPARQL_CALLERS)] if sparql else [])
@@ -155,18 +171,31 @@ def cell(endpoint: str, client: Client, n: int, sparql: bool, seconds: float, wo
     got = {kind: results.get(timeout=seconds + 120) for kind, _ in kinds}
     wall = time.perf_counter() - started
     cpu = {k: v - cpu_before[k] for k, v in kb_cpu(kb_pid).items()}
+    load_after = os.getloadavg()[0]
     for p in procs:
         p.join(30)
     time.sleep(1.0)  # the records' last flight to the recorder
     after = _drops(client)
-    out: dict[str, Any] = {"callers": n, "with_sparql": sparql, "load_average_1min": [load_before, os.getloadavg()[0]]}
-    for kind, (_, latencies, errors, _sent, _dropped) in got.items():
+    return Slice({k: g[1] for k, g in got.items()}, {k: Counter(g[2]) for k, g in got.items()},
+                 sum(g[3] for g in got.values()), sum(g[4] for g in got.values()) + sum(after[k] - before[k] for k in after),
+                 wall, cpu, (load_before, load_after))
+
+
+def cell(n: int, sparql: bool, slices: list[Slice]) -> dict[str, Any]:
+    """One cell's figures from its slices: calls/s, percentiles and errors per kind, the KB's CPU per read, records."""
+    wall = sum(s.wall_s for s in slices)
+    out: dict[str, Any] = {"callers": n, "with_sparql": sparql, "slices": len(slices),
+                           "load_average_1min": [min(x for s in slices for x in s.load_average_1min),
+                                                 max(x for s in slices for x in s.load_average_1min)]}
+    for kind in slices[0].latencies:
+        latencies = [x for s in slices for x in s.latencies[kind]]
         stats = percentiles(latencies) if latencies else {"p50_ms": 0.0, "p99_ms": 0.0, "mean_ms": 0.0, "n": 0}
-        out[kind] = {"calls_per_s": len(latencies) / wall, **stats, "errors": errors}
+        out[kind] = {"calls_per_s": len(latencies) / wall, **stats, "errors": dict(sum((s.errors[kind] for s in slices), Counter()))}
+    cpu = {k: sum(s.kb[k] for s in slices) for k in slices[0].kb}
     reads = max(out["read"]["n"], 1)
     out["kb"] = {**cpu, "cpu_ms_per_read": cpu["kb_cpu_s"] * 1e3 / reads, "wait_ms_per_read": cpu["kb_wait_s"] * 1e3 / reads}
-    out["records_sent"] = sum(g[3] for g in got.values())
-    out["records_dropped"] = sum(g[4] for g in got.values()) + sum(after[k] - before[k] for k in after)
+    out["records_sent"] = sum(s.records_sent for s in slices)
+    out["records_dropped"] = sum(s.records_dropped for s in slices)
     return out
 
 
@@ -180,18 +209,27 @@ def workload(client: Client) -> dict[Kind, list[bytes]]:
             "sparql": [encode(SparqlRequest(HEAVY_SPARQL, max_rows=1))]}
 
 
-def bench_load(data_root: Path, seconds: float, caller_counts: tuple[int, ...] = (1, 4, 16)) -> dict[str, Any]:
-    """Every (callers, SPARQL off/on) cell and the p99 ratios of KB reads and groundings with SPARQL over without."""
+def bench_load(data_root: Path, seconds: float, caller_counts: tuple[int, ...] = (1, 4, 16), rounds: int = 3) -> dict[str, Any]:
+    """Every (callers, SPARQL off/on) cell and the p99 ratios of KB reads and groundings with SPARQL over without.
+
+    A cell's `seconds` are run in `rounds` slices, off and on taking turns (off-on, on-off, ...), so a shared machine's
+    load drifting during the run weighs on both sides of a ratio alike."""
+    cells: dict[str, Any] = {}
     with system(data_root) as endpoint:
         session = open_client(endpoint)
         try:
             client = Client(session, "bench-load")
             work = workload(client)
-            cells = {f"callers_{n}_{'with' if s else 'without'}_sparql": cell(endpoint, client, n, s, seconds, work)
-                     for n in caller_counts for s in (False, True)}
+            for n in caller_counts:
+                slices: dict[bool, list[Slice]] = {False: [], True: []}
+                for r in range(rounds):
+                    for s in ((False, True) if r % 2 == 0 else (True, False)):
+                        slices[s].append(run_slice(endpoint, client, n, s, seconds / rounds, work))
+                for s in (False, True):
+                    cells[f"callers_{n}_{'with' if s else 'without'}_sparql"] = cell(n, s, slices[s])
         finally:
             session.close()
-    out: dict[str, Any] = {"cells": cells, "seconds_per_cell": seconds, "sparql_callers": SPARQL_CALLERS,
+    out: dict[str, Any] = {"cells": cells, "seconds_per_cell": seconds, "rounds": rounds, "sparql_callers": SPARQL_CALLERS,
                            "cores": os.cpu_count(), "load_average_1min": os.getloadavg()[0],
                            "targets": {"kb_read_p99_ratio_max": P99_RATIO_MAX}}
     for n in caller_counts:
@@ -206,7 +244,8 @@ def table(figures: dict[str, Any]) -> Any:
     """The cells side by side, as a rich Table."""
     from rich.table import Table
 
-    t = Table(title=f"srs bench load: {figures['seconds_per_cell']:g} s a cell, {figures['sparql_callers']} SPARQL callers "
+    t = Table(title=f"srs bench load: {figures['seconds_per_cell']:g} s a cell in {figures['rounds']} slices taking turns, "
+                    f"{figures['sparql_callers']} SPARQL callers "
                     f"when on, {figures['cores']} cores, load {figures['load_average_1min']:.1f}")
     for col in ("callers", "SPARQL", "ground/s", "ground p50", "ground p99", "ground err", "read/s", "read p50",
                 "read p99", "read err", "kb CPU/read", "kb wait/read", "SPARQL CPU", "load", "sparql answers", "records lost"):

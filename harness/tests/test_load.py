@@ -1,5 +1,5 @@
 """`srs bench load` drives the real kb, grounding-grasp and recorder processes: a short run prints the table and
-one JSON object on its last line, with both cells of one caller count measured side by side."""
+one JSON object on its last line, with both cells of one caller count measured side by side, in slices taking turns."""
 
 from __future__ import annotations
 
@@ -10,14 +10,15 @@ import sys
 
 
 def test_bench_load_measures_reads_and_groundings_without_and_with_sparql() -> None:
-    run = subprocess.run([sys.executable, "-m", "shared.cli", "bench", "load", "--seconds", "1.5", "--callers", "2"],
+    run = subprocess.run([sys.executable, "-m", "shared.cli", "bench", "load", "--seconds", "2", "--callers", "2",
+                          "--rounds", "2"],
                          capture_output=True, text=True, timeout=600, env={**os.environ, "PYTHONUNBUFFERED": "1"})
     assert run.returncode == 0, run.stderr[-2000:]
     assert "srs bench load" in run.stdout and "records lost" in run.stdout
     figures = json.loads(run.stdout.strip().splitlines()[-1])
     assert figures["bench"] == "load" and set(figures["cells"]) == {"callers_2_without_sparql", "callers_2_with_sparql"}
     for c in figures["cells"].values():
-        assert c["callers"] == 2
+        assert c["callers"] == 2 and c["slices"] == 2
         for kind in ("ground", "read"):
             assert c[kind]["n"] > 0 and c[kind]["calls_per_s"] > 0 and c[kind]["p99_ms"] >= c[kind]["p50_ms"] > 0, c
         assert isinstance(c["records_dropped"], int) and c["records_sent"] > c["ground"]["n"]
