@@ -1,6 +1,7 @@
 """One picture per failure category of `srs bench fetch` (one trial each), like the experiment pictures: the
-furniture around the object, the clutter, the object and where the robot detected it, the grounded goal (pose,
-and region for ours) and where the base truly ended, titled with the method, the phase and the reason."""
+furniture around the object, the clutter, the people's routes, the object and where the robot detected it, the
+grounded goal (pose, and region for ours) and where the base truly ended, titled with the method, the phase and
+the reason."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from typing import Any
 from harness.fetch_trials import Outcome, Trial, scene
 from harness.hard_world import footprint
 from shared.environment import Environment
-from shared.geometry import Pose2D
+from shared.geometry import Point2, Pose2D
 
 ARROW = 0.25
 HALF = 1.3
@@ -57,6 +58,10 @@ def draw_failure(trial: Trial, outcome: Outcome, path: Path) -> Path:
     for k, c in enumerate(trial.clutter):
         ax.add_patch(Polygon(list(footprint(c).exterior.coords), closed=True, facecolor="tab:brown", edgecolor="black",
                              alpha=0.8, zorder=4, label="clutter" if k == 0 else None))
+    for k, walker in enumerate(trial.people):
+        xs, ys = zip(*Point2.pairs(walker.route), strict=True)
+        ax.plot(xs, ys, "--", color="tab:purple", lw=1.2, zorder=4, label="people's routes" if k == 0 else None)
+        ax.plot(xs[-1], ys[-1], "o", color="tab:purple", markersize=4, zorder=4)
     if outcome.region:
         ax.add_patch(Polygon(outcome.region, closed=True, facecolor="red", edgecolor="darkred", alpha=0.45, zorder=5, label="grounded region"))
     if outcome.goal is not None:
