@@ -352,7 +352,7 @@ def coordinator_records(root: Path) -> list[tuple[int, int]]:
         except Exception:
             continue
         with open(fixed, "rb") as f:
-            for _, _, message in make_reader(f).iter_messages():  # by content: sim/state is a method's and a topic's key
+            for _, _, message in make_reader(f).iter_messages():  # by content: whatever the channel's schema
                 try:
                     rec = decode(message.data)
                 except msgspec.DecodeError:

@@ -41,3 +41,10 @@ class BadOptions(DomainError):
     """A service started with options it does not know or cannot parse."""
 
     code: ErrorCode = "bad_request"
+
+
+class KeyClash(DomainError):
+    """A service declares a topic on the key of one of its methods: the method's exchange records and the topic's
+    publications would share one key, and one channel of the log."""
+
+    code: ErrorCode = "bad_request"

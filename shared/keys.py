@@ -6,6 +6,9 @@ PREFIX = "srs/v1"
 ALIVE_PREFIX = "@srs/v1/alive"
 INSTANCE_PREFIX = "@srs/v1/instance"
 RECORD_PREFIX = "srs-rec/v1"
+WORLD_TOPIC = "world"
+"""The simulator's stream of its world state (SimState) after every action: apart from its `state` method's key, so
+that the log keeps the method's exchanges and the stream in channels of their own."""
 
 
 def method_key(service: str, method: str) -> str:

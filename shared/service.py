@@ -2,7 +2,8 @@
 publishing, a data directory, and liveliness tokens held while it runs: one for the service (any of
 its instances) and one for this instance, so that callers can spread over replicas.
 
-A service module exposes `build(ctx: ServiceContext) -> None`; `open_service` does the rest. A service with
+A service module exposes `build(ctx: ServiceContext) -> None`; `open_service` does the rest. The build declares
+every topic it publishes (`ctx.declare_topic`); a topic on a method's key is refused at start-up (KeyClash). A service with
 options declares them as a msgspec Struct and reads them with `ctx.typed_options(Struct)`: an unknown key or a
 value of the wrong type is a BadOptions naming it, and a service that reads none refuses every option.
 """
@@ -12,7 +13,6 @@ from __future__ import annotations
 import logging
 import os
 import re
-import threading
 import time
 import uuid
 from collections.abc import Callable
@@ -22,7 +22,7 @@ from typing import Any, TypeVar
 import msgspec
 import zenoh
 
-from shared.errors import BadOptions
+from shared.errors import BadOptions, DomainError, KeyClash
 from shared.keys import alive_key, instance_alive_key, topic_key
 from shared.messages.backbone import Health, HealthRequest, SchemaReply, SchemaRequest
 from shared.messages.foxglove import foxglove_type_schema
@@ -74,7 +74,6 @@ class ServiceContext:
         self._closers: list[Callable[[], None]] = []
         self._tokens: list[zenoh.LivelinessToken] = []
         self._ready = False  # set by start(), once every method is declared
-        self._lock = threading.Lock()
         self._encode = msgspec.json.Encoder().encode
 
     def typed_options(self, struct: type[O]) -> O:
@@ -87,15 +86,32 @@ class ServiceContext:
         if not self._options_read:
             parse_options(self.name, self._options, NoOptions)
 
+    def declare_topic(self, topic: str, message_type: type) -> None:
+        """Declare the stream srs/v1/<service>/<topic> of `message_type` messages (in the build: its schema is
+        known, and a clash with a method found, before anyone calls)."""
+        if topic in self.topics:
+            raise DomainError(f"{self.name}: topic {topic!r} declared twice")
+        self.topics[topic] = message_type
+        self._publishers[topic] = self.session.declare_publisher(
+            topic_key(self.name, topic), encoding=zenoh.Encoding.APPLICATION_JSON)
+        self.refuse_key_clashes()
+
+    def refuse_key_clashes(self) -> None:
+        """KeyClash if a topic's key is a method's: the log would hold its exchange records and its publications
+        in one channel under one schema (`srs log check`, Foxglove and replay could not tell them apart)."""
+        keys = {m.key: name for name, m in self.server.methods.items()}
+        for topic in sorted(self.topics):
+            method = keys.get(topic_key(self.name, topic))
+            if method is not None:
+                raise KeyClash(f"{self.name}: topic {topic!r} and method {method!r} would share the key "
+                               f"{topic_key(self.name, topic)}; rename one")
+
     def publish(self, topic: str, msg: msgspec.Struct, log_ns: int | None = None) -> None:
-        """Publish `msg` as JSON on srs/v1/<service>/<topic>; `log_ns` (in the attachment) is the time the recorder
-        logs it at, for messages on the simulator's timeline (else the time it arrives)."""
-        with self._lock:
-            pub = self._publishers.get(topic)
-            if pub is None:
-                pub = self._publishers[topic] = self.session.declare_publisher(
-                    topic_key(self.name, topic), encoding=zenoh.Encoding.APPLICATION_JSON)
-                self.topics[topic] = type(msg)
+        """Publish `msg` as JSON on srs/v1/<service>/<topic> (declared in the build); `log_ns` (in the attachment) is
+        the time the recorder logs it at, for messages on the simulator's timeline (else the time it arrives)."""
+        pub = self._publishers.get(topic)
+        if pub is None:
+            raise DomainError(f"{self.name}: topic {topic!r} was never declared (ctx.declare_topic in the build)")
         pub.put(self._encode(msg), attachment=None if log_ns is None else log_time_attachment(log_ns))
 
     def on_close(self, fn: Callable[[], None]) -> None:
@@ -120,7 +136,7 @@ class ServiceContext:
         if req.topic is not None:
             tp = self.topics.get(req.topic)
             if tp is None:
-                raise RpcError("not_found", f"{self.name} has published nothing on {req.topic!r}")
+                raise RpcError("not_found", f"{self.name} declares no topic {req.topic!r}")
             name, schema = foxglove_type_schema(tp) or (tp.__name__, foxglove_schema(tp))
             return SchemaReply(message=schema, names=[name])
         raise RpcError("bad_request", "give a method or a topic")
@@ -132,7 +148,8 @@ class ServiceContext:
 
     def start(self) -> None:
         """Declare the liveliness tokens: alive means ready (every method declared; `_health`, served during the
-        build, says unhealthy "starting" until then)."""
+        build, says unhealthy "starting" until then); a topic on a method's key is refused first (KeyClash)."""
+        self.refuse_key_clashes()
         self._ready = True
         self._tokens = [self.session.liveliness().declare_token(k)
                         for k in (alive_key(self.name), instance_alive_key(self.name, self.instance))]

@@ -80,7 +80,7 @@ def declared_schemas(session: zenoh.Session) -> Iterator[tuple[str, dict[str, An
 
 def test_every_schema_the_running_system_declares_parses_in_foxglove(fetched: ExperimentRun, session: zenoh.Session) -> None:
     schemas = dict(declared_schemas(session))
-    assert {"sim/state", "coordinator/events", "kb/events"} <= set(schemas)
+    assert {"sim/world", "coordinator/events", "kb/events"} <= set(schemas)
     assert len(schemas) > 60
     rejected = {where: problems(schema) if schema else ["no schema"] for where, schema in schemas.items()
                 if schema is None or problems(schema)}

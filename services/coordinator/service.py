@@ -8,7 +8,8 @@ from __future__ import annotations
 from services.coordinator.scheduler import KEPT_TASKS, Scheduler
 from services.coordinator.task_store import TaskStore
 from services.coordinator.viz import event_log
-from shared.keys import topic_key
+from shared.keys import WORLD_TOPIC, topic_key
+from shared.messages import foxglove as fg
 from shared.messages.coordinator import (
     StartReply,
     StartRequest,
@@ -23,8 +24,10 @@ from shared.viz.clock import SimClock
 
 def build(ctx: ServiceContext) -> None:
     """Create the scheduler and register its methods."""
-    clock = SimClock(ctx.session, topic_key(ctx.client.aliases.get("sim", "sim"), "state"))  # its robot's sim
+    clock = SimClock(ctx.session, topic_key(ctx.client.aliases.get("sim", "sim"), WORLD_TOPIC))  # its robot's sim
     ctx.on_close(clock.close)
+    ctx.declare_topic("events", TaskEvent)
+    ctx.declare_topic("viz/log", fg.Log)
 
     def publish(event: TaskEvent) -> None:
         now = clock.now_ns()

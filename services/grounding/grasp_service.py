@@ -10,6 +10,7 @@ from __future__ import annotations
 from services.grounding.answers import answer_grasp, answer_reach
 from services.grounding.backbone import grasp_from_kb
 from services.grounding.viz import grasp_scene
+from shared.messages import foxglove as fg
 from shared.messages.grounding import GraspReply, GraspRequest, ReachReply, ReachRequest
 from shared.rpc import MAX_REQUEST_BYTES
 from shared.service import ServiceContext
@@ -20,6 +21,7 @@ def build(ctx: ServiceContext) -> None:
     """Register `ground` and `reach`."""
     clock = SimClock(ctx.session, ANY_SIM)  # shared by a fleet: the latest clock of any robot
     ctx.on_close(clock.close)
+    ctx.declare_topic("viz/grounding", fg.SceneUpdate)
 
     def ground(req: GraspRequest) -> GraspReply:
         scene = grasp_from_kb(ctx.client, req) if req.object_id else req

@@ -9,6 +9,7 @@ from __future__ import annotations
 from services.grounding.answers import answer_scan
 from services.grounding.backbone import scan_from_kb
 from services.grounding.viz import scan_scene
+from shared.messages import foxglove as fg
 from shared.messages.grounding import ScanReply, ScanRequest
 from shared.rpc import MAX_REQUEST_BYTES
 from shared.service import ServiceContext
@@ -19,6 +20,7 @@ def build(ctx: ServiceContext) -> None:
     """Register `ground`."""
     clock = SimClock(ctx.session, ANY_SIM)  # shared by a fleet: the latest clock of any robot
     ctx.on_close(clock.close)
+    ctx.declare_topic("viz/scan", fg.SceneUpdate)
 
     def ground(req: ScanRequest) -> ScanReply:
         reply = answer_scan(scan_from_kb(ctx.client, req) if req.object_id else req)

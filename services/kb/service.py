@@ -16,6 +16,7 @@ from services.kb.knowledge_base import KnowledgeBase
 from shared.messages.kb import (
     FactsReply,
     FactsRequest,
+    KbEvent,
     LocationRequest,
     ObjectInfo,
     ObjectsReply,
@@ -57,6 +58,7 @@ class KbOptions(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
 def build(ctx: ServiceContext) -> None:
     """Open (or create) the store, load the default map into an empty one, register the methods."""
     options = ctx.typed_options(KbOptions)
+    ctx.declare_topic("events", KbEvent)
     kb = KnowledgeBase(
         Path(options.store) if options.store else ctx.data_dir / "store",
         on_change=lambda event: ctx.publish("events", event),

@@ -1,5 +1,5 @@
-"""The simulator as a service "sim": each core action is an RPC method, and the state is published on
-srs/v1/sim/state after every action, the viewer channels on srs/v1/sim/viz/... (viz.py), all on the sim's timeline.
+"""The simulator as a service "sim": each core action is an RPC method (`state` reads the world state), and the
+world state is published on srs/v1/sim/world after every action, the viewer channels on srs/v1/sim/viz/... (viz.py), all on the sim's timeline.
 Options: gui=1 opens a PyBullet window, scenario=NAME resets at start, pace=F drives navigation over wall time at real-time factor F (0, the default: at once) so `stop` can interrupt it.
 While nobody coordinates the base it does not drive: when the coordinator's liveliness token goes (it died), a drive under way stops."""
 
@@ -12,8 +12,8 @@ import msgspec
 import zenoh
 
 from services.sim.simulation import Simulation
-from services.sim.viz import SimViz
-from shared.keys import alive_key
+from services.sim.viz import CHANNELS, SimViz, viz_topic
+from shared.keys import WORLD_TOPIC, alive_key
 from shared.messages import sim as m
 from shared.rpc import DEFAULT_REQUEST_BYTES, MAX_REQUEST_BYTES
 from shared.service import ServiceContext
@@ -36,6 +36,9 @@ def build(ctx: ServiceContext) -> None:
     sim = Simulation(gui=options.gui, pace=options.pace)
     ctx.on_close(sim.close)
     robot = ctx.name.partition("/")[2]
+    ctx.declare_topic(WORLD_TOPIC, m.SimState)
+    for channel, message_type in CHANNELS.items():
+        ctx.declare_topic(viz_topic(channel), message_type)
     viz = SimViz(sim, ctx.publish, robot)  # sim/<robot> in a fleet: frames <robot>/base_link
     stop_when_unattended(ctx, sim, f"coordinator/{robot}" if robot else "coordinator")
 
@@ -45,13 +48,13 @@ def build(ctx: ServiceContext) -> None:
 
     def serve(method: str, request_type: type, reply_type: type, action: Callable[[Any], Any], idempotent: bool = True,
               max_bytes: int = DEFAULT_REQUEST_BYTES) -> None:
-        """Register one method (a SimFailure is answered with its code); the state is published after success.
+        """Register one method (a SimFailure is answered with its code); the world state is published after success.
         Idempotent unless said otherwise: resets, reads and moves to an absolute goal do the same done twice."""
 
         def handler(req: Any) -> Any:
             reply = action(req)
             state = sim.state()
-            ctx.publish("state", state, state.clock_ns)
+            ctx.publish(WORLD_TOPIC, state, state.clock_ns)
             viz.after(req, reply)
             return reply
 

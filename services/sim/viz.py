@@ -13,9 +13,13 @@ import msgspec
 from services.sim import scene
 from services.sim.simulation import Simulation
 from shared.geometry import Point2, Pose2D
+from shared.messages import foxglove as fg
 from shared.messages import sim as m
 
 VIZ = "viz"
+CHANNELS: dict[str, type] = {"home": fg.SceneUpdate, "robot": fg.SceneUpdate, "things": fg.SceneUpdate, "tf": fg.FrameTransforms,
+                             "pose": fg.PoseInFrame, "path": fg.PosesInFrame, "trajectory": fg.PosesInFrame}
+"""Every viewer channel (viz/<name>) and its Foxglove type, declared by the service before it publishes."""
 TRAJECTORY_EVERY = 10
 """Moments of a motion between two publications of the (growing) driven trajectory."""
 

@@ -226,7 +226,7 @@ class StateRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
 
 
 class SimState(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
-    """The state stream (srs/v1/sim/state) and the `state` reply: scenario, true pose, sim clock, load."""
+    """The world state stream (srs/v1/sim/world) and the `state` reply: scenario, true pose, sim clock, load."""
 
     scenario: str
     pose: Pose2D

@@ -1,7 +1,7 @@
 """The schema of a publication, asked of the service that publishes it: what the recorder writes for a topic's
 channel and what `srs view` advertises to Foxglove. Foxglove's own types keep their names (foxglove.SceneUpdate);
 the others are srs.<service>.<Type>; a service that does not answer gets a generic object schema. A robot's own
-service carries the robot's name as a second chunk (srs/v1/sim/r1/state is sim/r1's "state")."""
+service carries the robot's name as a second chunk (srs/v1/sim/r1/world is sim/r1's "world")."""
 
 from __future__ import annotations
 
@@ -23,8 +23,8 @@ GENERIC_MESSAGE = {"$schema": DRAFT_2020_12, **ANY_OBJECT}
 
 
 def split_topic(session: zenoh.Session, key: str, timeout: float) -> tuple[str, str]:
-    """(service, topic) of a publication key: srs/v1/sim/r1/state is robot r1's sim/r1 publishing "state" when
-    sim/r1 holds its liveliness token, else sim's "r1/state" (a topic path such as viz/robot); waits up to `timeout`
+    """(service, topic) of a publication key: srs/v1/sim/r1/world is robot r1's sim/r1 publishing "world" when
+    sim/r1 holds its liveliness token, else sim's "r1/world" (a topic path such as viz/robot); waits up to `timeout`
     for either to be alive, then takes the first chunk."""
     parts = key.removeprefix(PREFIX + "/").split("/")
     plain = parts[0], "/".join(parts[1:])

@@ -24,6 +24,7 @@ def build(ctx: ServiceContext) -> None:
     """echo returns its input with n+1; missing raises a not_found domain error; crash raises; sleep blocks (nap too, but is
     not declared idempotent); pid tells who serves."""
     ctx.server.add("echo", Echo, Echo, echo, idempotent=True)
+    ctx.declare_topic("ticks", Tick)
 
     def missing(r: Echo) -> Echo:
         raise DomainError(f"no such thing: {r.text}", "not_found")

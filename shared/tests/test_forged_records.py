@@ -64,7 +64,7 @@ def test_forged_records_are_refused_counted_and_the_recorder_goes_on(router, tmp
                 pub.put(json.dumps(rec).encode())
             pub.put(b"\xff not json")
             pub.put(b"{" * 5_000_000)
-            attacker.put("srs/v1/sim/state", b"not json either")
+            attacker.put("srs/v1/sim/world", b"not json either")
             time.sleep(0.5)  # past several flushes: a bad time would have killed the writer by now
             good = msgspec.json.encode(_record(id="good1", seq=5))
             pub.put(good)

@@ -128,6 +128,7 @@ def test_a_publication_made_while_a_service_builds_gets_its_real_schema(router, 
     log = tmp_path / "early.mcap"
 
     def publishes_while_building(ctx):
+        ctx.declare_topic("ticks", Tick)
         ctx.publish("ticks", Tick(1))  # like the KB publishing its map's reset while it starts
         time.sleep(1.0)  # ... and then going on building while the recorder asks for the schema
         ctx.server.add("tick", Tick, Tick, lambda r: r)

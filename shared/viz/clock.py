@@ -1,5 +1,5 @@
 """The logs' timeline as a service other than the simulator learns it: the `clock_ns` of the simulator's latest
-state (srs/v1/sim/state), so that what it shows lies on the same timeline as the simulator's channels."""
+world state (srs/v1/sim/world), so that what it shows lies on the same timeline as the simulator's channels."""
 
 from __future__ import annotations
 
@@ -8,17 +8,17 @@ import time
 import msgspec
 import zenoh
 
-from shared.keys import topic_key
+from shared.keys import WORLD_TOPIC, topic_key
 from shared.messages.sim import SimState
 
-ANY_SIM = topic_key("sim", "**/state")
-"""The state of every simulator: sim, and a fleet's sim/<robot>."""
+ANY_SIM = topic_key("sim", f"**/{WORLD_TOPIC}")
+"""The world state of every simulator: sim, and a fleet's sim/<robot>."""
 
 
 class SimClock:
     """Follows the simulator's clock; `now_ns()` is its latest reading, or wall time before the first."""
 
-    def __init__(self, session: zenoh.Session, key: str = topic_key("sim", "state")) -> None:
+    def __init__(self, session: zenoh.Session, key: str = topic_key("sim", WORLD_TOPIC)) -> None:
         self._latest = 0
         self._decode = msgspec.json.Decoder(SimState).decode
         self._sub = session.declare_subscriber(key, self._on_state)

@@ -1,16 +1,21 @@
-"""The sim service over the Zenoh backbone: typed replies, typed errors, the state stream's source, the pace option
-and stop."""
+"""The sim service over the Zenoh backbone: typed replies, typed errors, the world stream's source, kept apart from
+the `state` method in the log, the pace option and stop."""
 
 from __future__ import annotations
 
 import threading
 import time
+from pathlib import Path
 
 import pytest
 
 from services.sim.service import build
 from shared.geometry import Pose2D
 from shared.messages import sim as m
+from shared.messages.backbone import Health, HealthRequest
+from shared.recording import recorder
+from shared.recording.check import check_log
+from shared.rpc import Client
 from shared.rpc.errors import RpcError
 from shared.testing import rpc_client, running_router, running_service
 
@@ -47,3 +52,29 @@ def test_paced_navigation_is_stopped_over_the_backbone() -> None:
         drive.join(10.0)
         assert stop.stopped and [r.outcome for r in replies] == ["stopped"]
         assert -2.3 < replies[0].pose.x < -0.1 and replies[0].pose == stop.pose
+
+
+def settled(client: Client, quiet_s: float = 1.0) -> None:
+    """Wait until the recorder's count of written messages stays still for `quiet_s` (paired records wait a while)."""
+    last, since = -1, time.monotonic()
+    while time.monotonic() - since < quiet_s:
+        written = client.call("recorder", "_health", HealthRequest(), Health).extra["written"]
+        if written != last:
+            last, since = written, time.monotonic()
+        time.sleep(0.1)
+
+
+def test_the_log_keeps_the_state_method_and_the_world_stream_in_channels_of_their_own(tmp_path: Path) -> None:
+    log = tmp_path / "sim.mcap"
+    with running_router() as endpoint, running_service("recorder", recorder.build, endpoint, {"log": str(log)}):
+        with running_service("sim", build, endpoint), rpc_client(endpoint) as client:
+            client.call("sim", "reset", m.ResetRequest("exp1"), m.ResetReply)
+            client.call("sim", "navigate", m.NavigateRequest(pose=Pose2D(-2.3, 0.159, 0.0)), m.NavigateReply)
+            state = client.call("sim", "state", m.StateRequest(), m.SimState)
+            settled(client)
+    checks = {c.topic: c for c in check_log(log)}
+    assert [t for t, c in checks.items() if c.mixed or not c.ok] == []
+    method, stream = checks["srs/v1/sim/state"], checks["srs/v1/sim/world"]
+    assert method.records == method.messages == 1 and method.schema == "srs.Exchange.sim.state"
+    assert stream.records == 0 and stream.messages == 3 and stream.schema == "srs.sim.SimState"
+    assert state.pose.x == pytest.approx(-2.3, abs=0.05)
