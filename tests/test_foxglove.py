@@ -91,6 +91,7 @@ def test_every_channel_of_the_log_is_accepted_and_every_message_valid(log_checks
     assert [(c.topic, c.problems, c.errors) for c in log_checks if not c.ok] == []
     topics = {c.topic for c in log_checks}
     assert {"srs/v1/sim/navigate", "srs/v1/grounding-grasp/ground", "srs/v1/coordinator/events"} <= topics
+    assert {"srs/v1/sim/state", "srs/v1/sim/world"} <= topics  # the method's exchanges and the stream: apart, unmixed
     assert sum(c.messages for c in log_checks) > 200
 
 
