@@ -13,8 +13,11 @@ same time cap, so no query text can hold the KB's own threads), and the child ha
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import functools
 import os
 import select
+import signal
 import subprocess
 import sys
 import threading
@@ -30,7 +33,8 @@ from shared.messages.kb import SparqlReply
 Snapshot = tuple[int, bytes]
 
 SPARQL_NICENESS = 10
-"""How many steps below the KB's own CPU priority the query processes run (at most 19, the lowest)."""
+"""How many steps below the KB's own CPU priority the query processes (and their sessions) run (19 is the lowest)."""
+_PR_SET_PDEATHSIG = 1
 START_S = 60.0
 """Seconds a query process may take to start or to load the store before it is given up."""
 
@@ -41,14 +45,25 @@ def _pipes(proc: subprocess.Popen[bytes]) -> tuple[IO[bytes], IO[bytes]]:
     return proc.stdin, proc.stdout
 
 
+def _lowered(parent: int) -> None:
+    """In the child before exec (a session of its own by then): killed when the KB dies (no runaway query outlives
+    it), out at once if it already has; then its CPU priority lowered, and its session's too where the kernel shares
+    the CPU out by session (autogroup: a nice value only weighs against the same session's threads)."""
+    ctypes.CDLL(None).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() != parent:
+        os._exit(1)
+    os.nice(SPARQL_NICENESS)
+    with contextlib.suppress(OSError), open("/proc/self/autogroup", "w") as group:
+        group.write(str(min(19, SPARQL_NICENESS + os.getpriority(os.PRIO_PROCESS, parent))))
+
+
 class _Worker:
     """One query process and the version of the store it holds (None: empty)."""
 
     def __init__(self) -> None:
-        self.proc = subprocess.Popen([sys.executable, "-m", "services.kb.sparql_worker"],
-                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0)
-        with contextlib.suppress(ProcessLookupError):  # from its first instructions on: its imports are work too
-            os.setpriority(os.PRIO_PROCESS, self.proc.pid, min(19, os.getpriority(os.PRIO_PROCESS, 0) + SPARQL_NICENESS))
+        self.proc = subprocess.Popen([sys.executable, "-m", "services.kb.sparql_worker"], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, bufsize=0, start_new_session=True,
+                                     preexec_fn=functools.partial(_lowered, os.getpid()))
         self.loaded: int | None = None
         try:
             hello = self.answer(START_S)
@@ -201,6 +216,8 @@ class SparqlSandbox:
                 assert spare is not None
                 spare.stop()
                 spare, failure = None, "the spare query process died while loading the store"
+            except OSError as exc:  # no process could be made (no memory, no pids left)
+                spare, failure, started = None, f"{type(exc).__name__}: {exc}", False
             with self._spare_changed:
                 self._spare, self._failure = spare, failure
                 self.stats.started += started

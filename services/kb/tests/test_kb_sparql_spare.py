@@ -6,6 +6,7 @@ kills, the real kb service over Zenoh on loopback."""
 from __future__ import annotations
 
 import os
+import signal
 import threading
 from collections import Counter
 from pathlib import Path
@@ -30,7 +31,23 @@ def _sparql(client: Client) -> dict[str, Any]:
 
 
 def _gone(pid: int) -> bool:
-    return not Path(f"/proc/{pid}").exists()
+    """No such process, or only its exit status left (a zombie nobody reaped yet)."""
+    try:
+        return _state(pid) == "Z"
+    except OSError:
+        return True
+
+
+def _state(pid: int) -> str:
+    return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+
+
+def _group_nice(pid: int) -> int | None:
+    """The nice value of `pid`'s autogroup (its session's share of the CPU), None where the kernel has none."""
+    try:
+        return int(Path(f"/proc/{pid}/autogroup").read_text().split()[-1])
+    except OSError:
+        return None
 
 
 def _spare_ready(endpoint: str, client: Client) -> dict[str, Any]:
@@ -48,6 +65,7 @@ def test_after_a_query_stopped_at_its_cap_the_next_runs_on_the_spare_started_bef
             assert before["pid"] and before["spare_pid"] != before["pid"] and before["spare_version"] >= 1
             for pid in (before["pid"], before["spare_pid"]):
                 assert os.getpriority(os.PRIO_PROCESS, pid) > os.getpriority(os.PRIO_PROCESS, kb.pid), pid
+                assert os.getsid(pid) == pid and _group_nice(pid) in (None, _group_nice(kb.pid) + 10), pid
             with pytest.raises(RpcError) as err:
                 client.call("kb", "sparql", SparqlRequest(_RUNAWAY), SparqlReply, timeout=30)
             assert err.value.code == "timeout" and _gone(before["pid"])
@@ -58,6 +76,29 @@ def test_after_a_query_stopped_at_its_cap_the_next_runs_on_the_spare_started_bef
             assert after["stopped"] == before["stopped"] + 1
         finally:
             stop_process(kb)
+
+
+def test_a_kb_killed_mid_query_takes_its_query_processes_with_it(tmp_path: Path) -> None:
+    with running_router() as endpoint, rpc_client(endpoint) as client:
+        kb = spawn_service("kb", endpoint, {"sparql_timeout": "60"}, data_root=tmp_path)
+        try:
+            before = _spare_ready(endpoint, client)
+            runaway = threading.Thread(target=lambda: _code_of(client, _RUNAWAY))
+            runaway.start()
+            until(lambda: _state(before["pid"]) == "R", 30, "the query running")
+            os.kill(kb.pid, signal.SIGKILL)  # its own process only: the query processes have sessions of their own
+            until(lambda: _gone(before["pid"]) and _gone(before["spare_pid"]), 10, "the query processes to end")
+            runaway.join()
+        finally:
+            stop_process(kb)
+
+
+def _code_of(client: Client, query: str) -> str:
+    try:
+        client.call("kb", "sparql", SparqlRequest(query), SparqlReply, timeout=10)
+        return "ok"
+    except RpcError as exc:
+        return exc.code
 
 
 def test_reads_keep_answering_through_a_flood_of_runaway_queries(tmp_path: Path) -> None:
