@@ -18,9 +18,11 @@ import pytest
 import zenoh
 
 from shared.errors import NoRouter
+from shared.keys import WORLD_TOPIC, topic_key
 from shared.liveliness import alive_services
 from shared.messages import kb
 from shared.messages.backbone import Health, HealthRequest
+from shared.messages.sim import ResetReply, ResetRequest, SimState
 from shared.recording.logfile import summarise
 from shared.rpc import Client, NoService
 from shared.secure import credentials, policy
@@ -168,6 +170,22 @@ def test_only_the_recorder_hears_records(system: dict, who: str) -> None:
             client(op, system, "operator").call("kb", "location_of", kb.LocationRequest("MilkBox0"), kb.ObjectInfo)
         time.sleep(1.0)
         assert got.empty()
+    finally:
+        s.close()
+        op.close()
+
+
+@pytest.mark.parametrize("who", ["coordinator", "grounding-grasp", "grounding-scan"])
+def test_the_services_that_follow_the_sim_clock_hear_its_world_stream(system: dict, who: str) -> None:
+    heard: queue.Queue[bytes] = queue.Queue()
+    s = session_of(system, who)
+    op = session_of(system, "operator")
+    try:
+        s.declare_subscriber(topic_key("sim", WORLD_TOPIC), lambda sample: heard.put(sample.payload.to_bytes()))
+        time.sleep(0.5)
+        client(op, system, "operator").call("sim", "reset", ResetRequest("exp2"), ResetReply)  # every call publishes the world
+        state = msgspec.json.decode(heard.get(timeout=5.0), type=SimState)
+        assert state.clock_ns > 0
     finally:
         s.close()
         op.close()
