@@ -15,7 +15,7 @@ from shared.secure.cli import SECURE_HELP
 from shared.zenoh_cli import ZenohOptions, zenoh_options
 
 if TYPE_CHECKING:
-    from foxglove.websocket import WebSocketServer
+    from foxglove.websocket import ServerListener, WebSocketServer
 
 # The compose file's one-shot task client: what `make demo` runs, against the compose set's router.
 TASK_COMMAND: list[str] | None = ["srs", "demo", "--experiment", "2", "--connect", "tcp/router:7447"]
@@ -281,28 +281,34 @@ def diagram(registry: str | None, output: Path) -> None:
 @click.option("--serve", "serve_name", default=None, help="Stand in for service NAME, answering from the log until Ctrl-C.")
 @click.option("--foxglove", "to_foxglove", is_flag=True, help="Play the log to Foxglove over WebSocket (at --rate) instead.")
 @click.option("--port", default=8765, show_default=True, help="With --foxglove: the WebSocket port on 127.0.0.1.")
+@click.option("--wait/--no-wait", "wait_for_viewer", default=True, show_default=True,
+              help="With --foxglove: start playing once a client subscribes to a channel, or at once.")
 def replay(file: str, zenoh: ZenohOptions, rate: float, topics: tuple[str, ...], start_s: float | None, end_s: float | None,
            prefix: str, verify: bool, only: tuple[str, ...], skip: tuple[str, ...], serve_name: str | None, to_foxglove: bool,
-           port: int) -> None:
+           port: int, wait_for_viewer: bool) -> None:
     """Replay a recorded MCAP log: re-publish it, verify live services against it, stand in for a service, or play
     it to Foxglove."""
     if to_foxglove:
-        _play_to_foxglove(Path(file), rate, port)
+        _play_to_foxglove(Path(file), rate, port, wait_for_viewer)
         return
     from shared.replay.commands import run_replay
 
     raise SystemExit(run_replay(Path(file), zenoh, rate, topics, start_s, end_s, prefix, verify, only, skip, serve_name))
 
 
-def _play_to_foxglove(path: Path, rate: float, port: int) -> None:
-    """Serve the log on ws://127.0.0.1:PORT, play it once, then keep serving until Ctrl-C."""
-    from shared.viz.live import play_log
+def _play_to_foxglove(path: Path, rate: float, port: int, wait_for_viewer: bool) -> None:
+    """Serve the log on ws://127.0.0.1:PORT, play it once (when a viewer subscribes, with wait), then keep serving
+    until Ctrl-C."""
+    from shared.viz.live import FirstSubscription, play_log
 
-    server = _foxglove_server(port, f"srs replay {path.name}")
+    listener = FirstSubscription()
+    server = _foxglove_server(port, f"srs replay {path.name}", listener)
     stop = threading.Event()
     click.echo(f"Foxglove: open a connection to ws://127.0.0.1:{port} (Foxglove WebSocket); Ctrl-C stops")
+    if wait_for_viewer:
+        click.echo("playing once a client subscribes to a channel (--no-wait: at once)")
     try:
-        sent = play_log(path, server, rate, stop)
+        sent = play_log(path, server, rate, stop, listener.subscribed if wait_for_viewer else None)
         click.echo(f"played {sent} messages; still serving, Ctrl-C stops")
         stop.wait()
     except KeyboardInterrupt:
@@ -311,12 +317,12 @@ def _play_to_foxglove(path: Path, rate: float, port: int) -> None:
         server.stop()
 
 
-def _foxglove_server(port: int, name: str) -> WebSocketServer:
+def _foxglove_server(port: int, name: str, listener: ServerListener | None = None) -> WebSocketServer:
     """A Foxglove WebSocket server on 127.0.0.1:port, or a one-line error if the port is taken."""
     from shared.viz.live import start
 
     try:
-        return start("127.0.0.1", port, name)
+        return start("127.0.0.1", port, name, listener)
     except Exception as exc:  # the SDK raises its own error type for a port in use
         raise click.ClickException(f"cannot serve Foxglove on 127.0.0.1:{port}: {exc}") from None
 

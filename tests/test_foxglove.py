@@ -185,11 +185,15 @@ def test_srs_view_streams_scene_updates_of_a_fetch_to_a_websocket_client(full_se
     assert any(e["id"] == "MilkBox0" for u in updates for e in u["entities"])
 
 
-def test_srs_replay_plays_a_log_to_a_websocket_client(log_copy: Path) -> None:
+def test_srs_replay_plays_a_log_to_a_websocket_client(log_copy: Path, tmp_path: Path) -> None:
     port = free_port()
-    replay = subprocess.Popen([sys.executable, "-m", "shared.cli", "replay", str(log_copy), "--foxglove", "--rate", "20", "--port", str(port)],
-                              start_new_session=True, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    out = tmp_path / "replay.out"
+    with open(out, "wb") as sink:
+        replay = subprocess.Popen([sys.executable, "-m", "shared.cli", "replay", str(log_copy), "--foxglove", "--rate", "20", "--port", str(port)],
+                                  start_new_session=True, stdin=subprocess.DEVNULL, stdout=sink, stderr=subprocess.STDOUT)
     try:
+        time.sleep(4.0)  # a viewer that comes late: the replay waits for its subscription before it plays
+        assert "once a client subscribes" in out.read_text() and "played" not in out.read_text(), out.read_text()
         updates = foxglove_messages(port, "srs/v1/sim/viz/things", 3, lambda: None)
     finally:
         stop_process(replay)

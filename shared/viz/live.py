@@ -15,8 +15,10 @@ from typing import Any
 
 import foxglove
 import zenoh
-from foxglove.websocket import Capability, WebSocketServer
+from foxglove import websocket as ws
+from foxglove.websocket import Capability, ChannelView, ServerListener, WebSocketServer
 from mcap.reader import make_reader
+from mcap.records import Schema
 
 from shared.keys import PREFIX
 from shared.recording.schema import attached_log_time
@@ -28,9 +30,19 @@ QUEUE = 10_000
 DEFAULT_PORT = 8765
 
 
-def start(host: str, port: int, name: str) -> WebSocketServer:
+def start(host: str, port: int, name: str, listener: ServerListener | None = None) -> WebSocketServer:
     """A Foxglove WebSocket server whose clock the caller sets (the time capability)."""
-    return foxglove.start_server(name=name, host=host, port=port, capabilities=[Capability.Time])
+    return foxglove.start_server(name=name, host=host, port=port, capabilities=[Capability.Time], server_listener=listener)
+
+
+class FirstSubscription(ServerListener):
+    """Sets `subscribed` when a client first subscribes to a channel, so a replay can wait for its viewer."""
+
+    def __init__(self) -> None:
+        self.subscribed = threading.Event()
+
+    def on_subscribe(self, client: ws.Client, channel: ChannelView) -> None:
+        self.subscribed.set()
 
 
 class Channels:
@@ -40,12 +52,16 @@ class Channels:
         self._schema_of = schema_of
         self._channels: dict[str, foxglove.Channel] = {}
 
-    def log(self, topic: str, data: bytes, log_ns: int) -> None:
+    def open(self, topic: str) -> foxglove.Channel:
+        """The channel of `topic`, advertised to clients from now on."""
         channel = self._channels.get(topic)
         if channel is None:
             name, schema = self._schema_of(topic)
             channel = self._channels[topic] = foxglove.Channel(topic, schema={**schema, "title": name})
-        channel.log(data, log_time=log_ns)
+        return channel
+
+    def log(self, topic: str, data: bytes, log_ns: int) -> None:
+        self.open(topic).log(data, log_time=log_ns)
 
     def close(self) -> None:
         for channel in self._channels.values():
@@ -89,19 +105,34 @@ class LiveView:
         self._channels.close()
 
 
-def play_log(path: Path, server: WebSocketServer, rate: float, stop: threading.Event) -> int:
+def _named_schema(schema: Schema | None) -> tuple[str, dict[str, Any]]:
+    """A log channel's schema name and JSON Schema body (a schemaless channel: "message", any object)."""
+    return (schema.name if schema else "message", json.loads(schema.data) if schema and schema.data else {})
+
+
+def play_log(path: Path, server: WebSocketServer, rate: float, stop: threading.Event,
+             ready: threading.Event | None = None) -> int:
     """Send a log's messages to the server in log-time order, `rate` times as fast as recorded (0: at once), the
-    server's clock following; returns how many were sent."""
+    server's clock following; returns how many were sent. With `ready`, every channel of the log's summary is
+    advertised first and playing starts once `ready` is set (a viewer subscribed), so nothing plays to nobody."""
     schemas: dict[str, tuple[str, dict[str, Any]]] = {}
     channels = Channels(lambda topic: schemas[topic])
-    sent, first, t0 = 0, None, time.monotonic()
+    sent, first = 0, None
     with open(path, "rb") as f:
-        for schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
+        reader = make_reader(f)
+        summary = reader.get_summary() if ready is not None else None
+        if summary is not None and ready is not None:
+            for channel in summary.channels.values():
+                schemas[channel.topic] = _named_schema(summary.schemas.get(channel.schema_id))
+                channels.open(channel.topic)
+            while not (ready.wait(0.1) or stop.is_set()):
+                pass
+        t0 = time.monotonic()
+        for schema, channel, message in reader.iter_messages(log_time_order=True):
             if stop.is_set():
                 break
             if channel.topic not in schemas:
-                body = json.loads(schema.data) if schema and schema.data else {}
-                schemas[channel.topic] = (schema.name if schema else "message", body)
+                schemas[channel.topic] = _named_schema(schema)
             first = message.log_time if first is None else first
             if rate > 0:
                 wait = (message.log_time - first) / 1e9 / rate - (time.monotonic() - t0)
