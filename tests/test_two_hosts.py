@@ -76,7 +76,8 @@ def test_robot_and_server_on_two_hosts_ride_out_a_cut_link(tmp_path):
             cut = time.monotonic()
             during = status(robot, timeout=30)  # answers, and says the server does not, instead of hanging
             assert time.monotonic() - cut < 20
-            assert "did not answer" in during["health"]["kb"].get("error", ""), during["health"]["kb"]
+            # a timeout, or no service once the link's lease ran out and the server's tokens went (later under load)
+            assert re.search(r"did not answer|no service answers", during["health"]["kb"].get("error", "")), during["health"]["kb"]
             time.sleep(max(0.0, CUT_S - (time.monotonic() - cut)))
             robot.set_link(True)
 
