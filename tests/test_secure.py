@@ -10,7 +10,7 @@ import queue
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import msgspec
@@ -158,37 +158,36 @@ def test_a_fake_kb_queryable_never_answers(system: dict) -> None:
         op.close()
 
 
-@pytest.mark.parametrize("who", ["operator", "viewer", "kb"])
-def test_only_the_recorder_hears_records(system: dict, who: str) -> None:
-    got: queue.Queue[bytes] = queue.Queue()
-    s = session_of(system, who)
-    op = session_of(system, "operator")
-    try:
-        s.declare_subscriber("srs-rec/v1/**", lambda sample: got.put(sample.payload.to_bytes()))
-        time.sleep(0.5)
-        for _ in range(5):  # the KB records what it serves; the operator's own records go out too
-            client(op, system, "operator").call("kb", "location_of", kb.LocationRequest("MilkBox0"), kb.ObjectInfo)
-        time.sleep(1.0)
-        assert got.empty()
-    finally:
-        s.close()
-        op.close()
-
-
-@pytest.mark.parametrize("who", ["coordinator", "grounding-grasp", "grounding-scan"])
-def test_the_services_that_follow_the_sim_clock_hear_its_world_stream(system: dict, who: str) -> None:
+def heard_by(system: dict, who: str, key: str, act: Callable[[Client], object], settle_s: float) -> list[bytes]:
+    """What `who` receives on `key` while the operator does `act` with its client, and for `settle_s` after."""
     heard: queue.Queue[bytes] = queue.Queue()
     s = session_of(system, who)
     op = session_of(system, "operator")
     try:
-        s.declare_subscriber(topic_key("sim", WORLD_TOPIC), lambda sample: heard.put(sample.payload.to_bytes()))
+        s.declare_subscriber(key, lambda sample: heard.put(sample.payload.to_bytes()))
         time.sleep(0.5)
-        client(op, system, "operator").call("sim", "reset", ResetRequest("exp2"), ResetReply)  # every call publishes the world
-        state = msgspec.json.decode(heard.get(timeout=5.0), type=SimState)
-        assert state.clock_ns > 0
+        act(client(op, system, "operator"))
+        time.sleep(settle_s)
+        return [heard.get() for _ in range(heard.qsize())]
     finally:
         s.close()
         op.close()
+
+
+@pytest.mark.parametrize("who", ["operator", "viewer", "kb"])
+def test_only_the_recorder_hears_records(system: dict, who: str) -> None:
+    def locate_five_times(op: Client) -> None:  # the KB records what it serves; the operator's own records go out too
+        for _ in range(5):
+            op.call("kb", "location_of", kb.LocationRequest("MilkBox0"), kb.ObjectInfo)
+
+    assert heard_by(system, who, "srs-rec/v1/**", locate_five_times, 1.0) == []
+
+
+@pytest.mark.parametrize("who", ["coordinator", "grounding-grasp", "grounding-scan"])
+def test_the_services_that_follow_the_sim_clock_hear_its_world_stream(system: dict, who: str) -> None:
+    heard = heard_by(system, who, topic_key("sim", WORLD_TOPIC),  # every sim call publishes the world
+                     lambda op: op.call("sim", "reset", ResetRequest("exp2"), ResetReply), 1.0)
+    assert heard and msgspec.json.decode(heard[-1], type=SimState).clock_ns > 0
 
 
 def test_forged_events_and_records_are_refused(system: dict) -> None:
