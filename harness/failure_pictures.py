@@ -17,15 +17,19 @@ from shared.environment import Environment
 from shared.geometry import Point2, Pose2D
 
 ARROW = 0.25
-HALF = 1.3
-"""Half-width (m) of the square shown around the object."""
+FOOTPRINT = 0.3
+"""Radius (m) of the base's footprint circle."""
+MARGIN = 0.25
+MIN_SPAN = 2.0
+"""The view: everything the failure is about (object, clutter, goal, region, where the base ended, the detection)
+framed whole with a margin (m), and at least this wide and high (m), so the furniture around shows too."""
 
 
 def _pose(ax, pose: Pose2D, colour: str, label: str) -> None:
     """A base pose: its footprint circle and heading arrow."""
     from matplotlib.patches import Circle
 
-    ax.add_patch(Circle((pose.x, pose.y), 0.3, facecolor="none", edgecolor=colour, lw=1.5, zorder=6, label=label))
+    ax.add_patch(Circle((pose.x, pose.y), FOOTPRINT, facecolor="none", edgecolor=colour, lw=1.5, zorder=6, label=label))
     ax.arrow(pose.x, pose.y, ARROW * math.cos(math.radians(pose.yaw)), ARROW * math.sin(math.radians(pose.yaw)),
              color=colour, width=0.008, head_width=0.05, zorder=7, length_includes_head=True)
 
@@ -37,9 +41,11 @@ def draw_map(ax: Any, env: Environment, labels: bool = True) -> None:
     for w in env.walls:
         ax.plot([w.a[0], w.b[0]], [w.a[1], w.b[1]], color="black", lw=2.5, zorder=3)
     for f in env.furniture:
-        ax.add_patch(Polygon(f.box().corners(), closed=True, facecolor="0.85", edgecolor="0.3", zorder=2))
-        if labels:
-            ax.text(f.x, f.y, f.name, ha="center", va="center", fontsize=7, color="0.3", zorder=2, clip_on=True)
+        corners = f.box().corners()
+        ax.add_patch(Polygon(corners, closed=True, facecolor="0.85", edgecolor="0.3", zorder=2))
+        if labels:  # above the box, never under what stands on it
+            top = max(y for _, y in corners)
+            ax.text(f.x, top + 0.02, f.name, ha="center", va="bottom", fontsize=7, color="0.3", zorder=2, clip_on=True)
 
 
 def draw_failure(trial: Trial, outcome: Outcome, path: Path) -> Path:
@@ -50,10 +56,9 @@ def draw_failure(trial: Trial, outcome: Outcome, path: Path) -> Path:
     import matplotlib.pyplot as plt
     from matplotlib.patches import Polygon
 
-
-
     env = scene(trial.env).env
-    fig, ax = plt.subplots(figsize=(6.4, 6.8))
+    title = [f"{outcome.method}, trial {trial.index} ({trial.env}): failed in {outcome.phase}", *textwrap.wrap(outcome.reason, 95)]
+    fig, ax = plt.subplots(figsize=(6.4, 6.4 + 0.14 * len(title)))  # the whole reason above the map
     draw_map(ax, env)
     for k, c in enumerate(trial.clutter):
         ax.add_patch(Polygon(list(footprint(c).exterior.coords), closed=True, facecolor="tab:brown", edgecolor="black",
@@ -71,19 +76,38 @@ def draw_failure(trial: Trial, outcome: Outcome, path: Path) -> Path:
     ax.add_patch(Polygon(list(footprint(trial.obj).exterior.coords), closed=True, facecolor="gold", edgecolor="black", zorder=6, label=trial.obj.name))
     if outcome.detected is not None:
         ax.plot(*outcome.detected, "x", color="black", markersize=8, zorder=8, label="detected at")
-    ax.set_xlim(trial.obj.x - HALF, trial.obj.x + HALF)
-    ax.set_ylim(trial.obj.y - HALF, trial.obj.y + HALF)
+    (x0, x1), (y0, y1) = view(trial, outcome)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
-    head = f"{outcome.method}, trial {trial.index} ({trial.env}): failed in {outcome.phase}"
-    ax.set_title(head + "\n" + "\n".join(textwrap.wrap(outcome.reason, 90)[:4]), fontsize=7.5, loc="left")
+    ax.legend(loc="best", fontsize=7, framealpha=0.85)
+    ax.set_title("\n".join(title), fontsize=7.5, loc="left")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def view(trial: Trial, outcome: Outcome) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The x and y limits that frame whole what a failure is about, square enough for an equal-aspect map."""
+    xs, ys = [trial.obj.x], [trial.obj.y]
+    for c in trial.clutter:
+        cx, cy = footprint(c).exterior.xy
+        xs += list(cx)
+        ys += list(cy)
+    for x, y in outcome.region + ((outcome.detected,) if outcome.detected is not None else ()):
+        xs.append(x)
+        ys.append(y)
+    for pose in (outcome.goal, outcome.final):
+        if pose is not None:
+            xs += [pose.x - FOOTPRINT, pose.x + FOOTPRINT]
+            ys += [pose.y - FOOTPRINT, pose.y + FOOTPRINT]
+    span = max(MIN_SPAN, max(xs) - min(xs) + 2 * MARGIN, max(ys) - min(ys) + 2 * MARGIN)
+    mx, my = (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2
+    return (mx - span / 2, mx + span / 2), (my - span / 2, my + span / 2)
 
 
 def draw_failures(trials: list[Trial], outcomes: list[Outcome], folder: Path) -> list[Path]:

@@ -88,3 +88,29 @@ def test_people_stay_away_from_the_target_and_the_robot_never_touches_them() -> 
     figures = stats(outcomes)
     assert figures["human_collisions"] == 0 and figures["human_clearance_min"] is not None and figures["human_clearance_min"] > 0
     assert figures["base_moves_within_clearance"] == 0
+
+
+def test_a_failure_picture_frames_whole_what_the_failure_is_about(trials: list, tmp_path: Path) -> None:
+    from harness.failure_pictures import FOOTPRINT, draw_failure, view
+    from harness.fetch_trials import Outcome
+    from shared.geometry import Pose2D
+
+    t = trials[0]
+    reason = "grasp failed: " + "; ".join(f"{k}: no IK solution for the grasp (gripper {k} cm)" for k in range(12))
+    far = Outcome(t.index, t.env, "ours", False, reason, "grasp: grasp pose", detected=(t.obj.x + 0.02, t.obj.y),
+                  goal=Pose2D(t.obj.x + 1.6, t.obj.y - 1.1, 90.0), final=Pose2D(t.obj.x - 1.5, t.obj.y + 0.2, 0.0),
+                  region=((t.obj.x + 1.5, t.obj.y - 1.0), (t.obj.x + 1.7, t.obj.y - 1.0), (t.obj.x + 1.6, t.obj.y - 1.2)))
+    (x0, x1), (y0, y1) = view(t, far)
+    for pose in (far.goal, far.final):
+        assert pose is not None
+        assert x0 < pose.x - FOOTPRINT and pose.x + FOOTPRINT < x1 and y0 < pose.y - FOOTPRINT and pose.y + FOOTPRINT < y1
+    for c in t.clutter:
+        cx0, cy0, cx1, cy1 = footprint(c).bounds
+        assert x0 < cx0 and cx1 < x1 and y0 < cy0 and cy1 < y1
+    near = Outcome(t.index, t.env, "ours", False, "not seen from any scan pose", "scan")
+    (nx0, nx1), (ny0, ny1) = view(t, near)
+    assert nx1 - nx0 >= 2.0 - 1e-9 and ny1 - ny0 >= 2.0 - 1e-9 and nx0 < t.obj.x < nx1 and ny0 < t.obj.y < ny1
+    import matplotlib.pyplot as plt
+
+    path = draw_failure(t, far, tmp_path / "far.png")
+    assert path.stat().st_size > 10_000 and not plt.get_fignums()  # drawn, and the figure closed
