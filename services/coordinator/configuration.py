@@ -47,12 +47,13 @@ def check_request(req: StartRequest) -> Scenario | None:
 
 
 def task_machine(req: StartRequest, scenario: Scenario | None, link: Link) -> StateMachine:
-    """The task's top machine: reset the simulator (truth) and the KB (belief) if a scenario is given, then fetch."""
+    """The task's top machine: reset the simulator (truth) and the KB (belief, for this robot: the others keep their
+    state) if a scenario is given, then fetch."""
     sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=COUNTERS, output_keys=COUNTERS)
     if scenario is not None:
         shipped = req.inline is None and bool(req.scenario)
         reset = sim.ResetRequest(scenario=scenario.name) if shipped else sim.ResetRequest(inline=scenario)
-        belief = kb.Reset(scenario.env, scenario.belief or None)
+        belief = kb.Reset(scenario.env, scenario.belief or None, link.robot)  # keeps the other robots of a fleet
         sm.add("RESET_SIM", Reset(link, "sim", reset, sim.ResetReply, f"scenario {scenario.name}"), {SUCCEEDED: "RESET_KB"})
         sm.add("RESET_KB", Reset(link, "kb", belief, kb.ResetReply, f"map {scenario.env}"), {SUCCEEDED: "FETCH"})
     sm.add("FETCH", fetch(link, req))

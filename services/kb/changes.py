@@ -9,8 +9,8 @@ from __future__ import annotations
 from pyoxigraph import Literal, NamedNode, Quad, Store, Triple
 
 from services.kb import reads
-from services.kb.errors import UnknownName
-from services.kb.vocabulary import RDF_TYPE, ROBOT_NAME, individual, srs
+from services.kb.errors import NoMap, UnknownName
+from services.kb.vocabulary import RDF_TYPE, ROBOT_NAME, individual, local_name, srs
 from shared.messages.kb import Change, Delivered, Detected, Grasped, Moved, NotFound, OnTray
 
 Delta = tuple[list[Triple], list[Triple]]
@@ -99,3 +99,23 @@ def delta(store: Store, change: Change, robot_name: str = "") -> Delta:
         case Moved():
             deletes, inserts = _moved(store, change, robot)
     return deletes, new + inserts
+
+
+def kept_robots(store: Store, but: str, fresh: list[Triple]) -> list[Triple]:
+    """`fresh` (a reset's triples) with every fleet robot of `store` other than `but` and the home's own kept: its
+    type, where it is (if `fresh` has that place) and what it holds (those of `fresh`'s objects), so one robot's
+    reset leaves the others as they were."""
+    try:
+        kept = [r for r in reads.robots(store) if r.name not in (but, ROBOT_NAME)]
+    except NoMap:
+        return fresh
+    named = {local_name(t.subject) for t in fresh if t.predicate == RDF_TYPE}
+    holds = [Triple(individual(o), srs(p), individual(r.name)) for r in kept
+             for p, objs in (("heldBy", r.holding), ("onTrayOf", r.tray)) for o in objs if o in named]
+    moved, where = {t.subject for t in holds}, {srs(p) for p in _WHERE}
+    out = [t for t in fresh if not (t.subject in moved and t.predicate in where)] + holds
+    for r in kept:
+        out.append(Triple(individual(r.name), RDF_TYPE, srs("Robot")))
+        if r.at in named:
+            out.append(Triple(individual(r.name), srs("robotAt"), individual(r.at)))
+    return out

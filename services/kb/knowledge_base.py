@@ -110,7 +110,8 @@ class KnowledgeBase:
         return version
 
     def reset(self, request: Reset) -> ResetReply:
-        """Replace everything with the ontology and map `request.map`, its objects (or `request.objects`), robot at home."""
+        """Replace everything with the ontology and map `request.map`, its objects (or `request.objects`), robot at
+        home; the fleet's other robots than `request.robot` keep where they are and what they hold."""
         try:
             env = load_environment(request.map)
             objects = env.objects if request.objects is None else request.objects
@@ -119,6 +120,7 @@ class KnowledgeBase:
             raise KbError(str(exc).strip('"')) from exc
         with self._lock:
             self._writable()
+            triples = changes.kept_robots(self._store, request.robot, triples)
             version = self._commit(f"CLEAR ALL ; INSERT DATA {{ {_data_block(triples)} }}", request)
         return ResetReply(map=env.name, furniture=len(env.furniture), objects=len(objects), version=version)
 

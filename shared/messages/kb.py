@@ -170,10 +170,13 @@ class Moved(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, froz
 
 
 class Reset(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="reset"):
-    """reset(map, objects): load a shipped map and the ontology, robot at home; `objects` overrides the map's beliefs."""
+    """reset(map, objects, robot): load a shipped map and the ontology, robot at home; `objects` overrides the map's
+    beliefs. A fleet's robots other than `robot` (whose task resets; "" the home's one robot) keep where they are
+    and what they hold: one robot's reset does not wipe the others' state."""
 
     map: str
     objects: list[GraspableObject] | None = None
+    robot: str = ""
 
 
 Change = Detected | NotFound | Grasped | OnTray | Delivered | Moved

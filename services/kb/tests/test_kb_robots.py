@@ -1,5 +1,6 @@
 """A fleet in one home: the KB knows where each robot is and what it holds, from the robot each change names;
-the home's own robot is unchanged by the others' feedback; over the service too."""
+the home's own robot is unchanged by the others' feedback, and one robot's reset keeps the others; over the
+service too."""
 
 from __future__ import annotations
 
@@ -38,6 +39,18 @@ def test_a_robot_named_like_something_of_the_map_is_refused_and_nothing_changes(
         with pytest.raises(DomainError):
             kb.update(m.Moved("Sofa0"), bad)
     assert kb.version == before and [r.name for r in kb.robots().robots] == [ROBOT_NAME]
+
+
+def test_one_robots_reset_keeps_the_others_where_they_are_and_what_they_hold(kb: KnowledgeBase) -> None:
+    kb.update(m.Moved("Table0"), "r2")
+    kb.update(m.Grasped("MilkBox0"), "r2")
+    kb.update(m.Moved("Sofa0"), "r1")
+    kb.reset(m.Reset("ipa-kitchen", robot="r1"))  # r1's task starts afresh
+    robots = {r.name: r for r in kb.robots().robots}
+    assert robots["r2"] == m.RobotState("r2", "Table0", ["MilkBox0"], []) and "r1" not in robots
+    assert kb.location_of("MilkBox0").status == "grasped" and robots[ROBOT_NAME].at == "home"
+    kb.reset(m.Reset("milan-home"))  # another map: r2 is nowhere on it and holds none of its objects
+    assert {r.name: r for r in kb.robots().robots}["r2"] == m.RobotState("r2")
 
 
 def test_robots_over_the_service(tmp_path: Path) -> None:
