@@ -1,6 +1,7 @@
 """Faults during a fetch, with the system as `srs up` runs it (launcher, router and every service their own
 processes, a paced simulator) and parts killed for real (kill -9) mid-fetch: the coordinator's durable journal
-and the base stopped while nobody coordinates it, the simulator's restart noticed, and the bench's core."""
+and the base stopped while nobody coordinates it, the queue kept across a restart, the simulator's restart
+noticed, and the bench's core."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from harness.faults import PARTS, System, bench_faults, run_part
-from shared.messages.coordinator import StartReply, StartRequest, TaskRequest, TaskStatus
+from shared.messages.coordinator import QueueReply, QueueRequest, StartReply, StartRequest, TaskRequest, TaskStatus
 from shared.testing import until
 
 
@@ -91,6 +92,31 @@ def test_srs_fetch_rides_out_a_coordinator_restart(system: System) -> None:
     finally:
         proc.kill()
     assert proc.returncode == 0 and "fetch MilkBox0: succeeded" in out, out
+
+
+def queue(system: System) -> list[tuple[str, str]]:
+    return [(t.task_id, t.state) for t in system.call("coordinator", "queue", QueueRequest(), QueueReply).tasks]
+
+
+def test_a_killed_coordinator_keeps_its_queue(system: System) -> None:
+    first = system.call("coordinator", "start", StartRequest("MilkBox0", scenario="exp2"), StartReply).task_id
+    system.call("coordinator", "pause", TaskRequest(first), TaskStatus)  # holds it busy while we look
+    second, third = (system.call("coordinator", "start", StartRequest("MilkBox0", scenario="exp2"), StartReply) for _ in range(2))
+    assert (second.queue_position, third.queue_position) == (1, 2)
+    saved = json.loads((system.root / "coordinator" / "tasks" / f"{third.task_id}.json").read_text())
+    assert saved["status"]["state"] == "queued"
+    system.back("coordinator", system.kill("coordinator"), time.monotonic() + 60)
+    assert until(lambda: system.status(first) is not None, 30)
+    assert status(system, first).state == "paused"  # taken up as it was
+    assert [(status(system, t.task_id).state, status(system, t.task_id).queue_position) for t in (second, third)] == \
+        [("queued", 1), ("queued", 2)]
+    assert queue(system) == [(first, "paused"), (second.task_id, "queued"), (third.task_id, "queued")]
+    assert system.call("coordinator", "cancel", TaskRequest(first), TaskStatus).state == "preempted"
+    assert until(lambda: getattr(system.status(second.task_id), "state", "") == "running", 30)  # the next in line starts
+    assert status(system, third.task_id).queue_position == 1
+    for task in (third.task_id, second.task_id):
+        assert system.call("coordinator", "cancel", TaskRequest(task), TaskStatus).state == "preempted"
+    assert queue(system) == []
 
 
 def test_a_restarted_simulator_is_noticed_and_the_task_localises_again(system: System) -> None:

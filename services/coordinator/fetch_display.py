@@ -30,7 +30,7 @@ def live_view(task_id: str, steps: list[StepRecord], active: str, state: str) ->
         clock = f"{s.sim_time:.1f} s" if s.sim_time is not None else ""
         table.add_row(str(s.index), skill_of(s.path), s.call, s.detail + mark, f"{s.duration_s:.1f} s" if s.duration_s else "", clock)
     line = f"{state}: {active or 'starting'} · {len(steps)} steps · sim {sum(s.duration_s for s in steps):.1f} s"
-    return Group(table, Spinner("dots", f" {line}") if state in ("running", "paused") else Text(line))
+    return Group(table, Spinner("dots", f" {line}") if state.startswith(("queued", "running", "paused")) else Text(line))
 
 
 def _grounding(g: GraspReply) -> str:

@@ -50,7 +50,11 @@ def run_task(session: zenoh.Session, request: StartRequest, console: Console, ca
     subscriber = session.declare_subscriber(topic_key(coordinator, "events"), lambda s: events.put(decode(s.payload.to_bytes())))
     client = Client(session, caller, aliases={"coordinator": coordinator}, restart_wait_s=RESTART_WAIT_S)
     try:
-        return _follow(client, _call(client, "start", request, StartReply).task_id, events, console)
+        reply = _call(client, "start", request, StartReply)
+        if reply.queue_position:
+            console.print(f"task {reply.task_id} is queued at position {reply.queue_position}"
+                          f"{f' on robot {robot}' if robot else ''}: it starts when the tasks before it have ended")
+        return _follow(client, reply.task_id, events, console)
     finally:
         subscriber.undeclare()
 
@@ -131,6 +135,8 @@ def _follow(client: Client, task_id: str, events: queue.Queue[TaskEvent], consol
                 except queue.Empty:
                     status = _call(client, "status", TaskRequest(task_id), TaskStatus)
                     steps, active, state, result = list(status.steps), status.active, status.state, status.result
+                    if status.queue_position:
+                        state = f"queued (position {status.queue_position})"
                 else:
                     if event.task_id != task_id:
                         continue

@@ -1,7 +1,8 @@
-"""The coordinator as a service "coordinator": start a fetch task (returns its id), status, pause, resume and
-cancel; every task's events are published on srs/v1/coordinator/events and as log lines on viz/log, both logged on
-the simulator's timeline (the clock of its latest state). Every task is kept on disk (tasks/ in the service's
-state directory): a coordinator restarted after a crash answers for them and takes up the one that was running."""
+"""The coordinator as a service "coordinator": start a fetch task (returns its id and, when the robot is busy, its
+place in the queue), status, queue (what the robot has to do), pause, resume and cancel; every task's events are published on srs/v1/coordinator/events and as log lines on
+viz/log, both logged on the simulator's timeline (the clock of its latest state). Every task is kept on disk (tasks/ in the service's
+state directory): a coordinator restarted after a crash answers for them, takes up the one that was running
+and keeps the queue."""
 
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ from services.coordinator.viz import event_log
 from shared.keys import WORLD_TOPIC, topic_key
 from shared.messages import foxglove as fg
 from shared.messages.coordinator import (
+    QueueReply,
+    QueueRequest,
     StartReply,
     StartRequest,
     TaskEvent,
@@ -38,6 +41,7 @@ def build(ctx: ServiceContext) -> None:
     ctx.on_close(scheduler.close)
     ctx.server.add("start", StartRequest, StartReply, scheduler.start, max_bytes=MAX_REQUEST_BYTES)  # an inline scenario
     ctx.server.add("status", TaskRequest, TaskStatus, scheduler.status, idempotent=True)
+    ctx.server.add("queue", QueueRequest, QueueReply, scheduler.queued, idempotent=True)
     ctx.server.add("pause", TaskRequest, TaskStatus, scheduler.pause, idempotent=True)
     ctx.server.add("resume", TaskRequest, TaskStatus, scheduler.resume, idempotent=True)
     ctx.server.add("cancel", TaskRequest, TaskStatus, scheduler.cancel, idempotent=True)

@@ -57,6 +57,8 @@ class Task:
             self.journal.state = "paused"
         if store is not None:
             self.journal.persist = self._save
+        self.on_end: Callable[[Task], None] = lambda task: None
+        """Called on the task's thread once it has ended (the scheduler starts the next queued task there)."""
         self._thread = threading.Thread(target=self._run, name=f"task-{task_id}", daemon=True)
 
     def _machine(self, with_setup: bool) -> StateMachine:
@@ -79,9 +81,19 @@ class Task:
 
     def start(self) -> None:
         """Save the task (it exists from now on, whatever happens to the coordinator) and run it on its thread."""
-        if self.store is not None:
+        if self.journal.state == "queued":
+            self.journal.set_state("running")  # saved as it is told
+        elif self.store is not None:
             self._save()
         self._thread.start()
+
+    def queue(self) -> None:
+        """Save the task as waiting for the robot (a restarted coordinator queues it again) and tell listeners."""
+        self.journal.set_state("queued")
+
+    def withdraw(self, reason: str) -> None:
+        """End a queued task that never ran: preempted, for `reason`."""
+        self.journal.finish("preempted", self.scenario.name if self.scenario else "", reason, self.counts)
 
     def _run(self) -> None:
         """Run the machine under the monitor's token (its counters in the root userdata), again from the KB's belief
@@ -102,6 +114,7 @@ class Task:
             self.journal.fail(why)
         self.journal.finish(outcome, self.scenario.name if self.scenario else "",
                             self.monitor.reason if outcome == "preempted" else "", self.counts)
+        self.on_end(self)
 
     def abandon(self, why: str) -> None:
         """End a task taken up from the store without running it: interrupted, with its last step."""

@@ -11,7 +11,8 @@ from shared.environment import Scenario
 from shared.geometry import Point3D, Pose2D
 from shared.messages.grounding import GraspReply, ReachReply
 
-TaskState = Literal["running", "paused", "succeeded", "failed", "preempted", "interrupted"]
+TaskState = Literal["queued", "running", "paused", "succeeded", "failed", "preempted", "interrupted"]
+"""queued: waiting for the robot's earlier tasks to end (its place in the queue is the status's `queue_position`)."""
 Outcome = Literal["succeeded", "failed", "preempted", "interrupted"]
 """interrupted: the coordinator restarted under the task and could not safely go on with it (the reason says
 after which step)."""
@@ -22,7 +23,8 @@ Approach = Literal["region", "pose"]
 class StartRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Fetch `obj` for the user. With `reset`, sim and KB are first reset for the scenario: `inline`, else the
     shipped `scenario`, else one made from map `env` (its objects are both truth and belief, robot at home).
-    Without `reset` the running system is used as it is. A higher `priority` preempts the running task."""
+    Without `reset` the running system is used as it is. A higher `priority` preempts the running task; an equal
+    or lower one waits in the robot's queue (higher priorities first, then in the order they came)."""
 
     obj: str
     env: str = ""
@@ -44,10 +46,12 @@ class StartRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
 
 
 class StartReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
-    """The new task's id, and the id of the task it preempted ("" if none)."""
+    """The new task's id, the id of the task it preempted ("" if none), and its place in the queue (1: next to
+    run; 0: it runs now)."""
 
     task_id: str
     preempted: str = ""
+    queue_position: int = 0
 
 
 class TaskRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
@@ -111,6 +115,26 @@ class TaskStatus(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True,
     steps: list[StepRecord]
     result: FetchResult | None = None
     resumes: int = 0
+    queue_position: int = 0
+    """While queued, its place in the robot's queue (1: next to run); 0 otherwise."""
+
+
+class QueueRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """queue(): what the robot has to do before it is free."""
+
+
+class QueuedTask(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """One task the robot has not finished: its id, state and request (a dispatcher estimates its time from it)."""
+
+    task_id: str
+    state: TaskState
+    request: StartRequest
+
+
+class QueueReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """The running (or paused) task first, if any, then the queued ones in the order they will run."""
+
+    tasks: list[QueuedTask]
 
 
 class TaskEvent(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):

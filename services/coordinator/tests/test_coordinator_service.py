@@ -1,6 +1,6 @@
 """The coordinator against the real services over Zenoh: the fetch flow of Fig. 4.9/6.1, replanning when the
 object is not where the KB thinks, re-grounding when the first region does not reach it, and the monitoring
-layer (cancel mid-move, pause and resume, pre-emption by priority)."""
+layer (cancel mid-move, pause and resume, pre-emption by priority, the queue)."""
 
 from __future__ import annotations
 
@@ -15,6 +15,8 @@ from shared.environment import GraspableObject, Scenario, load_scenario
 from shared.geometry import Pose2D
 from shared.messages import kb, sim
 from shared.messages.coordinator import (
+    QueueReply,
+    QueueRequest,
     StartReply,
     StartRequest,
     TaskRequest,
@@ -199,23 +201,39 @@ def test_pause_holds_the_task_between_calls_and_resume_finishes_it(paced: System
     assert r is not None and r.outcome == "succeeded" and r.workspaces == ["Table0"]
 
 
-def test_higher_priority_start_preempts_and_lower_or_equal_is_refused(paced: System) -> None:
+def test_higher_priority_start_preempts_and_lower_or_equal_is_queued_by_priority(paced: System) -> None:
     first = start(paced, StartRequest("MilkBox0", scenario="exp1", priority=1))
     moving_pose(paced, first, load_scenario("exp1").robot)
-    for priority in (0, 1):
-        with pytest.raises(RemoteError) as refused:
-            start(paced, StartRequest("MilkBox0", scenario="exp2", priority=priority))
-        assert refused.value.code == "unavailable"
+    low = paced.client.call("coordinator", "start", StartRequest("MilkBox0", scenario="exp2", priority=0), StartReply)
+    equal = paced.client.call("coordinator", "start", StartRequest("MilkBox0", scenario="exp2", priority=1), StartReply)
+    assert (low.queue_position, equal.queue_position) == (1, 1)  # the equal one goes ahead of the lower
+    assert control(paced, "status", low.task_id).state == "queued" and control(paced, "status", low.task_id).queue_position == 2
+    assert queue(paced) == [(first, "running"), (equal.task_id, "queued"), (low.task_id, "queued")]
+    with pytest.raises(RemoteError) as nothing_to_pause:
+        control(paced, "pause", low.task_id)
+    assert nothing_to_pause.value.code == "bad_request" and "queued (position 2)" in nothing_to_pause.value.message
     assert control(paced, "status", first).state == "running"
     stops = paced.faults.sim_calls.count("stop")
     t0 = time.monotonic()
     reply = paced.client.call("coordinator", "start", StartRequest("MilkBox0", scenario="exp2", priority=2), StartReply)
-    assert time.monotonic() - t0 < 1.0 and reply.preempted == first
+    assert time.monotonic() - t0 < 1.0 and reply.preempted == first and reply.queue_position == 0
     old = control(paced, "status", first).result
     assert old is not None and old.outcome == "preempted" and reply.task_id in old.reason
     assert paced.faults.sim_calls.count("stop") == stops + 1
     moving_pose(paced, reply.task_id, load_scenario("exp2").robot)  # the robot drives for the new task
+    assert queue(paced) == [(reply.task_id, "running"), (equal.task_id, "queued"), (low.task_id, "queued")]
+    withdrawn = control(paced, "cancel", low.task_id)
+    assert withdrawn.state == "preempted" and withdrawn.result is not None and withdrawn.result.reason == "cancelled while queued"
     assert control(paced, "cancel", reply.task_id).state == "preempted"
+    paced.events.wait_for(lambda e: e.task_id == equal.task_id and e.kind == "task" and e.state == "running", 10.0)
+    assert queue(paced) == [(equal.task_id, "running")]  # the queue's next started once the robot was free
+    assert control(paced, "cancel", equal.task_id).state == "preempted"
+    assert queue(paced) == []
+
+
+def queue(system: System) -> list[tuple[str, str]]:
+    """The coordinator's queue as (task id, state), the running task first."""
+    return [(t.task_id, t.state) for t in system.client.call("coordinator", "queue", QueueRequest(), QueueReply).tasks]
 
 
 def test_bad_start_requests_are_refused(system: System) -> None:
