@@ -2,18 +2,21 @@
 
 Baselines, run in the same process on the same scenes: a dense-grid search of the same optimum
 (C~ sampled on the plateau ring every GRID_STEP m, best value then nearest to the robot), the thesis's
-construction of the same scene without its clutter and people (for the hard-world case), and over Zenoh
+construction of the same scene without its clutter and people (for the hard-world cases: one kitchen scene, and
+every grounding of a hard-world fetch run stored in hard_scenes.json), and over Zenoh
 the `reach` method, a round trip with almost no work, which isolates the transport cost.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
 import msgspec
 import numpy as np
 
 from services.grounding.answers import answer_grasp
+from services.grounding.hard_scenes import attempt, bare, load_hard_scenes
 from services.grounding.obstacles import Obstacles
 from services.grounding.optimum import TIE
 from services.grounding.scene import scenario_scene
@@ -106,6 +109,18 @@ def _hard_case(req: GraspRequest, n: int) -> dict:
             "open_types": answer_grasp(hard).open_types}
 
 
+def _hard_world(rounds: int) -> dict:
+    """Ours on every stored grounding of the hard world (hard_scenes.py: clutter, grasp types that failed, people),
+    each `rounds` times, against the thesis's construction of the same scenes bare."""
+    scenes = load_hard_scenes()
+    ours = [time_calls(functools.partial(attempt, s), rounds) for s in scenes]
+    thesis = [t for b in map(bare, scenes) for t in time_calls(functools.partial(attempt, b), rounds)]
+    both = [t for s, times in zip(scenes, ours) if s.clutter and s.people for t in times]
+    figures = {"ours": percentiles([t for times in ours for t in times]), "thesis_bare_scenes": percentiles(thesis),
+               "ours_clutter_and_people": percentiles(both)}
+    return {**figures, "ratio_p50": figures["ours"]["p50_ms"] / figures["thesis_bare_scenes"]["p50_ms"], "scenes": len(scenes)}
+
+
 def _over_zenoh(req: GraspRequest, n: int) -> dict:
     """ground and reach through a loopback router and the real grounding-grasp service."""
     from services.grounding.grasp_service import build
@@ -131,6 +146,8 @@ def run(samples: int, zenoh_samples: int) -> None:
     for n in track([10, 50, 200], description="rooms in-process"):
         figures[f"room_{n}"] = _case(room(n), samples)
     figures["kitchen_exp2_clutter_people"] = _hard_case(kitchen["exp2"], samples)
+    figures["hard_world_scenes"] = _hard_world(max(1, samples // 20))
     figures["zenoh_kitchen_exp1"] = _over_zenoh(kitchen["exp1"], zenoh_samples)
-    figures["targets_ms"] = {"kitchen_in_process_p50": 2.0, "kitchen_zenoh_p50": 5.0, "room_50_p50": 10.0, "kitchen_clutter_people_p50": 5.0}
+    figures["targets_ms"] = {"kitchen_in_process_p50": 2.0, "kitchen_zenoh_p50": 5.0, "room_50_p50": 10.0, "kitchen_clutter_people_p50": 5.0,
+                            "hard_world_scenes_p50": 5.0}
     emit("grounding", figures)
