@@ -52,7 +52,8 @@ def up(zenoh: ZenohOptions, registry: str | None, data_root: str, log_file: str 
        role: Role, replicas: str, secure_dir: Path | None, insecure: bool, robot: str | None) -> None:
     """Start the Zenoh router and every service (plus the recorder), supervise them until Ctrl-C."""
     from shared.launcher.run import run_up
-    from shared.secure.cli import check_exposure, use_secure
+    from shared.secure.cli import check_exposure
+    from shared.secure.profile import use_secure
 
     use_secure(secure_dir)
     check_exposure(zenoh.listen, insecure)
@@ -207,7 +208,8 @@ def router(zenoh: ZenohOptions, secure_dir: Path | None, insecure: bool) -> None
     import threading
 
     from shared.keys import alive_key
-    from shared.secure.cli import check_exposure, use_secure
+    from shared.secure.cli import check_exposure
+    from shared.secure.profile import use_secure
 
     use_secure(secure_dir)
     check_exposure(zenoh.listen, insecure)

@@ -2,23 +2,57 @@
 `services/<name>/cli.py`, and the harnesses theirs from `harness/cli.py`; each exports `commands` (top-level)
 and `benches` (under `srs bench`).
 
-Service CLI modules import only click at module level so that `srs --help` stays fast.
+Commands load lazily from the table in shared/command_table.py: `srs NAME` imports only the module that exports
+NAME, and `srs --help` none of them, so that a command starts in little more than the interpreter and click (the
+"startup" figures of `srs bench planner`). Command modules import only click at module level.
 """
 
 from __future__ import annotations
 
 import importlib
-import pkgutil
+from collections.abc import Mapping
+from gettext import gettext
 from pathlib import Path
 from typing import Any
 
 import click
 
-import services
+from shared.command_table import BENCHES, COMMANDS
 from shared.errors import DomainError
 
 
-class SrsGroup(click.Group):
+class LazyGroup(click.Group):
+    """A group whose commands are imported on first use from the module `table` names for them (exported in the
+    module's list called `exports`); its help lists them with the table's one-line help, importing none."""
+
+    def __init__(self, *args: Any, table: Mapping[str, tuple[str, str]], exports: str, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.table = table
+        self.exports = exports
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted({*self.commands, *self.table})
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name not in self.commands and cmd_name in self.table:
+            module = importlib.import_module(self.table[cmd_name][0])
+            for cmd in getattr(module, self.exports):
+                if cmd.name == cmd_name:
+                    self.add_command(cmd)
+        return self.commands.get(cmd_name)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """Click's command list, with the one-line help of a command not imported yet taken from the table."""
+        listed = [(name, self.commands.get(name) or click.Command(name, help=self.table[name][1]))
+                  for name in self.list_commands(ctx)]
+        shown = [(name, cmd) for name, cmd in listed if not cmd.hidden]
+        if shown:
+            limit = formatter.width - 6 - max(len(name) for name, _ in shown)
+            with formatter.section(gettext("Commands")):
+                formatter.write_dl([(name, cmd.get_short_help_str(limit)) for name, cmd in shown])
+
+
+class SrsGroup(LazyGroup):
     """The command group that turns a DomainError of any command, or a file it cannot open or write, into a
     one-line message and exit code 1."""
 
@@ -31,40 +65,21 @@ class SrsGroup(click.Group):
             raise click.ClickException(f"{exc.strerror}: {exc.filename}") from None
 
 
-@click.group(cls=SrsGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(cls=SrsGroup, table=COMMANDS, exports="commands", context_settings={"help_option_names": ["-h", "--help"]})
 @click.option("--secure", "secure_dir", metavar="DIR", default=None, type=click.Path(file_okay=False, path_type=Path),
               help="Credentials directory: talk to a secure `srs up` over TLS (also env SRS_SECURE).")
 @click.option("--identity", default=None, help="Whose certificate to use with --secure (default: operator).")
 def main(secure_dir: Path | None, identity: str | None) -> None:
     """SRS fetch-and-carry over Zenoh: plan, ground, coordinate, simulate, record, replay."""
-    from shared.secure.cli import use_secure
+    from shared.secure.profile import use_secure
 
     use_secure(secure_dir, identity)
 
 
-@main.group()
+@main.group(cls=LazyGroup, table=BENCHES, exports="benches")
 def bench() -> None:
     """Benchmarks. Each prints its figures, then one JSON object on its last line."""
 
-
-def _discover() -> None:
-    """Mount the commands the backbone, every service package and the harnesses contribute."""
-    for mod in ("shared.backbone_cli", "shared.secure.cli", "harness.cli") + tuple(
-        f"services.{m.name}.cli" for m in pkgutil.iter_modules(services.__path__) if m.ispkg
-    ):
-        try:
-            module = importlib.import_module(mod)
-        except ModuleNotFoundError as exc:
-            if exc.name == mod:
-                continue
-            raise
-        for cmd in getattr(module, "commands", []):
-            main.add_command(cmd)
-        for cmd in getattr(module, "benches", []):
-            bench.add_command(cmd)
-
-
-_discover()
 
 if __name__ == "__main__":
     main()

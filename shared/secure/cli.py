@@ -8,17 +8,9 @@ from pathlib import Path
 
 import click
 
-from shared.secure.profile import ENV_DIR, ENV_IDENTITY
+from shared.secure.profile import ENV_DIR
 
 SECURE_HELP = "Credentials directory (from `srs secure init`): every link over TLS with mutual authentication."
-
-
-def use_secure(directory: Path | None, identity: str | None = None) -> None:
-    """Switch the secure profile on for this process and every child it starts (by environment)."""
-    if directory is not None:
-        os.environ[ENV_DIR] = str(directory.resolve())
-    if identity is not None:
-        os.environ[ENV_IDENTITY] = identity
 
 
 def is_loopback(endpoint: str) -> bool:

@@ -19,6 +19,14 @@ DEFAULT_IDENTITY = "operator"
 ROUTER = "router"
 
 
+def use_secure(directory: Path | None, identity: str | None = None) -> None:
+    """Switch the secure profile on for this process and every child it starts (by environment)."""
+    if directory is not None:
+        os.environ[ENV_DIR] = str(directory.resolve())
+    if identity is not None:
+        os.environ[ENV_IDENTITY] = identity
+
+
 def secure_dir() -> Path | None:
     """The credentials directory of the secure profile, or None when it is off."""
     value = os.environ.get(ENV_DIR, "")

@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import click
 import pytest
 
 from shared.errors import CannotListen, NoRouter
@@ -58,9 +59,11 @@ def test_no_router_and_a_taken_port_are_domain_errors(router: str) -> None:
 def test_every_command_that_talks_to_zenoh_has_the_same_options() -> None:
     from shared.cli import main
 
-    def walk(group, prefix=()):
-        for name, cmd in group.commands.items():
-            yield from walk(cmd, (*prefix, name)) if hasattr(cmd, "commands") else [((*prefix, name), cmd)]
+    def walk(group, prefix=()):  # through the command table, importing every command
+        ctx = click.Context(group)
+        for name in group.list_commands(ctx):
+            cmd = group.get_command(ctx, name)
+            yield from walk(cmd, (*prefix, name)) if isinstance(cmd, click.Group) else [((*prefix, name), cmd)]
 
     talking = {path: {p.name for p in cmd.params} for path, cmd in walk(main)
                if {"zenoh_connect", "zenoh_listen"} & {p.name for p in cmd.params}}
