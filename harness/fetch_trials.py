@@ -42,7 +42,7 @@ from shared.environment import (
     load_environment,
 )
 from shared.errors import DomainError
-from shared.geometry import Box, Point2, Point3D, Pose2D
+from shared.geometry import Box, Point2, Point3D, Pose2D, mean_point
 from shared.messages import sim as m
 from shared.messages.coordinator import StartRequest
 from shared.messages.grounding import GRASP_TYPES, Person
@@ -393,11 +393,6 @@ def redetect(sim: Simulation, trial: Trial) -> tuple[Point3D, list[m.Detection]]
         return None
     seen = next(x for x in d if x.name == trial.obj.name)
     return Point3D(seen.x, seen.y, seen.z), [x for x in d if x.name != trial.obj.name]
-
-
-def mean_point(points: list[Point3D]) -> Point3D:
-    """The mean of independent detections of one object that has not moved."""
-    return Point3D(*(float(v) for v in np.mean([(q.x, q.y, q.z) for q in points], axis=0)))
 
 
 def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outcome:

@@ -78,6 +78,12 @@ class Wall(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, froze
     b: tuple[float, float]
 
 
+def mean_point(points: Sequence[Point3D]) -> Point3D:
+    """The mean of independent detections of one object that has not moved (a better estimate than any one)."""
+    n = len(points)
+    return Point3D(sum(q.x for q in points) / n, sum(q.y for q in points) / n, sum(q.z for q in points) / n)
+
+
 def wrap_deg(angle: float) -> float:
     """An angle in degrees wrapped to (-180, 180]."""
     a = math.fmod(angle, 360.0)

@@ -18,16 +18,18 @@ from services.coordinator.calls import Link, Preempted
 from services.coordinator.outcomes import (
     BLOCKED,
     FAILED,
+    FAILED_TYPES,
     FOUND,
     GRASP_ATTEMPTS,
     NOT_SEEN,
     REACHABLE,
+    SIGHTINGS,
     SUCCEEDED,
     UNREACHABLE,
 )
 from services.coordinator.statemachine import PREEMPTED, Context, State, UserDataView
 from shared.environment import Place
-from shared.geometry import Box, Point2, Point3D, Pose2D
+from shared.geometry import Box, Point2, Point3D, Pose2D, mean_point
 from shared.messages import grounding as g
 from shared.messages import kb, sim
 from shared.messages import planner as pl
@@ -187,31 +189,37 @@ class GroundGrasp(CallState[g.GraspRequest, g.GraspReply]):
     service, method, reply_type = "grounding-grasp", "ground", g.GraspReply
 
     def __init__(self, link: Link, obj: str, config: StartRequest) -> None:
-        super().__init__(link, input_keys=("robot", "people", "clutter", "detection"), output_keys=("grounding",))
+        super().__init__(link, input_keys=("robot", "people", "clutter", "detection", "object_yaw", FAILED_TYPES),
+                         output_keys=("grounding",))
         self.obj, self.config = obj, config
         self.around = True
 
     def request(self, ud: UserDataView) -> g.GraspRequest:
+        """Among the clutter seen (with the object's own yaw, so that a side grasp comes in square to it), the
+        people about and without the grasp types that failed; or, not `around`, as the thesis does."""
         c = self.config
         if not self.around:
             return g.GraspRequest(ud["robot"], object_id=self.obj, e_nav=c.e_nav, e_obj=c.e_obj, profile=c.profile)
-        robot, seen = ud["robot"], ud.get("detection")
+        robot, seen, clutter = ud["robot"], ud.get("detection"), ud.get("clutter", [])
         arrive_s = STARTUP_S + (math.hypot(seen.x - robot.x, seen.y - robot.y) / BASE_SPEED if seen is not None else 0.0)
         return g.GraspRequest(robot, object_id=self.obj, e_nav=c.e_nav, e_obj=c.e_obj, profile=c.profile,
-                              clutter=ud.get("clutter", []), people=ud.get("people", []), arrive_s=arrive_s)
+                              clutter=clutter, object_yaw=ud.get("object_yaw") if clutter else None,
+                              exclude_types=ud.get(FAILED_TYPES, []), people=ud.get("people", []), arrive_s=arrive_s)
 
     def execute(self, ud: UserDataView, ctx: Context) -> str:
-        """Ground among the clutter and the people seen; when they leave no grounding, ground as the thesis does
-        (an empty surface, nobody about): navigation still keeps clear of people and the grasp finds its way."""
+        """Ground among the clutter and the people seen, without the failed types; when they leave no grounding,
+        ground as the thesis does (an empty surface, nobody about, the HDZ-g ring from which every type reaches,
+        not one type's ring on a side the clutter closes): navigation still keeps clear of people and the grasp
+        finds its way."""
         self.around = True
         outcome = super().execute(ud, ctx)
-        if outcome == FAILED and (ud.get("clutter") or ud.get("people")):
+        if outcome == FAILED and (ud.get("clutter") or ud.get("people") or ud.get(FAILED_TYPES)):
             self.around = False
             outcome = super().execute(ud, ctx)
         return outcome
 
     def detail(self, request: g.GraspRequest) -> str:
-        return f"ground(near, base_region(grasp({self.obj})))"
+        return f"ground(near, base_region(grasp({self.obj})))" + (f" without {', '.join(request.exclude_types)}" if request.exclude_types else "")
 
     def keep(self, ud: UserDataView, reply: g.GraspReply) -> str:
         self.link.journal.findings.groundings.append(reply)
@@ -225,12 +233,14 @@ class CheckReach(CallState[g.ReachRequest, g.ReachReply]):
     service, method, reply_type = "grounding-grasp", "reach", g.ReachReply
 
     def __init__(self, link: Link, config: StartRequest) -> None:
-        super().__init__(link, outcomes=(REACHABLE, UNREACHABLE, FAILED), input_keys=("robot", "detection"))
+        super().__init__(link, outcomes=(REACHABLE, UNREACHABLE, FAILED), input_keys=("robot", "detection", "grounding"))
         self.config = config
 
     def request(self, ud: UserDataView) -> g.ReachRequest:
+        """Against the ring of the grasp types the grounding built the region from (the HDZ-g's with all four)."""
         c = self.config
-        return g.ReachRequest(ud["robot"], ud["detection"], e_nav=c.e_nav, e_obj=c.e_obj, profile=c.profile)
+        return g.ReachRequest(ud["robot"], ud["detection"], e_nav=c.e_nav, e_obj=c.e_obj, profile=c.profile,
+                              open_types=ud["grounding"].open_types)
 
     def detail(self, request: g.ReachRequest) -> str:
         return f"reach from {fmt_pose(request.pose)}"
@@ -303,7 +313,7 @@ class NavigateToGrasp(Navigate):
     is the experiments' time to reach."""
 
     def __init__(self, link: Link, approach: Approach, people_patience_s: float) -> None:
-        super().__init__(link, outcomes=(SUCCEEDED, FAILED, BLOCKED), input_keys=("grounding",))
+        super().__init__(link, outcomes=(SUCCEEDED, FAILED, BLOCKED, UNREACHABLE), input_keys=("grounding",))
         self.approach = approach
         self.patience_s = min(PEOPLE_WAIT_S, people_patience_s)
 
@@ -312,6 +322,10 @@ class NavigateToGrasp(Navigate):
         if self.approach == "pose":
             return sim.NavigateRequest(pose=grounding.pose, patience_s=self.patience_s)
         return sim.NavigateRequest(region=grounded_region_goal(grounding), patience_s=self.patience_s)
+
+    def refused(self, error: RpcError) -> str:
+        """No way to the goal (UNREACHABLE: the grasp may be grounded elsewhere), or another failure."""
+        return UNREACHABLE if error.code == "unreachable" else FAILED
 
     def blocked(self, reply: sim.NavigateReply) -> str:
         """People in the region or the way: BLOCKED, to ground again around them (the time held up is counted)."""
@@ -349,13 +363,16 @@ def grounded_region_goal(grounding: g.GraspReply) -> sim.RegionGoal:
 
 
 class Detect(CallState[sim.DetectRequest, sim.DetectReply]):
-    """Scan from here for the object: found (its measured centre kept) or not seen."""
+    """Scan from here for the object: found or not seen. Its sightings since it last may have moved (`fresh`: a
+    scan pose's, or the first after a failed grasp) are kept, and the detection is their mean; with the object's
+    footprint yaw and the clutter seen around it from here."""
 
     service, method, reply_type = "sim", "detect", sim.DetectReply
 
-    def __init__(self, link: Link, obj: str) -> None:
-        super().__init__(link, outcomes=(FOUND, NOT_SEEN, FAILED), output_keys=("detection", "clutter"))
-        self.obj = obj
+    def __init__(self, link: Link, obj: str, fresh: bool = True) -> None:
+        super().__init__(link, outcomes=(FOUND, NOT_SEEN, FAILED), input_keys=() if fresh else (SIGHTINGS,),
+                         output_keys=("detection", "clutter", "object_yaw", SIGHTINGS))
+        self.obj, self.fresh = obj, fresh
 
     def request(self, ud: UserDataView) -> sim.DetectRequest:
         return sim.DetectRequest(self.obj)
@@ -365,7 +382,10 @@ class Detect(CallState[sim.DetectRequest, sim.DetectReply]):
 
     def keep(self, ud: UserDataView, reply: sim.DetectReply) -> str:
         seen = next(d for d in reply.detections if d.name == self.obj)
-        ud["detection"] = self.link.journal.findings.detected = Point3D(seen.x, seen.y, seen.z)
+        sightings = [*([] if self.fresh else ud.get(SIGHTINGS, [])), Point3D(seen.x, seen.y, seen.z)]
+        ud[SIGHTINGS] = sightings
+        ud["detection"] = self.link.journal.findings.detected = mean_point(sightings)
+        ud["object_yaw"] = seen.yaw if seen.l > 0 and seen.w > 0 else None
         ud["clutter"] = clutter_around(seen, reply.detections)
         return FOUND
 

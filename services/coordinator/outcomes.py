@@ -29,3 +29,9 @@ COUNTERS = (REPLANS, REGROUNDINGS, GRASP_ATTEMPTS)
 """Userdata keys: how often the task planned again, grounded again and tried a grasp. The task starts them at
 0 in the root userdata; every container on the way to a state that counts declares them as input and output
 keys, so each count is visible where it is kept and comes back up for the task's result."""
+
+SIGHTINGS = "sightings"
+"""Userdata key: the detections of the object since it last may have moved (their mean is the detection)."""
+FAILED_TYPES = "failed_types"
+"""Userdata key: the grasp types that failed for the task's object (a grasp with them, or a drive to their goal):
+the grounding leaves them out."""

@@ -26,6 +26,7 @@ from services.coordinator.outcomes import (
     BLOCKED,
     EXHAUSTED,
     FAILED,
+    FAILED_TYPES,
     FOUND,
     GIVE_UP,
     GRASP_ATTEMPTS,
@@ -33,6 +34,7 @@ from services.coordinator.outcomes import (
     NOT_SEEN,
     REACHABLE,
     REGROUNDINGS,
+    SIGHTINGS,
     SUCCEEDED,
     UNREACHABLE,
 )
@@ -61,19 +63,20 @@ def tell_detected(link: Link, obj: str, workspace: str) -> TellKb:
 def search(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMachine:
     """move(base, near, workspace_of(Obj)) and search(Obj): ground the scan poses, then move and look pose by
     pose until the object is seen; tell the KB where it is (SUCCEEDED) or that it is not there (NOT_FOUND)."""
-    look = StateMachine(outcomes=(FOUND, NOT_SEEN, FAILED), input_keys=("scan_pose",), output_keys=("detection", "clutter"))
+    seen = ("detection", "clutter", "object_yaw", SIGHTINGS)
+    look = StateMachine(outcomes=(FOUND, NOT_SEEN, FAILED), input_keys=("scan_pose",), output_keys=seen)
     look.add("MOVE", NavigateToScanPose(link), {SUCCEEDED: "AT_WORKSPACE", FAILED: NOT_SEEN})
     look.add("AT_WORKSPACE", TellKb(link, lambda ud: kb.Moved(workspace)), {SUCCEEDED: "DETECT"})
     look.add("DETECT", Detect(link, obj))
     scan = Iterator(outcomes=(FOUND, EXHAUSTED, FAILED), items_key="scan_poses", item_key="scan_pose", body=look,
-                    continue_outcomes=(NOT_SEEN,), output_keys=("detection", "clutter", "scan_pose"), body_label="POSE")
+                    continue_outcomes=(NOT_SEEN,), output_keys=(*seen, "scan_pose"), body_label="POSE")
 
     def found_from(ud: UserDataView, ctx: Context) -> str:
         """Note the scan pose the object was seen from."""
         link.journal.findings.found_from = ud["scan_pose"]
         return SUCCEEDED
 
-    sm = StateMachine(outcomes=(SUCCEEDED, NOT_FOUND, FAILED), output_keys=("detection", "clutter"))
+    sm = StateMachine(outcomes=(SUCCEEDED, NOT_FOUND, FAILED), output_keys=seen)
     sm.add("LOCALISE", Localise(link), {SUCCEEDED: "GROUND_SCAN_POSES"})
     sm.add("GROUND_SCAN_POSES", GroundScan(link, obj, workspace, config.profile), {SUCCEEDED: "SCAN"})
     sm.add("SCAN", scan, {FOUND: "FOUND", EXHAUSTED: "TELL_NOT_FOUND"})
@@ -85,9 +88,11 @@ def search(link: Link, obj: str, workspace: str, config: StartRequest) -> StateM
 
 def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMachine:
     """move(base, near, Obj) as in Fig. 4.9: ground the grasp region from the KB's location among the clutter seen
-    and the people about, move into it (or to the exact pose p*, asked for or when the region cannot be entered),
-    detect the object again and tell the KB, then check the reach from here; below the threshold, ground again from
-    the new detection, up to `max_regroundings` times. People who keep the base out of the region or off the way
+    and the people about, move into it (or to the exact pose p*, asked for or when the region cannot be entered;
+    when neither can be reached and the region was one grasp type's, ground without that type), detect the object
+    again and tell the KB the mean of its sightings (not seen from here: the earlier ones), then check the reach
+    from here against the ring of the types grounded; below the threshold, ground again from the new detection, up
+    to `max_regroundings` times. People who keep the base out of the region or off the way
     past the simulator's patience make it ground again around them, until they have done so for
     `people_patience_s` in all: then the fetch fails naming who stood there."""
 
@@ -111,17 +116,31 @@ def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> Stat
         ud[REGROUNDINGS] += 1
         return AGAIN
 
+    def other_type(ud: UserDataView, ctx: Context) -> str:
+        """The base cannot get where the one grasp type grounded works: ground without it (AGAIN), unless the
+        region was built from several types (GIVE_UP, with the drive's reason)."""
+        grounded = ud["grounding"].open_types
+        if len(grounded) != 1:
+            return GIVE_UP
+        ud[FAILED_TYPES] = [*ud.get(FAILED_TYPES, []), *grounded]
+        ud[REGROUNDINGS] += 1
+        return AGAIN
+
     move = "MOVE" if config.approach == "region" else "MOVE_TO_POSE"
-    keys = ("detection", "clutter", REGROUNDINGS)
-    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=keys, output_keys=("robot", *keys))
+    keys = ("detection", "clutter", "object_yaw", SIGHTINGS, FAILED_TYPES, REGROUNDINGS)
+    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=keys, output_keys=("robot", "grounding", *keys))
     sm.add("LOCALISE", Localise(link), {SUCCEEDED: "SENSE_PEOPLE"})
     sm.add("SENSE_PEOPLE", SensePeople(link), {SUCCEEDED: "GROUND_REGION"})
     sm.add("GROUND_REGION", GroundGrasp(link, obj, config), {SUCCEEDED: move})
     if config.approach == "region":
-        sm.add("MOVE", NavigateToGrasp(link, "region", config.people_patience_s), {SUCCEEDED: "DETECT", FAILED: "MOVE_TO_POSE", BLOCKED: "PEOPLE"})
-    sm.add("MOVE_TO_POSE", NavigateToGrasp(link, "pose", config.people_patience_s), {SUCCEEDED: "DETECT", BLOCKED: "PEOPLE"})
+        sm.add("MOVE", NavigateToGrasp(link, "region", config.people_patience_s),
+               {SUCCEEDED: "DETECT", FAILED: "MOVE_TO_POSE", UNREACHABLE: "MOVE_TO_POSE", BLOCKED: "PEOPLE"})
+    sm.add("MOVE_TO_POSE", NavigateToGrasp(link, "pose", config.people_patience_s),
+           {SUCCEEDED: "DETECT", BLOCKED: "PEOPLE", UNREACHABLE: "OTHER_TYPE"})
+    sm.add("OTHER_TYPE", FunctionState(other_type, (AGAIN, GIVE_UP), input_keys=("grounding", FAILED_TYPES, REGROUNDINGS),
+                                       output_keys=(FAILED_TYPES, REGROUNDINGS)), {AGAIN: "GROUND_REGION", GIVE_UP: FAILED})
     sm.add("PEOPLE", FunctionState(around_people, (AGAIN, GIVE_UP)), {AGAIN: "LOCALISE", GIVE_UP: FAILED})
-    sm.add("DETECT", Detect(link, obj), {FOUND: "TELL_DETECTED", NOT_SEEN: FAILED})
+    sm.add("DETECT", Detect(link, obj, fresh=False), {FOUND: "TELL_DETECTED", NOT_SEEN: "LOCALISE_HERE"})
     sm.add("TELL_DETECTED", tell_detected(link, obj, workspace), {SUCCEEDED: "LOCALISE_HERE"})
     sm.add("LOCALISE_HERE", Localise(link), {SUCCEEDED: "CHECK_REACH"})
     sm.add("CHECK_REACH", CheckReach(link, config), {REACHABLE: SUCCEEDED, UNREACHABLE: "REGROUND"})
@@ -131,20 +150,29 @@ def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> Stat
 
 
 def grasp(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMachine:
-    """grasp(Obj) from where the approach left the base; on failure ground again, re-approach and retry, up to
-    `max_grasp_attempts` grasps in all, then fail with the last reason."""
+    """grasp(Obj) from where the approach left the base; on failure detect the object again from here (the grasp
+    may have moved it) and tell the KB, leave out the grasp type that failed when the region was built from that one
+    type, ground again, re-approach and retry, up to `max_grasp_attempts` grasps in all, then fail with the last reason."""
 
     def retry(ud: UserDataView, ctx: Context) -> str:
-        """Re-approach and grasp again (AGAIN) unless the attempts are used up (GIVE_UP, with the reason)."""
+        """Try again (AGAIN) without the type grounded for the failed grasp, unless the attempts are used up (GIVE_UP,
+        with the reason)."""
         if ud[GRASP_ATTEMPTS] >= config.max_grasp_attempts:
             link.journal.fail(f"no grasp of {obj} after {ud[GRASP_ATTEMPTS]} attempts; last: {link.journal.findings.reason}")
             return GIVE_UP
+        if len(grounded := ud["grounding"].open_types) == 1:
+            ud[FAILED_TYPES] = [*ud.get(FAILED_TYPES, []), *grounded]
         return AGAIN
 
     counters = (GRASP_ATTEMPTS, REGROUNDINGS)  # the re-approach grounds again too
-    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=("robot", "detection", "clutter", *counters), output_keys=counters)
+    seen = ("detection", "clutter", "object_yaw", SIGHTINGS)
+    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=("robot", "grounding", FAILED_TYPES, *seen, *counters),
+                      output_keys=(FAILED_TYPES, *counters))
     sm.add("GRASP", Grasp(link, obj), {SUCCEEDED: "TELL_GRASPED", FAILED: "RETRY"})
-    sm.add("RETRY", FunctionState(retry, (AGAIN, GIVE_UP), input_keys=(GRASP_ATTEMPTS,)), {AGAIN: "REAPPROACH", GIVE_UP: FAILED})
+    sm.add("RETRY", FunctionState(retry, (AGAIN, GIVE_UP), input_keys=(GRASP_ATTEMPTS, "grounding", FAILED_TYPES),
+                                  output_keys=(FAILED_TYPES,)), {AGAIN: "DETECT_AGAIN", GIVE_UP: FAILED})
+    sm.add("DETECT_AGAIN", Detect(link, obj), {FOUND: "TELL_DETECTED", NOT_SEEN: "REAPPROACH"})
+    sm.add("TELL_DETECTED", tell_detected(link, obj, workspace), {SUCCEEDED: "REAPPROACH"})
     sm.add("REAPPROACH", approach(link, obj, workspace, config), {SUCCEEDED: "GRASP"})
     sm.add("TELL_GRASPED", TellKb(link, lambda ud: kb.Grasped(obj)))
     return sm

@@ -47,7 +47,7 @@ def answer_grasp(req: GraspRequest) -> GraspReply:
     profile = load_profile(req.profile)
     check_obstacles(req.clutter, [], [])
     obstacles = Obstacles(req.furniture, req.cylinders, req.walls, person_capsules(req.people, req.arrive_s))
-    g = ground_grasp(req.object, req.robot, obstacles, profile, e, req.clutter, req.object_yaw)
+    g = ground_grasp(req.object, req.robot, obstacles, profile, e, req.clutter, req.object_yaw, req.exclude_types)
     p, r = g.pose, g.region
     return GraspReply(
         pose=Pose2D(p.x, p.y, p.yaw),

@@ -48,6 +48,8 @@ class GraspRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
     object_yaw: float | None = None
     """The object's own footprint yaw (deg), if known: a side grasp comes in only square to one of its faces, and the
     region is then built per grasp type (docs/clutter.md)."""
+    exclude_types: list[GraspTypeName] = []
+    """Grasp types to leave out (a grasp with them failed): the region is built from the others (docs/clutter.md)."""
     people: list[Person] = []
     arrive_s: float = 0.0
     """People around and the time until the robot arrives: each is an obstacle grown along their velocity over
