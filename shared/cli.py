@@ -21,6 +21,31 @@ from shared.command_table import BENCHES, COMMANDS
 from shared.errors import DomainError
 
 
+def discover(exports: str) -> dict[str, tuple[str, click.Command]]:
+    """What the modules that may export commands (the backbone's, harness/cli.py, each services/<name>/cli.py)
+    export in their list `exports` ("commands" or "benches"), by name, with the exporting module: what the
+    command table must list."""
+    import pkgutil
+
+    import services
+
+    found: dict[str, tuple[str, click.Command]] = {}
+    for mod in ("shared.backbone_cli", "shared.secure.cli", "harness.cli") + tuple(
+        f"services.{m.name}.cli" for m in pkgutil.iter_modules(services.__path__) if m.ispkg
+    ):
+        try:
+            module = importlib.import_module(mod)
+        except ModuleNotFoundError as exc:
+            if exc.name == mod:
+                continue
+            raise
+        for cmd in getattr(module, exports, []):
+            if cmd.name in found:
+                raise click.ClickException(f"{exports} {cmd.name!r} exported by both {found[cmd.name][0]} and {mod}")
+            found[str(cmd.name)] = (mod, cmd)
+    return found
+
+
 class LazyGroup(click.Group):
     """A group whose commands are imported on first use from the module `table` names for them (exported in the
     module's list called `exports`); its help lists them with the table's one-line help, importing none."""
@@ -34,11 +59,13 @@ class LazyGroup(click.Group):
         return sorted({*self.commands, *self.table})
 
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
-        if cmd_name not in self.commands and cmd_name in self.table:
-            module = importlib.import_module(self.table[cmd_name][0])
-            for cmd in getattr(module, self.exports):
-                if cmd.name == cmd_name:
-                    self.add_command(cmd)
+        if cmd_name not in self.commands:
+            if cmd_name in self.table:
+                found = {cmd.name: cmd for cmd in getattr(importlib.import_module(self.table[cmd_name][0]), self.exports)}
+            else:  # missing from the table (tests/test_layout.py says so): still found, by importing every module
+                found = {name: cmd for name, (_, cmd) in discover(self.exports).items()}
+            if cmd_name in found:
+                self.add_command(found[cmd_name], cmd_name)
         return self.commands.get(cmd_name)
 
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:

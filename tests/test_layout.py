@@ -1,11 +1,17 @@
 """The house rules of the layout: no service imports another service, and shared/ imports no service, so each
 service stays its own process with its own folder (what two services share lives in shared/, harnesses that
-drive several live in harness/)."""
+drive several live in harness/); every command a services/<name>/cli.py or harness/cli.py exports is listed in
+`srs`'s command table."""
 
 from __future__ import annotations
 
 import ast
 from pathlib import Path
+
+import click
+
+from shared.cli import discover
+from shared.command_table import BENCHES, COMMANDS
 
 ROOT = Path(__file__).resolve().parents[1]
 SERVICES = sorted(p.name for p in (ROOT / "services").iterdir() if (p / "__init__.py").is_file())
@@ -45,3 +51,15 @@ def test_the_check_sees_an_import(tmp_path: Path) -> None:
     module = tmp_path / "m.py"
     module.write_text("import os\nfrom services.kb.service import build\ndef f():\n    import services.sim.world\n")
     assert _imported_services(module) == {"kb", "sim"}
+
+
+def test_the_command_table_lists_exactly_what_discovery_finds_with_its_one_line_help() -> None:
+    """A command added, renamed or re-worded in a cli.py needs its line in shared/command_table.py, where `srs` finds
+    it without importing every module (and `srs --help` lists it)."""
+    for kind, table in (("commands", COMMANDS), ("benches", BENCHES)):
+        found = discover(kind)
+        assert {name: module for name, (module, _) in found.items()} == {n: m for n, (m, _) in table.items()}, kind
+        for name, (_, cmd) in found.items():
+            assert table[name][1] == cmd.get_short_help_str(limit=10**6), (kind, name)
+            stand_in = click.Command(name, help=table[name][1])
+            assert all(stand_in.get_short_help_str(n) == cmd.get_short_help_str(n) for n in range(10, 200)), (kind, name)

@@ -3,89 +3,56 @@ and a command that imports only its own module."""
 
 from __future__ import annotations
 
-import importlib
 import json
 import os
-import pkgutil
 import subprocess
 import sys
+from pathlib import Path
 
 import click
 
-import services
-from shared.cli import bench, main
+from shared.cli import LazyGroup, bench, discover, main
 from shared.command_table import BENCHES, COMMANDS
 
+ROOT = Path(__file__).resolve().parents[2]
 HEAVY = ["numpy", "zenoh", "pybullet", "pyoxigraph", "shapely", "matplotlib", "mcap", "msgspec", "rich"]
 COMMAND_MODULES = sorted({module for module, _ in (*COMMANDS.values(), *BENCHES.values())})
 
 
-def discover() -> dict[str, dict[str, tuple[str, click.Command]]]:
-    """What every module that may export commands exports (the backbone's, harness/cli.py, each
-    services/<name>/cli.py), by list ("commands", "benches") and name, with the exporting module."""
-    found: dict[str, dict[str, tuple[str, click.Command]]] = {"commands": {}, "benches": {}}
-    for mod in ("shared.backbone_cli", "shared.secure.cli", "harness.cli") + tuple(
-        f"services.{m.name}.cli" for m in pkgutil.iter_modules(services.__path__) if m.ispkg
-    ):
-        try:
-            module = importlib.import_module(mod)
-        except ModuleNotFoundError as exc:
-            if exc.name == mod:
-                continue
-            raise
-        for kind, named in found.items():
-            for cmd in getattr(module, kind, []):
-                assert cmd.name not in named, f"{kind} {cmd.name!r} exported by {named[cmd.name][0]} and {mod}"
-                named[cmd.name] = (mod, cmd)
-    return found
-
-
-def _srs(code: str, *args: str) -> subprocess.CompletedProcess[str]:
-    """Run `srs ARGS` in a fresh process (80 columns), then `code`, even when srs exits."""
-    script = f"import sys\nfrom shared.cli import main\ntry:\n    main({list(args)!r}, prog_name='srs')\nfinally:\n    {code}"
-    return subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60,
-                          env=os.environ | {"COLUMNS": "80"})
-
-
-def _loaded(out: subprocess.CompletedProcess[str]) -> list[str]:
-    """The modules the run reported as loaded (its last line)."""
+def _srs(watched: list[str], *args: str) -> tuple[str, list[str]]:
+    """Run `srs ARGS` in a fresh process (80 columns): what it printed, and which of `watched` it had imported."""
+    script = (f"import json, sys\nfrom shared.cli import main\ntry:\n    main({list(args)!r}, prog_name='srs')\n"
+              f"finally:\n    print(json.dumps([m for m in {watched!r} if m in sys.modules]))")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60,
+                         env=os.environ | {"COLUMNS": "80"})
     assert out.returncode == 0, out.stderr
-    return json.loads(out.stdout.splitlines()[-1])
+    *printed, loaded = out.stdout.splitlines()
+    return "\n".join(printed), json.loads(loaded)
 
 
-def test_help_imports_nothing_heavy():
-    out = _srs(f"print(__import__('json').dumps([m for m in {HEAVY!r} if m in sys.modules]))", "--help")
-    assert _loaded(out) == []
-
-
-def test_the_command_table_lists_exactly_what_discovery_finds_with_its_one_line_help():
-    found = discover()
-    for kind, table in (("commands", COMMANDS), ("benches", BENCHES)):
-        assert {name: module for name, (module, _) in found[kind].items()} == {n: m for n, (m, _) in table.items()}, kind
-        for name, (_, cmd) in found[kind].items():
-            assert table[name][1] == cmd.get_short_help_str(limit=10**6), (kind, name)
-            stand_in = click.Command(name, help=table[name][1])
-            assert all(stand_in.get_short_help_str(n) == cmd.get_short_help_str(n) for n in range(10, 200)), (kind, name)
+def test_help_and_a_small_plan_import_nothing_heavy():
+    assert _srs(HEAVY, "--help")[1] == []
+    gripper = ROOT / "services/planner/benchmarks/ipc/gripper"
+    printed, loaded = _srs(HEAVY, "plan", "--domain", str(gripper / "domain.pddl"), "--problem", str(gripper / "task01.pddl"))
+    assert "; 11 steps" in printed and loaded == []
 
 
 def test_help_lists_every_command_as_click_would_without_importing_any():
-    found = discover()
-    for path, eager in (((), click.Group(commands={n: c for n, (_, c) in found["commands"].items()} | {"bench": bench})),
-                        (("bench",), click.Group(commands={n: c for n, (_, c) in found["benches"].items()}))):
+    commands, benches = ({n: c for n, (_, c) in discover(kind).items()} for kind in ("commands", "benches"))
+    for path, eager in (((), click.Group(commands=commands | {"bench": bench})), (("bench",), click.Group(commands=benches))):
         ctx = click.Context(eager, terminal_width=78)  # what click makes of 80 columns
         formatter = ctx.make_formatter()
         eager.format_commands(ctx, formatter)
         assert "plan" in formatter.getvalue() or "planner" in formatter.getvalue()
-        out = _srs(f"print(__import__('json').dumps([m for m in {COMMAND_MODULES!r} if m in sys.modules]))", *path, "--help")
-        assert formatter.getvalue() in out.stdout, (path, out.stdout)
-        assert _loaded(out) == [], path
+        printed, loaded = _srs(COMMAND_MODULES, *path, "--help")
+        assert formatter.getvalue().rstrip("\n") in printed, (path, printed)
+        assert loaded == [], path
 
 
 def test_a_command_imports_only_its_own_module():
-    loaded = f"print(__import__('json').dumps([m for m in {COMMAND_MODULES!r} if m in sys.modules]))"
-    assert _loaded(_srs(loaded, "plan", "--help")) == ["services.planner.cli"]
-    assert _loaded(_srs(loaded, "bench", "planner", "--help")) == ["services.planner.cli"]
-    assert _loaded(_srs(loaded, "fetch", "--help")) == ["services.coordinator.cli"]
+    assert _srs(COMMAND_MODULES, "plan", "--help")[1] == ["services.planner.cli"]
+    assert _srs(COMMAND_MODULES, "bench", "planner", "--help")[1] == ["services.planner.cli"]
+    assert _srs(COMMAND_MODULES, "fetch", "--help")[1] == ["services.coordinator.cli"]
 
 
 def test_an_unknown_command_is_refused_in_one_line():
@@ -104,3 +71,10 @@ def test_status_without_a_router_says_nothing_is_alive():
     out = subprocess.run([sys.executable, "-m", "shared.cli", "status", "--connect", "tcp/127.0.0.1:1", "--json"],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 1 and "no Zenoh router at tcp/127.0.0.1:1" in out.stderr
+
+
+def test_a_command_missing_from_the_table_is_still_found():
+    group = LazyGroup(table={n: e for n, e in COMMANDS.items() if n != "plan"}, exports="commands")
+    ctx = click.Context(group)
+    assert "plan" not in group.list_commands(ctx)
+    assert group.get_command(ctx, "plan").name == "plan" and group.get_command(ctx, "nosuch") is None
