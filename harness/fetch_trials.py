@@ -20,6 +20,7 @@ import shapely
 from rich.table import Table
 
 from services.grounding.baselines import naive_pose, sampled_pose, srs_pose
+from services.grounding.clutter import FailedFrom
 from services.grounding.frs import working_heading
 from services.grounding.grasp import ground_grasp, reach_check
 from services.grounding.obstacles import Obstacles
@@ -291,13 +292,20 @@ def make_trials(n: int, seed: int, tick: Callable[[], None] = lambda: None) -> l
         sim.close()
 
 
-def clutter_boxes(trial: Trial, seen: list[m.Detection]) -> list[Box]:
+def clutter_boxes(trial: Trial, seen: Iterable[m.Detection]) -> list[Box]:
     """The clutter the robot saw, as the grounding takes it: the detected centre, the class's size and yaw
     (what the KB knows of an object class), the top height over the supporting surface."""
     by_name = {c.name: c for c in trial.clutter}
     top = scene(trial.env).env.piece(trial.obj.parent).h
     return [Box(d.name, d.x, d.y, by_name[d.name].yaw, by_name[d.name].l, by_name[d.name].w, top + by_name[d.name].h)
             for d in seen if d.name in by_name]
+
+
+def remember(known: dict[str, m.Detection], seen: Iterable[m.Detection]) -> dict[str, m.Detection]:
+    """What the robot knows of the other objects after a detection: everything seen before, each at its latest
+    sighting. One view sees only part of the clutter (the rest stands behind the target or another object), and
+    what it does not see has not gone."""
+    return {**known, **{d.name: d for d in seen}}
 
 
 def error_budget(trial: Trial, seen: Point3D, per_type: bool) -> float:
@@ -317,12 +325,13 @@ def people_seen(sim: Simulation) -> list[Person]:
 
 
 def ground(method: str, sim: Simulation, trial: Trial, seen: Point3D, robot: Pose2D, samples: int, clutter: list[Box] | None = None,
-           people: list[Person] | None = None, exclude: tuple[str, ...] = ()) -> Goal:
+           people: list[Person] | None = None, exclude: tuple[str, ...] = (), failed: tuple[FailedFrom, ...] = (), sweep: bool = True) -> Goal:
     """Where `method` sends the base to grasp the object detected at `seen`, the robot believing it is at `robot`;
     ours also knows, in the hard world, the `clutter` it saw around the object and the target's footprint yaw (as
-    the KB knows an object's class and pose), so it grounds per grasp type, and the grasp types that failed
-    (`exclude`) and the `people` walking about, each an obstacle grown along their velocity until the robot gets
-    there (services/grounding/people.py); the baselines do not look."""
+    the KB knows an object's class and pose), so it grounds per grasp type, the grasp types whose goal the base
+    could not reach (`exclude`), the bearings grasps of a type `failed` from, and the `people` walking about, each
+    an obstacle grown along their velocity until the robot gets there (services/grounding/people.py); the
+    baselines do not look."""
     sc, profile = scene(trial.env), sim_profile()
     if method in ("ours", "ours-pose"):
         boxes = clutter or []
@@ -333,7 +342,7 @@ def ground(method: str, sim: Simulation, trial: Trial, seen: Point3D, robot: Pos
             arrive_s = DEFAULTS_TIME.startup_s + math.hypot(seen.x - robot.x, seen.y - robot.y) / DEFAULTS_TIME.speed
             env = sc.env
             obstacles = Obstacles([f.box() for f in env.furniture], env.cylinders, env.walls, person_capsules(people, arrive_s))
-        g = ground_grasp(seen, robot, obstacles, profile, e, boxes, trial.obj.yaw if per_type else None, exclude)
+        g = ground_grasp(seen, robot, obstacles, profile, e, boxes, trial.obj.yaw if per_type else None, exclude, failed, sweep)
         pose = Pose2D(g.pose.x, g.pose.y, g.pose.yaw)
         region = region_goal(g.region.polygon, pose, (seen.x, seen.y), profile.working_direction_deg) if method == "ours" else None
         return Goal(pose, region, e, tuple(g.open_types))
@@ -395,6 +404,11 @@ def redetect(sim: Simulation, trial: Trial) -> tuple[Point3D, list[m.Detection]]
     return Point3D(seen.x, seen.y, seen.z), [x for x in d if x.name != trial.obj.name]
 
 
+def bearing(pose: Pose2D, obj: Point3D) -> float:
+    """The bearing (deg) of a base pose seen from the object."""
+    return math.degrees(math.atan2(pose.y - obj.y, pose.x - obj.x))
+
+
 def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outcome:
     """One method on one trial, as the coordinator runs a fetch: scan and detect, ground, drive, (ours) detect again
     from where it stands and re-check the reach against the detections (thesis Figs. 4.3 and 4.9, eq. 4.4),
@@ -410,11 +424,11 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
         return Outcome(trial.index, trial.env, method, False, "not seen from any scan pose", "scan")
     seen, others = found
     sightings = [seen]
-    clutter = clutter_boxes(trial, others)
+    known = remember({}, others)
     detected = (seen.x, seen.y)
     times: list[float] = []
     reach_s, fallbacks, regroundings, attempts, people_regroundings = 0.0, 0, 0, 0, 0
-    failed_types: tuple[str, ...] = ()
+    failed: tuple[FailedFrom, ...] = ()
     ours = method in ("ours", "ours-pose")
 
     goal: Goal | None = None
@@ -427,31 +441,34 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
                        sim.closer_moves)
 
     unseen = False  # the people left no grounding, or only one the base cannot reach: ground once without them, as the coordinator does
+    relax = 0  # the clutter model left no grounding: ground once without its conservative part (the top grasp's sweep), then as on an empty surface, keeping what failed
     while True:
         robot = sim.localise().pose
         around = people_seen(sim) if ours and people_regroundings and not unseen else []  # re-grounding after a person blocked the way
+        clutter = [] if relax > 1 else clutter_boxes(trial, known.values())
         unseen = False
         t = time.perf_counter()
         try:
-            goal = ground(method, sim, trial, seen, robot, samples, clutter, around, failed_types)
+            goal = ground(method, sim, trial, seen, robot, samples, clutter, around, (), failed, relax == 0)
         except DomainError as exc:
             times.append(time.perf_counter() - t)
             if around:
                 unseen = True
                 continue
-            if clutter or failed_types:  # the clutter model is conservative: ground again as on an empty surface
-                clutter, failed_types, regroundings = [], (), regroundings + 1
+            if clutter:  # the clutter model is conservative: ground again with less of it
+                relax, regroundings = relax + 1, regroundings + 1
                 continue
             return outcome(False, f"no grounding: {exc}", "ground", attempts > 0)
         times.append(time.perf_counter() - t)
+        relax = 0
         try:
             duration, fell_back, blocked_by = drive(sim, goal)
         except SimFailure as exc:
             if around:
                 unseen = True
                 continue
-            if ours and len(goal.open_types) == 1:  # the base cannot get where this type works: ground for another
-                failed_types, regroundings = failed_types + goal.open_types, regroundings + 1
+            if ours and len(goal.open_types) == 1:  # the base cannot get where this type works from there: ground for it elsewhere, or for another
+                failed, regroundings = failed + (FailedFrom(goal.open_types[0], bearing(goal.pose, seen)),), regroundings + 1
                 continue
             return outcome(False, f"cannot drive there: {exc.message}", "drive", attempts > 0)
         reach_s, fallbacks = reach_s + duration, fallbacks + fell_back
@@ -465,7 +482,7 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
             if again is not None:
                 sightings.append(again[0])
                 seen = mean_point(sightings)
-                clutter = clutter_boxes(trial, again[1]) if clutter else clutter
+                known = remember(known, again[1])
             check = reach_check(sim.localise().pose, seen, sim_profile(), goal.e, goal.open_types)
             if not check.grasp_here and regroundings < DEFAULTS.max_regroundings:
                 regroundings += 1
@@ -476,11 +493,12 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
         except SimFailure as exc:
             if ours and attempts < DEFAULTS.max_grasp_attempts:
                 regroundings += 1
-                if len(goal.open_types) == 1:
-                    failed_types += goal.open_types
-                again = redetect(sim, trial)  # the failed grasp may have moved the object
+                if len(goal.open_types) == 1:  # this type does not work from here: ground for it elsewhere, or for another
+                    failed += (FailedFrom(goal.open_types[0], bearing(sim.localise().pose, seen)),)
+                again = redetect(sim, trial)  # the failed grasp may have moved the object, and the clutter
                 if again is not None:
                     seen, sightings = again[0], [again[0]]
+                    known = remember(known, again[1])
                 continue
             return outcome(False, f"grasp failed: {exc.message}", f"grasp: {exc.phase or 'motion'}")
         return outcome(True, "grasped", "")

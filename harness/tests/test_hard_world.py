@@ -11,7 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from harness.cli import bench_fetch
-from harness.fetch_trials import ENVIRONMENTS, run_trials, stats
+from harness.fetch_trials import ENVIRONMENTS, remember, run_trials, stats
 from harness.hard_world import (
     CLUTTER_COUNT,
     CLUTTER_RADIUS,
@@ -23,6 +23,7 @@ from harness.hard_world import (
     make_hard_trials,
     save_trials,
 )
+from shared.messages import sim as m
 
 
 @pytest.fixture(scope="module")
@@ -114,3 +115,22 @@ def test_a_failure_picture_frames_whole_what_the_failure_is_about(trials: list, 
 
     path = draw_failure(t, far, tmp_path / "far.png")
     assert path.stat().st_size > 10_000 and not plt.get_fignums()  # drawn, and the figure closed
+
+
+def test_what_one_view_missed_is_remembered_from_another() -> None:
+    first = [m.Detection("Box1", "Box", 1.0, 0.0, 0.9), m.Detection("Box2", "Box", 1.2, 0.0, 0.9)]
+    known = remember(remember({}, first), [m.Detection("Box2", "Box", 1.25, 0.0, 0.9), m.Detection("Box3", "Box", 1.1, 0.2, 0.9)])
+    assert sorted(known) == ["Box1", "Box2", "Box3"], "Box1, hidden from the second view, has not gone"
+    assert known["Box2"].x == 1.25, "each at its latest sighting"
+
+
+LOST = Path(__file__).with_name("hard_seed0_lost.json")
+"""Trials 5, 25, 35, 40 and 47 of `srs bench fetch --world hard --trials 60 --seed 0`, which ours lost at 5c4d05b: the
+clutter seen from one view only, a failed type dropped from every bearing and then an empty surface's grounding
+sent back to where it had failed, a top grasp closed far off square to the box and dropped."""
+
+
+def test_ours_grasps_the_trials_it_lost_to_forgotten_clutter_and_repeated_failures() -> None:
+    lost = load_trials(LOST)
+    outcomes = run_trials(lost, ["ours"])
+    assert [o.trial for o in outcomes if not o.success] == [], [(o.trial, o.reason) for o in outcomes if not o.success]

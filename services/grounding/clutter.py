@@ -53,6 +53,24 @@ SQUARE_TOL_DEG = 6.0
 """How far off square to a face of the target a side grasp may come in. The simulated hand plans a side grasp of
 the milk box up to 9 deg off square and not at 12 deg (its palm meets the corner, services/sim/tests/
 test_frs_motion.py); 6 deg keeps a base e_nav = 5 cm off at 0.8 m (3.6 deg of bearing) inside that."""
+TOP_SQUARE_TOL_DEG = 28.0
+"""How far off square to a face of the target a top grasp may close. The simulated fingers pinch the milk box from
+above and hold it through the retreat up to 33 deg off square; at 36-45 deg they close on its vertical edges, it
+pivots and is dropped on the way to the carry pose (services/sim/tests/test_grasp_motion.py); 28 deg keeps a base
+e_nav = 5 cm off at 0.65 m (4.4 deg of bearing) inside that."""
+FAILED_HALF_WIDTH_DEG = 12.0
+"""A grasp type that failed from a base at some bearing is closed this far either side of it: what stopped the arm
+(a 7 cm box 0.1-0.25 m from the object, in a corridor 0.16 m wide) stops it over about that much bearing, and the
+base's own error (5 cm at 0.8 m, 3.6 deg) lies inside it."""
+
+
+@dataclass(frozen=True)
+class FailedFrom:
+    """A grasp with this type failed from a base standing at this bearing (deg) from the object, or the base could
+    not get there."""
+
+    grasp_type: str
+    bearing_deg: float
 
 
 @dataclass(frozen=True)
@@ -112,18 +130,30 @@ def _outline_points(boxes: Sequence[Box]) -> np.ndarray:
     return np.concatenate(out) if out else np.zeros((0, 3))
 
 
-def openings(obj: Point3D, clutter: Sequence[Box], target_yaw: float | None = None) -> Openings:
+def openings(obj: Point3D, clutter: Sequence[Box], target_yaw: float | None = None, failed: Sequence[FailedFrom] = (),
+             sweep: bool = True) -> Openings:
     """The grasp types each bearing leaves open around the object at `obj` among `clutter` (footprints with
     their top heights) and, if its footprint's yaw (deg) is given, square to its faces (a box whose sides both fit
-    between the open fingers, as every object of the maps does); all open with neither."""
+    between the open fingers, as every object of the maps does), less FAILED_HALF_WIDTH_DEG either side of where a
+    grasp of a type has `failed`; all open with none of these. Without `sweep` the top grasp's sweep is left out:
+    it hits at some distances of the base only (docs/clutter.md), where the rest of the model holds at all."""
+    gaps = _clutter_openings(obj, clutter, target_yaw, sweep)
+    for f in failed:
+        off = (gaps.bearings - f.bearing_deg + 180.0) % 360.0 - 180.0
+        gaps.open[f.grasp_type] &= np.abs(off) > FAILED_HALF_WIDTH_DEG
+    return gaps
+
+
+def _clutter_openings(obj: Point3D, clutter: Sequence[Box], target_yaw: float | None, sweep: bool) -> Openings:
+    """The openings that clutter and the target's squareness leave (openings(), before the failed grasps)."""
     bearings = np.arange(0.0, 360.0, BEARING_STEP_DEG)
-    square = np.ones(bearings.size, dtype=bool)
+    square = top_square = np.ones(bearings.size, dtype=bool)
     if target_yaw is not None:
-        off = (bearings - target_yaw + 45.0) % 90.0 - 45.0
-        square = np.abs(off) <= SQUARE_TOL_DEG
+        off = np.abs((bearings - target_yaw + 45.0) % 90.0 - 45.0)
+        square, top_square = off <= SQUARE_TOL_DEG, off <= TOP_SQUARE_TOL_DEG
     pts = _outline_points(clutter)
     if len(pts) == 0:
-        return Openings(bearings, {t: np.ones(bearings.size, dtype=bool) if t == "top" else square.copy() for t in GRASP_TYPES})
+        return Openings(bearings, {t: top_square.copy() if t == "top" else square.copy() for t in GRASP_TYPES})
     dx, dy = pts[:, 0] - obj.x, pts[:, 1] - obj.y
     side_high = pts[:, 2] > obj.z - SIDE_CLEAR_BELOW
     along, across = _towards(dx, dy, bearings)
@@ -133,9 +163,9 @@ def openings(obj: Point3D, clutter: Sequence[Box], target_yaw: float | None = No
     for t, (a, c) in turned.items():
         out[t] = _clear(((a >= -SIDE_BEHIND) & (a <= SIDE_LENGTH) & (np.abs(c) <= SIDE_HALF_WIDTH) & side_high) | forearm) & square
     fingers = (np.abs(along) <= TOP_HALF_ALONG) & (np.abs(across) <= TOP_HALF_ACROSS) & (pts[:, 2] > obj.z + TOP_FINGERS_ABOVE)
-    sweep = ((along >= TOP_SWEEP_ALONG[0]) & (along <= TOP_SWEEP_ALONG[1]) & (np.abs(across) >= TOP_SWEEP_ACROSS[0])
+    swept = sweep & ((along >= TOP_SWEEP_ALONG[0]) & (along <= TOP_SWEEP_ALONG[1]) & (np.abs(across) >= TOP_SWEEP_ACROSS[0])
              & (np.abs(across) <= TOP_SWEEP_ACROSS[1]) & (pts[:, 2] > obj.z + TOP_SWEEP_ABOVE))
-    out["top"] = _clear(fingers | sweep)
+    out["top"] = _clear(fingers | swept) & top_square
     return Openings(bearings, {t: out[t] for t in GRASP_TYPES})
 
 

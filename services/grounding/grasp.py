@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from services.grounding.clutter import openings
+from services.grounding.clutter import FailedFrom, openings
 from services.grounding.cutsets import CutSets
 from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import reachability
@@ -54,22 +54,25 @@ def _rank(cuts: CutSets) -> float:
 
 
 def ground_grasp(obj: Point3D, robot: Pose2D, obstacles: Obstacles, profile: RobotProfile, e: float,
-                 clutter: Sequence[Box] = (), target_yaw: float | None = None, exclude: Sequence[str] = ()) -> GraspGrounding:
+                 clutter: Sequence[Box] = (), target_yaw: float | None = None, exclude: Sequence[str] = (),
+                 failed: Sequence[FailedFrom] = (), sweep: bool = True) -> GraspGrounding:
     """Ground a grasp of the object at `obj` among `obstacles`, error budget e = e_nav + e_obj. With nothing known
     of the surface this is the thesis's construction on the HDZ-g. Objects of `clutter` on the same surface, the
-    target's own footprint yaw and the types already `exclude`d (a grasp with them failed) close grasp types by
-    bearing (clutter.py); then each open type's own ring, less the bearings where it is closed, is ranked by its
+    target's own footprint yaw, the types already `exclude`d (the base could not reach where they work) and the
+    bearings a grasp of a type `failed` from close grasp types by bearing (clutter.py; the top grasp's sweep only
+    with `sweep`); then each open type's own ring, less the bearings where it is closed, is ranked by its
     sampled c* (then the wider ring, then the order of GRASP_TYPES), and the best that has a pose gives p* and R*
     (docs/clutter.md)."""
     layer = profile.layer_at(obj.z)
-    if not clutter and target_yaw is None and not exclude:
+    if not clutter and target_yaw is None and not exclude and not failed:
         reach_of_margin(e, layer)
         return _ground_on(CutSets(obj.x, obj.y, layer, obstacles, (robot.x, robot.y)), robot, profile, e, list(GRASP_TYPES))
-    gaps = openings(obj, clutter, target_yaw)
+    gaps = openings(obj, clutter, target_yaw, failed, sweep)
     open_types = [t for t in gaps.types if t not in exclude]
     if not open_types:
+        tried = [*exclude, *(f"{f.grasp_type} from {f.bearing_deg:.0f} deg" for f in failed)]
         raise NoCollisionFreePose(f"clutter blocks every grasp type of the object at ({obj.x:g}, {obj.y:g}) from every side"
-                                  + (f" left untried ({', '.join(exclude)} failed)" if exclude else ""))
+                                  + (f" left untried ({', '.join(tried)} failed)" if tried else ""))
     why: list[str] = []
     ranked: list[tuple[float, float, int, CutSets, str]] = []
     for k, t in enumerate(open_types):

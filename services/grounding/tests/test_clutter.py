@@ -11,7 +11,15 @@ import pytest
 import shapely
 
 from services.grounding.answers import answer_grasp
-from services.grounding.clutter import BEARING_STEP_DEG, SQUARE_TOL_DEG, Openings, openings
+from services.grounding.clutter import (
+    BEARING_STEP_DEG,
+    FAILED_HALF_WIDTH_DEG,
+    SQUARE_TOL_DEG,
+    TOP_SQUARE_TOL_DEG,
+    FailedFrom,
+    Openings,
+    openings,
+)
 from services.grounding.errors import NoCollisionFreePose
 from services.grounding.grasp import ground_grasp
 from services.grounding.obstacles import Obstacles
@@ -62,11 +70,14 @@ def test_a_box_beside_the_object_closes_the_approaches_that_pass_it() -> None:
     assert short.open["top"].all() and not short.open["front"][at(0)], "a box lower than the finger tips stops only side grasps"
 
 
-def test_a_side_grasp_is_open_only_square_to_the_target() -> None:
+def test_a_grasp_is_open_only_near_square_to_the_target() -> None:
+    """Side grasps within SQUARE_TOL_DEG of square to a face; the top grasp, whose fingers close across the bearing,
+    within TOP_SQUARE_TOL_DEG (before, it was open all round, and far off square the box was dropped)."""
     gaps = openings(OBJ, [], target_yaw=30.0)
-    assert gaps.open["top"].all()
-    for t in ("front", "left", "right"):
-        assert [int(b) for b in gaps.bearings[gaps.open[t]]] == [b for b in range(0, 360, 2) if abs((b - 30 + 45) % 90 - 45) <= SQUARE_TOL_DEG]
+    for t, tol in (("front", SQUARE_TOL_DEG), ("left", SQUARE_TOL_DEG), ("right", SQUARE_TOL_DEG), ("top", TOP_SQUARE_TOL_DEG)):
+        assert [int(b) for b in gaps.bearings[gaps.open[t]]] == [b for b in range(0, 360, 2) if abs((b - 30 + 45) % 90 - 45) <= tol]
+    assert not gaps.open["top"][at(75)] and gaps.open["top"][at(50)]
+    assert openings(OBJ, []).open["top"].all(), "with the target's yaw unknown nothing closes it"
 
 
 def test_the_base_stands_only_where_the_chosen_grasp_type_is_open() -> None:
@@ -114,3 +125,38 @@ def test_clutter_that_closes_everything_is_a_clear_error() -> None:
 def test_the_request_and_reply_carry_clutter_and_open_types() -> None:
     req = scene(milk("Bottle1", 0.15, 0.0))
     assert msgspec.json.decode(msgspec.json.encode(req), type=GraspRequest) == req
+
+
+def test_a_type_that_failed_from_a_bearing_is_closed_around_it_only() -> None:
+    gaps = openings(OBJ, [], failed=[FailedFrom("top", 180.0), FailedFrom("front", 0.0)])
+    off = np.abs((gaps.bearings - 180.0 + 180.0) % 360.0 - 180.0)
+    assert (gaps.open["top"] == (off > FAILED_HALF_WIDTH_DEG)).all()
+    assert not gaps.open["front"][at(0)] and gaps.open["front"][at(180)] and gaps.open["front"][at(90)]
+    assert gaps.open["left"][at(0)], "the other types stay open where they were"
+
+
+def test_a_failed_grasp_sends_the_base_to_another_bearing_for_the_same_type() -> None:
+    """After grasps failed from where the grounding sent the base, the next grounding does not stand there again:
+    it keeps a type that is open elsewhere, on another bearing (before, a failed type was dropped everywhere, and
+    once both working types had failed an empty surface's grounding sent the base back to where it had failed)."""
+    profile, robot = load_profile("sim"), Pose2D(0, 0, 0)
+    first = ground_grasp(OBJ, robot, Obstacles([TABLE]), profile, 0.025, (), 0.0)
+    where = math.degrees(math.atan2(first.pose.y - OBJ.y, first.pose.x - OBJ.x))
+    assert first.open_types == ["front"]
+    failed = [FailedFrom("front", where), FailedFrom("top", where)]
+    again = ground_grasp(OBJ, robot, Obstacles([TABLE]), profile, 0.025, (), 0.0, failed=failed)
+    assert again.open_types in (["front"], ["top"]), "the types stay open on other bearings"
+    pts = np.vstack([[[again.pose.x, again.pose.y]], shapely.get_coordinates(again.region.polygon)])
+    off = np.abs((np.degrees(np.arctan2(pts[:, 1] - OBJ.y, pts[:, 0] - OBJ.x)) - where + 180.0) % 360.0 - 180.0)
+    assert (off >= FAILED_HALF_WIDTH_DEG - BEARING_STEP_DEG / 2 - 1e-6).all(), "pose and region keep out of the failed wedge"
+
+
+def test_without_the_sweep_a_top_grasp_opens_where_only_the_sweep_closed_it() -> None:
+    """The top grasp's sweep hits at some distances of the base only; the model without it keeps every other
+    closure (docs/clutter.md), so a grounding the whole model leaves no room for can be tried with less of it."""
+    box = [milk("Bottle1", 0.15, 0.0)]
+    whole, lenient = openings(OBJ, box), openings(OBJ, box, sweep=False)
+    assert not whole.open["top"][at(40)] and lenient.open["top"][at(40)]
+    assert (lenient.open["front"] == whole.open["front"]).all() and not lenient.open["front"][at(0)]
+    fingers = openings(OBJ, [milk("Bottle1", 0.0, 0.1, h=0.25)], sweep=False)
+    assert not fingers.open["top"][at(0)], "the fingers' own closure stays"

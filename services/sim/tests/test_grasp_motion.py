@@ -15,8 +15,10 @@ from services.sim.bench import OBJECT, exp1_region, ring_band
 from services.sim.errors import SimFailure
 from services.sim.grasp_motion import Failed, GraspMotion
 from services.sim.simulation import Simulation
-from shared.environment import GraspableObject, load_scenario
+from shared.environment import GraspableObject, Scenario, load_scenario
+from shared.geometry import Pose2D
 from shared.messages import sim as m
+from shared.profile import load_profile
 
 PHASES = ["plan", "to pre-grasp", "approach", "close", "lift", "retreat"]
 
@@ -92,3 +94,25 @@ def test_a_weak_grip_slips_on_the_lift(sim: Simulation) -> None:
     assert err.value.phase == "lift" and "slipped" in err.value.reason, err.value
     assert [ph.name for ph in err.value.done] == ["to pre-grasp", "approach", "close", "lift"]
     assert world.object_position("MilkBox0").z < 1.0
+
+
+@pytest.mark.parametrize(("off_square", "holds"), [(0.0, True), (30.0, True), (39.0, False)])
+def test_a_top_grasp_holds_near_square_and_drops_far_off_it(off_square: float, holds: bool) -> None:
+    """The fingers pinch the milk box from above across the base's bearing: within about 33 deg of square to its faces
+    they hold it to the carry pose; at 39 deg they close on its vertical edges, it pivots and is dropped on the way
+    (what services/grounding/clutter.py's TOP_SQUARE_TOL_DEG is read off)."""
+    milk = GraspableObject("MilkBox0", "MilkBox", "Dresser1", 2.851, 0.347, 0.07, 0.07, 0.2)
+    sim = Simulation()
+    try:
+        sim.reset(m.ResetRequest(inline=Scenario("top-square", "salford-house", Pose2D(5.0, 1.0, 90.0), [milk])))
+        a = math.radians(90.0 + off_square)
+        x, y = milk.x + 0.65 * math.cos(a), milk.y + 0.65 * math.sin(a)
+        facing = math.degrees(math.atan2(milk.y - y, milk.x - x)) + load_profile("sim").working_direction_deg
+        sim.world.robot.set_base(Pose2D(x, y, facing))
+        if holds:
+            assert sim.grasp(m.GraspRequest("MilkBox0", "top")).grasp_type == "top"
+        else:
+            with pytest.raises(SimFailure, match="dropped on the retreat"):
+                sim.grasp(m.GraspRequest("MilkBox0", "top"))
+    finally:
+        sim.close()
