@@ -79,7 +79,8 @@ def _one_call(client: Client, kind: Kind, payloads: list[bytes], i: int) -> None
 def callers(endpoint: str, kind: Kind, threads: int, payloads: list[bytes], seconds: float, ready: Any, go: Any,
             results: Any) -> None:
     """A process of `threads` callers of one kind, calling back to back for `seconds` once `go` is set; puts
-    (kind, latencies in s, error codes, records sent, records dropped) on `results`."""
+    (kind, latencies in s, error codes, records sent, records dropped, seconds until its last call ended) on
+    `results`."""
     session = open_client(endpoint)
     emitter = ExchangeEmitter(session, f"bench-load-{kind}")
     client = Client(session, f"bench-load-{kind}", emitter)
@@ -106,14 +107,15 @@ def callers(endpoint: str, kind: Kind, threads: int, payloads: list[bytes], seco
     try:
         ready.set()
         go.wait()
-        deadline = time.monotonic() + seconds
-        workers = [threading.Thread(target=loop, args=(k * 13, deadline)) for k in range(threads)]
+        started = time.monotonic()
+        workers = [threading.Thread(target=loop, args=(k * 13, started + seconds)) for k in range(threads)]
         for w in workers:
             w.start()
         for w in workers:
             w.join()
+        busy = time.monotonic() - started
         emitter.close()
-        results.put((kind, latencies, dict(errors), emitter.sent, emitter.dropped))
+        results.put((kind, latencies, dict(errors), emitter.sent, emitter.dropped, busy))
     finally:
         session.close()
 
@@ -140,15 +142,26 @@ def kb_cpu(pid: int) -> dict[str, float]:
 @dataclass
 class Slice:
     """What one run of the callers gave, raw, to be merged with the other slices of its cell: per kind of caller
-    its latencies (s) and error codes, records sent and lost, wall time, the KB's CPU figures, the load average."""
+    its latencies (s), error codes and seconds calling, records sent and lost, the KB's CPU figures, the load
+    average."""
 
     latencies: dict[Kind, list[float]]
     errors: dict[Kind, Counter[str]]
+    busy_s: dict[Kind, float]
     records_sent: int
     records_dropped: int
-    wall_s: float
     kb: dict[str, float]
     load_average_1min: tuple[float, float]
+
+
+def collect(results: Any, count: int, timeout: float) -> dict[Kind, tuple[Any, ...]]:
+    """The `count` caller processes' results by the kind each one reports: they arrive in the order the processes
+    finish, which is not the order they were started in (filed by arrival, a grounding's latencies were a read's)."""
+    got: dict[Kind, tuple[Any, ...]] = {}
+    for _ in range(count):
+        result = results.get(timeout=timeout)
+        got[result[0]] = result
+    return got
 
 
 def run_slice(endpoint: str, client: Client, n: int, sparql: bool, seconds: float, work: dict[Kind, list[bytes]]) -> Slice:
@@ -166,31 +179,29 @@ def run_slice(endpoint: str, client: Client, n: int, sparql: bool, seconds: floa
     before = _drops(client)
     kb_pid = client.call("kb", "_health", HealthRequest(), Health).pid
     cpu_before, load_before = kb_cpu(kb_pid), os.getloadavg()[0]
-    started = time.perf_counter()
     go.set()
-    got = {kind: results.get(timeout=seconds + 120) for kind, _ in kinds}
-    wall = time.perf_counter() - started
+    got = collect(results, len(kinds), seconds + 120)
     cpu = {k: v - cpu_before[k] for k, v in kb_cpu(kb_pid).items()}
     load_after = os.getloadavg()[0]
     for p in procs:
         p.join(30)
     time.sleep(1.0)  # the records' last flight to the recorder
     after = _drops(client)
-    return Slice({k: g[1] for k, g in got.items()}, {k: Counter(g[2]) for k, g in got.items()},
+    return Slice({k: g[1] for k, g in got.items()}, {k: Counter(g[2]) for k, g in got.items()}, {k: g[5] for k, g in got.items()},
                  sum(g[3] for g in got.values()), sum(g[4] for g in got.values()) + sum(after[k] - before[k] for k in after),
-                 wall, cpu, (load_before, load_after))
+                 cpu, (load_before, load_after))
 
 
 def cell(n: int, sparql: bool, slices: list[Slice]) -> dict[str, Any]:
     """One cell's figures from its slices: calls/s, percentiles and errors per kind, the KB's CPU per read, records."""
-    wall = sum(s.wall_s for s in slices)
     out: dict[str, Any] = {"callers": n, "with_sparql": sparql, "slices": len(slices),
                            "load_average_1min": [min(x for s in slices for x in s.load_average_1min),
                                                  max(x for s in slices for x in s.load_average_1min)]}
     for kind in slices[0].latencies:
         latencies = [x for s in slices for x in s.latencies[kind]]
         stats = percentiles(latencies) if latencies else {"p50_ms": 0.0, "p99_ms": 0.0, "mean_ms": 0.0, "n": 0}
-        out[kind] = {"calls_per_s": len(latencies) / wall, **stats, "errors": dict(sum((s.errors[kind] for s in slices), Counter()))}
+        busy = sum(s.busy_s[kind] for s in slices)  # its own calling time: a SPARQL call ending late is not the reads'
+        out[kind] = {"calls_per_s": len(latencies) / busy, **stats, "errors": dict(sum((s.errors[kind] for s in slices), Counter()))}
     cpu = {k: sum(s.kb[k] for s in slices) for k in slices[0].kb}
     reads = max(out["read"]["n"], 1)
     out["kb"] = {**cpu, "cpu_ms_per_read": cpu["kb_cpu_s"] * 1e3 / reads, "wait_ms_per_read": cpu["kb_wait_s"] * 1e3 / reads}

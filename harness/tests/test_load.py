@@ -4,9 +4,13 @@ one JSON object on its last line, with both cells of one caller count measured s
 from __future__ import annotations
 
 import json
+import multiprocessing as mp
 import os
 import subprocess
 import sys
+from multiprocessing.queues import Queue
+
+from harness.load import collect
 
 
 def test_bench_load_measures_reads_and_groundings_without_and_with_sparql() -> None:
@@ -30,3 +34,12 @@ def test_bench_load_measures_reads_and_groundings_without_and_with_sparql() -> N
     ratio = figures["read_p99_ratio_callers_2"]
     assert ratio == figures["kb_read_p99_ratio_worst"] > 0
     assert figures["targets"] == {"kb_read_p99_ratio_max": 2.0}
+
+
+def test_results_are_filed_by_the_kind_each_caller_process_reports() -> None:
+    results: Queue[tuple[str, list[float], dict[str, int], int, int, float]] = mp.get_context("spawn").Queue()
+    latencies = {"sparql": [2.0], "read": [0.002], "ground": [0.03]}
+    for kind in ("sparql", "read", "ground"):  # in the order the processes finished, not the order they started in
+        results.put((kind, latencies[kind], {}, 1, 0, 30.0))
+    got = collect(results, 3, 10.0)
+    assert {kind: g[1] for kind, g in got.items()} == latencies
