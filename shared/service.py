@@ -56,8 +56,13 @@ class ServiceContext:
     """Everything a service's build function and handlers need."""
 
     def __init__(self, name: str, session: zenoh.Session, data_dir: Path, options: dict[str, str], workers: int = 4,
-                 instance: str | None = None) -> None:
+                 instance: str | None = None, robots: tuple[str, ...] = (), shared: dict[str, Any] | None = None) -> None:
         self.name = name
+        self.robots = robots
+        """Every robot this process serves the service for, one context each (a fleet in one world); () for one."""
+        self.shared: dict[str, Any] = {} if shared is None else shared
+        """What the contexts of one process serving several robots share (their one world)."""
+        self.owns_session = True
         self.instance = instance or uuid.uuid4().hex[:8]
         self.session = session
         self._options = options
@@ -169,6 +174,23 @@ class ServiceContext:
         for pub in self._publishers.values():
             pub.undeclare()
         self.emitter.close()
+        if self.owns_session:
+            self.session.close()
+
+
+class ServiceGroup:
+    """One process serving a service for several robots on one session: a context per robot (its own name
+    <name>/<robot>, keys, methods, tokens and records), all built over one shared world (`ctx.shared`)."""
+
+    def __init__(self, contexts: list[ServiceContext], session: zenoh.Session) -> None:
+        self.contexts, self.session = contexts, session
+        self.instance = contexts[0].instance
+        self.data_dir = contexts[0].data_dir.parent
+
+    def close(self) -> None:
+        """Close every robot's context (the last built first), then the session."""
+        for ctx in reversed(self.contexts):
+            ctx.close()
         self.session.close()
 
 
@@ -180,12 +202,45 @@ def open_service(name: str, build: Build, endpoint: str = DEFAULT_ENDPOINT, opti
 
     With `robot`, a service of that robot: it is `<name>/<robot>` (keys srs/v1/<name>/<robot>/...), and its calls
     to `robot_services` (the robot's own: sim, coordinator) go to theirs of the same robot."""
+    session = open_client(endpoint, connect_timeout_ms, zenoh_config)
+    try:
+        return _build(name, build, session, options, data_root, instance, robot, robot_services)
+    except BaseException:
+        session.close()
+        raise
+
+
+def open_fleet_service(name: str, build: Build, robots: tuple[str, ...], endpoint: str = DEFAULT_ENDPOINT,
+                       options: dict[str, str] | None = None, data_root: Path | None = None, connect_timeout_ms: int = 10_000,
+                       zenoh_config: Path | None = None, instance: str | None = None,
+                       robot_services: tuple[str, ...] = ()) -> ServiceGroup:
+    """One process serving `name` for each of `robots` (sim/r1, sim/r2, ...), as open_service would for each robot,
+    on one session: the builds share `ctx.shared`, so the robots' bodies live in one world."""
+    session = open_client(endpoint, connect_timeout_ms, zenoh_config)
+    shared: dict[str, Any] = {}
+    contexts: list[ServiceContext] = []
+    try:
+        instance = instance or uuid.uuid4().hex[:8]
+        for robot in robots:
+            contexts.append(_build(name, build, session, options, data_root, instance, robot, robot_services, robots, shared))
+    except BaseException:
+        for ctx in reversed(contexts):
+            ctx.close()
+        session.close()
+        raise
+    return ServiceGroup(contexts, session)
+
+
+def _build(name: str, build: Build, session: zenoh.Session, options: dict[str, str] | None, data_root: Path | None,
+           instance: str | None, robot: str | None, robot_services: tuple[str, ...], robots: tuple[str, ...] = (),
+           shared: dict[str, Any] | None = None) -> ServiceContext:
+    """Build the service on an open session (left open on failure) and declare it alive."""
     aliases = {s: f"{s}/{robot}" for s in robot_services} if robot else {}
     name = aliases.get(name, f"{name}/{robot}" if robot else name)
     data_dir = (data_root or Path(os.environ.get("SRS_DATA", "var"))) / name
     data_dir.mkdir(parents=True, exist_ok=True)
-    session = open_client(endpoint, connect_timeout_ms, zenoh_config)
-    ctx = ServiceContext(name, session, data_dir, dict(options or {}), instance=instance)
+    ctx = ServiceContext(name, session, data_dir, dict(options or {}), instance=instance, robots=robots, shared=shared)
+    ctx.owns_session = False
     ctx.client.aliases.update(aliases)
     try:
         ctx.serve_builtins()
@@ -195,4 +250,5 @@ def open_service(name: str, build: Build, endpoint: str = DEFAULT_ENDPOINT, opti
     except BaseException:
         ctx.close()
         raise
+    ctx.owns_session = not robots
     return ctx

@@ -7,20 +7,33 @@ A move is committed in the order of the robots' clocks (the fleet's caller steps
 behind), so every track a move is checked against is known up to at least the move's start: a move that would
 come within CLEARANCE of another robot waits (yields to the moves committed before it), and a robot standing
 still in the way is driven round (`around`: the map with the standing robots as round obstacles).
+
+Live (the sim service serving several robots, `srs up --robots r1,r2`), the robots' calls come when their
+coordinators make them, not in the order of their clocks, so a robot's navigation meets the others where their
+bodies are now (`live`: walkers standing there, looked at again at every paced step, as crowd.py drives among
+people); an unpaced drive holds the world's one lock throughout, so the others do stand meanwhile. A robot's
+`reset` (`reset_one`) loads the world for every robot only when the map changes; on the same map the objects go
+back where the scenario puts them (but those another robot holds or carries) and only that robot starts afresh.
 """
 
 from __future__ import annotations
 
 import bisect
+import functools
 import math
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+import msgspec
+
+from services.sim.crowd import CLEARANCE as WALKER_CLEARANCE
 from services.sim.crowd import gap
+from services.sim.errors import SimFailure
 from services.sim.human import HumanWalk
 from services.sim.navigation import Disc, NavMap
 from services.sim.robot import BASE_RADIUS, Robot
-from services.sim.simulation import Simulation
+from services.sim.simulation import Simulation, checked_scenario
 from services.sim.world import World
 from shared.environment import Scenario
 from shared.geometry import Pose2D
@@ -33,6 +46,11 @@ CLEARANCE = 0.35
 CHECK_STEP_S = 0.1
 """Sim seconds between two moments of a planned move checked against the other robots' tracks."""
 KEPT_MAPS = 64
+START_GAP = WALKER_CLEARANCE + 0.25
+"""How far apart (edge to edge) robots start in a live world: outside each other's clearance as walkers."""
+START_WITHIN = 3.0
+"""How far from the scenario's start pose a robot of a live world may start (m)."""
+START_GRID = 0.25
 
 
 @dataclass(frozen=True)
@@ -107,13 +125,20 @@ class BodyView:
 class Fleet:
     """Robots `names` in one world: `reset` loads a scenario with every robot at its own start pose."""
 
-    def __init__(self, names: Sequence[str]) -> None:
+    def __init__(self, names: Sequence[str], gui: bool = False, pace: float = 0.0) -> None:
         if not names or len(set(names)) != len(names):
             raise ValueError(f"a fleet needs distinct robot names, got {list(names)}")
-        first = Simulation()
-        self.bodies = {n: Body(n, first if k == 0 else Simulation()) for k, n in enumerate(names)}
+        first = Simulation(gui=gui, pace=pace)
+        self.bodies = {n: Body(n, first if k == 0 else Simulation(pace=pace)) for k, n in enumerate(names)}
         self.first = first
+        for body in self.bodies.values():
+            body.sim.lock = first.lock  # one world, one lock, from the start
+        self.resetting = threading.Lock()
+        """Held through a live robot's reset: two robots' first resets must not both load the world."""
         self._maps: dict[tuple[tuple[float, float], ...], NavMap] = {}
+        self.loaded = False
+        self.closest = math.inf
+        """The smallest gap (edge to edge) between two bodies seen since the world was loaded (`observe`)."""
 
     def reset(self, scenario: Scenario, starts: Sequence[Pose2D]) -> None:
         """Load `scenario` (its robot pose is the first robot's) and start every other robot at its pose."""
@@ -138,6 +163,8 @@ class Fleet:
             body.times, body.points = [], []
             body.mark()
         self._maps.clear()
+        self.loaded, self.closest = True, math.inf
+        self.observe()
 
     def others(self, name: str) -> list[Track]:
         """Every other robot's track."""
@@ -179,6 +206,116 @@ class Fleet:
     def close(self) -> None:
         """Disconnect the shared world."""
         self.first.close()
+
+    # ---- a live shared world -----------------------------------------------------------------
+
+    def live(self, name: str) -> None:
+        """Make robot `name`'s navigation keep clear of the others where their bodies are now, and note the gaps
+        between the bodies at every moment of its drives (wrapping the watcher it has now)."""
+        sim = self.bodies[name].sim
+        sim.fellows = functools.partial(self.standing_now, name)
+        shown = sim.watch
+
+        def watch(t: float, arm: bool) -> None:
+            self.observe()
+            if shown is not None:
+                shown(t, arm)
+
+        sim.watch = watch
+
+    def poses(self) -> dict[str, Pose2D]:
+        """Where every robot's body is now (none before the world is loaded)."""
+        with self.first.lock:
+            if not self.loaded:
+                return {}
+            return {n: b.sim.world.robot.base_pose() for n, b in self.bodies.items() if b.sim.world is not None}
+
+    def standing_now(self, name: str) -> list[HumanWalk]:
+        """The other robots where their bodies are now, as walkers standing there."""
+        return [Track(((p.x, p.y),), 1.0, 0.0, BASE_RADIUS, name=f"robot {n}") for n, p in self.poses().items() if n != name]
+
+    def observe(self) -> None:
+        """Note the smallest gap between two robots' bodies now."""
+        spots = list(self.poses().values())
+        for k, a in enumerate(spots):
+            for b in spots[k + 1:]:
+                self.closest = min(self.closest, math.dist((a.x, a.y), (b.x, b.y)) - 2 * BASE_RADIUS)
+
+    def spot(self, near: Pose2D, taken: Sequence[Pose2D]) -> Pose2D:
+        """Where a robot starts near `near`: the nearest point of a START_GRID grid within START_WITHIN, clear of the
+        map and START_GAP (edge to edge) from every pose in `taken`, that a drive from `near` reaches at most 1 m
+        longer than straight (not behind a wall)."""
+        nav = self.first.nav
+        assert nav is not None
+        n = int(START_WITHIN / START_GRID)
+        offsets = sorted(((i * START_GRID, j * START_GRID) for i in range(-n, n + 1) for j in range(-n, n + 1)), key=lambda c: math.hypot(*c))
+        for dx, dy in offsets:
+            x, y = near.x + dx, near.y + dy
+            if nav.blocker(x, y) is not None or any(math.dist((x, y), (t.x, t.y)) - 2 * BASE_RADIUS < START_GAP for t in taken):
+                continue
+            if dx or dy:
+                try:
+                    if nav.to_pose((near.x, near.y), (x, y)).length > math.hypot(dx, dy) + 1.0:
+                        continue
+                except SimFailure:
+                    continue
+            return Pose2D(x, y, near.yaw)
+        raise SimFailure("unavailable", f"no room for robot within {START_WITHIN:g} m of ({near.x:.2f}, {near.y:.2f}): the others stand there")
+
+    def reset_one(self, name: str, req: m.ResetRequest) -> m.ResetReply:
+        """Robot `name`'s reset in a live world: a new map (or the first reset) loads it for every robot, each at
+        its own spot near the scenario's start; on the map loaded, the objects go back where the scenario puts
+        them (but those the other robots hold or carry) and only this robot starts afresh, the others go on."""
+        with self.resetting:
+            return self._reset_one(name, req)
+
+    def _reset_one(self, name: str, req: m.ResetRequest) -> m.ResetReply:
+        scenario, env = checked_scenario(req)
+        body = self.bodies[name]
+        if not self.loaded or self.first.world is None or self.first.world.env != env:
+            return self._load(name, req)
+        body.sim.stop_flag.set()
+        with body.sim.driving, self.first.lock:
+            world = self.first.world
+            carried = {o for n, b in self.bodies.items() if n != name for o in (*b.sim.tray, *([b.sim.holding] if b.sim.holding else []))}
+            for obj in list(world.objects):
+                if obj not in carried:
+                    world.remove_object(obj)
+            truth = self.first.truth  # every robot's one dict
+            kept = {o: truth[o] for o in carried}
+            truth.clear()
+            truth.update(kept)
+            heights = {f.name: f.h for f in env.furniture}
+            for placed in scenario.truth:
+                if placed.name not in carried:
+                    world.add_object(placed, heights[placed.parent] + placed.h / 2)
+                    truth[placed.name] = placed
+            start = self.spot(scenario.robot, [b.sim.world.robot.base_pose() for n, b in self.bodies.items() if n != name and b.sim.world])
+            body.sim.begin(scenario, truth, start, scenario.seed + list(self.bodies).index(name))
+            body.times, body.points = [], []
+            body.mark()
+            return m.ResetReply(scenario.name, env.name, start, [o.name for o in scenario.truth if o.name not in carried], 0.0, 0.0)
+
+    def _load(self, name: str, req: m.ResetRequest) -> m.ResetReply:
+        """Load the scenario's world for every robot (their drives stopped first): `name` nearest the start."""
+        for b in self.bodies.values():
+            b.sim.stop_flag.set()
+        others = [b.sim.driving for b in self.bodies.values() if b.sim is not self.first]
+        for lock in others:
+            lock.acquire()
+        try:
+            self.loaded = False  # until every robot stands in the new world
+            reply = self.first.reset(req)  # the world and the map, validated
+            scenario = self.first.scenario
+            assert scenario is not None
+            starts: dict[str, Pose2D] = {}
+            for n in sorted(self.bodies, key=lambda n: n != name):
+                starts[n] = self.spot(scenario.robot, list(starts.values()))
+            self.reset(scenario, [starts[n] for n in self.bodies])
+        finally:
+            for lock in others:
+                lock.release()
+        return msgspec.structs.replace(reply, robot=starts[name])
 
 
 def closest_approaches(tracks: Sequence[Track], t0: float, t1: float, step: float = 0.1) -> list[tuple[str, str, float, int, int]]:

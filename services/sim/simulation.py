@@ -58,6 +58,22 @@ def disc(rng: np.random.Generator, radius: float) -> tuple[float, float]:
     return r * math.cos(a), r * math.sin(a)
 
 
+def checked_scenario(req: m.ResetRequest) -> tuple[Scenario, Environment]:
+    """The scenario a reset asks for and its map, every object on furniture of the map (SimFailure if not)."""
+    if (req.inline is None) == (not req.scenario):
+        raise SimFailure("bad_request", "give exactly one of scenario (a name) and inline (a Scenario)")
+    try:
+        scenario = req.inline if req.inline is not None else load_scenario(req.scenario)
+        env = load_environment(scenario.env)
+    except ValueError as exc:
+        raise SimFailure("not_found", str(exc)) from exc
+    parents = {f.name for f in env.furniture}
+    for obj in scenario.truth:
+        if obj.parent not in parents:
+            raise SimFailure("bad_request", f"object {obj.name} stands on unknown furniture {obj.parent!r} of {env.name}")
+    return scenario, env
+
+
 class Simulation:
     """A running scenario: world, navigation map, noise generator, clock, what is held and on the tray.
     `pace` is the real-time factor of navigation (wall seconds per sim second = 1/pace); 0 is at once."""
@@ -92,6 +108,9 @@ class Simulation:
         self.epoch_ns = 0
         """The wall-clock time (ns) that sim time 0 of this scenario stands for on the logs' timeline."""
         self.watch: Watcher | None = None
+        self.fellows: Callable[[], list[HumanWalk]] = list
+        """The other robots of a shared world as walkers standing where they are now (fleet.py sets it): navigation
+        keeps its clearance from them as from people, looking again at every paced step."""
         self.boot = uuid.uuid4().hex[:12]
         """This process's restart identity, in every state (a restarted simulator has a new one)."""
 
@@ -99,17 +118,8 @@ class Simulation:
 
     def reset(self, req: m.ResetRequest) -> m.ResetReply:
         """Load a scenario (by name or inline): build its world, place the truth objects and the robot."""
-        if (req.inline is None) == (not req.scenario):
-            raise SimFailure("bad_request", "give exactly one of scenario (a name) and inline (a Scenario)")
-        try:
-            scenario = req.inline if req.inline is not None else load_scenario(req.scenario)
-            env = load_environment(scenario.env)
-        except ValueError as exc:
-            raise SimFailure("not_found", str(exc)) from exc
+        scenario, env = checked_scenario(req)
         parents = {f.name: f.h for f in env.furniture}
-        for obj in scenario.truth:
-            if obj.parent not in parents:
-                raise SimFailure("bad_request", f"object {obj.name} stands on unknown furniture {obj.parent!r} of {env.name}")
         self.stop_flag.set()
         with self.driving, self.lock:
             self._build(env)
@@ -234,8 +244,10 @@ class Simulation:
                 turn = wrap_deg(goal.yaw - start.yaw)
                 duration = self.time.travel(path.length, turn, exact)
                 self.stop_flag.clear()
-                crowd = CrowdDrive(path, goal, start, exact, self.time, self.sim_time, self.people, self.nav,
-                                   functools.partial(self._round, req), req.patience_s or PATIENCE_S) if self.people else None
+                fellows = self.fellows()
+                walks = [*self.people, *fellows] if fellows else self.people  # people alone: delayed in place
+                crowd = CrowdDrive(path, goal, start, exact, self.time, self.sim_time, walks, self.nav,
+                                   functools.partial(self._round, req), req.patience_s or PATIENCE_S) if walks else None
             if crowd is not None:
                 return self._among_people(crowd)
             driven = self._drive(start, path, turn, duration)
@@ -254,6 +266,7 @@ class Simulation:
         "blocked", after PATIENCE_S without progress; the closest gap is kept for the reports."""
         assert self.world is not None
         sim0, wall0 = self.sim_time, time.monotonic()
+        people = len(self.people) if crowd.people is not self.people else None  # the walks' first, the robots after
         with self.lock:
             self.moving = self.pace > 0.0
         try:
@@ -261,6 +274,8 @@ class Simulation:
             while going and not stopped:
                 stopped = self.pace > 0.0 and self.stop_flag.wait(PACE_STEP_S)
                 with self.lock:
+                    if people is not None:
+                        crowd.people[people:] = self.fellows()  # where the other robots got to meanwhile
                     until = math.inf if self.pace <= 0.0 else sim0 + (time.monotonic() - wall0) * self.pace
                     while going and crowd.t < until - 1e-9:
                         going = crowd.step()
@@ -270,6 +285,8 @@ class Simulation:
                     self.world.robot.set_base(crowd.pose())
                     self._carry()
                     self._advance(crowd.t - self.sim_time, people_done=True)
+                    if people is not None:
+                        self.people = crowd.people[:people]
         finally:
             with self.lock:
                 self.moving = False
@@ -284,7 +301,7 @@ class Simulation:
                                        "blocked" if crowd.blocked_by else "stopped", crowd.blocked_by, crowd.closest)
             self._place_base(crowd.goal)
             here = self.world.robot.base_pose()
-            if gap((here.x, here.y), self.people, self.sim_time, BASE_RADIUS)[0] < min(CLEARANCE, crowd.closest_now()):
+            if gap((here.x, here.y), crowd.people, self.sim_time, BASE_RADIUS)[0] < min(CLEARANCE, crowd.closest_now()):
                 self.world.robot.set_base(crowd.goal)  # the execution error never puts the base nearer to a person
                 self._carry()
             return m.NavigateReply(crowd.goal, Point2.of(trail), length, exact, duration, self.sim_time, closest_person=crowd.closest)

@@ -225,6 +225,13 @@ class StateRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
     """Ask for the simulator's state."""
 
 
+class RobotPose(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
+    """One robot of a shared world and where its body is."""
+
+    name: str
+    pose: Pose2D
+
+
 class SimState(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """The world state stream (srs/v1/sim/world) and the `state` reply: scenario, true pose, sim clock, load."""
 
@@ -239,3 +246,9 @@ class SimState(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, f
     boot: str = ""
     """This simulator process's identity, new at every start: a caller that sees it change knows the simulator
     restarted under it (and that the world it knew may be gone)."""
+    robots: list[RobotPose] = []
+    """Every robot's body in this simulator's world, this one's included, when it serves several robots in one
+    world (a fleet); empty for one robot."""
+    closest_robot: float | None = None
+    """In a fleet's world: the smallest gap (m, edge to edge) between two robots' bodies since it was loaded, taken
+    at every step of every drive."""

@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from services.sim.fleet import CHECK_STEP_S, CLEARANCE, Fleet, Track, closest_approaches
+from services.sim.fleet import CHECK_STEP_S, CLEARANCE, NEAR_MISS, START_GAP, START_WITHIN, Fleet, Track, closest_approaches
 from services.sim.robot import BASE_RADIUS
 from shared.environment import GraspableObject, Scenario
 from shared.geometry import Pose2D
@@ -80,3 +80,80 @@ def test_a_robot_that_drove_past_is_a_moving_obstacle_at_the_right_times(fleet):
     assert halfway == pytest.approx(5.3, abs=0.06)  # the drive was recorded as it went, not as a jump
     pairs = closest_approaches([track, fleet.others("r1")[0]], 0.0, r1.sim.sim_time)
     assert pairs[0][4] == 0 and pairs[0][2] == pytest.approx(1.0 - 2 * BASE_RADIUS, abs=0.02)
+
+
+# ---- a live shared world: the robots' calls come as their coordinators make them -----------------------------
+
+SALFORD = Scenario("salford", "salford-house", START, [MILK])
+
+
+@pytest.fixture
+def live():
+    f = Fleet(["r1", "r2"], pace=0.0)
+    for name in f.bodies:
+        f.live(name)
+    f.reset_one("r1", m.ResetRequest(inline=SALFORD))
+    yield f
+    f.close()
+
+
+def test_a_live_world_starts_every_robot_near_the_start_apart(live):
+    poses = live.poses()
+    assert (poses["r1"].x, poses["r1"].y) == pytest.approx((START.x, START.y)) and set(poses) == {"r1", "r2"}
+    assert math.dist((poses["r1"].x, poses["r1"].y), (poses["r2"].x, poses["r2"].y)) - 2 * BASE_RADIUS >= START_GAP
+    assert live.bodies["r2"].sim.state().scenario == "salford"
+
+
+def test_a_live_robot_drives_round_another_standing_in_its_way(live):
+    r2 = live.poses()["r2"]
+    r1 = live.bodies["r1"].sim
+    beyond = Pose2D(2 * r2.x - START.x, 2 * r2.y - START.y, 0.0)  # the far side of r2, seen from r1
+    reply = r1.navigate(m.NavigateRequest(pose=beyond))
+    assert reply.outcome == "arrived" and math.dist((reply.pose.x, reply.pose.y), (beyond.x, beyond.y)) < 1e-6
+    assert NEAR_MISS <= live.closest < START_GAP + 0.5  # it came by r2, never near it
+    assert live.poses()["r2"] == r2  # standing still all along
+
+
+def test_two_paced_robots_crossing_at_once_never_come_near():
+    import threading
+
+    fleet = Fleet(["r1", "r2"], pace=40.0)
+    try:
+        for name in fleet.bodies:
+            fleet.live(name)
+        fleet.reset_one("r1", m.ResetRequest(inline=SALFORD))
+        starts = {"r2": Pose2D(5.0, 6.75, -90.0), "r1": Pose2D(3.25, 5.25, 0.0)}  # the hall; their ways cross at (5, 5.25)
+        for name, pose in starts.items():
+            assert fleet.bodies[name].sim.navigate(m.NavigateRequest(pose=pose)).outcome == "arrived"
+        swap = {"r1": Pose2D(6.0, 5.25, 0.0), "r2": Pose2D(5.0, 4.5, -90.0)}
+        replies = {}
+
+        def go(name):
+            replies[name] = fleet.bodies[name].sim.navigate(m.NavigateRequest(pose=swap[name], patience_s=8.0))
+
+        threads = [threading.Thread(target=go, args=(n,)) for n in swap]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(60)
+        assert set(replies) == {"r1", "r2"}
+        assert fleet.closest >= NEAR_MISS, fleet.closest
+        assert [r.outcome for r in replies.values()] == ["arrived", "arrived"], replies  # past each other
+    finally:
+        fleet.close()
+
+
+def test_a_reset_on_the_same_map_starts_only_that_robot_and_another_map_reloads_all(live):
+    r1 = live.bodies["r1"].sim
+    r1.navigate(m.NavigateRequest(pose=Pose2D(5.0, 1.0, 0.0)))
+    moved, clock = live.poses()["r1"], r1.sim_time
+    r1.world.remove_object("MilkBox0")  # as if delivered
+    reply = live.reset_one("r2", m.ResetRequest(inline=SALFORD))
+    assert live.poses()["r1"] == moved and r1.sim_time == clock  # r1 goes on where it is
+    assert "MilkBox0" in r1.world.objects and reply.objects == ["MilkBox0"]
+    assert math.dist((reply.robot.x, reply.robot.y), (START.x, START.y)) < 0.5 and live.bodies["r2"].sim.sim_time == 0.0
+    kitchen = live.reset_one("r2", m.ResetRequest(scenario="exp2"))  # another map: every robot in it
+    poses = live.poses()
+    assert kitchen.env == "ipa-kitchen" and (poses["r2"].x, poses["r2"].y) == pytest.approx((kitchen.robot.x, kitchen.robot.y))
+    assert r1.world.env.name == "ipa-kitchen" and "MilkBox0" in r1.world.objects
+    assert r1.sim_time == 0.0 and math.dist((poses["r1"].x, poses["r1"].y), (0.0, 0.0)) < START_WITHIN + 0.01
