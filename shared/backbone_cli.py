@@ -33,6 +33,9 @@ ROLE_HELP = ("Which host this is when the robot and the server are two: `robot` 
 ROBOT_HELP = ("This robot's name in a fleet: its own services (sim, coordinator) are sim/NAME, coordinator/NAME "
               "(keys srs/v1/sim/NAME/...), and call each other.")
 REPLICAS_HELP = "Instances of stateless services, e.g. grounding-grasp=3,planner=2 (callers spread over them)."
+ROBOTS_HELP = ("Several robots on this host in one simulated world, e.g. r1,r2: one sim process serves every robot's body "
+               "(sim/r1, sim/r2, ...: keys srs/v1/sim/r1/...), one coordinator per robot (coordinator/r1, ...); each "
+               "robot's navigation keeps clear of the others.")
 
 
 @click.command()
@@ -48,8 +51,9 @@ REPLICAS_HELP = "Instances of stateless services, e.g. grounding-grasp=3,planner
               help=SECURE_HELP)
 @click.option("--insecure", is_flag=True, help="Allow a non-loopback --listen without --secure (with a warning).")
 @click.option("--robot", default=None, help=ROBOT_HELP)
+@click.option("--robots", default="", metavar="NAME,...", help=ROBOTS_HELP)
 def up(zenoh: ZenohOptions, registry: str | None, data_root: str, log_file: str | None, ready_timeout: float, once: bool,
-       role: Role, replicas: str, secure_dir: Path | None, insecure: bool, robot: str | None) -> None:
+       role: Role, replicas: str, secure_dir: Path | None, insecure: bool, robot: str | None, robots: str) -> None:
     """Start the Zenoh router and every service (plus the recorder), supervise them until Ctrl-C."""
     from shared.launcher.run import run_up
     from shared.secure.cli import check_exposure
@@ -58,8 +62,9 @@ def up(zenoh: ZenohOptions, registry: str | None, data_root: str, log_file: str 
     use_secure(secure_dir)
     check_exposure(zenoh.listen, insecure)
     _check_robot(robot)
+    _check_robots(robots, robot, role)
     raise SystemExit(run_up(zenoh, _registry_path(registry), Path(data_root), log_file, ready_timeout, once, role, replicas,
-                            robot))
+                            robot, robots))
 
 
 @click.command()
@@ -71,8 +76,11 @@ def up(zenoh: ZenohOptions, registry: str | None, data_root: str, log_file: str 
 @click.option("--connect-timeout", default=10.0, show_default=True, help="Seconds to keep retrying the router (-1: forever).")
 @click.option("--instance", default=None, help="This replica's id among the service's instances (default: a random one).")
 @click.option("--robot", default=None, help=ROBOT_HELP)
+@click.option("--robots", default="", metavar="NAME,...",
+              help="Serve NAME for each of these robots in this one process (a service the registry marks one_for_fleet: "
+                   "the sim, their bodies in one world).")
 def serve(name: str, zenoh: ZenohOptions, registry: str | None, data_root: str, options: tuple[str, ...], connect_timeout: float,
-          instance: str | None, robot: str | None) -> None:
+          instance: str | None, robot: str | None, robots: str) -> None:
     """Run one service NAME in this process (what the launcher and the compose file run)."""
     from shared.launcher.registry import find, load_registry
     from shared.launcher.serve import serve as run
@@ -89,16 +97,39 @@ def serve(name: str, zenoh: ZenohOptions, registry: str | None, data_root: str, 
     except ValueError as exc:
         raise click.UsageError(str(exc)) from exc
     _check_robot(robot)
+    fleet = _check_robots(robots, robot)
+    if fleet and not spec.one_for_fleet:
+        raise click.UsageError(f"--robots: {name} runs one process per robot (--robot NAME); one process serves "
+                               f"several robots only for {', '.join(s.name for s in specs if s.one_for_fleet) or 'none'}")
     run(spec, zenoh, opts, Path(data_root), int(connect_timeout * 1000) if connect_timeout >= 0 else -1, instance,
-        robot, tuple(s.name for s in specs if s.host == "robot"))
+        robot, tuple(s.name for s in specs if s.host == "robot"), fleet)
 
 
 def _check_robot(robot: str | None) -> None:
     """A robot name is one key chunk: letters, digits, - and _."""
     import re
 
-    if robot is not None and not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_-]{0,31}", robot):
+    from shared.launcher.deployment import ROBOT_NAME
+
+    if robot is not None and not re.fullmatch(ROBOT_NAME, robot):
         raise click.BadParameter(f"{robot!r} is not a robot name (letters, digits, - and _)", param_hint="--robot")
+
+
+def _check_robots(robots: str, robot: str | None, role: Role = "all") -> tuple[str, ...]:
+    """The names of --robots (none if not given); a usage error with --robot or on the server host."""
+    from shared.errors import BadOptions
+    from shared.launcher.deployment import parse_robots
+
+    if not robots:
+        return ()
+    if robot is not None:
+        raise click.UsageError("give --robot NAME (one robot) or --robots NAME,... (several in one world), not both")
+    if role == "server":
+        raise click.UsageError("--robots: the server host runs no robot's services (use it with --role robot or all)")
+    try:
+        return parse_robots(robots)
+    except BadOptions as exc:
+        raise click.BadParameter(str(exc).removeprefix("--robots: "), param_hint="--robots") from None
 
 
 @click.command()
@@ -234,7 +265,10 @@ def router(zenoh: ZenohOptions, secure_dir: Path | None, insecure: bool) -> None
 @click.option("--secure", "secure_dir", metavar="DIR", default=None,
               help="The secure variant: every container over TLS with its own credentials from DIR "
                    "(made by `srs secure init DIR`; the committed one is docker-compose.secure.yml).")
-def compose(registry: str | None, output: str, role: Role, replicas: str, secure_dir: str | None) -> None:
+@click.option("--robots", default="", metavar="NAME,...",
+              help="Several robots in one simulated world (the committed file is deploy/fleet.yml): one sim container "
+                   "for them all, a coordinator container per robot; no task container.")
+def compose(registry: str | None, output: str, role: Role, replicas: str, secure_dir: str | None, robots: str) -> None:
     """Write docker-compose.yml from the registry: the same services and commands as `srs up` (and, beside it, the
     override docker-compose.publish.yml that publishes the router's port)."""
     from shared.launcher.compose import PUBLISH_FILE, compose_document, publish_document, render_yaml
@@ -242,15 +276,16 @@ def compose(registry: str | None, output: str, role: Role, replicas: str, secure
     from shared.launcher.registry import load_registry
 
     specs = load_registry(_registry_path(registry))
-    doc = compose_document(specs, task=TASK_COMMAND if role == "all" else None, role=role,
-                           replicas=parse_replicas(replicas, specs), secure=secure_dir)
+    fleet = _check_robots(robots, None, role)
+    doc = compose_document(specs, task=TASK_COMMAND if role == "all" and not fleet else None, role=role,
+                           replicas=parse_replicas(replicas, specs), secure=secure_dir, robots=fleet)
     text = render_yaml(doc)
     if output == "-":
         click.echo(text, nl=False)
     else:
         Path(output).write_text(text)
         click.echo(f"wrote {output}")
-        if role == "all":
+        if role == "all" and not fleet:
             override = Path(output).with_name(PUBLISH_FILE)
             override.write_text(render_yaml(publish_document()))
             click.echo(f"wrote {override}")

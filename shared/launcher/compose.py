@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from shared.launcher.deployment import for_role
+from shared.launcher.deployment import Instance, for_role, instances
 from shared.launcher.registry import RECORDER, ServiceSpec
 from shared.launcher.roles import Role
 from shared.launcher.supervisor import service_command
@@ -30,9 +30,10 @@ PUBLISHED_PORT = "127.0.0.1:${SRS_ROUTER_PORT:-7447}:7447"
 HEALTH_TIMING = {"interval": "5s", "timeout": "10s", "retries": 12, "start_period": "120s"}
 
 
-def _healthcheck(name: str, endpoint: str) -> dict[str, Any]:
-    """Healthy while `srs status` sees `name` alive behind `endpoint` (it exits 1 otherwise)."""
-    return {"test": ["CMD", "srs", "status", "--connect", endpoint, "--service", name, "--json"], **HEALTH_TIMING}
+def _healthcheck(*names: str, endpoint: str) -> dict[str, Any]:
+    """Healthy while `srs status` sees every one of `names` alive behind `endpoint` (it exits 1 otherwise)."""
+    services = [w for n in names for w in ("--service", n)]
+    return {"test": ["CMD", "srs", "status", "--connect", endpoint, *services, "--json"], **HEALTH_TIMING}
 
 
 def _healthy(names: list[str]) -> dict[str, Any]:
@@ -47,35 +48,42 @@ def _volume(service: str) -> str:
 
 
 def compose_document(specs: list[ServiceSpec], task: list[str] | None = None, role: Role = "all",
-                     replicas: dict[str, int] | None = None, secure: str | None = None) -> dict[str, Any]:
+                     replicas: dict[str, int] | None = None, secure: str | None = None,
+                     robots: tuple[str, ...] = ()) -> dict[str, Any]:
     """A router container, one container per service (the launcher's command), optional one-shot task client.
 
     With a `role`, only that host's services; the server's router listens on every interface of its host
     (the robot connects to it), the robot's connects to SERVER_ROUTER. With `secure` (the host directory made by
     `srs secure init DIR`) the router listens with --secure instead of --insecure, and every container gets only
-    its own credentials, as compose secrets."""
+    its own credentials, as compose secrets. With `robots`, several robots in one world: the launcher's processes
+    (deployment.instances), a container each, named <service> or <service>-<robot>."""
     image = {"build": ".", "image": "srs-zenoh:latest", "pull_policy": "build", "environment": {"SRS_DATA": DATA}}
     # Inside the compose network the router must listen beyond loopback; the host reaches it only through the
     # loopback port of the publish override (or, for a two-host deployment, deploy/'s server port).
     router = ["srs", "router", "--listen", "tcp/0.0.0.0:7447", *(["--secure", SECRETS] if secure else ["--insecure"])] + (
         ["--peer-router", SERVER_ROUTER] if role == "robot" else [])
     services: dict[str, Any] = {
-        "router": {**image, "command": router, "healthcheck": _healthcheck("router", "tcp/127.0.0.1:7447")},
+        "router": {**image, "command": router, "healthcheck": _healthcheck("router", endpoint="tcp/127.0.0.1:7447")},
     }
     if role == "server":  # the robot host's router connects to this one
         services["router"]["ports"] = ["7447:7447"]
     specs = for_role(specs, role)
+    volumes: dict[str, dict[str, Any]] = {}
     for s in specs:
-        cmd = service_command(s.name, ROUTER_ENDPOINT, data_root=None) + ["--data-root", DATA, "--connect-timeout", "-1"]
-        services[s.name] = {**image, "command": cmd, "depends_on": _healthy(["router"]), "restart": "on-failure",
-                            "volumes": [f"srs-{_volume(s.name)}:{DATA}/{_volume(s.name)}"],
-                            "healthcheck": _healthcheck(s.name, ROUTER_ENDPOINT)}
-        if (n := (replicas or {}).get(s.name, 1)) > 1:
-            services[s.name]["deploy"] = {"replicas": n}
+        for inst in instances([s], robots=robots) if robots else [Instance(s, "1", 1)]:
+            name = s.name if inst.robot is None else f"{s.name}-{inst.robot}"
+            state = _volume(s.name) if inst.robot is None else f"{s.name}/{inst.robot}"
+            cmd = service_command(s.name, ROUTER_ENDPOINT, data_root=None, robot=inst.robot, robots=inst.robots) + [
+                "--data-root", DATA, "--connect-timeout", "-1"]
+            volume = f"srs-{state.replace('/', '-')}"
+            services[name] = {**image, "command": cmd, "depends_on": _healthy(["router"]), "restart": "on-failure",
+                              "volumes": [f"{volume}:{DATA}/{state}"], "healthcheck": _healthcheck(*inst.services, endpoint=ROUTER_ENDPOINT)}
+            volumes[volume] = {}
+            if (n := (replicas or {}).get(s.name, 1)) > 1:
+                services[name]["deploy"] = {"replicas": n}
     if task is not None:
-        services["task"] = {**image, "command": task, "depends_on": _healthy([s.name for s in specs]), "restart": "no",
+        services["task"] = {**image, "command": task, "depends_on": _healthy([n for n in services if n != "router"]), "restart": "no",
                             "volumes": ["srs-logs:/data/logs", "srs-demo:/data/demo"]}
-    volumes: dict[str, dict[str, Any]] = {f"srs-{_volume(s.name)}": {} for s in specs}
     if task is not None:
         volumes["srs-demo"] = {}  # the task's pictures
     doc = {"name": "srs", "services": services, "volumes": volumes}

@@ -3,15 +3,22 @@ instances of each. Shared by the launcher and `srs compose`, so the two deploy t
 
 Only services the registry marks `stateless` may have replicas: the KB and the simulator each own one
 copy of the world (the store on disk, the physics), so a second writer would fork it (README.md).
+
+Several robots on one host (`--robots r1,r2`): each robot service runs once per robot as <name>/<robot>, but one
+the registry marks `one_for_fleet` (the sim) runs once for them all, serving every robot's keys from one world.
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 from shared.errors import BadOptions
 from shared.launcher.registry import ServiceSpec
 from shared.launcher.roles import Role
+
+ROBOT_NAME = r"[A-Za-z0-9_][A-Za-z0-9_-]{0,31}"
+"""A robot's name is one key chunk (srs/v1/<service>/<robot>/...)."""
 
 
 @dataclass(frozen=True)
@@ -22,11 +29,20 @@ class Instance:
     instance: str
     replicas: int
     robot: str | None = None  # the robot it belongs to (its services are then <name>/<robot>)
+    robots: tuple[str, ...] = ()  # the robots one process serves (a one_for_fleet service): <name>/<robot> each
 
     @property
     def service(self) -> str:
-        """The name it serves as: the spec's, or <name>/<robot> for a robot's own service in a fleet."""
+        """The name it serves as: the spec's, or <name>/<robot> for a robot's own service in a fleet (and
+        <name>/<r1>+<r2> for the process serving several robots)."""
+        if self.robots:
+            return f"{self.spec.name}/{'+'.join(self.robots)}"
         return f"{self.spec.name}/{self.robot}" if self.robot and self.spec.host == "robot" else self.spec.name
+
+    @property
+    def services(self) -> list[str]:
+        """Every name it serves as (one per robot for a process serving several)."""
+        return [f"{self.spec.name}/{r}" for r in self.robots] if self.robots else [self.service]
 
     @property
     def label(self) -> str:
@@ -56,7 +72,25 @@ def for_role(specs: list[ServiceSpec], role: Role) -> list[ServiceSpec]:
     return list(specs) if role == "all" else [s for s in specs if s.host == role]
 
 
-def instances(specs: list[ServiceSpec], replicas: dict[str, int] | None = None, robot: str | None = None) -> list[Instance]:
-    """Every process to start, replicas numbered from 1."""
+def parse_robots(text: str) -> tuple[str, ...]:
+    """`r1,r2` -> ("r1", "r2"): distinct robot names, each one key chunk (letters, digits, - and _); BadOptions if not."""
+    names = tuple(filter(None, (p.strip() for p in text.split(","))))
+    if bad := [n for n in names if not re.fullmatch(ROBOT_NAME, n)]:
+        raise BadOptions(f"--robots: {', '.join(map(repr, bad))} not a robot name (letters, digits, - and _)")
+    if not names or len(set(names)) != len(names):
+        raise BadOptions(f"--robots: give distinct robot names, e.g. r1,r2 (got {text!r})")
+    return names
+
+
+def instances(specs: list[ServiceSpec], replicas: dict[str, int] | None = None, robot: str | None = None,
+              robots: tuple[str, ...] = ()) -> list[Instance]:
+    """Every process to start, replicas numbered from 1; with `robots`, each robot service once per robot (one
+    process for all of them if it is one_for_fleet)."""
     counts = replicas or {}
-    return [Instance(s, str(i), counts.get(s.name, 1), robot) for s in specs for i in range(1, counts.get(s.name, 1) + 1)]
+    out = []
+    for s in specs:
+        if robots and s.host == "robot":
+            out += [Instance(s, "1", 1, robots=robots)] if s.one_for_fleet else [Instance(s, "1", 1, r) for r in robots]
+        else:
+            out += [Instance(s, str(i), counts.get(s.name, 1), robot) for i in range(1, counts.get(s.name, 1) + 1)]
+    return out

@@ -18,13 +18,15 @@ HOSTS = ("robot", "server")  # where a service runs when the robot and the serve
 @dataclass(frozen=True)
 class ServiceSpec:
     """One service: its name, its build function (module:function), fixed options, whether it keeps no state
-    (so it may run as several replicas) and which host of a robot + server deployment runs it."""
+    (so it may run as several replicas), which host of a robot + server deployment runs it, and (a robot's
+    service) whether one process serves every robot of a fleet on the host (the sim: their bodies in one world)."""
 
     name: str
     target: str
     options: dict[str, str] = field(default_factory=dict)
     stateless: bool = False
     host: str = "server"
+    one_for_fleet: bool = False
 
     def load(self) -> Build:
         """Import the build function."""
@@ -36,10 +38,12 @@ def load_registry(path: Path = DEFAULT_REGISTRY, with_recorder: bool = True) -> 
     """The services of a registry file, the recorder first."""
     data = tomllib.loads(path.read_text())
     specs = [ServiceSpec(s["name"], s["target"], {k: str(v) for k, v in s.get("options", {}).items()},
-                         bool(s.get("stateless", False)), str(s.get("host", "server")))
+                         bool(s.get("stateless", False)), str(s.get("host", "server")), bool(s.get("one_for_fleet", False)))
              for s in data.get("service", [])]
     if bad := [s.name for s in specs if s.host not in HOSTS]:
         raise ValueError(f"{path}: host must be one of {', '.join(HOSTS)} (services {', '.join(bad)})")
+    if bad := [s.name for s in specs if s.one_for_fleet and s.host != "robot"]:
+        raise ValueError(f"{path}: one_for_fleet is for robot services only (services {', '.join(bad)})")
     names = [s.name for s in specs]
     if len(set(names)) != len(names):
         raise ValueError(f"{path}: duplicate service names in {names}")

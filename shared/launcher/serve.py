@@ -17,7 +17,7 @@ from pathlib import Path
 from shared.launcher.logbounds import bounded_logging
 from shared.launcher.registry import ENV_PARENT_PID, ServiceSpec
 from shared.secure.profile import ENV_IDENTITY
-from shared.service import open_service
+from shared.service import ServiceContext, ServiceGroup, open_fleet_service, open_service
 from shared.zenoh_cli import ZenohOptions
 
 CLOSE_GRACE_S = 4.0  # a clean close, within the launcher's 5 s before it kills
@@ -26,8 +26,10 @@ PARENT_POLL_S = 0.2
 
 
 def serve(spec: ServiceSpec, zenoh: ZenohOptions, options: dict[str, str], data_root: Path, connect_timeout_ms: int,
-          instance: str | None = None, robot: str | None = None, robot_services: tuple[str, ...] = ()) -> None:
-    """Open the service, hold it until a stop signal, close it cleanly."""
+          instance: str | None = None, robot: str | None = None, robot_services: tuple[str, ...] = (),
+          robots: tuple[str, ...] = ()) -> None:
+    """Open the service (for one robot, or for several `robots` in one process), hold it until a stop signal,
+    close it cleanly."""
     bounded_logging(f"%(asctime)s {spec.name} %(levelname)s %(message)s")
     os.environ.setdefault(ENV_IDENTITY, spec.name)  # the secure profile's certificate: the service's own
     wake_r, wake_w = os.pipe()
@@ -43,8 +45,13 @@ def serve(spec: ServiceSpec, zenoh: ZenohOptions, options: dict[str, str], data_
     parent = int(os.environ.get(ENV_PARENT_PID, "0"))
     if parent:
         _watch_parent(parent)
-    ctx = open_service(spec.name, spec.load(), zenoh.connect, {**spec.options, **options}, data_root, connect_timeout_ms,
-                       zenoh.config_file, instance, robot, robot_services)
+    ctx: ServiceContext | ServiceGroup
+    if robots:
+        ctx = open_fleet_service(spec.name, spec.load(), robots, zenoh.connect, {**spec.options, **options}, data_root,
+                                 connect_timeout_ms, zenoh.config_file, instance, robot_services)
+    else:
+        ctx = open_service(spec.name, spec.load(), zenoh.connect, {**spec.options, **options}, data_root, connect_timeout_ms,
+                           zenoh.config_file, instance, robot, robot_services)
     started = True
     logging.getLogger(spec.name).info("instance %s serving on %s (state in %s)", ctx.instance, zenoh.connect, ctx.data_dir)
     try:

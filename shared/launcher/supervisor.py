@@ -42,13 +42,17 @@ STOP_GRACE_S = 5.0
 
 
 def service_command(name: str, endpoint: str, registry: Path | None = None, data_root: Path | None = None,
-                    zenoh_config: Path | None = None, instance: str | None = None, robot: str | None = None) -> list[str]:
-    """The command line that runs one service (one instance of it); the compose file runs the same one."""
+                    zenoh_config: Path | None = None, instance: str | None = None, robot: str | None = None,
+                    robots: tuple[str, ...] = ()) -> list[str]:
+    """The command line that runs one service (one instance of it, for one robot or for several in one process);
+    the compose file runs the same one."""
     cmd = ["srs", "serve", name, *ZenohOptions(connect=endpoint, config_file=zenoh_config).connect_args()]
     if instance is not None:
         cmd += ["--instance", instance]
     if robot is not None:
         cmd += ["--robot", robot]
+    if robots:
+        cmd += ["--robots", ",".join(robots)]
     if registry is not None:
         cmd += ["--registry", str(registry)]
     if data_root is not None:
@@ -85,16 +89,16 @@ class Supervisor:
 
     def __init__(self, specs: list[ServiceSpec], network: ZenohOptions, data_root: Path, registry: Path | None = None,
                  extra_options: dict[str, dict[str, str]] | None = None, replicas: dict[str, int] | None = None,
-                 robot: str | None = None) -> None:
+                 robot: str | None = None, robots: tuple[str, ...] = ()) -> None:
         self.network = network
         self.endpoint = network.listen
         self.data_root = data_root
         self.log_dir = data_root / "logs"
         self.children = []
-        for inst in instances(specs, replicas, robot):
+        for inst in instances(specs, replicas, robot, robots):
             s = inst.spec
             cmd = service_command(s.name, network.listen, registry, data_root, network.config_file, inst.instance,
-                                  robot if s.host == "robot" else None)
+                                  inst.robot if s.host == "robot" else None, inst.robots)
             for k, v in (extra_options or {}).get(s.name, {}).items():
                 cmd += ["--option", f"{k}={v}"]
             self.children.append(Child(s, cmd, inst))
@@ -159,7 +163,7 @@ class Supervisor:
     def wait_ready(self, timeout: float) -> list[str]:
         """Wait until every instance's liveliness token is seen; return the labels of those still missing."""
         assert self.session is not None
-        wanted = {(c.instance.service, c.instance.instance): c.instance.label for c in self.children}
+        wanted = {(name, c.instance.instance): c.instance.label for c in self.children for name in c.instance.services}
         deadline = time.monotonic() + timeout
         while True:
             missing = set(wanted) - alive_instances(self.session)

@@ -132,6 +132,18 @@ def test_bad_input_files_and_options_are_one_line(files: Path, args: list[str], 
     _assert_clean(_srs(*[a.format(d=files) for a in args]), says)
 
 
+@pytest.mark.parametrize("args, says", [
+    (["up", "--robots", "r1,r1"], "distinct robot names"),
+    (["up", "--robots", "r1,r/2"], "not a robot name"),
+    (["up", "--robots", "r1,r2", "--robot", "r1"], "not both"),
+    (["up", "--robots", "r1,r2", "--role", "server"], "server host runs no robot"),
+    (["serve", "coordinator", "--robots", "r1,r2"], "one process per robot"),
+    (["compose", "--robots", ",", "-o", "-"], "distinct robot names"),
+])
+def test_bad_robot_lists_are_one_line_usage_errors(args: list[str], says: str) -> None:
+    _assert_clean(_srs(*args), says, code=2)
+
+
 def test_log_info_in_a_pipe_prints_whole_topic_names(files: Path) -> None:
     out = _srs("log", "info", str(files / "good.mcap"))  # stdout is a pipe here, as in CI
     assert out.returncode == 0, out.stderr

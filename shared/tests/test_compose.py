@@ -96,11 +96,32 @@ def test_replicas_of_a_stateful_service_are_refused_in_one_line():
             parse_replicas(bad, specs)
 
 
+FLEET = ROOT / "deploy" / "fleet.yml"
+
+
+def test_the_fleet_file_is_the_generated_one_one_sim_for_every_robot_a_coordinator_each():
+    from shared.launcher.deployment import instances
+
+    specs = load_registry(DEFAULT_REGISTRY)
+    assert FLEET.read_text() == render_yaml(compose_document(specs, robots=("r1", "r2"))), \
+        "deploy/fleet.yml is stale: run `srs compose --robots r1,r2 -o deploy/fleet.yml`"
+    services = yaml.safe_load(FLEET.read_text())["services"]
+    assert set(services) == {"router", *(s.name for s in specs if s.host == "server"), "sim", "coordinator-r1", "coordinator-r2"}
+    for inst in instances(specs, robots=("r1", "r2")):  # the launcher's processes, the same commands
+        name = inst.spec.name if inst.robot is None else f"{inst.spec.name}-{inst.robot}"
+        assert _normalise(services[name]["command"]) == _normalise(service_command(inst.spec.name, "tcp/x:1", robot=inst.robot,
+                                                                                    robots=inst.robots))
+        test = services[name]["healthcheck"]["test"]
+        assert [test[k + 1] for k, w in enumerate(test) if w == "--service"] == inst.services
+    assert services["sim"]["command"][services["sim"]["command"].index("--robots") + 1] == "r1,r2"
+    assert len({c["volumes"][0] for c in services.values() if "volumes" in c}) == len(services) - 1  # each its own state
+
+
 COMPOSE_SCHEMA = ROOT / "tests" / "data" / "compose-spec.json"  # origin: tests/data/README.md
 
 
 @pytest.mark.parametrize("path", [COMPOSE, ROOT / "docker-compose.publish.yml", ROOT / "docker-compose.secure.yml",
-                                  *(p for p, _ in DEPLOY.values())],
+                                  *(p for p, _ in DEPLOY.values()), FLEET],
                          ids=lambda p: p.name)
 def test_every_generated_file_follows_the_compose_specification(path: Path) -> None:
     import jsonschema
@@ -163,3 +184,13 @@ def test_the_health_check_command_says_whether_a_service_is_alive():
         assert health("router") == 0 and health("kb") == 1
     finally:
         stop_process(proc)
+
+
+def test_several_robots_on_one_host_run_one_sim_for_all_and_a_coordinator_each():
+    from shared.launcher.deployment import instances
+
+    specs = load_registry(DEFAULT_REGISTRY)
+    fleet = {i.label: i.services for i in instances(specs, robots=("r1", "r2", "r3"))}
+    assert fleet["sim/r1+r2+r3"] == ["sim/r1", "sim/r2", "sim/r3"]
+    assert fleet["coordinator/r2"] == ["coordinator/r2"] and fleet["kb"] == ["kb"] and len(fleet) == len(specs) + 2
+    assert [i.label for i in instances(specs)] == [s.name for s in specs]  # one robot: as before
