@@ -73,3 +73,46 @@ def test_srs_log_check_names_a_channel_holding_records_and_publications(tmp_path
     [check] = check_log(log)
     assert check.mixed and not check.ok
     assert check.problems == ["1 exchange records and 2 publications in one channel: a topic on a method's key"]
+
+
+def test_one_process_serves_a_service_for_several_robots_each_on_its_own_keys(router: str, tmp_path: Path) -> None:
+    """open_fleet_service: a context per robot (its own name, methods, token and _health) over one session, the
+    builds sharing `ctx.shared` (the sim's one world); closing it takes every robot's service away."""
+    from shared.messages.backbone import Health, HealthRequest
+    from shared.service import open_fleet_service
+
+    built: list[tuple[str, tuple[str, ...], int]] = []
+
+    def build(ctx: ServiceContext) -> None:
+        world = ctx.shared.setdefault("world", [])
+        world.append(ctx.name)
+        built.append((ctx.name, ctx.robots, id(world)))
+        ctx.server.add("echo", Echo, Echo, lambda r: Echo(f"{ctx.name}: {r.text}", len(world)))
+
+    group = open_fleet_service("body", build, ("r1", "r2"), router, data_root=tmp_path, robot_services=("body",))
+    try:
+        assert [b[:2] for b in built] == [("body/r1", ("r1", "r2")), ("body/r2", ("r1", "r2"))] and len({b[2] for b in built}) == 1
+        with rpc_client(router) as client:
+            assert {"body/r1", "body/r2"} <= alive_services(client.session) and "body" not in alive_services(client.session)
+            assert client.call("body/r2", "echo", Echo("hi"), Echo, timeout=10).text == "body/r2: hi"
+            health = client.call("body/r1", "_health", HealthRequest(), Health, timeout=10)
+            assert health.service == "body/r1" and health.instance == group.instance and "echo" in health.methods
+    finally:
+        group.close()
+    with rpc_client(router) as client:
+        assert not {"body/r1", "body/r2"} & alive_services(client.session)
+    assert {p.name for p in (tmp_path / "body").iterdir()} == {"r1", "r2"}  # each robot its own state folder
+
+
+def test_a_robot_whose_build_fails_takes_the_whole_process_down(router: str, tmp_path: Path) -> None:
+    from shared.service import open_fleet_service
+
+    def build(ctx: ServiceContext) -> None:
+        ctx.server.add("echo", Echo, Echo, echo)
+        if ctx.name == "body/r2":
+            raise DomainError("no room for r2")
+
+    with pytest.raises(DomainError, match="no room for r2"):
+        open_fleet_service("body", build, ("r1", "r2"), router, data_root=tmp_path)
+    with rpc_client(router) as client:  # r1, built first, is gone too: no half a fleet
+        assert not {"body/r1", "body/r2"} & alive_services(client.session)
