@@ -42,18 +42,21 @@ def demo(experiment: str, zenoh: ZenohOptions, connect_given: bool, data_root: P
 @click.option("--trials-file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="run the trials saved in this file (by --save-trials) instead of drawing new ones")
 @click.option("--save-trials", type=click.Path(dir_okay=False, path_type=Path), default=None, help="write the trials run to this file")
+@click.option("--save-scenarios", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="write each trial as a scenario file (fetch-N.json) into this folder, for srs fetch --scenario-file")
 @click.option("--people/--no-people", default=True, show_default=True,
               help="hard world: 1 or 2 people walk routes through the home, past the target, during each trial")
 @click.option("--pictures", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="draw one failed trial per failure category of ours into this folder")
-def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_file: Path | None, save_trials: Path | None, people: bool,
-                pictures: Path | None) -> None:
+def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_file: Path | None, save_trials: Path | None,
+                save_scenarios: Path | None, people: bool, pictures: Path | None) -> None:
     """Grasp success of our grounding against the SRS code's circle, a naive stand-off and a sampling placer."""
     from rich.console import Console
     from rich.progress import Progress
 
     from harness.fetch_trials import HARD_TARGETS, METHODS, TARGETS, make_trials, run_trials, summarise, table
     from harness.hard_world import load_trials, make_hard_trials
+    from harness.hard_world import save_scenarios as write_scenarios
     from harness.hard_world import save_trials as write_trials
     from shared.bench import emit
 
@@ -70,6 +73,8 @@ def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_
             chosen = make_trials(count, seed, tick) if world == "thesis" else make_hard_trials(count, seed, tick, people)
         if save_trials is not None:
             write_trials(chosen, save_trials)
+        if save_scenarios is not None:
+            write_scenarios(chosen, save_scenarios)
         running = progress.add_task("running trials", total=len(chosen) * len(METHODS))
         outcomes = run_trials(chosen, METHODS, samples, lambda: progress.advance(running))
     figures = summarise(outcomes, TARGETS if world == "thesis" else HARD_TARGETS)

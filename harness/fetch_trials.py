@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
+from msgspec.structs import replace as replace_struct
 from rich.table import Table
 
 from services.grounding.baselines import naive_pose, sampled_pose, srs_pose
@@ -85,9 +86,11 @@ class Trial:
     people: tuple[Walker, ...] = ()
 
     def scenario(self) -> Scenario:
-        """The simulator scenario: the object's and the clutter's truth, the robot at home, the sensor errors and
-        the people walking about."""
-        return Scenario(f"fetch-{self.index}", self.env, home(scene(self.env).env), [self.obj, *self.clutter],
+        """The trial as a scenario: the object's and the clutter's truth, the KB's estimate of the object as its
+        belief, the robot at home, the sensor errors and the people walking about (`srs fetch --scenario-file`
+        runs it on the live system)."""
+        believed = replace_struct(self.obj, x=self.estimate[0], y=self.estimate[1])
+        return Scenario(f"fetch-{self.index}", self.env, home(scene(self.env).env), [self.obj, *self.clutter], [believed],
                         e_nav=self.e_nav, e_obj=self.e_obj, seed=self.seed, people=list(self.people))
 
 

@@ -176,6 +176,18 @@ def save_trials(trials: list[Trial], path: Path) -> None:
     path.write_bytes(msgspec.json.format(msgspec.json.encode(trials), indent=1) + b"\n")
 
 
+def save_scenarios(trials: list[Trial], folder: Path) -> list[Path]:
+    """Write each trial as a scenario file fetch-N.json in `folder`, for the live system (`srs fetch --scenario-file`)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    out = []
+    for trial in trials:
+        scenario = trial.scenario()
+        path = folder / f"{scenario.name}.json"
+        path.write_bytes(msgspec.json.format(msgspec.json.encode(scenario), indent=1) + b"\n")
+        out.append(path)
+    return out
+
+
 def load_trials(path: Path) -> list[Trial]:
     """Trials written by save_trials; ValueError with a one-line reason if the file is not that."""
     try:

@@ -7,6 +7,7 @@ directly. Object altitude is derived (support height plus half the object's heig
 from __future__ import annotations
 
 from importlib import resources
+from pathlib import Path
 from typing import TypeVar
 
 import msgspec
@@ -155,3 +156,12 @@ def scenario_names() -> list[str]:
 def load_scenario(name: str) -> Scenario:
     """Load a shipped scenario by name (e.g. 'exp2'); ValueError lists the known names."""
     return _load("scenarios", "scenario", name, Scenario)
+
+
+def read_scenario(path: Path) -> Scenario:
+    """A scenario from a JSON file (as the shipped ones, or `srs bench fetch --save-scenarios` writes); ValueError
+    with a one-line reason if the file cannot be read or is not a scenario."""
+    try:
+        return msgspec.json.decode(path.read_bytes(), type=Scenario)
+    except (OSError, msgspec.DecodeError) as exc:
+        raise ValueError(f"cannot read a scenario from {path}: {exc}") from exc

@@ -44,6 +44,9 @@ STOP_TIMEOUT_S = 1.0
 PEOPLE_WAIT_S = 10.0
 """How long a drive into the grasp region waits for people in the region or the way before the task grounds
 again around them (at most the task's people patience)."""
+WATCHED_REGROUNDINGS = 3
+"""A drive into the grasp region ends as soon as a person comes into the region or the way, to ground again around
+them (issue 15 §3), until people have made the task ground again this often; after that it waits for them."""
 BASE_SPEED = 0.3
 STARTUP_S = 4.0
 """The base's speed (m/s) and start-up (s), to tell the grounding when the robot will arrive where people walk."""
@@ -284,7 +287,7 @@ class Navigate(CallState[sim.NavigateRequest, sim.NavigateReply]):
         if reply.outcome == "stopped":
             self.link.journal.fail(f"the base was stopped at {fmt_pose(reply.pose)} before its goal")
             return FAILED
-        if reply.outcome == "blocked":
+        if reply.outcome in ("blocked", "entered"):
             return self.blocked(reply)
         return self.arrived(ud, reply)
 
@@ -312,25 +315,29 @@ class NavigateToGrasp(Navigate):
     """Drive into the grounded base region (done on entry), or to the exact optimal pose; the time it takes
     is the experiments' time to reach."""
 
-    def __init__(self, link: Link, approach: Approach, people_patience_s: float) -> None:
+    def __init__(self, link: Link, approach: Approach, config: StartRequest) -> None:
         super().__init__(link, outcomes=(SUCCEEDED, FAILED, BLOCKED, UNREACHABLE), input_keys=("grounding",))
         self.approach = approach
-        self.patience_s = min(PEOPLE_WAIT_S, people_patience_s)
+        self.patience_s = min(PEOPLE_WAIT_S, config.people_patience_s)
+        self.watch = config.reground_on_people
 
     def request(self, ud: UserDataView) -> sim.NavigateRequest:
         grounding: g.GraspReply = ud["grounding"]
+        watch = self.watch and self.link.journal.findings.people_regroundings < WATCHED_REGROUNDINGS
         if self.approach == "pose":
-            return sim.NavigateRequest(pose=grounding.pose, patience_s=self.patience_s)
-        return sim.NavigateRequest(region=grounded_region_goal(grounding), patience_s=self.patience_s)
+            return sim.NavigateRequest(pose=grounding.pose, patience_s=self.patience_s, watch_people=watch)
+        return sim.NavigateRequest(region=grounded_region_goal(grounding), patience_s=self.patience_s, watch_people=watch)
 
     def refused(self, error: RpcError) -> str:
         """No way to the goal (UNREACHABLE: the grasp may be grounded elsewhere), or another failure."""
         return UNREACHABLE if error.code == "unreachable" else FAILED
 
     def blocked(self, reply: sim.NavigateReply) -> str:
-        """People in the region or the way: BLOCKED, to ground again around them (the time held up is counted)."""
+        """People who held the base up in the region or the way, or came into them: BLOCKED, to ground again around
+        them (the time held up is counted against the patience)."""
         f = self.link.journal.findings
-        f.people_waited_s += reply.duration_s
+        if reply.outcome == "blocked":
+            f.people_waited_s += reply.duration_s
         f.people_blocked_by = reply.blocked_by
         f.reach_time_s += reply.duration_s
         return BLOCKED

@@ -92,8 +92,8 @@ def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> Stat
     when neither can be reached and the region was one grasp type's, ground without that type), detect the object
     again and tell the KB the mean of its sightings (not seen from here: the earlier ones), then check the reach
     from here against the ring of the types grounded; below the threshold, ground again from the new detection, up
-    to `max_regroundings` times. People who keep the base out of the region or off the way
-    past the simulator's patience make it ground again around them, until they have done so for
+    to `max_regroundings` times. People who come into the region or the way while the base drives there (with
+    `reground_on_people`, a few times a task), or keep it out past the drive's wait, make it ground again around them, until they have done so for
     `people_patience_s` in all: then the fetch fails naming who stood there."""
 
     def around_people(ud: UserDataView, ctx: Context) -> str:
@@ -133,9 +133,9 @@ def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> Stat
     sm.add("SENSE_PEOPLE", SensePeople(link), {SUCCEEDED: "GROUND_REGION"})
     sm.add("GROUND_REGION", GroundGrasp(link, obj, config), {SUCCEEDED: move})
     if config.approach == "region":
-        sm.add("MOVE", NavigateToGrasp(link, "region", config.people_patience_s),
+        sm.add("MOVE", NavigateToGrasp(link, "region", config),
                {SUCCEEDED: "DETECT", FAILED: "MOVE_TO_POSE", UNREACHABLE: "MOVE_TO_POSE", BLOCKED: "PEOPLE"})
-    sm.add("MOVE_TO_POSE", NavigateToGrasp(link, "pose", config.people_patience_s),
+    sm.add("MOVE_TO_POSE", NavigateToGrasp(link, "pose", config),
            {SUCCEEDED: "DETECT", BLOCKED: "PEOPLE", UNREACHABLE: "OTHER_TYPE"})
     sm.add("OTHER_TYPE", FunctionState(other_type, (AGAIN, GIVE_UP), input_keys=("grounding", FAILED_TYPES, REGROUNDINGS),
                                        output_keys=(FAILED_TYPES, REGROUNDINGS)), {AGAIN: "GROUND_REGION", GIVE_UP: FAILED})

@@ -18,6 +18,9 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 
+import shapely
+from shapely.geometry.base import BaseGeometry
+
 from services.sim.human import HumanWalk
 from services.sim.navigation import Disc, NavMap, Path
 from services.sim.timing import TimeModel
@@ -91,8 +94,11 @@ class CrowdDrive:
     smallest gap to a person. `people` is the walks list, delayed in place as people stand aside."""
 
     def __init__(self, path: Path, goal: Pose2D, start: Pose2D, exact: bool, time: TimeModel, t0: float, people: list[HumanWalk],
-                 nav: NavMap, replan: Replan, patience: float = PATIENCE_S) -> None:
+                 nav: NavMap, replan: Replan, patience: float = PATIENCE_S, watch: BaseGeometry | None = None) -> None:
+        """`watch`: the goal (its region, or its pose as a point) to end the move at as soon as a person comes within
+        CLEARANCE of it or of the way ahead who was not there when it started (`entered_by` says who)."""
         self.time, self.exact, self.nav, self.replan, self.patience = time, exact, nav, replan, patience
+        self.watch, self.entered_by = watch, ""
         self.base_radius = nav.radius
         self.people, self.held, self.aside = people, set[str](), False
         self.closer_moves = 0
@@ -102,6 +108,18 @@ class CrowdDrive:
         self.driven: list[tuple[float, float]] = [path.points[0]]
         self._leg(path, goal, start, 0.0)
         self.closest = gap(self.xy(), people, t0, self.base_radius)[0]
+        self.present = self._in_the_way()
+        """Who was in the goal or the way when the move started (planned round already), while they stay there."""
+
+    def _in_the_way(self) -> set[str]:
+        """Who is now within CLEARANCE (edge to edge with the base) of the watched goal or of the way ahead."""
+        if self.watch is None:
+            return set()
+        done = self.path.prefix(self._progress(self.elapsed)).points
+        ahead = [done[-1], *self.path.points[len(done) - 1:]]
+        area = shapely.union(self.watch, shapely.LineString(ahead)) if len(ahead) > 1 else self.watch
+        reach = CLEARANCE + self.base_radius
+        return {w.name for w in self.people if area.distance(shapely.Point(w.position(self.t))) - w.radius < reach}
 
     def _leg(self, path: Path, goal: Pose2D, start: Pose2D, elapsed: float, aside: bool = False) -> None:
         """Set out on a path to a goal from a pose, `elapsed` seconds into the move already (no second start-up);
@@ -141,7 +159,7 @@ class CrowdDrive:
     @property
     def arrived(self) -> bool:
         """Whether the move is over at its goal."""
-        return self.elapsed >= self.duration and not self.blocked_by and not self.aside
+        return self.elapsed >= self.duration and not self.blocked_by and not self.entered_by and not self.aside
 
     def _soon(self, xy: tuple[float, float], now: float) -> float:
         """The smallest gap a base standing at xy would have over the next LOOKAHEAD_S seconds."""
@@ -182,8 +200,9 @@ class CrowdDrive:
         return now >= min(CLEARANCE, gap(here, self.people, self.t, self.base_radius)[0]) and soon >= self._soon(here, self.t + DT)
 
     def step(self) -> bool:
-        """Drive DT seconds on (or stand, or back off); False once the move is over: arrived or blocked."""
-        if self.arrived or self.blocked_by:
+        """Drive DT seconds on (or stand, or back off); False once the move is over: arrived, blocked or (watching)
+        someone entered the goal or the way."""
+        if self.arrived or self.blocked_by or self.entered_by:
             return False
         ahead = min(self.duration, self.elapsed + DT)
         step = ahead
@@ -208,4 +227,10 @@ class CrowdDrive:
             self.closer_moves += moved < min(CLEARANCE, stood) - 1e-9
         self.elapsed, self.t = step, self.t + DT
         self.closest = min(self.closest, gap(self.xy(), self.people, self.t, self.base_radius)[0])
+        if self.watch is not None and not self.arrived:
+            there_now = self._in_the_way()
+            self.entered_by = min(there_now - self.present, default="")
+            self.present &= there_now
+            if self.entered_by:
+                return False
         return not self.arrived

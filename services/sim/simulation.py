@@ -18,7 +18,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 import pybullet as p
-from shapely.geometry import Polygon
+from shapely.geometry import Point, Polygon
 
 from services.sim.crowd import CLEARANCE, PATIENCE_S, CrowdDrive, gap, stand_among
 from services.sim.detection import visible
@@ -246,8 +246,9 @@ class Simulation:
                 self.stop_flag.clear()
                 fellows = self.fellows()
                 walks = [*self.people, *fellows] if fellows else self.people  # people alone: delayed in place
+                watch = (Polygon(Point2.pairs(req.region.polygon)) if req.region is not None else Point(goal.x, goal.y)) if req.watch_people else None
                 crowd = CrowdDrive(path, goal, start, exact, self.time, self.sim_time, walks, self.nav,
-                                   functools.partial(self._round, req), req.patience_s or PATIENCE_S) if walks else None
+                                   functools.partial(self._round, req), req.patience_s or PATIENCE_S, watch) if walks else None
             if crowd is not None:
                 return self._among_people(crowd)
             driven = self._drive(start, path, turn, duration)
@@ -298,7 +299,8 @@ class Simulation:
             exact, duration = crowd.exact, crowd.t - sim0
             if not crowd.arrived:
                 return m.NavigateReply(self.world.robot.base_pose(), Point2.of(trail), length, exact, duration, self.sim_time,
-                                       "blocked" if crowd.blocked_by else "stopped", crowd.blocked_by, crowd.closest)
+                                       "entered" if crowd.entered_by else "blocked" if crowd.blocked_by else "stopped",
+                                       crowd.entered_by or crowd.blocked_by, crowd.closest)
             self._place_base(crowd.goal)
             here = self.world.robot.base_pose()
             if gap((here.x, here.y), crowd.people, self.sim_time, BASE_RADIUS)[0] < min(CLEARANCE, crowd.closest_now()):

@@ -43,6 +43,9 @@ class StartRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
     people_patience_s: Annotated[float, msgspec.Meta(gt=0, le=3600)] = 60.0
     """How long (sim seconds, summed) people may keep the base out of its grasp region, re-grounding around them
     each time, before the fetch fails saying who stood there."""
+    reground_on_people: bool = True
+    """Ground again around a person as soon as they come into the grasp region or the way there (issue 15 §3), a few
+    times a task; false: only once they have held the base up for the drive's wait."""
 
 
 class StartReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):

@@ -61,6 +61,10 @@ class NavigateRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=
     patience_s: Annotated[float, msgspec.Meta(gt=0, le=600)] | None = None
     """How long the base waits for people in its way or its region before it gives up, "blocked" (default 20 s, at
     most 10 min: a drive among people ends after 3 patiences of waiting in all)."""
+    watch_people: bool = False
+    """End the drive, outcome "entered", as soon as a person who was not there at its start comes within the base's
+    clearance of the goal (its region, or its pose) or of the way ahead: the caller may ground again around them
+    (issue 15 §3) rather than wait for them."""
 
 
 class NavigateReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
@@ -72,9 +76,10 @@ class NavigateReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tr
     exact: bool
     duration_s: float
     sim_time: float
-    outcome: Literal["arrived", "stopped", "blocked"] = "arrived"
+    outcome: Literal["arrived", "stopped", "blocked", "entered"] = "arrived"
     blocked_by: str = ""
-    """Who stood in the way for longer than the simulator's patience (outcome "blocked")."""
+    """Who stood in the way for longer than the simulator's patience (outcome "blocked"), or who came into the goal or
+    the way of a drive watching for people (outcome "entered")."""
     closest_person: float | None = None
     """The smallest gap (m, edge to edge) to a person on the way, if people walk about."""
 

@@ -22,16 +22,17 @@ def walker(stand_s: float) -> Walker:
     return Walker("Anna", Point2.of([(-1.0, 1.2), IN_THE_REGION, (-1.0, -1.2)]), speed=0.5, pauses=[0.0, stand_s], start_s=35.0)
 
 
-def fetch(system: System, stand_s: float, patience_s: float = 60.0) -> tuple[FetchResult, list[str]]:
+def fetch(system: System, stand_s: float, patience_s: float = 60.0, at_once: bool = True) -> tuple[FetchResult, list[str]]:
+    """Fetch experiment 1's milk with Anna coming to stand by the region; `at_once`: ground again as she comes."""
     scenario = msgspec.structs.replace(load_scenario("exp1"), name="exp1-people", people=[walker(stand_s)])
-    request = StartRequest("MilkBox0", inline=scenario, approach="pose", people_patience_s=patience_s)
+    request = StartRequest("MilkBox0", inline=scenario, approach="pose", people_patience_s=patience_s, reground_on_people=at_once)
     status = finished(system, start(system, request))
     assert status.result is not None
     return status.result, calls(status)
 
 
 def test_a_person_standing_a_while_by_the_region_makes_the_coordinator_ground_again_and_succeed(system: System) -> None:
-    result, flow = fetch(system, stand_s=14.0)
+    result, flow = fetch(system, stand_s=14.0, at_once=False)
     assert result.outcome == "succeeded", result.reason
     assert result.people_regroundings >= 1
     assert flow.count("grounding-grasp.ground") >= 2 and "sim.sense_human" in flow
@@ -39,14 +40,25 @@ def test_a_person_standing_a_while_by_the_region_makes_the_coordinator_ground_ag
 
 
 def test_a_person_standing_by_the_region_past_the_patience_fails_the_fetch_saying_who(system: System) -> None:
-    result, _ = fetch(system, stand_s=300.0, patience_s=5.0)
+    result, _ = fetch(system, stand_s=300.0, patience_s=5.0, at_once=False)
     assert result.outcome == "failed"
     assert result.reason.startswith("Anna stood in the grasp region of MilkBox0") and "patience of 5 s" in result.reason
     assert result.closest_person is not None and result.closest_person > 0, "nobody touched"
 
 
 def test_a_paced_simulator_holds_the_base_back_from_the_person_the_same_way(paced: System) -> None:
-    result, flow = fetch(paced, stand_s=300.0, patience_s=5.0)
+    result, flow = fetch(paced, stand_s=300.0, patience_s=5.0, at_once=False)
     assert result.outcome == "failed" and result.reason.startswith("Anna stood in the grasp region of MilkBox0"), result.reason
     assert flow.count("grounding-grasp.ground") == 1
+    assert result.closest_person is not None and result.closest_person > 0, "nobody touched"
+
+
+def test_a_person_stepping_into_the_region_makes_the_coordinator_ground_again_at_once(system: System) -> None:
+    """Anna stands by the region only 4 s, less than the drive's wait: the coordinator grounds again around her as
+    she comes, rather than only after being held up."""
+    result, flow = fetch(system, stand_s=4.0)
+    assert result.outcome == "succeeded", result.reason
+    assert result.people_regroundings >= 1 and flow.count("grounding-grasp.ground") >= 2
+    waited, _ = fetch(system, stand_s=4.0, at_once=False)
+    assert waited.outcome == "succeeded" and waited.people_regroundings == 0, "without it the base waits for her"
     assert result.closest_person is not None and result.closest_person > 0, "nobody touched"

@@ -152,3 +152,15 @@ def test_a_person_the_standing_robot_keeps_from_their_way_turns_back_after_a_whi
     assert after.position(40.0) == (-2.0, 0.0), "and went back where they came from"
     here, home = walk.turned_back(1.0).path
     assert here == pytest.approx((-1.2, 0.0)) and home == (-2.0, 0.0)
+
+
+def test_a_drive_watching_for_people_ends_as_one_comes_into_its_way_and_not_for_one_there_at_its_start(sim: Simulation) -> None:
+    sim.reset(m.ResetRequest(inline=msgspec.structs.replace(load_scenario("exp1"), people=[CROSSING])))
+    watched = sim.navigate(m.NavigateRequest(pose=SEARCH_POSE, watch_people=True))
+    assert watched.outcome == "entered" and watched.blocked_by == "Anna"
+    assert watched.closest_person is not None and watched.closest_person > 0
+    alone = run(sim)
+    assert watched.duration_s < alone.duration_s, "it ends as she comes, not at the goal"
+    assert run(sim, CROSSING).outcome == "arrived", "without watching the base waits for her and goes on"
+    sim.reset(m.ResetRequest(inline=msgspec.structs.replace(load_scenario("exp1"), people=[STANDING])))
+    assert sim.navigate(m.NavigateRequest(pose=SEARCH_POSE, watch_people=True)).outcome == "arrived", "Dora stood there from the start"
