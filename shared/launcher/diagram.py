@@ -1,11 +1,13 @@
-"""`srs diagram`: a picture of the three deployments, drawn from the registry (which host runs which service,
-which may be replicated), so it changes when the registry does: one host; a robot and a server; a fleet of
-robots sharing one server. Routers are meshed router to router; every service is a client of its host's router."""
+"""`srs diagram`: a picture of the deployments, drawn from the registry (which host runs which service, which may
+be replicated, which runs once for a fleet), so it changes when the registry does: one host; a robot and a server;
+a fleet of robots sharing one server; several robots in one world on one host. Routers are meshed router to
+router; every service is a client of its host's router."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from shared.launcher.deployment import instances
 from shared.launcher.registry import RECORDER, ServiceSpec
 
 HOST_COLOUR = {"robot": "#dbeafe", "server": "#fef3c7", "all": "#e5e7eb"}
@@ -42,16 +44,28 @@ def _link(ax, a: tuple[float, float], b: tuple[float, float], label: str) -> Non
             family="monospace")
 
 
+def _fleet_names(specs: list[ServiceSpec], robots: tuple[str, ...]) -> list[str]:
+    """The processes of `srs up --robots`: the server's services, one process for a one_for_fleet service (its
+    robots' names listed), one per robot for the others."""
+    out = []
+    for inst in instances(specs, robots=robots):
+        if inst.robots:
+            out.append(f"{inst.spec.name}: {', '.join(inst.services)}")
+        else:
+            out.append(inst.label + (" ×N" if inst.spec.stateless else ""))
+    return out
+
+
 def draw(specs: list[ServiceSpec], output: Path) -> None:
-    """Three panels side by side into `output` (PNG)."""
+    """Four panels side by side into `output` (PNG)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     specs = [s for s in specs if s.name != RECORDER] + [next(s for s in specs if s.name == RECORDER)]
-    fig, axes = plt.subplots(1, 3, figsize=(15, 6.4), gridspec_kw={"width_ratios": [1, 2.1, 2.2]})
-    one, two, fleet = axes
+    fig, axes = plt.subplots(1, 4, figsize=(19, 6.4), gridspec_kw={"width_ratios": [1, 2.1, 2.2, 1.1]})
+    one, two, fleet, world = axes
     _host(one, 0, 5, 3, "one host", "srs up", _names(specs, "all"), HOST_COLOUR["all"])
     one.set_title("One host", fontsize=12)
 
@@ -66,7 +80,9 @@ def draw(specs: list[ServiceSpec], output: Path) -> None:
         r = _host(fleet, 0, y, 3, f"robot r{i + 1}", f"--role robot --robot r{i + 1}", names, HOST_COLOUR["robot"])
         _link(fleet, (r[0] + 0.9, r[1]), (server[0] - 0.9, server[1]), "")
     fleet.set_title("Fleet: robots share one server\n(keys carry the robot: srs/v1/sim/r1/...)", fontsize=12)
-    for ax, width in zip(axes, (3, 7.6, 7.4), strict=True):
+    _host(world, 0, 5, 3.3, "one host", "srs up --robots r1,r2", _fleet_names(specs, ("r1", "r2")), HOST_COLOUR["all"])
+    world.set_title("Robots in one world\n(one sim serves every body)", fontsize=12)
+    for ax, width in zip(axes, (3, 7.6, 7.4, 3.3), strict=True):
         ax.set_xlim(-0.3, width + 0.3)
         ax.set_ylim(-2.5, 5.9)
         ax.set_aspect("equal")
