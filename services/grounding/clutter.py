@@ -100,21 +100,19 @@ class Openings:
         if shut.all():
             return shapely.Point(cx, cy).buffer(radius)
         first = int(np.flatnonzero(~shut)[0])  # start the sweep on an open bearing: runs do not wrap round
-        order = [(first + k) % n for k in range(n)]
-        runs: list[list[int]] = []
-        for prev, cur in zip([order[-1], *order[:-1]], order, strict=True):
-            if shut[cur]:
-                if not shut[prev] or not runs:
-                    runs.append([])
-                runs[-1].append(cur)
+        swept = np.roll(shut, -first)
+        edges = np.diff(np.r_[False, swept, False].astype(np.int8))
+        starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
         far = radius / math.cos(math.radians(BEARING_STEP_DEG / 2))
-        wedges = []
-        for run in runs:
-            lo = float(self.bearings[run[0]]) - BEARING_STEP_DEG / 2
-            angles = np.radians(lo + BEARING_STEP_DEG * np.arange(len(run) + 1))
-            arc = [(cx + far * math.cos(a), cy + far * math.sin(a)) for a in angles]
-            wedges.append(shapely.Polygon([(cx, cy), *arc]))
-        return shapely.MultiPolygon(wedges)  # runs apart from each other: the wedges meet at the centre only
+        counts = stops - starts + 1  # a run of k closed bearings: k + 1 arc points
+        run = np.repeat(np.arange(len(starts)), counts)
+        step = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+        lo = self.bearings[(starts + first) % n] - BEARING_STEP_DEG / 2
+        angles = np.radians(lo[run] + BEARING_STEP_DEG * step)
+        arcs = np.column_stack([cx + far * np.cos(angles), cy + far * np.sin(angles)])
+        rings = np.insert(arcs, np.cumsum(counts) - counts, (cx, cy), axis=0)  # each wedge from the centre
+        wedges = shapely.polygons(shapely.linearrings(rings, indices=np.repeat(np.arange(len(starts)), counts + 1)))
+        return shapely.MultiPolygon(list(wedges))  # runs apart from each other: the wedges meet at the centre only
 
 
 def _outline_points(boxes: Sequence[Box]) -> np.ndarray:

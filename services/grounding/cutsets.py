@@ -7,13 +7,39 @@ seen from the object.
 from __future__ import annotations
 
 import functools
+import math
 
+import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
 from services.grounding.obstacles import Obstacles, annulus
 from services.grounding.walls import Domain, base_domain
 from shared.profile import Layer
+
+BRACKET_SAMPLES = 180
+
+
+class RingSamples:
+    """D, the clearance from the near obstacles, sampled on three circles of a ring (r_in, r_c, r_out; BRACKET_SAMPLES
+    each): what depends on the ring and the obstacles only, so grasp types with the same ring share it."""
+
+    def __init__(self, ox: float, oy: float, layer: Layer, obstacles: Obstacles, idx: np.ndarray) -> None:
+        radii = np.array([layer.r_in, layer.r_c, layer.r_out])
+        self.xs = ox + np.outer(radii, _COS).ravel()
+        self.ys = oy + np.outer(radii, _SIN).ravel()
+        self.gap = math.hypot(math.pi * layer.r_out / BRACKET_SAMPLES, layer.plateau / 2)
+        """Half the sample spacing diagonally: D is 1-Lipschitz, so the best sample is within it of the best D."""
+        self._obstacles, self._idx = obstacles, idx
+
+    @functools.cached_property
+    def clear(self) -> np.ndarray:
+        """D at each sample."""
+        return self._obstacles.clearances(self.xs, self.ys, self._idx)
+
+
+_ANGLES = np.linspace(0.0, 2 * math.pi, BRACKET_SAMPLES, endpoint=False)
+_COS, _SIN = np.cos(_ANGLES), np.sin(_ANGLES)
 
 
 @functools.lru_cache(maxsize=1024)
@@ -37,20 +63,38 @@ class CutSets:
     """The obstacles near one object's support ring, the walls' domain and grown footprints, each level computed once."""
 
     def __init__(self, ox: float, oy: float, layer: Layer, obstacles: Obstacles, robot_xy: tuple[float, float],
-                 closed: BaseGeometry | None = None) -> None:
+                 closed: BaseGeometry | None = None, twin: CutSets | None = None) -> None:
+        """`twin`, if given, is a CutSets of the same object, ring and obstacles (another grasp type's, closed elsewhere):
+        what depends only on those is taken from it, not computed again."""
         self.ox, self.oy = ox, oy
         self.layer = layer
         self.d_max = layer.r_in
         self.obstacles = obstacles
         self.support = annulus(ox, oy, layer.r_c - layer.support, layer.r_c + layer.support)
         self.clip = self.support.bounds
-        self.idx = obstacles.near(self.support, self.d_max + layer.plateau)
-        self.gaps = shapely.distance(obstacles.cores[self.idx], self.support) - obstacles.radii[self.idx]
+        if twin is None:
+            self.idx = obstacles.near(self.support, self.d_max + layer.plateau)
+            self.gaps = shapely.distance(obstacles.cores[self.idx], self.support) - obstacles.radii[self.idx]
+            self.samples = RingSamples(ox, oy, layer, obstacles, self.idx)
+        else:
+            self.idx, self.gaps, self.samples = twin.idx, twin.gaps, twin.samples
         half = layer.r_c + 2 * layer.support
         self.domain = base_domain(obstacles.walls, robot_xy, (ox, oy), half)
         if closed is not None and not closed.is_empty:
             self.domain = without(self.domain, closed, (ox, oy), half)
         self._excluded: dict[float, BaseGeometry] = {}
+
+    @functools.cached_property
+    def ring_clearance(self) -> tuple[float, float, float]:
+        """D sampled on the ring (RingSamples): its best in the walls' domain, its best anywhere and the samples' gap,
+        within which the best sample is of the best D on the ring."""
+        clear = self.samples.clear
+        if self.domain is not None:
+            seen = shapely.intersects_xy(self.domain.area, self.samples.xs, self.samples.ys)
+            best_seen = float(clear[seen].max()) if seen.any() else 0.0
+        else:
+            best_seen = float(clear.max())
+        return best_seen, float(clear.max()), self.samples.gap
 
     def within(self, r_in: float, r_out: float) -> BaseGeometry:
         """The annulus r_in <= d <= r_out around the object held to the walls' domain."""

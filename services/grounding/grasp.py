@@ -10,7 +10,7 @@ from services.grounding.cutsets import CutSets
 from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import reachability
 from services.grounding.obstacles import Obstacles
-from services.grounding.optimum import OptimalPose, optimal_pose, ring_clearance
+from services.grounding.optimum import OptimalPose, optimal_pose
 from services.grounding.region import Region, optimal_region, reach_of_margin
 from shared.geometry import Box, Point3D, Pose2D
 from shared.messages.grounding import GRASP_TYPES
@@ -45,11 +45,11 @@ def _ground_on(cuts: CutSets, robot: Pose2D, profile: RobotProfile, e: float, ty
 
 
 def _rank(cuts: CutSets) -> float:
-    """c* of a ring as sampled (optimum.ring_clearance: within its gap of the exact value), 0 if no base location
+    """c* of a ring as sampled (CutSets.ring_clearance: within its gap of the exact value), 0 if no base location
     of the ring is on the robot's side of the walls or clutter leaves it no bearing."""
     if len(cuts.idx) == 0:
         return 0.0 if cuts.within(cuts.layer.r_in, cuts.layer.r_out).is_empty else 1.0
-    best_seen, _, _ = ring_clearance(cuts)
+    best_seen, _, _ = cuts.ring_clearance
     return min(1.0, best_seen / cuts.d_max)
 
 
@@ -75,13 +75,16 @@ def ground_grasp(obj: Point3D, robot: Pose2D, obstacles: Obstacles, profile: Rob
                                   + (f" left untried ({', '.join(tried)} failed)" if tried else ""))
     why: list[str] = []
     ranked: list[tuple[float, float, int, CutSets, str]] = []
+    by_ring: dict[tuple[float, float, float], CutSets] = {}  # types with the same ring share what depends on it alone
     for k, t in enumerate(open_types):
         ring = layer.for_types([t])
         if e >= ring.support - ring.plateau:
             why.append(f"{t}: its ring ({ring.r_c - ring.support:.2f}-{ring.r_c + ring.support:.2f} m) is too thin for errors of {e:g} m")
             continue
         closed = gaps.closed_sectors(obj.x, obj.y, 2 * (ring.r_c + 2 * ring.support), [t])
-        cuts = CutSets(obj.x, obj.y, ring, obstacles, (robot.x, robot.y), closed)
+        same = (ring.r_c, ring.plateau, ring.support)
+        cuts = CutSets(obj.x, obj.y, ring, obstacles, (robot.x, robot.y), closed, by_ring.get(same))
+        by_ring.setdefault(same, cuts)
         ranked.append((-_rank(cuts) if len(open_types) > 1 else 0.0, -ring.support, k, cuts, t))
     for _, _, _, cuts, t in sorted(ranked, key=lambda r: r[:3]):
         try:

@@ -25,6 +25,8 @@ from shared.geometry import Box, Cylinder, Wall
 ARC_STEP = math.pi / 32
 CIRCLE_SIDES = 128
 EMPTY = shapely.Polygon()
+EDGE_SETS_KEPT = 256
+"""How many sets of obstacles' segments an Obstacles keeps ready for clearances()."""
 
 
 @functools.lru_cache(maxsize=4096)
@@ -108,6 +110,7 @@ class Obstacles:
         self.max_radius = float(self.radii.max()) if len(self.radii) else 0.0
         self.tree = STRtree(self.cores)
         self._segments = _core_segments(self.vertex_lists)
+        self._edges: dict[bytes, tuple[np.ndarray, ...]] = {}
 
     def __len__(self) -> int:
         return len(self.names)
@@ -133,21 +136,34 @@ class Obstacles:
     def clearances(self, xs: np.ndarray, ys: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """Distances from each point (xs[k], ys[k]) to the nearest footprint of `idx` (which is not empty), in numpy:
         to the cores' edges (a point's or a segment's own), less the radius, 0 inside a box's footprint."""
-        a, u, owner = self._segments
-        pick = np.isin(owner, idx)
-        a, u, owner = a[pick], u[pick], owner[pick]
+        a, u, length2, first, radii, box = self._edges_of(idx)
         px, py = xs[None, :] - a[:, :1], ys[None, :] - a[:, 1:]
-        length2 = np.maximum((u * u).sum(axis=1), 1e-300)[:, None]
         f = np.clip((px * u[:, :1] + py * u[:, 1:]) / length2, 0.0, 1.0)
         d = np.hypot(px - f * u[:, :1], py - f * u[:, 1:])
-        cross = u[:, :1] * py - u[:, 1:] * px
-        first = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])  # owners come in runs, in order
-        gap = np.minimum.reduceat(d, first, axis=0) - self.radii[owner[first]][:, None]
-        inside = np.logical_and.reduceat(cross >= 0, first, axis=0) | np.logical_and.reduceat(cross <= 0, first, axis=0)
-        box = np.diff(np.r_[first, len(owner)]) > 2  # a box: inside when on the inner side of every edge
-        gap[box] = np.where(inside[box], 0.0, gap[box])
+        gap = np.minimum.reduceat(d, first, axis=0) - radii
+        if box.any():
+            cross = u[:, :1] * py - u[:, 1:] * px
+            inside = np.logical_and.reduceat(cross >= 0, first, axis=0) | np.logical_and.reduceat(cross <= 0, first, axis=0)
+            gap[box] = np.where(inside[box], 0.0, gap[box])
         out = gap.min(axis=0)
         return np.maximum(out, 0.0)
+
+    def _edges_of(self, idx: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The core segments of the obstacles `idx` as clearances() takes them (start, direction, squared length,
+        where each obstacle's run starts, its radius, whether it is a box), kept per set of obstacles: a scene's
+        groundings ask for the same sets again and again."""
+        key = np.asarray(idx, dtype=int).tobytes()
+        if key not in self._edges:
+            if len(self._edges) >= EDGE_SETS_KEPT:
+                self._edges.clear()
+            a, u, owner = self._segments
+            pick = np.isin(owner, idx)
+            a, u, owner = a[pick], u[pick], owner[pick]
+            length2 = np.maximum((u * u).sum(axis=1), 1e-300)[:, None]
+            first = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])  # owners come in runs, in order
+            box = np.diff(np.r_[first, len(owner)]) > 2  # a box: inside when on the inner side of every edge
+            self._edges[key] = (a, u, length2, first, self.radii[owner[first]][:, None], box)
+        return self._edges[key]
 
     def constraint(self, x: float, y: float, d_max: float) -> float:
         """C~(l) = min_i C_i(l): 0 on a footprint, rising linearly to 1 at d_max from every footprint."""

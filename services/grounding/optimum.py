@@ -29,7 +29,6 @@ from shared.profile import RobotProfile
 
 TIE = 1e-3
 BISECTION_TOL = 2.5e-4
-BRACKET_SAMPLES = 180
 CHUNK = 16
 EPS = 1e-9
 
@@ -139,9 +138,9 @@ class DepthSets:
         return lo, max(lo - TIE, lo / 2)
 
     def bracket(self) -> tuple[float, float]:
-        """Bounds on t* < d_max from D sampled on three circles of the ring (ring_clearance); the lower bound backs
+        """Bounds on t* < d_max from D sampled on three circles of the ring (CutSets.ring_clearance); the lower bound backs
         off by the polygons' tolerance so that S(lo) is non-empty."""
-        best_seen, best, gap = ring_clearance(self.cuts)
+        best_seen, best, gap = self.cuts.ring_clearance
         return max(0.0, best_seen - TIE), min(self.d_max, best + gap)
 
     def nearest(self, t: float, rx: float, ry: float) -> tuple[float, float]:
@@ -157,25 +156,6 @@ class DepthSets:
             if len(hit):
                 return float(chunk[hit[0], 0]), float(chunk[hit[0], 1])
         raise AssertionError(f"S({t:g}) has no critical point although its polygon is not empty")
-
-
-def ring_clearance(cuts: CutSets) -> tuple[float, float, float]:
-    """D (the clearance from the obstacles) sampled on three circles of the ring: its best in the walls' domain,
-    its best anywhere and `gap`, half the sample spacing diagonally. D is 1-Lipschitz, so the best sample is within
-    `gap` of the best D on the ring."""
-    layer = cuts.layer
-    radii = np.array([layer.r_in, layer.r_c, layer.r_out])
-    angles = np.linspace(0.0, 2 * math.pi, BRACKET_SAMPLES, endpoint=False)
-    xs = cuts.ox + np.outer(radii, np.cos(angles)).ravel()
-    ys = cuts.oy + np.outer(radii, np.sin(angles)).ravel()
-    clear = cuts.obstacles.clearances(xs, ys, cuts.idx)
-    if cuts.domain is not None:
-        seen = shapely.covers(cuts.domain.area, shapely.points(xs, ys))
-        best_seen = float(clear[seen].max()) if seen.any() else 0.0
-    else:
-        best_seen = float(clear.max())
-    gap = math.hypot(math.pi * layer.r_out / BRACKET_SAMPLES, layer.plateau / 2)
-    return best_seen, float(clear.max()), gap
 
 
 def _meeting_band(
