@@ -13,7 +13,7 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from services.grounding.obstacles import Obstacles, annulus
+from services.grounding.obstacles import Growth, Obstacles, annulus
 from services.grounding.walls import Domain, base_domain
 from shared.profile import Layer
 
@@ -78,11 +78,17 @@ class CutSets:
             self.samples = RingSamples(ox, oy, layer, obstacles, self.idx)
         else:
             self.idx, self.gaps, self.samples = twin.idx, twin.gaps, twin.samples
+        self._twin = twin
         half = layer.r_c + 2 * layer.support
         self.domain = base_domain(obstacles.walls, robot_xy, (ox, oy), half)
         if closed is not None and not closed.is_empty:
             self.domain = without(self.domain, closed, (ox, oy), half)
         self._excluded: dict[float, BaseGeometry] = {}
+
+    @functools.cached_property
+    def growth(self) -> Growth:
+        """The near obstacles' footprints ready to be grown (a twin's, if it has them)."""
+        return self.obstacles.growth(self.idx) if self._twin is None else self._twin.growth
 
     @functools.cached_property
     def ring_clearance(self) -> tuple[float, float, float]:
@@ -104,7 +110,7 @@ class CutSets:
         """The footprints grown by `grow` metres (C~ < grow / d_max inside), clipped to the support ring's box;
         only those that reach the support ring, the others leave every area inside it alone."""
         if grow not in self._excluded:
-            self._excluded[grow] = self.obstacles.grown(self.idx[self.gaps <= grow], grow, self.clip)
+            self._excluded[grow] = self.growth.grown(grow, self.clip, self.gaps <= grow)
         return self._excluded[grow]
 
     def cut(self, area: BaseGeometry, grow: float) -> BaseGeometry:

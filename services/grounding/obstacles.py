@@ -172,12 +172,37 @@ class Obstacles:
     def grown(self, idx: np.ndarray, by: float, clip: tuple[float, float, float, float]) -> BaseGeometry:
         """Union of the footprints `idx` grown by `by` metres, clipped to the box `clip` (xmin, ymin, xmax, ymax):
         what the cut set at lambda = by / d_max excludes there."""
-        kept = [i for i in idx if len(self.vertex_lists[i]) > 2 or self.radii[i] + by > 1e-9]  # a bare point or wall excludes no area
-        if len(kept) == 0:
+        return self.growth(idx).grown(by, clip, np.ones(len(idx), dtype=bool))
+
+    def growth(self, idx: np.ndarray) -> Growth:
+        """The offset templates of the footprints `idx`, ready to be grown by any amount."""
+        return Growth([self.vertex_lists[i] for i in idx], self.radii[idx])
+
+
+class Growth:
+    """Footprints as offset templates (offset_template) laid end to end, so that growing them all by g is one
+    numpy expression: what grounding does at every level of its bisection on the same obstacles."""
+
+    def __init__(self, cores: Sequence[tuple[tuple[float, float], ...]], radii: np.ndarray) -> None:
+        templates = [offset_template(core) for core in cores]
+        sizes = np.array([len(b) for b, _ in templates], dtype=int)
+        self.base = np.concatenate([b for b, _ in templates]) if templates else np.zeros((0, 2))
+        self.dirs = np.concatenate([u for _, u in templates]) if templates else np.zeros((0, 2))
+        self.owner = np.repeat(np.arange(len(cores)), sizes)
+        self.radii = np.asarray(radii, dtype=float)
+        self.areal = np.array([len(core) > 2 for core in cores], dtype=bool)
+        """Which are boxes: a bare point or wall (radius 0) grown by nothing excludes no area."""
+
+    def grown(self, by: float, clip: tuple[float, float, float, float], pick: np.ndarray) -> BaseGeometry:
+        """Union of the footprints `pick` (a mask) grown by `by` metres, clipped to the box `clip`."""
+        rho = self.radii + by
+        kept = pick & (self.areal | (rho > 1e-9))
+        if not kept.any():
             return EMPTY
-        templates = [offset_template(self.vertex_lists[i]) for i in kept]
-        coords = np.concatenate([b + (self.radii[i] + by) * u for i, (b, u) in zip(kept, templates)])
-        rings = shapely.linearrings(coords, indices=np.repeat(np.arange(len(kept)), [len(b) for b, _ in templates]))
+        at = kept[self.owner]
+        ring = np.cumsum(kept)[self.owner[at]] - 1  # the kept footprints numbered 0, 1, ... in order
+        coords = self.base[at] + rho[self.owner[at]][:, None] * self.dirs[at]
+        rings = shapely.linearrings(coords, indices=ring)
         return shapely.union_all(shapely.clip_by_rect(shapely.polygons(rings), *clip))
 
 
