@@ -112,7 +112,7 @@ class Openings:
         arcs = np.column_stack([cx + far * np.cos(angles), cy + far * np.sin(angles)])
         rings = np.insert(arcs, np.cumsum(counts) - counts, (cx, cy), axis=0)  # each wedge from the centre
         wedges = shapely.polygons(shapely.linearrings(rings, indices=np.repeat(np.arange(len(starts)), counts + 1)))
-        return shapely.MultiPolygon(list(wedges))  # runs apart from each other: the wedges meet at the centre only
+        return shapely.multipolygons(wedges)  # runs apart from each other: the wedges meet at the centre only
 
 
 def _outline_points(boxes: Sequence[Box]) -> np.ndarray:

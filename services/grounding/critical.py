@@ -8,14 +8,24 @@ hold S's nearest point exactly; the caller keeps the nearest one that belongs to
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 TANGENT = 1e-12
 
 
+@functools.lru_cache(maxsize=256)
+def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The index pairs (i < j) of n things (cached: the same counts come back grounding after grounding)."""
+    i, j = np.triu_indices(n, 1)
+    i.flags.writeable = j.flags.writeable = False
+    return i, j
+
+
 def _circle_circle(c: np.ndarray) -> np.ndarray:
     """Crossings of every pair of circles."""
-    i, j = np.triu_indices(len(c), 1)
+    i, j = _pairs(len(c))
     d_vec = c[j, :2] - c[i, :2]
     d = np.hypot(d_vec[:, 0], d_vec[:, 1])
     ok = d > TANGENT
@@ -45,7 +55,7 @@ def _circle_line(c: np.ndarray, lines: np.ndarray) -> np.ndarray:
 
 def _line_line(lines: np.ndarray) -> np.ndarray:
     """Crossings of every pair of lines that are not parallel."""
-    i, j = np.triu_indices(len(lines), 1)
+    i, j = _pairs(len(lines))
     p1, u1, p2, u2 = lines[i, :2], lines[i, 2:], lines[j, :2], lines[j, 2:]
     cross = u1[:, 0] * u2[:, 1] - u1[:, 1] * u2[:, 0]
     ok = np.abs(cross) > TANGENT
