@@ -52,7 +52,8 @@ def render(report: dict[str, Any]) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    procs = {p["name"]: p for p in (report["launcher"] or {}).get("processes", [])}
+    listed = (report["launcher"] or {}).get("processes", [])
+    procs = {n: p for p in listed for n in p.get("serves") or [p["name"]]}  # a process serving several: a row each
     replicated = {n.split("#")[0] for n in procs if "#" in n}  # one row per replica, named service#instance
     names = sorted(set(procs) | ((set(report["alive"]) | set(report.get("expected", []))) - replicated))
     instances = set(report.get("instances", ()))

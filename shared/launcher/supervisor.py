@@ -187,7 +187,8 @@ class Supervisor:
             procs = [ProcessStatus(name=c.instance.label, pid=c.proc.pid if c.proc else None,
                                    state="stopped" if self._stopping.is_set() and c.proc is None else
                                    ("running" if c.proc else "backoff"),
-                                   uptime_s=now - c.started if c.proc else 0.0, restarts=c.restarts, last_exit=c.last_exit)
+                                   uptime_s=now - c.started if c.proc else 0.0, restarts=c.restarts, last_exit=c.last_exit,
+                                   serves=c.instance.services if c.instance.robots else [])
                      for c in self.children]
         return LauncherStatus(self.endpoint, os.getpid(), procs)
 

@@ -20,6 +20,8 @@ class ProcessStatus(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tr
     uptime_s: float
     restarts: int
     last_exit: int | None = None
+    serves: list[str] = []
+    """The services it is, when one process serves several robots (sim/r1, sim/r2 of `srs up --robots`)."""
 
 
 class LauncherStatus(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True):

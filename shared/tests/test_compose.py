@@ -194,3 +194,13 @@ def test_several_robots_on_one_host_run_one_sim_for_all_and_a_coordinator_each()
     assert fleet["sim/r1+r2+r3"] == ["sim/r1", "sim/r2", "sim/r3"]
     assert fleet["coordinator/r2"] == ["coordinator/r2"] and fleet["kb"] == ["kb"] and len(fleet) == len(specs) + 2
     assert [i.label for i in instances(specs)] == [s.name for s in specs]  # one robot: as before
+
+
+def test_status_gives_each_robot_of_a_process_serving_several_a_row_of_its_own(capsys):
+    from shared.launcher.status import render
+
+    sim = {"name": "sim/r1+r2", "pid": 42, "state": "running", "uptime_s": 1.0, "restarts": 3, "serves": ["sim/r1", "sim/r2"]}
+    render({"endpoint": "tcp/x:1", "alive": ["sim/r1", "sim/r2"], "instances": [], "expected": ["sim/r1", "sim/r2"],
+            "health": {}, "launcher": {"processes": [sim]}})
+    rows = [line for line in capsys.readouterr().out.splitlines() if "sim/" in line]
+    assert len(rows) == 2 and all("yes" in r and "42" in r and " 3 " in r for r in rows), rows  # no "sim/r1+r2 no" row
