@@ -18,7 +18,7 @@ from services.coordinator.calls import Link, Preempted
 from services.coordinator.outcomes import (
     BLOCKED,
     FAILED,
-    FAILED_TYPES,
+    FAILED_GRASPS,
     FOUND,
     GRASP_ATTEMPTS,
     NOT_SEEN,
@@ -192,37 +192,43 @@ class GroundGrasp(CallState[g.GraspRequest, g.GraspReply]):
     service, method, reply_type = "grounding-grasp", "ground", g.GraspReply
 
     def __init__(self, link: Link, obj: str, config: StartRequest) -> None:
-        super().__init__(link, input_keys=("robot", "people", "clutter", "detection", "object_yaw", FAILED_TYPES),
+        super().__init__(link, input_keys=("robot", "people", "clutter", "detection", "object_yaw", FAILED_GRASPS),
                          output_keys=("grounding",))
         self.obj, self.config = obj, config
-        self.around = True
+        self.stage = 0
 
     def request(self, ud: UserDataView) -> g.GraspRequest:
-        """Among the clutter seen (with the object's own yaw, so that a side grasp comes in square to it), the
-        people about and without the grasp types that failed; or, not `around`, as the thesis does."""
+        """Stage 0: among the clutter seen (with the object's own yaw, so that a side grasp comes in square to it),
+        the people about, the grasps that failed closing their types round their bearings; 1: the same without the
+        top grasp's sweep; 2: as the thesis does."""
         c = self.config
-        if not self.around:
+        if self.stage == 2:
             return g.GraspRequest(ud["robot"], object_id=self.obj, e_nav=c.e_nav, e_obj=c.e_obj, profile=c.profile)
         robot, seen, clutter = ud["robot"], ud.get("detection"), ud.get("clutter", [])
         arrive_s = STARTUP_S + (math.hypot(seen.x - robot.x, seen.y - robot.y) / BASE_SPEED if seen is not None else 0.0)
         return g.GraspRequest(robot, object_id=self.obj, e_nav=c.e_nav, e_obj=c.e_obj, profile=c.profile,
                               clutter=clutter, object_yaw=ud.get("object_yaw") if clutter else None,
-                              exclude_types=ud.get(FAILED_TYPES, []), people=ud.get("people", []), arrive_s=arrive_s)
+                              failed=ud.get(FAILED_GRASPS, []), sweep=self.stage == 0, people=ud.get("people", []), arrive_s=arrive_s)
 
     def execute(self, ud: UserDataView, ctx: Context) -> str:
-        """Ground among the clutter and the people seen, without the failed types; when they leave no grounding,
-        ground as the thesis does (an empty surface, nobody about, the HDZ-g ring from which every type reaches,
-        not one type's ring on a side the clutter closes): navigation still keeps clear of people and the grasp
-        finds its way."""
-        self.around = True
+        """Ground among the clutter and the people seen, round the failed grasps; when they leave no grounding, once
+        more without the conservative sweep (if there is clutter), then as the thesis does (an empty surface,
+        nobody about, the HDZ-g ring from which every type reaches, not one type's ring on a side the clutter
+        closes): navigation still keeps clear of people and the grasp finds its way."""
+        self.stage = 0
         outcome = super().execute(ud, ctx)
-        if outcome == FAILED and (ud.get("clutter") or ud.get("people") or ud.get(FAILED_TYPES)):
-            self.around = False
+        if outcome == FAILED and ud.get("clutter"):
+            self.stage = 1
+            outcome = super().execute(ud, ctx)
+        if outcome == FAILED and (ud.get("clutter") or ud.get("people") or ud.get(FAILED_GRASPS)):
+            self.stage = 2
             outcome = super().execute(ud, ctx)
         return outcome
 
     def detail(self, request: g.GraspRequest) -> str:
-        return f"ground(near, base_region(grasp({self.obj})))" + (f" without {', '.join(request.exclude_types)}" if request.exclude_types else "")
+        failed = ", ".join(f"{f.grasp_type} from {f.bearing_deg:.0f}°" for f in request.failed)
+        return (f"ground(near, base_region(grasp({self.obj})))" + ("" if request.sweep else " without the sweep")
+                + (f" round failed {failed}" if failed else ""))
 
     def keep(self, ud: UserDataView, reply: g.GraspReply) -> str:
         self.link.journal.findings.groundings.append(reply)
@@ -372,12 +378,12 @@ def grounded_region_goal(grounding: g.GraspReply) -> sim.RegionGoal:
 class Detect(CallState[sim.DetectRequest, sim.DetectReply]):
     """Scan from here for the object: found or not seen. Its sightings since it last may have moved (`fresh`: a
     scan pose's, or the first after a failed grasp) are kept, and the detection is their mean; with the object's
-    footprint yaw and the clutter seen around it from here."""
+    footprint yaw and the clutter seen around it, from here and before (each piece at its latest sighting)."""
 
     service, method, reply_type = "sim", "detect", sim.DetectReply
 
     def __init__(self, link: Link, obj: str, fresh: bool = True) -> None:
-        super().__init__(link, outcomes=(FOUND, NOT_SEEN, FAILED), input_keys=() if fresh else (SIGHTINGS,),
+        super().__init__(link, outcomes=(FOUND, NOT_SEEN, FAILED), input_keys=("clutter",) if fresh else ("clutter", SIGHTINGS),
                          output_keys=("detection", "clutter", "object_yaw", SIGHTINGS))
         self.obj, self.fresh = obj, fresh
 
@@ -393,7 +399,8 @@ class Detect(CallState[sim.DetectRequest, sim.DetectReply]):
         ud[SIGHTINGS] = sightings
         ud["detection"] = self.link.journal.findings.detected = mean_point(sightings)
         ud["object_yaw"] = seen.yaw if seen.l > 0 and seen.w > 0 else None
-        ud["clutter"] = clutter_around(seen, reply.detections)
+        known = {b.name: b for b in ud.get("clutter", [])}  # one view sees part of the clutter: the rest has not gone
+        ud["clutter"] = list({**known, **{b.name: b for b in clutter_around(seen, reply.detections)}}.values())
         return FOUND
 
     def refused(self, error: RpcError) -> str:

@@ -32,6 +32,6 @@ keys, so each count is visible where it is kept and comes back up for the task's
 
 SIGHTINGS = "sightings"
 """Userdata key: the detections of the object since it last may have moved (their mean is the detection)."""
-FAILED_TYPES = "failed_types"
-"""Userdata key: the grasp types that failed for the task's object (a grasp with them, or a drive to their goal):
-the grounding leaves them out."""
+FAILED_GRASPS = "failed_grasps"
+"""Userdata key: the grasps that failed for the task's object (a grasp of a type from a bearing, or a drive to
+where it works): the grounding closes each type round its bearing."""

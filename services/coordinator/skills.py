@@ -4,6 +4,8 @@ retrying on failure), put on the tray, move to the user, deliver — each feedin
 
 from __future__ import annotations
 
+import math
+
 from services.coordinator.calls import Link
 from services.coordinator.generic_states import (
     CheckReach,
@@ -26,7 +28,7 @@ from services.coordinator.outcomes import (
     BLOCKED,
     EXHAUSTED,
     FAILED,
-    FAILED_TYPES,
+    FAILED_GRASPS,
     FOUND,
     GIVE_UP,
     GRASP_ATTEMPTS,
@@ -45,6 +47,8 @@ from services.coordinator.statemachine import (
     StateMachine,
     UserDataView,
 )
+from shared.geometry import Point3D, Pose2D
+from shared.messages import grounding as g
 from shared.messages import kb
 from shared.messages.coordinator import StartRequest
 
@@ -58,6 +62,11 @@ def tell_detected(link: Link, obj: str, workspace: str) -> TellKb:
         return kb.Detected(obj, workspace, seen.x, seen.y, seen.z)
 
     return TellKb(link, change, input_keys=("detection",))
+
+
+def failed_from(grasp_type: str, base: Pose2D, obj: Point3D) -> g.FailedGrasp:
+    """A grasp of `grasp_type` that failed (or could not be driven to) from `base`, by its bearing from the object."""
+    return g.FailedGrasp(grasp_type, math.degrees(math.atan2(base.y - obj.y, base.x - obj.x)))  # type: ignore[arg-type]
 
 
 def search(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMachine:
@@ -89,7 +98,7 @@ def search(link: Link, obj: str, workspace: str, config: StartRequest) -> StateM
 def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMachine:
     """move(base, near, Obj) as in Fig. 4.9: ground the grasp region from the KB's location among the clutter seen
     and the people about, move into it (or to the exact pose p*, asked for or when the region cannot be entered;
-    when neither can be reached and the region was one grasp type's, ground without that type), detect the object
+    when neither can be reached and the region was one grasp type's, ground for it elsewhere or for another), detect the object
     again and tell the KB the mean of its sightings (not seen from here: the earlier ones), then check the reach
     from here against the ring of the types grounded; below the threshold, ground again from the new detection, up
     to `max_regroundings` times. People who come into the region or the way while the base drives there (with
@@ -117,17 +126,17 @@ def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> Stat
         return AGAIN
 
     def other_type(ud: UserDataView, ctx: Context) -> str:
-        """The base cannot get where the one grasp type grounded works: ground without it (AGAIN), unless the
-        region was built from several types (GIVE_UP, with the drive's reason)."""
-        grounded = ud["grounding"].open_types
-        if len(grounded) != 1:
+        """The base cannot get where the one grasp type grounded works: ground again with it closed round that
+        bearing (AGAIN), unless the region was built from several types (GIVE_UP, with the drive's reason)."""
+        grounding: g.GraspReply = ud["grounding"]
+        if len(grounding.open_types) != 1:
             return GIVE_UP
-        ud[FAILED_TYPES] = [*ud.get(FAILED_TYPES, []), *grounded]
+        ud[FAILED_GRASPS] = [*ud.get(FAILED_GRASPS, []), failed_from(grounding.open_types[0], grounding.pose, ud["detection"])]
         ud[REGROUNDINGS] += 1
         return AGAIN
 
     move = "MOVE" if config.approach == "region" else "MOVE_TO_POSE"
-    keys = ("detection", "clutter", "object_yaw", SIGHTINGS, FAILED_TYPES, REGROUNDINGS)
+    keys = ("detection", "clutter", "object_yaw", SIGHTINGS, FAILED_GRASPS, REGROUNDINGS)
     sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=keys, output_keys=("robot", "grounding", *keys))
     sm.add("LOCALISE", Localise(link), {SUCCEEDED: "SENSE_PEOPLE"})
     sm.add("SENSE_PEOPLE", SensePeople(link), {SUCCEEDED: "GROUND_REGION"})
@@ -137,8 +146,8 @@ def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> Stat
                {SUCCEEDED: "DETECT", FAILED: "MOVE_TO_POSE", UNREACHABLE: "MOVE_TO_POSE", BLOCKED: "PEOPLE"})
     sm.add("MOVE_TO_POSE", NavigateToGrasp(link, "pose", config),
            {SUCCEEDED: "DETECT", BLOCKED: "PEOPLE", UNREACHABLE: "OTHER_TYPE"})
-    sm.add("OTHER_TYPE", FunctionState(other_type, (AGAIN, GIVE_UP), input_keys=("grounding", FAILED_TYPES, REGROUNDINGS),
-                                       output_keys=(FAILED_TYPES, REGROUNDINGS)), {AGAIN: "GROUND_REGION", GIVE_UP: FAILED})
+    sm.add("OTHER_TYPE", FunctionState(other_type, (AGAIN, GIVE_UP), input_keys=("grounding", "detection", FAILED_GRASPS, REGROUNDINGS),
+                                       output_keys=(FAILED_GRASPS, REGROUNDINGS)), {AGAIN: "GROUND_REGION", GIVE_UP: FAILED})
     sm.add("PEOPLE", FunctionState(around_people, (AGAIN, GIVE_UP)), {AGAIN: "LOCALISE", GIVE_UP: FAILED})
     sm.add("DETECT", Detect(link, obj, fresh=False), {FOUND: "TELL_DETECTED", NOT_SEEN: "LOCALISE_HERE"})
     sm.add("TELL_DETECTED", tell_detected(link, obj, workspace), {SUCCEEDED: "LOCALISE_HERE"})
@@ -151,26 +160,26 @@ def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> Stat
 
 def grasp(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMachine:
     """grasp(Obj) from where the approach left the base; on failure detect the object again from here (the grasp
-    may have moved it) and tell the KB, leave out the grasp type that failed when the region was built from that one
-    type, ground again, re-approach and retry, up to `max_grasp_attempts` grasps in all, then fail with the last reason."""
+    may have moved it) and tell the KB, close the type that failed round the bearing it failed from when the region
+    was built from that one type, ground again, re-approach and retry, up to `max_grasp_attempts` grasps in all, then fail with the last reason."""
 
     def retry(ud: UserDataView, ctx: Context) -> str:
-        """Try again (AGAIN) without the type grounded for the failed grasp, unless the attempts are used up (GIVE_UP,
+        """Try again (AGAIN), the type grounded closed where it failed from, unless the attempts are used up (GIVE_UP,
         with the reason)."""
         if ud[GRASP_ATTEMPTS] >= config.max_grasp_attempts:
             link.journal.fail(f"no grasp of {obj} after {ud[GRASP_ATTEMPTS]} attempts; last: {link.journal.findings.reason}")
             return GIVE_UP
         if len(grounded := ud["grounding"].open_types) == 1:
-            ud[FAILED_TYPES] = [*ud.get(FAILED_TYPES, []), *grounded]
+            ud[FAILED_GRASPS] = [*ud.get(FAILED_GRASPS, []), failed_from(grounded[0], ud["robot"], ud["detection"])]
         return AGAIN
 
     counters = (GRASP_ATTEMPTS, REGROUNDINGS)  # the re-approach grounds again too
     seen = ("detection", "clutter", "object_yaw", SIGHTINGS)
-    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=("robot", "grounding", FAILED_TYPES, *seen, *counters),
-                      output_keys=(FAILED_TYPES, *counters))
+    sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=("robot", "grounding", FAILED_GRASPS, *seen, *counters),
+                      output_keys=(FAILED_GRASPS, *counters))
     sm.add("GRASP", Grasp(link, obj), {SUCCEEDED: "TELL_GRASPED", FAILED: "RETRY"})
-    sm.add("RETRY", FunctionState(retry, (AGAIN, GIVE_UP), input_keys=(GRASP_ATTEMPTS, "grounding", FAILED_TYPES),
-                                  output_keys=(FAILED_TYPES,)), {AGAIN: "DETECT_AGAIN", GIVE_UP: FAILED})
+    sm.add("RETRY", FunctionState(retry, (AGAIN, GIVE_UP), input_keys=(GRASP_ATTEMPTS, "grounding", "robot", "detection", FAILED_GRASPS),
+                                  output_keys=(FAILED_GRASPS,)), {AGAIN: "DETECT_AGAIN", GIVE_UP: FAILED})
     sm.add("DETECT_AGAIN", Detect(link, obj), {FOUND: "TELL_DETECTED", NOT_SEEN: "REAPPROACH"})
     sm.add("TELL_DETECTED", tell_detected(link, obj, workspace), {SUCCEEDED: "REAPPROACH"})
     sm.add("REAPPROACH", approach(link, obj, workspace, config), {SUCCEEDED: "GRASP"})

@@ -8,6 +8,7 @@ from __future__ import annotations
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+from services.grounding.clutter import FailedFrom
 from services.grounding.errors import BadScene
 from services.grounding.grasp import ground_grasp, reach_check
 from services.grounding.obstacles import Obstacles
@@ -47,7 +48,8 @@ def answer_grasp(req: GraspRequest) -> GraspReply:
     profile = load_profile(req.profile)
     check_obstacles(req.clutter, [], [])
     obstacles = Obstacles(req.furniture, req.cylinders, req.walls, person_capsules(req.people, req.arrive_s))
-    g = ground_grasp(req.object, req.robot, obstacles, profile, e, req.clutter, req.object_yaw, req.exclude_types)
+    g = ground_grasp(req.object, req.robot, obstacles, profile, e, req.clutter, req.object_yaw,
+                     failed=[FailedFrom(f.grasp_type, f.bearing_deg) for f in req.failed], sweep=req.sweep)
     p, r = g.pose, g.region
     return GraspReply(
         pose=Pose2D(p.x, p.y, p.yaw),

@@ -29,6 +29,14 @@ class Person(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, fro
     name: str = ""
 
 
+class FailedGrasp(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """A grasp of this type failed from a base standing at this bearing (deg) from the object, or the base could not
+    get there."""
+
+    grasp_type: GraspTypeName
+    bearing_deg: float
+
+
 class GraspRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Ground a grasp: give `object_id` (the KB supplies object and obstacles) or `object` with explicit
     obstacles; `furniture` includes the piece holding the object. Also the format of a scene file."""
@@ -48,8 +56,12 @@ class GraspRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
     object_yaw: float | None = None
     """The object's own footprint yaw (deg), if known: a side grasp comes in only square to one of its faces, and the
     region is then built per grasp type (docs/clutter.md)."""
-    exclude_types: list[GraspTypeName] = []
-    """Grasp types to leave out (a grasp with them failed): the region is built from the others (docs/clutter.md)."""
+    failed: list[FailedGrasp] = []
+    """Grasps that failed (or whose goal the base could not reach): each closes its type round the bearing it was
+    tried from, so the region is built for it elsewhere or for another type (docs/clutter.md)."""
+    sweep: bool = True
+    """Whether the top grasp's sweep, the conservative part of the clutter model, closes bearings (docs/clutter.md):
+    false to ground once more without it when the clutter leaves no grounding."""
     people: list[Person] = []
     arrive_s: float = 0.0
     """People around and the time until the robot arrives: each is an obstacle grown along their velocity over

@@ -18,6 +18,8 @@ from shared.messages.grounding import GRASP_TYPES, GraspReply
 from shared.profile import load_profile
 
 TARGET = (-2.95, 0.2)
+FAILED_HALF_WIDTH_DEG = 12.0
+"""A failed grasp closes its type this far either side of the bearing it failed from (docs/clutter.md)."""
 SIDE_SQUARE_DEG = 6.0
 """A side grasp comes in only within this of square to a face of the object (docs/clutter.md)."""
 
@@ -54,7 +56,7 @@ def test_a_side_grasp_is_grounded_square_to_the_object_yaw_the_detection_gives(s
     assert off_square(bearing(first), 30.0) <= SIDE_SQUARE_DEG + 1.0, f"front grounded at bearing {bearing(first):.1f} deg"
 
 
-def test_a_failed_grasp_is_detected_again_and_grounded_without_its_type(system: System, faults: SimFaults) -> None:
+def test_a_failed_grasp_is_detected_again_and_its_type_grounded_elsewhere_or_another(system: System, faults: SimFaults) -> None:
     faults.failing_grasps = 1
     result, status = fetch(system, "milk-retry", 0.0, [box("Box1", 0.0, 0.18)])
     assert result.grasp_attempts >= 2
@@ -62,13 +64,14 @@ def test_a_failed_grasp_is_detected_again_and_grounded_without_its_type(system: 
     failed = flow.index("sim.grasp")
     assert flow[failed + 1:failed + 3] == ["sim.detect", "kb.update"], flow[failed:]
     first, again = result.groundings[0], result.groundings[1]
-    assert first.open_types == ["front"] and "front" not in again.open_types
-    assert any(s.call == "grounding-grasp.ground" and s.detail.endswith("without front") for s in status.steps)
+    assert first.open_types == ["front"]
+    assert again.open_types != ["front"] or abs((bearing(again) - bearing(first) + 180.0) % 360.0 - 180.0) > FAILED_HALF_WIDTH_DEG
+    assert any(s.call == "grounding-grasp.ground" and " round failed front from " in s.detail for s in status.steps)
 
 
-def test_clutter_closing_every_type_falls_back_to_the_hdz_g_not_one_types_ring(system: System) -> None:
-    heights = {0: 0.12, 60: 0.12, 120: 0.22, 180: 0.22, 240: 0.22, 300: 0.12}  # low on the side it is seen from
-    around = [box(f"Box{k}", 0.13 * math.cos(math.radians(a)), 0.13 * math.sin(math.radians(a)), 0.0, h)
+def test_clutter_closing_every_type_even_without_the_sweep_falls_back_to_the_hdz_g_not_one_types_ring(system: System) -> None:
+    heights = {0: 0.12, 50: 0.12, 100: 0.22, 150: 0.22, 210: 0.22, 260: 0.22, 310: 0.12}  # low on the side it is seen from
+    around = [box(f"Box{k}", 0.12 * math.cos(math.radians(a)), 0.12 * math.sin(math.radians(a)), 0.0, h)
               for k, (a, h) in enumerate(heights.items())]
     result, status = fetch(system, "milk-walled-in", 0.0, around)
     assert result.groundings, result.reason
@@ -78,7 +81,8 @@ def test_clutter_closing_every_type_falls_back_to_the_hdz_g_not_one_types_ring(s
     d = math.dist((grounded.pose.x, grounded.pose.y), (grounded.object.x, grounded.object.y))
     assert d <= hdz.r_c + hdz.support + 1e-6, f"the base sent {d:.2f} m off, past the HDZ-g ring"
     asked = [s for s in status.steps if s.call == "grounding-grasp.ground"]
-    assert not asked[0].ok and asked[1].ok, "the cluttered grounding fails and the fallback answers"
+    assert [s.ok for s in asked[:3]] == [False, False, True], "the cluttered grounding fails, without the sweep too, and the fallback answers"
+    assert asked[1].detail.endswith("without the sweep")
 
 
 def test_the_reach_is_checked_against_the_ring_of_the_type_grounded(system: System) -> None:
