@@ -210,10 +210,12 @@ class Fleet:
     # ---- a live shared world -----------------------------------------------------------------
 
     def live(self, name: str) -> None:
-        """Make robot `name`'s navigation keep clear of the others where their bodies are now, and note the gaps
-        between the bodies at every moment of its drives (wrapping the watcher it has now)."""
+        """Make robot `name`'s navigation keep clear of the others where their bodies are now, let it neither detect
+        nor grasp what they hold or carry, and note the gaps between the bodies at every moment of its drives
+        (wrapping the watcher it has now)."""
         sim = self.bodies[name].sim
         sim.fellows = functools.partial(self.standing_now, name)
+        sim.carried_by_others = functools.partial(self.carried, name)
         shown = sim.watch
 
         def watch(t: float, arm: bool) -> None:
@@ -233,6 +235,10 @@ class Fleet:
     def standing_now(self, name: str) -> list[HumanWalk]:
         """The other robots where their bodies are now, as walkers standing there."""
         return [Track(((p.x, p.y),), 1.0, 0.0, BASE_RADIUS, name=f"robot {n}") for n, p in self.poses().items() if n != name]
+
+    def carried(self, name: str) -> dict[str, str]:
+        """What the robots other than `name` hold or carry on their trays, and which robot."""
+        return {o: n for n, b in self.bodies.items() if n != name for o in (*b.sim.tray, *([b.sim.holding] if b.sim.holding else []))}
 
     def observe(self) -> None:
         """Note the smallest gap between two robots' bodies now."""
@@ -277,7 +283,7 @@ class Fleet:
         body.sim.stop_flag.set()
         with body.sim.driving, self.first.lock:
             world = self.first.world
-            carried = {o for n, b in self.bodies.items() if n != name for o in (*b.sim.tray, *([b.sim.holding] if b.sim.holding else []))}
+            carried = self.carried(name)
             for obj in list(world.objects):
                 if obj not in carried:
                     world.remove_object(obj)

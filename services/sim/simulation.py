@@ -111,6 +111,8 @@ class Simulation:
         self.fellows: Callable[[], list[HumanWalk]] = list
         """The other robots of a shared world as walkers standing where they are now (fleet.py sets it): navigation
         keeps its clearance from them as from people, looking again at every paced step."""
+        self.carried_by_others: Callable[[], dict[str, str]] = dict
+        """In a shared world, the objects the other robots hold or carry and which robot: none to detect or grasp."""
         self.boot = uuid.uuid4().hex[:12]
         """This process's restart identity, in every state (a restarted simulator has a new one)."""
 
@@ -455,8 +457,9 @@ class Simulation:
             if req.object and req.object not in world.objects:
                 raise SimFailure("not_found", f"no object {req.object!r} in the world")
             seen = []
+            elsewhere = self.carried_by_others()
             for name, body in world.objects.items():
-                if name == self.holding or name in self.tray:
+                if name == self.holding or name in self.tray or name in elsewhere:
                     continue
                 pos = world.object_position(name)
                 if visible(world.robot, (pos.x, pos.y, pos.z), body):
@@ -508,6 +511,8 @@ class Simulation:
                 raise SimFailure("bad_request", f"the gripper already holds {self.holding}")
             if req.object not in world.objects or req.object in self.tray:
                 raise SimFailure("not_found", f"no object {req.object!r} to grasp")
+            if (robot := self.carried_by_others().get(req.object)) is not None:
+                raise SimFailure("not_found", f"{req.object} is with robot {robot}, not there to grasp")
             motion = GraspMotion(world.robot, world.names, world.objects[req.object], self.truth[req.object].h)
             pos = world.object_position(req.object)
             reasons, phases_failed = [], []

@@ -158,3 +158,24 @@ def test_a_reset_on_the_same_map_starts_only_that_robot_and_another_map_reloads_
     assert kitchen.env == "ipa-kitchen" and (poses["r2"].x, poses["r2"].y) == pytest.approx((kitchen.robot.x, kitchen.robot.y))
     assert r1.world.env.name == "ipa-kitchen" and "MilkBox0" in r1.world.objects
     assert r1.sim_time == 0.0 and math.dist((poses["r1"].x, poses["r1"].y), (0.0, 0.0)) < START_WITHIN + 0.01
+
+
+def test_what_one_live_robot_carries_is_not_there_for_another_to_grasp():
+    from services.sim.errors import SimFailure
+    from services.sim.tests.test_simulation import OBJECT, exp1_region, ring_band
+
+    fleet = Fleet(["r1", "r2"])
+    try:
+        for name in fleet.bodies:
+            fleet.live(name)
+        fleet.reset_one("r1", m.ResetRequest("exp1"))
+        r1, r2 = fleet.bodies["r1"].sim, fleet.bodies["r2"].sim
+        r1.navigate(m.NavigateRequest(region=m.RegionGoal(exp1_region(ring_band()), face=OBJECT)))
+        r1.grasp(m.GraspRequest("MilkBox0"))
+        r1.put_on_tray()
+        with pytest.raises(SimFailure, match="MilkBox0 is with robot r1"):
+            r2.grasp(m.GraspRequest("MilkBox0"))
+        fleet.reset_one("r2", m.ResetRequest("exp1"))  # r2 starts afresh: r1 keeps its load
+        assert r1.tray == ["MilkBox0"] and "MilkBox0" in r1.world.objects
+    finally:
+        fleet.close()
