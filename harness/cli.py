@@ -48,19 +48,32 @@ def demo(experiment: str, zenoh: ZenohOptions, connect_given: bool, data_root: P
               help="hard world: 1 or 2 people walk routes through the home, past the target, during each trial")
 @click.option("--pictures", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="draw one failed trial per failure category of ours into this folder")
+@click.option("--outcomes", "outcomes_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="write each outcome to this file as it is known (JSON lines) and take the trials finished in it instead of running them again: a run stopped goes on where it was")
+@click.option("--minutes", default=None, type=click.FloatRange(min=0.0, min_open=True),
+              help="begin no trial after this many minutes; the figures are those of the trials finished (every method on each)")
 def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_file: Path | None, save_trials: Path | None,
-                save_scenarios: Path | None, people: bool, pictures: Path | None) -> None:
+                save_scenarios: Path | None, people: bool, pictures: Path | None, outcomes_file: Path | None, minutes: float | None) -> None:
     """Grasp success of our grounding against the SRS code's circle, a naive stand-off and a sampling placer."""
+    import math
+    import time
+
     from rich.console import Console
     from rich.progress import Progress
 
     from harness.fetch_trials import HARD_TARGETS, METHODS, TARGETS, make_trials, run_trials, summarise, table
-    from harness.hard_world import load_trials, make_hard_trials
+    from harness.hard_world import append_outcome, load_outcomes, load_trials, make_hard_trials
     from harness.hard_world import save_scenarios as write_scenarios
     from harness.hard_world import save_trials as write_trials
     from shared.bench import emit
 
     count = trials or (200 if world == "thesis" else 30)
+    until = math.inf if minutes is None else time.monotonic() + 60.0 * minutes
+    try:
+        done = load_outcomes(outcomes_file) if outcomes_file is not None else []
+    except ValueError as exc:
+        raise click.ClickException(str(exc)) from exc
+    record = (lambda o: append_outcome(o, outcomes_file)) if outcomes_file is not None else (lambda o: None)
     with Progress() as progress:
         if trials_file is not None:
             try:
@@ -76,9 +89,12 @@ def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_
         if save_scenarios is not None:
             write_scenarios(chosen, save_scenarios)
         running = progress.add_task("running trials", total=len(chosen) * len(METHODS))
-        outcomes = run_trials(chosen, METHODS, samples, lambda: progress.advance(running))
+        outcomes = run_trials(chosen, METHODS, samples, lambda: progress.advance(running), done, record, until)
+    if not outcomes:
+        raise click.ClickException(f"no trial finished within {minutes:g} minutes")
     figures = summarise(outcomes, TARGETS if world == "thesis" else HARD_TARGETS)
     figures["world"] = world
+    figures["trials_drawn"] = len(chosen)
     if pictures is not None:
         from harness.failure_pictures import draw_failures
 

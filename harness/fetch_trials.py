@@ -507,19 +507,35 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
         return outcome(True, "grasped", "")
 
 
-def run_trials(trials: Iterable[Trial], methods: Iterable[str] = METHODS, samples: int = 1000, tick: Callable[[], None] = lambda: None) -> list[Outcome]:
-    """Every method on every trial, map by map (one world per map); tick() after each run."""
+def run_trials(trials: Iterable[Trial], methods: Iterable[str] = METHODS, samples: int = 1000, tick: Callable[[], None] = lambda: None,
+               done: Iterable[Outcome] = (), record: Callable[[Outcome], None] = lambda o: None, until: float = math.inf) -> list[Outcome]:
+    """Every method on every trial, in the order of the trials' indices (round-robin over the maps, so that a run cut
+    short covers each alike), one world per map; the outcomes of trials already `done` (every method) are taken as
+    they are, each new one is passed to record() and tick() follows each run. No trial is begun after the
+    time.monotonic() `until`: the outcomes then hold the trials finished."""
     methods = list(methods)
-    sim = Simulation()
+    kept = [o for o in done if o.method in methods]
+    finished = {k for k in {o.trial for o in kept} if {o.method for o in kept if o.trial == k} >= set(methods)}
+    out = [o for o in kept if o.trial in finished]
+    sims: dict[str, Simulation] = {}
     try:
-        out = []
-        for trial in sorted(trials, key=lambda t: (ENVIRONMENTS.index(t.env), t.index)):
+        for trial in sorted(trials, key=lambda t: t.index):
+            if trial.index in finished:
+                for _ in methods:
+                    tick()
+                continue
+            if time.monotonic() >= until:
+                break
+            sim = sims[trial.env] if trial.env in sims else sims.setdefault(trial.env, Simulation())
             for method in methods:
-                out.append(run_trial(sim, trial, method, samples))
+                o = run_trial(sim, trial, method, samples)
+                out.append(o)
+                record(o)
                 tick()
         return out
     finally:
-        sim.close()
+        for sim in sims.values():
+            sim.close()
 
 
 def stats(outcomes: list[Outcome]) -> dict:

@@ -21,6 +21,7 @@ import shapely
 from harness.fetch_trials import (
     EDGE_INSET,
     ENVIRONMENTS,
+    Outcome,
     Trial,
     altitude,
     graspable,
@@ -194,3 +195,26 @@ def load_trials(path: Path) -> list[Trial]:
         return msgspec.json.decode(path.read_bytes(), type=list[Trial])
     except (OSError, msgspec.DecodeError) as exc:
         raise ValueError(f"cannot read trials from {path}: {exc}") from exc
+
+
+def append_outcome(outcome: Outcome, path: Path) -> None:
+    """Add one outcome to a JSON-lines file as soon as it is known: a run killed loses none it finished."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("ab") as f:
+        f.write(msgspec.json.encode(outcome) + b"\n")
+
+
+def load_outcomes(path: Path) -> list[Outcome]:
+    """The outcomes append_outcome wrote (none if the file is not there yet; a last line cut short by a kill is left
+    out); ValueError with a one-line reason if the file is not that."""
+    if not path.exists():
+        return []
+    lines = path.read_bytes().splitlines()
+    try:
+        out = [msgspec.json.decode(line, type=Outcome) for line in lines[:-1] if line.strip()]
+    except (OSError, msgspec.DecodeError) as exc:
+        raise ValueError(f"cannot read outcomes from {path}: {exc}") from exc
+    try:
+        return out + ([msgspec.json.decode(lines[-1], type=Outcome)] if lines and lines[-1].strip() else [])
+    except msgspec.DecodeError:
+        return out

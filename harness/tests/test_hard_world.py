@@ -18,7 +18,9 @@ from harness.hard_world import (
     E_NAV_MAX,
     E_OBJ_MAX,
     WANDER,
+    append_outcome,
     footprint,
+    load_outcomes,
     load_trials,
     make_hard_trials,
     save_trials,
@@ -134,3 +136,16 @@ def test_ours_grasps_the_trials_it_lost_to_forgotten_clutter_and_repeated_failur
     lost = load_trials(LOST)
     outcomes = run_trials(lost, ["ours"])
     assert [o.trial for o in outcomes if not o.success] == [], [(o.trial, o.reason) for o in outcomes if not o.success]
+
+
+def test_outcomes_are_kept_as_they_come_and_a_run_goes_on_where_it_stopped(trials: list, tmp_path: Path) -> None:
+    path = tmp_path / "outcomes.jsonl"
+    first = run_trials(trials[:2], ["ours", "naive"], 20, until=0.0)
+    assert first == [], "past its time a run begins no trial"
+    first = run_trials(trials[:1], ["ours", "naive"], 20, record=lambda o: append_outcome(o, path))
+    assert load_outcomes(path) == first
+    with path.open("ab") as f:
+        f.write(b'{"trial": 1, "env"')  # a kill in the middle of a line
+    new: list = []
+    both = run_trials(trials[:2], ["ours", "naive"], 20, done=load_outcomes(path), record=new.append)
+    assert both[:2] == first and [o.trial for o in new] == [trials[1].index] * 2, "only the trial not finished runs"
