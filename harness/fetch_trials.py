@@ -62,7 +62,6 @@ ORACLE_STEP_DEG = 5.0
 BASELINES = ("srs", "naive", "sampling")
 TARGETS = {"ours_success": 0.98, "grounding_speedup_vs_sampling": 100.0, "region_vs_pose_saving": 0.30}
 HARD_TARGETS = {"ours_success": 0.95, "grounding_speedup_vs_sampling": 100.0, "grounding_p50_ms": 5.0}
-ERROR_SHARE = 0.9
 MAX_PEOPLE_REGROUNDINGS = 2
 """How often a person in the way may send the robot to ground again before the fetch fails."""
 DEFAULTS_TIME = TimeModel()
@@ -312,12 +311,8 @@ def remember(known: dict[str, m.Detection], seen: Iterable[m.Detection]) -> dict
 
 
 def error_budget(trial: Trial, seen: Point3D, per_type: bool) -> float:
-    """e = e_nav + e_obj of the trial's sensors, held under ERROR_SHARE of the support margin s - p of the HDZ-g or,
-    grounding `per_type`, of the widest type's ring (eq. 5.9 needs e < s - p; a thinner type's ring is left out of
-    the grounding, larger errors are left to the reach re-check and re-grounding)."""
-    layer = sim_profile().layer_at(seen.z)
-    margin = max([layer.support - layer.plateau] + ([r.support - r.plateau for r in layer.grasp_types] if per_type else []))
-    return min(trial.e_nav + trial.e_obj, ERROR_SHARE * margin)
+    """e = e_nav + e_obj of the trial's sensors, held under the layer's error budget (shared.profile.Layer.error_budget)."""
+    return sim_profile().layer_at(seen.z).error_budget(trial.e_nav + trial.e_obj, per_type)
 
 
 def people_seen(sim: Simulation) -> list[Person]:

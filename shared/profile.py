@@ -73,6 +73,10 @@ class TypeRing(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     support: float
 
 
+ERROR_SHARE = 0.9
+"""The share of a ring's support margin s - p that a fetch's error budget is held under (Layer.error_budget)."""
+
+
 class Layer(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     """One height layer of a multi-layer FRS: its altitude interval and, if reachable, its ring (that of the
     HDZ-g) and optionally the rings of each grasp type's own workspace."""
@@ -99,6 +103,13 @@ class Layer(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     def contains(self, z: float) -> bool:
         """Whether altitude z falls in [z_min, z_max)."""
         return (self.z_min is None or z >= self.z_min) and (self.z_max is None or z < self.z_max)
+
+    def error_budget(self, e: float, per_type: bool) -> float:
+        """e = e_nav + e_obj held under ERROR_SHARE of the support margin s - p of the HDZ-g or, grounding `per_type`,
+        of the widest type's ring: eq. 5.9 needs e < s - p; a thinner type's ring is left out of the grounding, and
+        larger errors are left to the reach re-check and re-grounding."""
+        margins = [self.support - self.plateau] + ([r.support - r.plateau for r in self.grasp_types] if per_type else [])
+        return min(e, ERROR_SHARE * max(margins))
 
     def for_types(self, open_types: Sequence[str]) -> Layer:
         """The layer with the ring from which every grasp type of `open_types` reaches: the intersection of

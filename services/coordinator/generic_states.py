@@ -29,11 +29,13 @@ from services.coordinator.outcomes import (
 )
 from services.coordinator.statemachine import PREEMPTED, Context, State, UserDataView
 from shared.environment import Place
+from shared.errors import DomainError
 from shared.geometry import Box, Point2, Point3D, Pose2D, mean_point
 from shared.messages import grounding as g
 from shared.messages import kb, sim
 from shared.messages import planner as pl
 from shared.messages.coordinator import Approach, StartRequest
+from shared.profile import load_profile
 from shared.region_goal import region_goal
 from shared.rpc import RpcError
 
@@ -56,6 +58,21 @@ SAME_SURFACE = 0.15
 are clutter on its surface for the grounding (docs/clutter.md)."""
 
 log = logging.getLogger(__name__)
+
+
+def error_budget(config: StartRequest, seen: Point3D | None, per_type: bool) -> tuple[float, float]:
+    """The task's e_nav and e_obj, scaled down together to the error budget of the profile's layer at the detected
+    altitude (shared.profile.Layer.error_budget, as the fetch benchmark grounds), so that large sensor errors make
+    the reach re-check and re-grounding work harder rather than refuse the grounding; as they are without a
+    detection or a reachable layer (the grounding then says why)."""
+    e = config.e_nav + config.e_obj
+    if seen is None or e <= 0.0:
+        return config.e_nav, config.e_obj
+    try:
+        k = load_profile(config.profile).layer_at(seen.z).error_budget(e, per_type) / e
+    except DomainError:
+        return config.e_nav, config.e_obj
+    return config.e_nav * k, config.e_obj * k
 
 
 def fmt_pose(p: Pose2D) -> str:
@@ -202,11 +219,12 @@ class GroundGrasp(CallState[g.GraspRequest, g.GraspReply]):
         the people about, the grasps that failed closing their types round their bearings; 1: the same without the
         top grasp's sweep; 2: as the thesis does."""
         c = self.config
-        if self.stage == 2:
-            return g.GraspRequest(ud["robot"], object_id=self.obj, e_nav=c.e_nav, e_obj=c.e_obj, profile=c.profile)
         robot, seen, clutter = ud["robot"], ud.get("detection"), ud.get("clutter", [])
+        e_nav, e_obj = error_budget(c, seen, per_type=self.stage < 2 and bool(clutter))
+        if self.stage == 2:
+            return g.GraspRequest(robot, object_id=self.obj, e_nav=e_nav, e_obj=e_obj, profile=c.profile)
         arrive_s = STARTUP_S + (math.hypot(seen.x - robot.x, seen.y - robot.y) / BASE_SPEED if seen is not None else 0.0)
-        return g.GraspRequest(robot, object_id=self.obj, e_nav=c.e_nav, e_obj=c.e_obj, profile=c.profile,
+        return g.GraspRequest(robot, object_id=self.obj, e_nav=e_nav, e_obj=e_obj, profile=c.profile,
                               clutter=clutter, object_yaw=ud.get("object_yaw") if clutter else None,
                               failed=ud.get(FAILED_GRASPS, []), sweep=self.stage == 0, people=ud.get("people", []), arrive_s=arrive_s)
 
@@ -247,9 +265,9 @@ class CheckReach(CallState[g.ReachRequest, g.ReachReply]):
 
     def request(self, ud: UserDataView) -> g.ReachRequest:
         """Against the ring of the grasp types the grounding built the region from (the HDZ-g's with all four)."""
-        c = self.config
-        return g.ReachRequest(ud["robot"], ud["detection"], e_nav=c.e_nav, e_obj=c.e_obj, profile=c.profile,
-                              open_types=ud["grounding"].open_types)
+        c, grounded = self.config, ud["grounding"].open_types
+        e_nav, e_obj = error_budget(c, ud["detection"], per_type=list(grounded) != list(g.GRASP_TYPES))
+        return g.ReachRequest(ud["robot"], ud["detection"], e_nav=e_nav, e_obj=e_obj, profile=c.profile, open_types=grounded)
 
     def detail(self, request: g.ReachRequest) -> str:
         return f"reach from {fmt_pose(request.pose)}"

@@ -26,8 +26,6 @@ from shared.profile import load_profile
 
 PROFILE = "sim"
 """The hard world's robot: the simulated one, whose profile keeps a ring per grasp type."""
-BARE_ERROR_SHARE = 0.9
-"""The share of the HDZ-g's support margin the thesis world's fetch holds e under (harness.fetch_trials.error_budget)."""
 
 
 class Answer(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
@@ -95,8 +93,7 @@ def ground_scene(scene: HardScene) -> GraspGrounding:
 def bare(scene: HardScene) -> HardScene:
     """The scene as the thesis grounds it: no clutter, yaw, excluded types or people, on the HDZ-g, with e held under
     its support margin as in the thesis world's fetch (eq. 5.9 needs e < s - p)."""
-    layer = load_profile(PROFILE).layer_at(scene.object.z)
-    e = min(scene.e, BARE_ERROR_SHARE * (layer.support - layer.plateau))
+    e = load_profile(PROFILE).layer_at(scene.object.z).error_budget(scene.e, per_type=False)
     return HardScene(scene.trial, scene.env, scene.robot, scene.object, e)
 
 

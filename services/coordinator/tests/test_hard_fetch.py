@@ -90,3 +90,14 @@ def test_the_reach_is_checked_against_the_ring_of_the_type_grounded(system: Syst
     assert result.groundings[0].open_types == ["front"]
     assert result.reach_checks and result.reach_checks[0].grasp_here, result.reach_checks
     assert result.regroundings == 0 and result.outcome == "succeeded", result.reason
+
+
+def test_sensor_errors_past_the_hdz_g_margin_are_held_to_the_layers_error_budget(system: System) -> None:
+    """e = 8 cm is more than the sim robot's HDZ-g leaves (s - p under 3 cm at this height): the grounding would
+    refuse it (eq. 5.9); held to the layer's budget, as the benchmark does, the fetch grounds and grasps."""
+    exp1 = load_scenario("exp1")
+    request = StartRequest("MilkBox0", inline=msgspec.structs.replace(exp1, name="milk-noisy", e_nav=0.05, e_obj=0.03),
+                           profile="sim", e_nav=0.05, e_obj=0.03)
+    status = finished(system, start(system, request))
+    assert status.result is not None and status.result.outcome == "succeeded", status.result
+    assert all(s.ok for s in status.steps if s.call == "grounding-grasp.ground")
