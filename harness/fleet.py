@@ -1,9 +1,9 @@
 """`srs bench fleet`: fetch tasks arriving at random (seeded) sim times in one home, served by 1, 2 and 4 robots
 in one simulated world (services/sim/fleet.py), side by side in one run; the single robot is the baseline.
 
-Each task goes to the robot with the earliest estimated finish: when it is free (its queue's estimates), plus
-its drive to the object and the object's drive to the user, planned on the navigation grid, plus the handling
-every robot needs alike. A robot grounds its grasp region with the other robots' reserved regions (where they
+Each task goes to the robot with the earliest estimated finish (shared/dispatch.py, as `srs fetch` chooses on a
+running fleet): when it is free (its queue's estimates), plus its drive to the object and the object's drive to
+the user, planned on the navigation grid, plus the handling every robot needs alike (services/sim/estimate.py). A robot grounds its grasp region with the other robots' reserved regions (where they
 are heading) and where they stand as obstacles (services/grounding/reserved.py), reserves its own until it
 leaves, and yields before a move that would come within the fleet's clearance of another robot's track.
 Robots are stepped in the order of their clocks, so every move is checked against the moves committed before
@@ -30,10 +30,12 @@ from services.grounding.grasp import GraspGrounding, ground_grasp
 from services.grounding.obstacles import Capsule, Obstacles
 from services.grounding.reserved import reserved_box
 from services.sim.errors import SimFailure
+from services.sim.estimate import HAND_OVER, fetch_s
 from services.sim.fleet import CHECK_STEP_S, CLEARANCE, NEAR_MISS, Body, Fleet, Track, closest_approaches
 from services.sim.navigation import FREE, NavMap
 from services.sim.robot import BASE_RADIUS
-from services.sim.simulation import DELIVER_RANGE, Simulation
+from services.sim.simulation import Simulation
+from shared.dispatch import Load, earliest_finish
 from shared.environment import Scenario
 from shared.errors import DomainError
 from shared.geometry import Box, Point2, Point3D, Pose2D, wrap_deg
@@ -52,8 +54,6 @@ WAIT_S = 1.0
 """How long a robot yielding to another stands before it checks its move again."""
 PATIENCE_S = 90.0
 """A move still crossing another robot's track after this much waiting fails its task."""
-HAND_OVER = DELIVER_RANGE - 0.2
-"""The user region: within this of the user's place (the sim hands over within DELIVER_RANGE)."""
 PARK_SPACING = 1.0
 MAX_GRASPS = 2
 MARGIN = 2 * BASE_RADIUS + CLEARANCE
@@ -170,36 +170,23 @@ class Run:
 
     # ---- dispatch -----------------------------------------------------------------------------
 
-    def travel_s(self, sim: Simulation, start: tuple[float, float], to: tuple[float, float], within: float) -> tuple[float, tuple[float, float]]:
-        """Estimated sim seconds to drive from `start` to within `within` of `to` (the grid path, no turn), and
-        where it ends; inf if there is no way."""
-        assert sim.nav is not None
-        try:
-            path = sim.nav.into_region(start, shapely.Point(to).buffer(within))
-        except SimFailure:
-            return math.inf, start
-        return sim.time.travel(path.length, 0.0, False), path.points[-1]
-
-    def handling_s(self, sim: Simulation) -> float:
-        """The part of a fetch every robot spends alike: localise, detect, plan the grasp, tray and hand over."""
-        tm = sim.time
-        return 2 * tm.localise_s + tm.detect_s + tm.plan_s + tm.close_s + tm.tray_s + tm.deliver_s
-
     def dispatch(self, task: Task) -> str:
-        """Queue `task` on the robot with the earliest estimated finish; returns its name."""
+        """Queue `task` on the robot with the earliest estimated finish (shared/dispatch.py); returns its name."""
         obj = (task.trial.obj.x, task.trial.obj.y)
         reach = self.profile.layer_at(altitude(scene(ENV).env.piece(task.trial.obj.parent))).r_c
-        best, finish = "", math.inf
+        loads = {}
         for name, body in self.fleet.bodies.items():
             busy = bool(self.queues[name]) or self.free_at[name] > task.arrival
-            frm = self.user if busy else body.track().position(task.arrival)
-            sim = body.sim
-            to_obj, there = self.travel_s(sim, frm, obj, reach)
-            eta = max(task.arrival, self.free_at[name]) + to_obj + self.handling_s(sim) + self.travel_s(sim, there, self.user, HAND_OVER)[0]
-            if eta < finish:
-                best, finish = name, eta
+            loads[name] = Load(max(0.0, self.free_at[name] - task.arrival), self.user if busy else body.track().position(task.arrival))
+
+        def estimate(name: str, start: tuple[float, float]) -> float:
+            sim = self.fleet.bodies[name].sim
+            assert sim.nav is not None
+            return fetch_s(sim.nav, sim.time, start, obj, reach, self.user, HAND_OVER)
+
+        best, finish = earliest_finish(loads, estimate)
         self.queues[best].append(task)
-        self.free_at[best] = finish
+        self.free_at[best] = task.arrival + finish
         return best
 
     # ---- one robot's moves --------------------------------------------------------------------

@@ -15,11 +15,15 @@ from rich.console import Console
 from rich.live import Live
 
 from services.coordinator.fetch_display import live_view, summary
+from shared.dispatch import Load, earliest_finish
 from shared.environment import load_environment
+from shared.geometry import Point2, Point3D
 from shared.keys import topic_key
 from shared.liveliness import alive_services
 from shared.messages.coordinator import (
     FetchResult,
+    QueueReply,
+    QueueRequest,
     StartReply,
     StartRequest,
     StepRecord,
@@ -28,7 +32,7 @@ from shared.messages.coordinator import (
     TaskStatus,
 )
 from shared.messages.kb import LocationRequest, ObjectInfo
-from shared.messages.sim import SimState, StateRequest
+from shared.messages.sim import EstimateReply, EstimateRequest, SimState, StateRequest
 from shared.rpc import Client, RpcError
 from shared.zenoh_cli import ZenohOptions
 
@@ -60,47 +64,61 @@ def run_task(session: zenoh.Session, request: StartRequest, console: Console, ca
 
 
 def choose_robot(session: zenoh.Session, request: StartRequest) -> tuple[str, float] | None:
-    """In a fleet (robots' coordinators alive, no home coordinator): the robot with the shortest estimated drive to
-    the object (where the map puts it on a reset, else where the KB believes it) and on to the user, straight lines
-    from where its simulator has it, and that length; None in a one-robot home."""
+    """In a fleet (robots' coordinators alive, no home coordinator): the robot that would finish the fetch first
+    (shared/dispatch.py), its queue included, and in how many sim seconds (inf when no estimate could be had);
+    None in a one-robot home."""
     alive = alive_services(session)
     robots = sorted(s.partition("/")[2] for s in alive if s.startswith("coordinator/"))
     if "coordinator" in alive or not robots:
         return None
     client = Client(session, "cli")
     try:
-        return _nearest(client, request, robots)
+        return _soonest(client, request, robots)
     finally:
         client.close()
 
 
-def _nearest(client: Client, request: StartRequest, robots: list[str]) -> tuple[str, float]:
-    """The robot of `robots` with the shortest drive (see choose_robot) and its length (inf when unknown)."""
+def _soonest(client: Client, request: StartRequest, robots: list[str]) -> tuple[str, float]:
+    """The robot of `robots` that would finish `request` first and its estimate: each robot's queue (the running
+    task from where the robot is, the queued ones from the user, where each ends) and then the new fetch, each
+    estimated by the robot's own simulator on its navigation grid."""
     try:
         env = load_environment(request.env)
         user = env.place(USER)
-        obj = next((o for o in env.objects if o.name == request.obj), None) if request.reset else None
-        here = (obj.x, obj.y) if obj is not None else _believed(client, request.obj)
+        obj = _where(client, request)
     except (ValueError, KeyError, RpcError):
         return robots[0], math.inf  # the start will say what is wrong
-    to_user = math.dist(here, (user.x, user.y))
-    drives = {}
+    loads: dict[str, Load] = {}
     for r in robots:
         try:
             pose = client.call(f"sim/{r}", "state", StateRequest(), SimState, timeout=5.0).pose
-        except RpcError:
-            continue
-        drives[r] = math.dist((pose.x, pose.y), here) + to_user
-    if not drives:
+            queue = client.call(f"coordinator/{r}", "queue", QueueRequest(), QueueReply, timeout=5.0).tasks
+            here, busy_s = (pose.x, pose.y), 0.0
+            for k, task in enumerate(queue):
+                start = here if k == 0 and task.state != "queued" else (user.x, user.y)
+                busy_s += _estimate(client, r, _where(client, task.request), task.request.profile, start)
+        except (RpcError, KeyError, ValueError):
+            continue  # a robot that cannot say is not given the task
+        loads[r] = Load(busy_s, (user.x, user.y) if queue else here)
+    if not loads:
         return robots[0], math.inf
-    best = min(drives, key=lambda r: drives[r])
-    return best, drives[best]
+    return earliest_finish(loads, lambda r, start: _estimate(client, r, obj, request.profile, start))
 
 
-def _believed(client: Client, obj: str) -> tuple[float, float]:
-    """Where the KB believes `obj` is, on the floor plan."""
-    info = client.call("kb", "location_of", LocationRequest(obj), ObjectInfo, timeout=10.0)
-    return info.location.x, info.location.y
+def _where(client: Client, request: StartRequest) -> Point3D:
+    """Where the task's object is (z: its altitude): where the map puts it on a reset, else where the KB believes."""
+    if request.reset and request.env:
+        env = load_environment(request.env)
+        obj = next((o for o in env.objects if o.name == request.obj), None)
+        if obj is not None:
+            return Point3D(obj.x, obj.y, env.piece(obj.parent).h + obj.h / 2)
+    return client.call("kb", "location_of", LocationRequest(request.obj), ObjectInfo, timeout=10.0).location
+
+
+def _estimate(client: Client, robot: str, obj: Point3D, profile: str, start: tuple[float, float]) -> float:
+    """Robot `robot`'s simulator's estimate of a fetch of `obj` from `start` (sim seconds; inf if it has no way)."""
+    reply = client.call(f"sim/{robot}", "estimate", EstimateRequest(obj, profile, Point2(*start), USER), EstimateReply, timeout=10.0)
+    return reply.seconds if reply.seconds is not None else math.inf
 
 
 def fetch(zenoh: ZenohOptions, request: StartRequest, robot: str | None = None) -> None:
@@ -110,9 +128,9 @@ def fetch(zenoh: ZenohOptions, request: StartRequest, robot: str | None = None) 
     session = zenoh.open_client()
     try:
         if robot is None and (chosen := choose_robot(session, request)) is not None:
-            robot, drive = chosen
-            console.print(f"giving the task to robot {robot}" + (f" (about {drive:.1f} m to drive to {request.obj} and on to the user)"
-                                                                if math.isfinite(drive) else ""))
+            robot, finish = chosen
+            console.print(f"giving the task to robot {robot}" + (f" (done in about {finish:.0f} s of sim time, its queue included)"
+                                                                if math.isfinite(finish) else ""))
         result = run_task(session, request, console, robot=robot)
     finally:
         session.close()

@@ -17,6 +17,7 @@ from typing import Any
 import msgspec
 import zenoh
 
+from services.sim.estimate import estimate
 from services.sim.fleet import Fleet
 from services.sim.simulation import Simulation
 from services.sim.viz import CHANNELS, SimViz, viz_topic
@@ -92,6 +93,7 @@ def build(ctx: ServiceContext) -> None:
     serve("localise", m.LocaliseRequest, m.LocaliseReply, lambda _: sim.localise())
     serve("navigate", m.NavigateRequest, m.NavigateReply, sim.navigate)
     serve("stop", m.StopRequest, m.StopReply, lambda _: sim.stop())
+    serve("estimate", m.EstimateRequest, m.EstimateReply, lambda req: estimate(sim, req))
     serve("detect", m.DetectRequest, m.DetectReply, sim.detect)
     serve("grasp", m.GraspRequest, m.GraspReply, sim.grasp, idempotent=False)  # moves an object: twice is not once
     serve("put_on_tray", m.PutOnTrayRequest, m.PutOnTrayReply, lambda _: sim.put_on_tray(), idempotent=False)

@@ -8,7 +8,7 @@ from typing import Annotated, Literal
 import msgspec
 
 from shared.environment import Scenario
-from shared.geometry import Point2, Pose2D
+from shared.geometry import Point2, Point3D, Pose2D
 
 GraspTypeName = Literal["front", "top", "left", "right"]
 
@@ -82,6 +82,23 @@ class NavigateReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tr
     the way of a drive watching for people (outcome "entered")."""
     closest_person: float | None = None
     """The smallest gap (m, edge to edge) to a person on the way, if people walk about."""
+
+
+class EstimateRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """estimate(obj, profile, start, user): how long a fetch of the object centred at `obj` (z: its altitude) would
+    take this robot from `start` (default: where it is): to within the reach of `profile` at that altitude, the
+    handling, and on to place `user`; a dispatcher's question, nothing moves."""
+
+    obj: Point3D
+    profile: str = "cob3"
+    start: Point2 | None = None
+    user: str = "order"
+
+
+class EstimateReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """The estimate in simulated seconds; None when the robot has no way there (or cannot reach that altitude)."""
+
+    seconds: float | None
 
 
 class StopRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
