@@ -1,7 +1,7 @@
 """How a task calls the other services: through the monitoring gate, abandoned at once on pre-emption
 (the reply thread finishes on its own), and logged as a step of the task's journal. Around each simulator call
 the task's SimWatch looks for a restart of the simulator; one seen interrupts the run (the task takes it up
-again, or fails, as the world it finds allows)."""
+again, or fails, as the world it finds allows). A fleet robot's grasp groundings go through its reservations."""
 
 from __future__ import annotations
 
@@ -12,8 +12,10 @@ import msgspec
 
 from services.coordinator.journal import Journal
 from services.coordinator.monitoring import Monitor
+from services.coordinator.reservations import Reservations
 from services.coordinator.statemachine import Context
 from services.coordinator.world_watch import SimWatch
+from shared.messages.grounding import GraspReply
 from shared.rpc import Client, RpcError
 
 T = TypeVar("T")
@@ -32,6 +34,8 @@ class Link:
         self.monitor = monitor
         self.journal = journal
         self.world = world or SimWatch(client)
+        self.reservations = Reservations(client, self.robot) if self.robot else None
+        """A fleet robot's: its grasp groundings keep out of the regions the others reserved, and reserve theirs."""
 
     @property
     def robot(self) -> str:
@@ -47,7 +51,12 @@ class Link:
         if sim and method != "reset":
             self._check_world(ctx)
         try:
-            reply = _preemptible_call(self.client, ctx, service, method, request, reply_type)
+            reply: Any
+            if self.reservations is not None and (service, method) == ("grounding-grasp", "ground"):
+                reply = self.reservations.ground(lambda reserved: _preemptible_call(
+                    self.client, ctx, service, method, msgspec.structs.replace(request, reserved=reserved), GraspReply))
+            else:
+                reply = _preemptible_call(self.client, ctx, service, method, request, reply_type)
         except RpcError as exc:
             self.journal.step(ctx.path, f"{service}.{method}", detail, exc.message, None)
             if sim:

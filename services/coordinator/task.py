@@ -114,6 +114,8 @@ class Task:
             self.journal.fail(why)
         self.journal.finish(outcome, self.scenario.name if self.scenario else "",
                             self.monitor.reason if outcome == "preempted" else "", self.counts)
+        if self.link.reservations is not None:
+            self.link.reservations.release()
         self.on_end(self)
 
     def abandon(self, why: str) -> None:

@@ -13,6 +13,7 @@ from services.grounding.errors import BadScene
 from services.grounding.grasp import ground_grasp, reach_check
 from services.grounding.obstacles import Obstacles
 from services.grounding.people import person_capsules
+from services.grounding.reserved import reserved_boxes
 from services.grounding.scan import scan_plan
 from services.grounding.validation import check_errors, check_finite, check_obstacles
 from shared.geometry import Point2, Pose2D
@@ -47,7 +48,8 @@ def answer_grasp(req: GraspRequest) -> GraspReply:
     e = check_errors(req.e_nav, req.e_obj)
     profile = load_profile(req.profile)
     check_obstacles(req.clutter, [], [])
-    obstacles = Obstacles(req.furniture, req.cylinders, req.walls, person_capsules(req.people, req.arrive_s))
+    furniture = [*req.furniture, *reserved_boxes(req.reserved)]  # where the fleet's other robots are heading
+    obstacles = Obstacles(furniture, req.cylinders, req.walls, person_capsules(req.people, req.arrive_s))
     g = ground_grasp(req.object, req.robot, obstacles, profile, e, req.clutter, req.object_yaw,
                      failed=[FailedFrom(f.grasp_type, f.bearing_deg) for f in req.failed], sweep=req.sweep)
     p, r = g.pose, g.region

@@ -10,7 +10,9 @@ import math
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+from services.grounding.errors import BadScene
 from shared.geometry import Box
+from shared.messages.grounding import Reserved
 
 RESERVED_HEIGHT = 2.0
 """A reserved footprint blocks at every height (a robot's body, not a low table)."""
@@ -25,3 +27,16 @@ def reserved_box(name: str, region: BaseGeometry, margin: float) -> Box:
     centre = rect.centroid
     yaw = math.degrees(math.atan2(y1 - y0, x1 - x0))
     return Box(f"reserved by {name}", float(centre.x), float(centre.y), yaw, length, width, RESERVED_HEIGHT)
+
+
+def reserved_boxes(reserved: list[Reserved]) -> list[Box]:
+    """The obstacles the other robots' reserved regions of a request are, a box per part; BadScene for an outline
+    that is no polygon."""
+    boxes = []
+    for r in reserved:
+        for part in r.parts:
+            region = shapely.Polygon([(p.x, p.y) for p in part]) if len(part) >= 3 else None
+            if region is None or not region.is_valid or region.area <= 0 or not math.isfinite(r.margin) or r.margin < 0:
+                raise BadScene(f"the region reserved by {r.robot!r} is not made of valid polygons with a margin of 0 m or more")
+            boxes.append(reserved_box(r.robot, region, r.margin))
+    return boxes

@@ -6,16 +6,23 @@ before anything is written.
 
 from __future__ import annotations
 
+import msgspec
+import shapely
 from pyoxigraph import Literal, NamedNode, Quad, Store, Triple
 
 from services.kb import reads
-from services.kb.errors import NoMap, UnknownName
+from services.kb.errors import KbError, NoMap, RegionTaken, UnknownName
 from services.kb.vocabulary import RDF_TYPE, ROBOT_NAME, individual, local_name, srs
-from shared.messages.kb import Change, Delivered, Detected, Grasped, Moved, NotFound, OnTray
+from shared.geometry import Point2
+from shared.messages.kb import Change, Delivered, Detected, Grasped, Moved, NotFound, OnTray, Reserve
 
 Delta = tuple[list[Triple], list[Triple]]
 _WHERE = ("aboveOf", "heldBy", "onTrayOf", "deliveredTo")
 _POSITION = ("xCoord", "yCoord", "zCoord", "detected")
+_RESERVED = ("reservedRegion", "reservedMargin")
+GAP_TOLERANCE = 0.02
+"""How much closer than the margin two reserved regions may come (m): the grounding keeps the margin to the box
+around the other's region grown by it, which rounds the other's outline a little."""
 
 
 def _require(store: Store, name: str, kinds: tuple[str, ...], what: str) -> NamedNode:
@@ -68,6 +75,36 @@ def _moved(store: Store, c: Moved, robot: NamedNode) -> Delta:
     return _current(store, robot, ("robotAt",)), [Triple(robot, srs("robotAt"), target)]
 
 
+def _reserve(store: Store, c: Reserve, robot: NamedNode) -> Delta:
+    """Replace the robot's reserved region by `c.region` (none if empty), refused (RegionTaken, nothing written)
+    when it comes within the margin (the larger of the two) of a region another robot reserved."""
+    deletes = _current(store, robot, _RESERVED)
+    if not c.parts:
+        return deletes, []
+    mine = _region(c.parts)
+    for other in reads.robots(store):
+        if other.reserved and individual(other.name) != robot:
+            gap = mine.distance(_region(other.reserved))
+            if gap < max(c.margin, other.margin) - GAP_TOLERANCE:
+                raise RegionTaken(f"the region comes within {gap:.2f} m of the one robot {other.name} is heading for "
+                                  f"(it keeps {max(c.margin, other.margin):.2f} m)")
+    return deletes, _reserved(robot, c)
+
+
+def _region(parts: list[list[Point2]]) -> shapely.Geometry:
+    """The union of the parts' polygons; KbError if an outline is no valid polygon."""
+    polygons = [shapely.Polygon([(p.x, p.y) for p in part]) if len(part) >= 3 else None for part in parts]
+    if any(p is None or not p.is_valid or p.area <= 0 for p in polygons):
+        raise KbError("each part of a reserved region needs 3 or more points outlining a valid polygon")
+    return shapely.unary_union(polygons)
+
+
+def _reserved(robot: NamedNode, c: Reserve) -> list[Triple]:
+    """The triples of the robot's reserved region: its outline (as JSON) and its margin."""
+    return [Triple(robot, srs("reservedRegion"), Literal(msgspec.json.encode(c.parts).decode())),
+            Triple(robot, srs("reservedMargin"), Literal(float(c.margin)))]
+
+
 def _robot(store: Store, name: str) -> tuple[NamedNode, list[Triple]]:
     """The robot individual `name` names ("" the home's own) and the triple that makes a new one a Robot; a name
     the map uses for something else is refused."""
@@ -98,13 +135,15 @@ def delta(store: Store, change: Change, robot_name: str = "") -> Delta:
             deletes, inserts = _relocate(store, name, "deliveredTo", _require(store, "order", ("NamedPlace",), "place"))
         case Moved():
             deletes, inserts = _moved(store, change, robot)
+        case Reserve():
+            deletes, inserts = _reserve(store, change, robot)
     return deletes, new + inserts
 
 
 def kept_robots(store: Store, but: str, fresh: list[Triple]) -> list[Triple]:
     """`fresh` (a reset's triples) with every fleet robot of `store` other than `but` and the home's own kept: its
-    type, where it is (if `fresh` has that place) and what it holds (those of `fresh`'s objects), so one robot's
-    reset leaves the others as they were."""
+    type, where it is (if `fresh` has that place), what it holds (those of `fresh`'s objects) and, on the same map,
+    the region it is heading for, so one robot's reset leaves the others as they were."""
     try:
         kept = [r for r in reads.robots(store) if r.name not in (but, ROBOT_NAME)]
     except NoMap:
@@ -114,8 +153,12 @@ def kept_robots(store: Store, but: str, fresh: list[Triple]) -> list[Triple]:
              for p, objs in (("heldBy", r.holding), ("onTrayOf", r.tray)) for o in objs if o in named]
     moved, where = {t.subject for t in holds}, {srs(p) for p in _WHERE}
     out = [t for t in fresh if not (t.subject in moved and t.predicate in where)] + holds
+    same_map = any(t.predicate == srs("mapName") and Literal(reads.map_name(store)) == t.object for t in fresh)
     for r in kept:
-        out.append(Triple(individual(r.name), RDF_TYPE, srs("Robot")))
-        if r.at in named:
-            out.append(Triple(individual(r.name), srs("robotAt"), individual(r.at)))
+        node = individual(r.name)
+        out.append(Triple(node, RDF_TYPE, srs("Robot")))
+        if r.at and r.at in named:
+            out.append(Triple(node, srs("robotAt"), individual(r.at)))
+        if r.reserved and same_map:
+            out += _reserved(node, Reserve(r.reserved, r.margin))
     return out

@@ -40,3 +40,9 @@ class CannotWrite(KbError):
     """The store cannot take a write now (a full disk): nothing was changed; it is retried with the next write."""
 
     code: ErrorCode = "unavailable"
+
+
+class RegionTaken(KbError):
+    """A robot's reservation comes within the margin of a region another robot has reserved: it grounds again."""
+
+    code: ErrorCode = "unavailable"

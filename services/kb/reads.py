@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import msgspec
 from pyoxigraph import NamedNode, Quad, QuerySolution, QuerySolutions, Store, Variable
 
 from services.kb.errors import NoMap, UnknownName
 from services.kb.vocabulary import KB_NAME, PREFIXES, RDF_TYPE, ROBOT_NAME, AnyTerm, individual, local_name, srs, text
 from shared.environment import Furniture, Place
-from shared.geometry import Cylinder, Point3D, Wall
+from shared.geometry import Cylinder, Point2, Point3D, Wall
 from shared.messages.kb import ObjectInfo, ObjectStatus, RobotState, Workspace
 
 Term = AnyTerm
@@ -156,15 +157,21 @@ def robot_at(store: Store) -> str:
     raise NoMap(_NO_MAP)
 
 
+_decode_outline = msgspec.json.Decoder(list[list[Point2]]).decode
+
+
 def robots(store: Store) -> list[RobotState]:
-    """Every robot: the home's own first, then by name; where it is and what it holds (by the objects' relations)."""
+    """Every robot: the home's own first, then by name; where it is, what it holds (by the objects' relations) and
+    the region it reserved."""
     map_name(store)
     out = []
     for node in sorted(_nodes_of(store, "Robot"), key=lambda n: (local_name(n) != ROBOT_NAME, local_name(n))):
         at = next((local_name(q.object) for q in store.quads_for_pattern(node, srs("robotAt"), None)), "")
         holding = sorted(local_name(q.subject) for q in store.quads_for_pattern(None, srs("heldBy"), node))
         tray = sorted(local_name(q.subject) for q in store.quads_for_pattern(None, srs("onTrayOf"), node))
-        out.append(RobotState(local_name(node), at, holding, tray))
+        region = next((_decode_outline(text(q.object)) for q in store.quads_for_pattern(node, srs("reservedRegion"), None)), [])
+        margin = next((float(text(q.object)) for q in store.quads_for_pattern(node, srs("reservedMargin"), None)), 0.0)
+        out.append(RobotState(local_name(node), at, holding, tray, region, margin))
     return out
 
 

@@ -37,6 +37,15 @@ class FailedGrasp(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True
     bearing_deg: float
 
 
+class Reserved(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """A region another robot of the fleet is heading for (its parts' outlines): it may stand anywhere in it, so a
+    base centre keeps `margin` from it (both bodies' radii and the clearance between them; services/grounding/reserved.py)."""
+
+    robot: str
+    parts: list[list[Point2]]
+    margin: float
+
+
 class GraspRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Ground a grasp: give `object_id` (the KB supplies object and obstacles) or `object` with explicit
     obstacles; `furniture` includes the piece holding the object. Also the format of a scene file."""
@@ -66,6 +75,9 @@ class GraspRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
     arrive_s: float = 0.0
     """People around and the time until the robot arrives: each is an obstacle grown along their velocity over
     that time (thesis §7.2.1's adaptive fuzzy constraints; services/grounding/people.py)."""
+    reserved: list[Reserved] = []
+    """The regions the fleet's other robots are heading for: obstacles like furniture, so two robots' regions keep
+    their bodies apart."""
 
 
 class Ring(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):

@@ -169,6 +169,14 @@ class Moved(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, froz
     to: str
 
 
+class Reserve(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="reserve"):
+    """The robot is heading for `parts` (the outlines of its grounded base region's parts; none: it reserves
+    nothing now), keeping `margin` from the others': refused (unavailable) while another robot's region is closer."""
+
+    parts: list[list[Point2]]
+    margin: float = 0.0
+
+
 class Reset(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="reset"):
     """reset(map, objects, robot): load a shipped map and the ontology, robot at home; `objects` overrides the map's
     beliefs. A fleet's robots other than `robot` (whose task resets; "" the home's one robot) keep where they are
@@ -179,7 +187,7 @@ class Reset(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, froz
     robot: str = ""
 
 
-Change = Detected | NotFound | Grasped | OnTray | Delivered | Moved
+Change = Detected | NotFound | Grasped | OnTray | Delivered | Moved | Reserve
 
 
 class UpdateRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
@@ -195,12 +203,16 @@ class RobotsRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tr
 
 
 class RobotState(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
-    """A robot as the KB knows it: the place or furniture piece it is near, what its gripper holds, its tray."""
+    """A robot as the KB knows it: the place or furniture piece it is near, what its gripper holds, its tray, and
+    the region it is heading for (with the margin it keeps from the others'), if any."""
 
     name: str
     at: str = ""
     holding: list[str] = []
     tray: list[str] = []
+    reserved: list[list[Point2]] = []
+    """The outlines of the parts of the region the robot is heading for."""
+    margin: float = 0.0
 
 
 class RobotsReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):

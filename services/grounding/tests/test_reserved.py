@@ -1,0 +1,38 @@
+"""A fleet's reserved regions as obstacles: a robot grounding where another is heading grounds elsewhere, its
+region keeping the margin from the other's; a bad outline is refused by name."""
+
+from __future__ import annotations
+
+import msgspec
+import pytest
+import shapely
+
+from services.grounding.answers import answer_grasp
+from services.grounding.errors import BadScene
+from shared.geometry import Box, Point2, Point3D, Pose2D
+from shared.messages.grounding import GraspReply, GraspRequest, Reserved
+
+OBJ = Point3D(-2.2, 0.25, 0.95)
+TABLE = Box("table", -2.65, 0.25, 90.0, 1.5, 1.0, 0.85)
+PLAIN = GraspRequest(robot=Pose2D(0, 0, 0), object=OBJ, furniture=[TABLE], profile="sim")
+MARGIN = 0.95
+
+
+def parts(reply: GraspReply) -> list[list[Point2]]:
+    return [p.rings[0].points[:-1] for p in reply.region.polygons]
+
+
+def union(outlines: list[list[Point2]]) -> shapely.Geometry:
+    return shapely.unary_union([shapely.Polygon([(p.x, p.y) for p in part]) for part in outlines])
+
+
+def test_a_region_another_robot_heads_for_is_kept_clear_of() -> None:
+    theirs = parts(answer_grasp(PLAIN))
+    mine = answer_grasp(msgspec.structs.replace(PLAIN, reserved=[Reserved("r2", theirs, MARGIN)]))
+    assert union(parts(mine)).distance(union(theirs)) >= MARGIN
+    assert "reserved by r2" in mine.bounded_by
+
+
+def test_a_reserved_outline_that_is_no_polygon_is_refused_naming_the_robot() -> None:
+    with pytest.raises(BadScene, match="r2"):
+        answer_grasp(msgspec.structs.replace(PLAIN, reserved=[Reserved("r2", [[Point2(0, 0), Point2(1, 1)]], MARGIN)]))
