@@ -1,6 +1,7 @@
 """Several robots on one server: each robot's own services carry its name in their keys (srs/v1/sim/<robot>/...,
 srs/v1/coordinator/<robot>/...), every host its own router meshed with the server's, and each robot's
-coordinator drives its own simulator only."""
+coordinator drives its own simulator only; one robot's reset keeps the others' state, a task without --robot goes
+to the robot that would finish it first (its queue counted), and robots ground out of each other's regions."""
 
 from __future__ import annotations
 
@@ -9,16 +10,21 @@ import subprocess
 import sys
 import time
 
+import pytest
 import shapely
 
-from shared.environment import load_environment
+from services.coordinator.reservations import MARGIN_M
+from shared.environment import GraspableObject, Scenario, load_environment
 from shared.geometry import Point2
 from shared.launcher.registry import DEFAULT_REGISTRY, load_registry
-from shared.messages.kb import RobotsReply, RobotsRequest, RobotState
+from shared.messages.coordinator import FetchResult, StartReply, StartRequest, TaskRequest, TaskStatus
+from shared.messages.grounding import MultiPolygon
+from shared.messages.kb import Reserve, RobotsReply, RobotsRequest, RobotState, UpdateReply, UpdateRequest
 from shared.messages.sim import NavigateReply, NavigateRequest, RegionGoal
 from shared.recording.traffic import link_traffic
 from shared.replay.log_reader import read
-from shared.testing import free_port, rpc_client, stop_process
+from shared.rpc import Client, RemoteError
+from shared.testing import free_port, rpc_client, stop_process, until
 from tests.netns import spawn
 from tests.test_two_hosts import wait_for
 
@@ -35,6 +41,62 @@ def _alive(endpoint: str) -> set[str]:
 
     out = subprocess.run(_srs("status", "--json", "--connect", endpoint), capture_output=True, text=True, timeout=60)
     return set(json.loads(out.stdout)["alive"]) if out.stdout.strip().startswith("{") else set()
+
+
+def _a_robot_with_a_queue_is_passed_over(server: str, r1: str, milk: GraspableObject) -> None:
+    """r1 next to the milk but busy (a paused task, another queued behind it): the task goes to r2, at the user."""
+    with rpc_client(r1) as client:
+        near = client.call("sim/r1", "navigate", NavigateRequest(region=RegionGoal(Point2.of(
+            shapely.Point(milk.x, milk.y).buffer(1.0).exterior.coords[:-1]))), NavigateReply, timeout=120).pose
+        there = StartRequest("MilkBox0", inline=Scenario("near-milk", "ipa-kitchen", near, load_environment("ipa-kitchen").objects))
+        busy = client.call("coordinator/r1", "start", there, StartReply).task_id
+        client.call("coordinator/r1", "pause", TaskRequest(busy), TaskStatus)
+        waiting = client.call("coordinator/r1", "start", there, StartReply)
+        assert waiting.queue_position == 1
+        try:
+            chosen = subprocess.run(_srs("fetch", "MilkBox0", "--env", "ipa-kitchen", "--connect", server),
+                                    capture_output=True, text=True, timeout=300)
+            assert chosen.returncode == 0 and "giving the task to robot r2" in chosen.stdout, chosen.stdout[-2000:]
+        finally:
+            for task in (waiting.task_id, busy):
+                client.call("coordinator/r1", "cancel", TaskRequest(task), TaskStatus, timeout=30)
+
+
+def _fetched(client: Client, robot: str) -> FetchResult:
+    """A fetch of the kitchen's milk by `robot`, over RPC, to its end."""
+    task = client.call(f"coordinator/{robot}", "start", StartRequest("MilkBox0", env="ipa-kitchen"), StartReply).task_id
+    status = until(lambda: (s := client.call(f"coordinator/{robot}", "status", TaskRequest(task), TaskStatus, timeout=10)).result and s,
+                   300, f"{robot}'s fetch")
+    assert status.result is not None
+    return status.result
+
+
+def _parts(region: MultiPolygon) -> list[list[Point2]]:
+    return [p.rings[0].points[:-1] for p in region.polygons]
+
+
+def _robots_ground_out_of_each_others_regions(server: str) -> None:
+    """r2 heading for the region r1 grounded: r1 grounds elsewhere, keeping the margin; the KB refuses a third robot
+    that region; each task releases its own region at its end."""
+    with rpc_client(server) as client:
+        first = _fetched(client, "r1").groundings[0].region
+        assert _robot(client, "r1").reserved == []  # released at the task's end
+        client.call("kb", "update", UpdateRequest(Reserve(_parts(first), MARGIN_M), "r2"), UpdateReply)
+        with pytest.raises(RemoteError) as taken:
+            client.call("kb", "update", UpdateRequest(Reserve(_parts(first), MARGIN_M), "r3"), UpdateReply)
+        assert taken.value.code == "unavailable" and "r2" in taken.value.message
+        second = _fetched(client, "r1")
+        assert second.groundings, second.reason
+        r2s = shapely.unary_union([shapely.Polygon([(q.x, q.y) for q in part]) for part in _parts(first)])
+        for g in second.groundings:
+            mine = shapely.unary_union([shapely.Polygon([(q.x, q.y) for q in part]) for part in _parts(g.region)])
+            assert mine.distance(r2s) >= MARGIN_M, (mine.distance(r2s), g.bounded_by)
+        assert _robot(client, "r2").reserved == _parts(first)  # r1's resets kept r2's reservation
+        client.call("kb", "update", UpdateRequest(Reserve([]), "r2"), UpdateReply)
+
+
+def _robot(client: Client, name: str) -> RobotState:
+    return next(r for r in client.call("kb", "robots", RobotsRequest(), RobotsReply, timeout=30).robots if r.name == name)
 
 
 def test_two_robots_on_one_server_each_drive_their_own_sim(tmp_path):
@@ -55,6 +117,7 @@ def test_two_robots_on_one_server_each_drive_their_own_sim(tmp_path):
             with rpc_client(server) as client:  # the KB heard the robot's own feedback: where it went, what it holds
                 known = {k.name: k for k in client.call("kb", "robots", RobotsRequest(), RobotsReply, timeout=30).robots}
             assert known[r] == RobotState(r, "order") and known["COB3"].at == "home"  # the fetch's --env reset the rest
+            assert all(known[o] == RobotState(o, "order") for o in ROBOTS[:ROBOTS.index(r)])  # but kept the other robots
         milk = next(o for o in load_environment("ipa-kitchen").objects if o.name == "MilkBox0")
         with rpc_client(robots["r2"]) as client:  # r2 goes next to the milk: without --robot the task is r2's
             near = client.call("sim/r2", "navigate", NavigateRequest(region=RegionGoal(Point2.of(
@@ -66,6 +129,8 @@ def test_two_robots_on_one_server_each_drive_their_own_sim(tmp_path):
         refused = subprocess.run(_srs("fetch", "MilkBox0", "--env", "ipa-kitchen", "--robot", "r3", "--connect", server),
                                  capture_output=True, text=True, timeout=60)
         assert refused.returncode != 0 and "coordinator/r3" in refused.stderr + refused.stdout
+        _a_robot_with_a_queue_is_passed_over(server, robots["r1"], milk)
+        _robots_ground_out_of_each_others_regions(server)
         time.sleep(1.0)  # the last records reach the recorder
     finally:
         for p in reversed(procs):
@@ -76,4 +141,4 @@ def test_two_robots_on_one_server_each_drive_their_own_sim(tmp_path):
         assert (f"coordinator/{r}", f"sim/{r}") in pairs and (f"coordinator/{r}", "grounding-grasp") in pairs
     assert not {("coordinator/r1", "sim/r2"), ("coordinator/r2", "sim/r1")} & pairs
     calls = link_traffic(log, load_registry(DEFAULT_REGISTRY))["calls"]
-    assert "sim/r1/navigate" not in calls and calls["planner/plan"]["calls"] == 3  # robot-local stays local
+    assert "sim/r1/navigate" not in calls and calls["planner/plan"]["calls"] == 6  # robot-local stays local; a plan per fetch
