@@ -44,8 +44,10 @@ def fetch_s(nav: NavMap, time: TimeModel, start: Spot, obj: Spot, reach: float, 
 
 def estimate(sim: Simulation, req: m.EstimateRequest) -> m.EstimateReply:
     """The `estimate` method: a fetch's seconds for this simulator's robot, from `req.start` or where it is."""
-    world = sim._ready()
-    assert sim.nav is not None
+    with sim.lock:  # the world's bodies are read under its lock; the grid search after it is the robot's own
+        world, nav = sim._ready(), sim.nav
+        here = world.robot.base_pose()
+    assert nav is not None
     try:
         user = world.env.place(req.user)
         reach = load_profile(req.profile).layer_at(req.obj.z).r_c
@@ -53,7 +55,6 @@ def estimate(sim: Simulation, req: m.EstimateRequest) -> m.EstimateReply:
         return m.EstimateReply(None)
     except (KeyError, ValueError) as exc:
         raise SimFailure("bad_request", str(exc).strip('"')) from exc
-    here = world.robot.base_pose()
     start = (req.start.x, req.start.y) if req.start is not None else (here.x, here.y)
-    seconds = fetch_s(sim.nav, sim.time, start, (req.obj.x, req.obj.y), reach, (user.x, user.y), HAND_OVER)
+    seconds = fetch_s(nav, sim.time, start, (req.obj.x, req.obj.y), reach, (user.x, user.y), HAND_OVER)
     return m.EstimateReply(seconds if math.isfinite(seconds) else None)
