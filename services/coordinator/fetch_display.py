@@ -9,7 +9,7 @@ from rich.table import Table
 from rich.text import Text
 
 from shared.messages.coordinator import FetchResult, StepRecord
-from shared.messages.grounding import GraspReply
+from shared.messages.grounding import GRASP_TYPES, GraspReply
 
 SHOWN_STEPS = 30
 
@@ -34,9 +34,11 @@ def live_view(task_id: str, steps: list[StepRecord], active: str, state: str) ->
 
 
 def _grounding(g: GraspReply) -> str:
-    """A grasp grounding: p*, the region's band and cut level, R(L) and α."""
+    """A grasp grounding: p*, the region's band and cut level, R(L) and α, and the grasp type it was built for
+    (none named: the HDZ-g's, every type)."""
+    built_for = f"; for {', '.join(g.open_types)}" if len(g.open_types) < len(GRASP_TYPES) else ""
     return (f"p* ({g.pose.x:.2f}, {g.pose.y:.2f}, {g.pose.yaw:.0f}°); band {g.band[0]:.2f}–{g.band[1]:.2f} m "
-            f"around ({g.centre[0]:.2f}, {g.centre[1]:.2f}); c {g.c:.2f}, R(L) {g.RL:.2f}, α {g.alpha:.2f}")
+            f"around ({g.centre[0]:.2f}, {g.centre[1]:.2f}); c {g.c:.2f}, R(L) {g.RL:.2f}, α {g.alpha:.2f}{built_for}")
 
 
 def summary(result: FetchResult) -> Table:
@@ -63,6 +65,9 @@ def summary(result: FetchResult) -> Table:
         ("grasp", f"{result.grasp_type or '—'} ({result.grasp_attempts} attempt{'' if result.grasp_attempts == 1 else 's'})"),
         ("replans", str(result.replans)),
     ]
+    if result.closest_person is not None:
+        rows += [("people re-groundings", str(result.people_regroundings)),
+                 ("closest person", f"{result.closest_person:.2f} m (edge to edge)")]
     for name, value in rows:
         table.add_row(name, value)
     return table
