@@ -79,14 +79,18 @@ def _map_obstacles(env: str) -> Obstacles:
     return Obstacles(req.furniture, req.cylinders, req.walls)
 
 
+def scene_obstacles(scene: HardScene) -> Obstacles:
+    """The obstacles the fetch grounds the scene among: the map's, rebuilt with the people's grown footprints when it
+    saw people."""
+    if not scene.people:
+        return _map_obstacles(scene.env)
+    req = environment_scene(scene.env, None, scene.robot)
+    return Obstacles(req.furniture, req.cylinders, req.walls, person_capsules(scene.people, scene.arrive_s))
+
+
 def ground_scene(scene: HardScene) -> GraspGrounding:
-    """Ground the scene as the hard world's fetch does: the map's obstacles (rebuilt with the people's grown
-    footprints when it saw people) and the clutter, yaw and excluded types of the scene."""
-    obstacles = _map_obstacles(scene.env)
-    if scene.people:
-        req = environment_scene(scene.env, None, scene.robot)
-        obstacles = Obstacles(req.furniture, req.cylinders, req.walls, person_capsules(scene.people, scene.arrive_s))
-    return ground_grasp(scene.object, scene.robot, obstacles, load_profile(PROFILE), scene.e, scene.clutter,
+    """Ground the scene as the hard world's fetch does: among its obstacles, with its clutter, yaw and excluded types."""
+    return ground_grasp(scene.object, scene.robot, scene_obstacles(scene), load_profile(PROFILE), scene.e, scene.clutter,
                         scene.object_yaw, scene.exclude)
 
 

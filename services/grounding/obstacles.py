@@ -136,6 +136,11 @@ class Obstacles:
     def clearances(self, xs: np.ndarray, ys: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """Distances from each point (xs[k], ys[k]) to the nearest footprint of `idx` (which is not empty), in numpy:
         to the cores' edges (a point's or a segment's own), less the radius, 0 inside a box's footprint."""
+        return np.maximum(self.distances(xs, ys, idx).min(axis=0), 0.0)
+
+    def distances(self, xs: np.ndarray, ys: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """Per obstacle of `idx` (a row each, in order), each point's distance to its footprint: 0 inside a box's,
+        below 0 inside a disc's or a capsule's (the core's distance less the radius: convex in the point either way)."""
         a, u, length2, first, radii, box = self._edges_of(idx)
         px, py = xs[None, :] - a[:, :1], ys[None, :] - a[:, 1:]
         f = np.clip((px * u[:, :1] + py * u[:, 1:]) / length2, 0.0, 1.0)
@@ -145,8 +150,7 @@ class Obstacles:
             cross = u[:, :1] * py - u[:, 1:] * px
             inside = np.logical_and.reduceat(cross >= 0, first, axis=0) | np.logical_and.reduceat(cross <= 0, first, axis=0)
             gap[box] = np.where(inside[box], 0.0, gap[box])
-        out = gap.min(axis=0)
-        return np.maximum(out, 0.0)
+        return gap
 
     def _edges_of(self, idx: np.ndarray) -> tuple[np.ndarray, ...]:
         """The core segments of the obstacles `idx` as clearances() takes them (start, direction, squared length,

@@ -24,13 +24,16 @@ from services.grounding.critical import critical_points
 from services.grounding.cutsets import CutSets
 from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import working_heading
-from services.grounding.obstacles import annulus
+from services.grounding.obstacles import ARC_STEP, annulus
 from shared.profile import RobotProfile
 
 TIE = 1e-3
 BISECTION_TOL = 2.5e-4
 CHUNK = 16
 EPS = 1e-9
+SHRINK = math.cos(ARC_STEP / 2)
+"""A grown polygon lies within its true offset grown by 1 / SHRINK (obstacles.offset_template)."""
+MARGIN = 1e-6
 
 
 @dataclass(frozen=True)
@@ -57,6 +60,44 @@ def _inscribed_radius(area: BaseGeometry, cap: float) -> float:
         else:
             lo = mid
     return lo
+
+
+class CutLevels:
+    """Whether the cut set `ring` ∩ C_lambda (lambda = t / d_max) is empty, tested on its polygon only where the polygons
+    already computed leave it open, so that the bisection for t* takes the very steps it would take testing each.
+
+    A non-empty polygon A = S(t) proves two things with D_i, the distance to footprint i (convex in the point):
+    S(t') is empty for t' above max over A's parts of min_i max_{v in part} D_i(v) (a convex function peaks at a vertex
+    of a polygon, so no point of A, nor of S(t') within it, is that far from every footprint); and S(t') is not
+    empty for t' below SHRINK D(v) - (1 - SHRINK) r_max at a vertex v of A (D = min_i D_i, r_max the largest core
+    radius): the polygons grown by t' lie within (r_i + t') / SHRINK of their cores (obstacles.offset_template), so
+    v, in the ring, lies outside all of them. MARGIN keeps both clear of rounding."""
+
+    def __init__(self, cuts: CutSets, ring: BaseGeometry) -> None:
+        self.cuts, self.ring = cuts, ring
+        self.below, self.above = -math.inf, math.inf
+        self.r_max = float(cuts.obstacles.radii[cuts.idx].max())
+
+    def empty(self, t: float) -> bool:
+        """Whether S(t) (t <= d_max) is empty."""
+        if t < self.below:
+            return False
+        if t > self.above:
+            return True
+        area = self.cuts.cut(self.ring, t)
+        if area.is_empty:
+            return True
+        self._learn(area)
+        return False
+
+    def _learn(self, area: BaseGeometry) -> None:
+        """Narrow the levels left open by what the non-empty polygon `area` proves."""
+        xy, part = shapely.get_coordinates(shapely.get_parts(area), return_index=True)
+        d = self.cuts.obstacles.distances(xy[:, 0], xy[:, 1], self.cuts.idx)
+        starts = np.flatnonzero(np.r_[True, part[1:] != part[:-1]])
+        self.above = min(self.above, float(np.maximum.reduceat(d, starts, axis=1).min(axis=0).max()) + MARGIN)
+        deepest = float(d.min(axis=0).max())
+        self.below = max(self.below, SHRINK * (deepest - MARGIN) - (1.0 - SHRINK) * self.r_max - MARGIN)
 
 
 class DepthSets:
@@ -120,18 +161,19 @@ class DepthSets:
         if not full.is_empty:
             t_star = self.d_max + _inscribed_radius(full, self.layer.plateau)
             return t_star, max(self.d_max, t_star - TIE)
-        if self.cuts.cut(self.ring, 0.0).is_empty:
+        known = CutLevels(self.cuts, self.ring)
+        if known.empty(0.0):
             names = ", ".join(self.cuts.obstacles.names[i] for i in self.cuts.idx)
             raise NoCollisionFreePose(
                 f"no collision-free base pose: the plateau ring {self.layer.r_in:.3f}-{self.layer.r_out:.3f} m "
                 f"around ({self.cuts.ox:g}, {self.cuts.oy:g}) lies on obstacles ({names}); best constraint value 0"
             )
         lo, hi = self.bracket()
-        if self.cuts.cut(self.ring, lo).is_empty:
+        if known.empty(lo):
             lo = 0.0
         while hi - lo > BISECTION_TOL:
             mid = 0.5 * (lo + hi)
-            if self.cuts.cut(self.ring, mid).is_empty:
+            if known.empty(mid):
                 hi = mid
             else:
                 lo = mid

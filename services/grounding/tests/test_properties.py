@@ -214,3 +214,28 @@ def test_clearances_are_the_exact_distances(req: GraspRequest, walk: float, r: f
     exact = shapely.distance(obstacles.cores[:, None], shapely.points(xs, ys)[None, :]) - obstacles.radii[:, None]
     assert obstacles.clearances(xs, ys, idx) == pytest.approx(np.maximum(exact.min(axis=0), 0.0), abs=1e-12)
     assert obstacles.clearances(xs, ys, idx[1:2]) == pytest.approx(np.maximum(exact[1], 0.0), abs=1e-12)
+
+
+def test_what_cut_polygons_prove_about_other_levels_holds() -> None:
+    """CutLevels answers some levels from the polygons of others (so that the bisection for t* tests fewer): on the
+    stored hard-world scenes (clutter, people), every level it answers so is answered as its own polygon would."""
+    from services.grounding.hard_scenes import load_hard_scenes, scene_obstacles
+    from services.grounding.optimum import CutLevels
+
+    told = 0
+    for scene in load_hard_scenes()[::3]:
+        obstacles = scene_obstacles(scene)
+        layer = load_profile("sim").layer_at(scene.object.z)
+        cuts = CutSets(scene.object.x, scene.object.y, layer, obstacles, (scene.robot.x, scene.robot.y))
+        sets = DepthSets(cuts)
+        if len(cuts.idx) == 0 or sets.ring.is_empty or cuts.cut(sets.ring, 0.0).is_empty:
+            continue
+        levels = CutLevels(cuts, sets.ring)
+        for t in (0.0, cuts.d_max / 2, cuts.d_max / 4):
+            levels.empty(t)
+        edges = [t for t in (levels.below - 1e-5, levels.above + 1e-5) if 0.0 <= t <= cuts.d_max]  # nearest the truth's edge
+        for t in [*np.linspace(0.0, cuts.d_max, 41), *edges]:
+            if t < levels.below or t > levels.above:
+                told += 1
+                assert levels.empty(t) == cuts.cut(sets.ring, t).is_empty, (scene.trial, t)
+    assert told > 100
