@@ -38,6 +38,7 @@ from services.sim.simulation import Simulation
 from shared.dispatch import Load, earliest_finish
 from shared.environment import Scenario
 from shared.errors import DomainError
+from shared.fleet_margin import margin
 from shared.geometry import Box, Point2, Point3D, Pose2D, wrap_deg
 from shared.messages import sim as m
 from shared.region_goal import region_goal
@@ -56,7 +57,7 @@ PATIENCE_S = 90.0
 """A move still crossing another robot's track after this much waiting fails its task."""
 PARK_SPACING = 1.0
 MAX_GRASPS = 2
-MARGIN = 2 * BASE_RADIUS + CLEARANCE
+MARGIN = margin(sim_profile(), sim_profile())
 """How far a robot's base centre keeps from where another robot stands or may stand."""
 Tick = Callable[[], None]
 Step = Generator[None, None, None]

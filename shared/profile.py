@@ -7,6 +7,7 @@ A profile is a JSON file `shared/profiles/<name>.json`:
      "description": "free text",
      "working_direction_deg": 180,      # where the arm works, relative to the base heading (COB3: its back)
      "orientation_tolerance_deg": 10,   # O(dtheta) is 1 at 0 and falls linearly to 0 at +-this angle
+     "base_radius": 0.3,                # the base's footprint, a disc round base_link (m): what another robot keeps clear of
      "layers": [                        # by object altitude z: z_min <= z < z_max (null = unbounded)
       {"name": "top", "z_min": 1.10, "z_max": null, "reachable": false},
       {"name": "higher-middle", "z_min": 0.85, "z_max": 1.10, "reachable": true,
@@ -140,11 +141,13 @@ class ScanSensor(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
 
 
 class RobotProfile(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
-    """A robot's FRS shape: working direction, orientation tolerance, height layers and scan sensor."""
+    """A robot's FRS shape (working direction, orientation tolerance, height layers, scan sensor) and its base's
+    footprint radius, which the simulator builds its base from and a fleet keeps its robots apart by."""
 
     name: str
     working_direction_deg: float
     orientation_tolerance_deg: float
+    base_radius: float
     layers: list[Layer]
     description: str = ""
     scan: ScanSensor = ScanSensor()
@@ -175,6 +178,8 @@ def _check(profile: RobotProfile) -> RobotProfile:
     """Reject rings that cannot form a trapezoid (0 < p < s < r_c) and bad angles."""
     if not (math.isfinite(profile.working_direction_deg) and profile.orientation_tolerance_deg > 0):
         raise BadProfile(f"profile {profile.name!r}: bad working direction or orientation tolerance")
+    if not (math.isfinite(profile.base_radius) and profile.base_radius > 0):
+        raise BadProfile(f"profile {profile.name!r}: the base radius must be a positive number of metres")
     for layer in profile.layers:
         if layer.reachable and not (0 < layer.plateau < layer.support < layer.r_c):
             raise BadProfile(f"profile {profile.name!r} layer {layer.name!r}: need 0 < plateau < support < r_c")

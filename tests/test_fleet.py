@@ -13,14 +13,15 @@ import time
 import pytest
 import shapely
 
-from services.coordinator.reservations import MARGIN_M
 from shared.environment import GraspableObject, Scenario, load_environment
+from shared.fleet_margin import margin
 from shared.geometry import Point2
 from shared.launcher.registry import DEFAULT_REGISTRY, load_registry
 from shared.messages.coordinator import FetchResult, StartReply, StartRequest, TaskRequest, TaskStatus
 from shared.messages.grounding import MultiPolygon
 from shared.messages.kb import Reserve, RobotsReply, RobotsRequest, RobotState, UpdateReply, UpdateRequest
 from shared.messages.sim import NavigateReply, NavigateRequest, RegionGoal
+from shared.profile import load_profile
 from shared.recording.traffic import link_traffic
 from shared.replay.log_reader import read
 from shared.rpc import Client, RemoteError
@@ -29,6 +30,8 @@ from tests.netns import spawn
 from tests.test_two_hosts import wait_for
 
 ROBOTS = ("r1", "r2")
+MARGIN_M = margin(load_profile("cob3"), load_profile("cob3"))
+"""What the fetches' groundings (the cob3 profile) keep from another robot's region."""
 SERVER_SIDE = {s.name for s in load_registry(DEFAULT_REGISTRY) if s.host == "server"} | {"recorder"}
 
 

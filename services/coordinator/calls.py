@@ -15,7 +15,7 @@ from services.coordinator.monitoring import Monitor
 from services.coordinator.reservations import Reservations
 from services.coordinator.statemachine import Context
 from services.coordinator.world_watch import SimWatch
-from shared.messages.grounding import GraspReply
+from shared.messages.grounding import GraspReply, GraspRequest
 from shared.rpc import Client, RpcError
 
 T = TypeVar("T")
@@ -53,8 +53,8 @@ class Link:
         try:
             reply: Any
             if self.reservations is not None and (service, method) == ("grounding-grasp", "ground"):
-                reply = self.reservations.ground(lambda reserved: _preemptible_call(
-                    self.client, ctx, service, method, msgspec.structs.replace(request, reserved=reserved), GraspReply))
+                assert isinstance(request, GraspRequest)
+                reply = self.reservations.ground(request, lambda req: _preemptible_call(self.client, ctx, service, method, req, GraspReply))
             else:
                 reply = _preemptible_call(self.client, ctx, service, method, request, reply_type)
         except RpcError as exc:

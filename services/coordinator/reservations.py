@@ -8,13 +8,14 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 
+import msgspec
+
+from shared.fleet_margin import margin
 from shared.messages import kb
-from shared.messages.grounding import GraspReply, MultiPolygon, Reserved
+from shared.messages.grounding import GraspReply, GraspRequest, MultiPolygon, Reserved
+from shared.profile import load_profile
 from shared.rpc import Client, RpcError
 
-MARGIN_M = 0.95
-"""What a base centre keeps from another robot's reserved region: two bases of the simulated robot's 0.3 m radius
-and the 0.35 m the fleet keeps between bodies (services/sim/fleet.py)."""
 GROUND_TRIES = 3
 """How often a grounding whose region another robot took meanwhile is made again."""
 KB_TIMEOUT_S = 10.0
@@ -28,30 +29,33 @@ class Reservations:
         self.client = client
         self.robot = robot
 
-    def others(self) -> list[Reserved]:
-        """The regions the other robots are heading for."""
+    def others(self, keep: float) -> list[Reserved]:
+        """The regions the other robots are heading for, each with the margin its robot keeps (`keep` if none)."""
         robots = self.client.call("kb", "robots", kb.RobotsRequest(), kb.RobotsReply, KB_TIMEOUT_S).robots
-        return [Reserved(r.name, r.reserved, r.margin or MARGIN_M) for r in robots if r.reserved and r.name != self.robot]
+        return [Reserved(r.name, r.reserved, r.margin or keep) for r in robots if r.reserved and r.name != self.robot]
 
-    def ground(self, ground: Callable[[list[Reserved]], GraspReply]) -> GraspReply:
-        """Ground (`ground` given the others' regions) and reserve the region got; when another robot reserved a
-        region too near it meanwhile, ground again with that one (up to GROUND_TRIES)."""
+    def ground(self, request: GraspRequest, ground: Callable[[GraspRequest], GraspReply]) -> GraspReply:
+        """Ground `request` (by `ground`) with the others' regions as obstacles and reserve the region got; when
+        another robot reserved a region too near it meanwhile, ground again with that one (up to GROUND_TRIES).
+        The margin kept is two bases of the request's profile and the fleet's clearance (the KB does not know the
+        others' profiles)."""
+        keep = margin(load_profile(request.profile), load_profile(request.profile))
         attempt = 1
         while True:
-            reply = ground(self.others())
+            reply = ground(msgspec.structs.replace(request, reserved=self.others(keep)))
             try:
-                self.hold(reply.region)
+                self.hold(reply.region, keep)
                 return reply
             except RpcError as exc:
                 if exc.code != "unavailable" or attempt >= GROUND_TRIES:
                     raise
             attempt += 1
 
-    def hold(self, region: MultiPolygon) -> None:
-        """Reserve every part of `region` (the base may end in any), by its outer ring; RpcError unavailable if
-        it is taken."""
+    def hold(self, region: MultiPolygon, keep: float) -> None:
+        """Reserve every part of `region` (the base may end in any), by its outer ring, keeping `keep` from the
+        others'; RpcError unavailable if it is taken."""
         parts = [part.rings[0].points[:-1] for part in region.polygons]
-        self.client.call("kb", "update", kb.UpdateRequest(kb.Reserve(parts, MARGIN_M), self.robot), kb.UpdateReply, KB_TIMEOUT_S)
+        self.client.call("kb", "update", kb.UpdateRequest(kb.Reserve(parts, keep), self.robot), kb.UpdateReply, KB_TIMEOUT_S)
 
     def release(self) -> None:
         """Reserve nothing any more (the task ended); a KB that does not answer is logged, the next grounding

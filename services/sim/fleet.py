@@ -36,13 +36,12 @@ from services.sim.robot import BASE_RADIUS, Robot
 from services.sim.simulation import Simulation, checked_scenario
 from services.sim.world import World
 from shared.environment import Scenario
+from shared.fleet_margin import ROBOT_CLEARANCE as CLEARANCE
 from shared.geometry import Pose2D
 from shared.messages import sim as m
 
 NEAR_MISS = 0.3
 """Closer than this (edge to edge) two robots have a near miss; below 0 they collide."""
-CLEARANCE = 0.35
-"""What a move keeps between two robots' bodies (edge to edge): the near-miss distance and the sim's execution noise."""
 CHECK_STEP_S = 0.1
 """Sim seconds between two moments of a planned move checked against the other robots' tracks."""
 KEPT_MAPS = 64

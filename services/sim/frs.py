@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from services.sim.grasping import GRASP_TYPES, GraspSolver
+from services.sim.robot import BASE_RADIUS
 from services.sim.world import World
 from shared.environment import Environment
 from shared.geometry import Box, Pose2D
@@ -230,7 +231,7 @@ def fit_profile(results: list[AltitudeResult], name: str = "sim", resolution: fl
     reach = [r.ring for r in results if r.ring.optimal is not None]
     tolerance = float(np.median([r.tolerance_deg for r in reach])) if reach else 10.0
     working = float(np.median([r.working_deg for r in reach])) if reach else 180.0
-    return RobotProfile(name, working, tolerance, layers, description=f"simulated Care-O-bot-like robot, built by `srs frs build` (thesis Ch. 3, {resolution * 100:g} cm grid)")
+    return RobotProfile(name, working, tolerance, BASE_RADIUS, layers, description=f"simulated Care-O-bot-like robot, built by `srs frs build` (thesis Ch. 3, {resolution * 100:g} cm grid)")
 
 
 def _compatible(group: list[AltitudeResult], res: AltitudeResult, resolution: float) -> bool:

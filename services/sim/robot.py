@@ -10,9 +10,11 @@ import pybullet as p
 import pybullet_data
 
 from shared.geometry import Pose2D
+from shared.profile import load_profile
 
 URDF = Path(__file__).parent / "robot" / "cob_sim.urdf"
-BASE_RADIUS = 0.3
+BASE_RADIUS = load_profile("sim").base_radius
+"""The base's footprint radius, from the simulated robot's profile (the URDF's base cylinder, tests/test_profile_base.py)."""
 ARM_READY = (0.0, 0.5, 0.0, -1.9, 0.0, 1.0, 0.0)
 ARM_PARK = (-1.57, 2.0, 0.0, -2.0, 0.0, 0.0, 0.0)
 """Folded at the side for driving and looking (out of the camera's view behind the base)."""

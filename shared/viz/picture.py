@@ -13,8 +13,11 @@ from typing import Any
 
 from mcap.reader import make_reader
 
+from shared.profile import load_profile
+
 MAP = "map"
-BASE_RADIUS = 0.3
+BASE_RADIUS = load_profile("sim").base_radius
+"""The simulated robot's base, as the log's base_link is drawn."""
 CLOSE_UP = 0.35
 """Half-width (m) of the close-up around p*."""
 

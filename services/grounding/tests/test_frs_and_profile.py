@@ -58,7 +58,7 @@ def test_cob3_works_over_its_back(cob3) -> None:
 
 
 def test_profile_format_is_checked() -> None:
-    good = {"name": "x", "working_direction_deg": 0, "orientation_tolerance_deg": 15,
+    good = {"name": "x", "working_direction_deg": 0, "orientation_tolerance_deg": 15, "base_radius": 0.3,
             "layers": [{"name": "all", "z_min": None, "z_max": None, "reachable": True,
                         "r_c": 0.5, "plateau": 0.02, "support": 0.05}]}
     assert decode_profile(json.dumps(good).encode()).layer_at(3.0).r_c == 0.5
