@@ -63,6 +63,13 @@ class Point2(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, fro
         return [(p.x, p.y) for p in points]
 
 
+class Outline(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """A polygon's outline, its corners in order and not repeated: an object round the list, so that Foxglove, which
+    shows no list directly inside a list, can show a list of outlines."""
+
+    points: list[Point2]
+
+
 class Cylinder(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A round obstacle (a person, a bin, a table leg): centre and radius."""
 

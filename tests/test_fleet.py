@@ -15,7 +15,7 @@ import shapely
 
 from shared.environment import GraspableObject, Scenario, load_environment
 from shared.fleet_margin import margin
-from shared.geometry import Point2
+from shared.geometry import Outline, Point2
 from shared.launcher.registry import DEFAULT_REGISTRY, load_registry
 from shared.messages.coordinator import FetchResult, StartReply, StartRequest, TaskRequest, TaskStatus
 from shared.messages.grounding import MultiPolygon
@@ -74,8 +74,8 @@ def _fetched(client: Client, robot: str) -> FetchResult:
     return status.result
 
 
-def _parts(region: MultiPolygon) -> list[list[Point2]]:
-    return [p.rings[0].points[:-1] for p in region.polygons]
+def _parts(region: MultiPolygon) -> list[Outline]:
+    return [Outline(p.rings[0].points[:-1]) for p in region.polygons]
 
 
 def _robots_ground_out_of_each_others_regions(server: str) -> None:
@@ -90,9 +90,9 @@ def _robots_ground_out_of_each_others_regions(server: str) -> None:
         assert taken.value.code == "unavailable" and "r2" in taken.value.message
         second = _fetched(client, "r1")
         assert second.groundings, second.reason
-        r2s = shapely.unary_union([shapely.Polygon([(q.x, q.y) for q in part]) for part in _parts(first)])
+        r2s = shapely.unary_union([shapely.Polygon(Point2.pairs(part.points)) for part in _parts(first)])
         for g in second.groundings:
-            mine = shapely.unary_union([shapely.Polygon([(q.x, q.y) for q in part]) for part in _parts(g.region)])
+            mine = shapely.unary_union([shapely.Polygon(Point2.pairs(part.points)) for part in _parts(g.region)])
             assert mine.distance(r2s) >= MARGIN_M, (mine.distance(r2s), g.bounded_by)
         assert _robot(client, "r2").reserved == _parts(first)  # r1's resets kept r2's reservation
         client.call("kb", "update", UpdateRequest(Reserve([]), "r2"), UpdateReply)

@@ -11,6 +11,7 @@ from collections.abc import Callable
 import msgspec
 
 from shared.fleet_margin import margin
+from shared.geometry import Outline
 from shared.messages import kb
 from shared.messages.grounding import GraspReply, GraspRequest, MultiPolygon, Reserved
 from shared.profile import load_profile
@@ -54,7 +55,7 @@ class Reservations:
     def hold(self, region: MultiPolygon, keep: float) -> None:
         """Reserve every part of `region` (the base may end in any), by its outer ring, keeping `keep` from the
         others'; RpcError unavailable if it is taken."""
-        parts = [part.rings[0].points[:-1] for part in region.polygons]
+        parts = [Outline(part.rings[0].points[:-1]) for part in region.polygons]
         self.client.call("kb", "update", kb.UpdateRequest(kb.Reserve(parts, keep), self.robot), kb.UpdateReply, KB_TIMEOUT_S)
 
     def release(self) -> None:

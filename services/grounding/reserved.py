@@ -11,7 +11,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from services.grounding.errors import BadScene
-from shared.geometry import Box
+from shared.geometry import Box, Point2
 from shared.messages.grounding import Reserved
 
 RESERVED_HEIGHT = 2.0
@@ -35,7 +35,7 @@ def reserved_boxes(reserved: list[Reserved]) -> list[Box]:
     boxes = []
     for r in reserved:
         for part in r.parts:
-            region = shapely.Polygon([(p.x, p.y) for p in part]) if len(part) >= 3 else None
+            region = shapely.Polygon(Point2.pairs(part.points)) if len(part.points) >= 3 else None
             if region is None or not region.is_valid or region.area <= 0 or not math.isfinite(r.margin) or r.margin < 0:
                 raise BadScene(f"the region reserved by {r.robot!r} is not made of valid polygons with a margin of 0 m or more")
             boxes.append(reserved_box(r.robot, region, r.margin))

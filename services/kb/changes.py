@@ -13,7 +13,7 @@ from pyoxigraph import Literal, NamedNode, Quad, Store, Triple
 from services.kb import reads
 from services.kb.errors import KbError, NoMap, RegionTaken, UnknownName
 from services.kb.vocabulary import RDF_TYPE, ROBOT_NAME, individual, local_name, srs
-from shared.geometry import Point2
+from shared.geometry import Outline, Point2
 from shared.messages.kb import Change, Delivered, Detected, Grasped, Moved, NotFound, OnTray, Reserve
 
 Delta = tuple[list[Triple], list[Triple]]
@@ -91,9 +91,9 @@ def _reserve(store: Store, c: Reserve, robot: NamedNode) -> Delta:
     return deletes, _reserved(robot, c)
 
 
-def _region(parts: list[list[Point2]]) -> shapely.Geometry:
+def _region(parts: list[Outline]) -> shapely.Geometry:
     """The union of the parts' polygons; KbError if an outline is no valid polygon."""
-    polygons = [shapely.Polygon([(p.x, p.y) for p in part]) if len(part) >= 3 else None for part in parts]
+    polygons = [shapely.Polygon(Point2.pairs(part.points)) if len(part.points) >= 3 else None for part in parts]
     if any(p is None or not p.is_valid or p.area <= 0 for p in polygons):
         raise KbError("each part of a reserved region needs 3 or more points outlining a valid polygon")
     return shapely.unary_union(polygons)

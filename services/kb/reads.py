@@ -8,7 +8,7 @@ from pyoxigraph import NamedNode, Quad, QuerySolution, QuerySolutions, Store, Va
 from services.kb.errors import NoMap, UnknownName
 from services.kb.vocabulary import KB_NAME, PREFIXES, RDF_TYPE, ROBOT_NAME, AnyTerm, individual, local_name, srs, text
 from shared.environment import Furniture, Place
-from shared.geometry import Cylinder, Point2, Point3D, Wall
+from shared.geometry import Cylinder, Outline, Point3D, Wall
 from shared.messages.kb import ObjectInfo, ObjectStatus, RobotState, Workspace
 
 Term = AnyTerm
@@ -157,7 +157,7 @@ def robot_at(store: Store) -> str:
     raise NoMap(_NO_MAP)
 
 
-_decode_outline = msgspec.json.Decoder(list[list[Point2]]).decode
+_decode_outline = msgspec.json.Decoder(list[Outline]).decode
 
 
 def robots(store: Store) -> list[RobotState]:

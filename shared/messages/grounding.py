@@ -11,7 +11,7 @@ from typing import Literal
 
 import msgspec
 
-from shared.geometry import Box, Cylinder, Point2, Point3D, Pose2D, Wall
+from shared.geometry import Box, Cylinder, Outline, Point2, Point3D, Pose2D, Wall
 from shared.messages.sim import GraspTypeName
 
 GRASP_TYPES: tuple[GraspTypeName, ...] = ("front", "top", "left", "right")
@@ -42,7 +42,7 @@ class Reserved(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, f
     base centre keeps `margin` from it (both bodies' radii and the clearance between them; services/grounding/reserved.py)."""
 
     robot: str
-    parts: list[list[Point2]]
+    parts: list[Outline]
     margin: float
 
 

@@ -11,7 +11,7 @@ from typing import Literal
 import msgspec
 
 from shared.environment import Furniture, GraspableObject, Place
-from shared.geometry import Cylinder, Point2, Point3D, Wall
+from shared.geometry import Cylinder, Outline, Point2, Point3D, Wall
 
 ObjectStatus = Literal["on_workspace", "grasped", "on_tray", "delivered", "unknown"]
 
@@ -173,7 +173,7 @@ class Reserve(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, fr
     """The robot is heading for `parts` (the outlines of its grounded base region's parts; none: it reserves
     nothing now), keeping `margin` from the others': refused (unavailable) while another robot's region is closer."""
 
-    parts: list[list[Point2]]
+    parts: list[Outline]
     margin: float = 0.0
 
 
@@ -210,7 +210,7 @@ class RobotState(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True,
     at: str = ""
     holding: list[str] = []
     tray: list[str] = []
-    reserved: list[list[Point2]] = []
+    reserved: list[Outline] = []
     """The outlines of the parts of the region the robot is heading for."""
     margin: float = 0.0
 

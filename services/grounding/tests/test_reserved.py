@@ -9,7 +9,7 @@ import shapely
 
 from services.grounding.answers import answer_grasp
 from services.grounding.errors import BadScene
-from shared.geometry import Box, Point2, Point3D, Pose2D
+from shared.geometry import Box, Outline, Point2, Point3D, Pose2D
 from shared.messages.grounding import GraspReply, GraspRequest, Reserved
 
 OBJ = Point3D(-2.2, 0.25, 0.95)
@@ -18,12 +18,12 @@ PLAIN = GraspRequest(robot=Pose2D(0, 0, 0), object=OBJ, furniture=[TABLE], profi
 MARGIN = 0.95
 
 
-def parts(reply: GraspReply) -> list[list[Point2]]:
-    return [p.rings[0].points[:-1] for p in reply.region.polygons]
+def parts(reply: GraspReply) -> list[Outline]:
+    return [Outline(p.rings[0].points[:-1]) for p in reply.region.polygons]
 
 
-def union(outlines: list[list[Point2]]) -> shapely.Geometry:
-    return shapely.unary_union([shapely.Polygon([(p.x, p.y) for p in part]) for part in outlines])
+def union(outlines: list[Outline]) -> shapely.Geometry:
+    return shapely.unary_union([shapely.Polygon(Point2.pairs(part.points)) for part in outlines])
 
 
 def test_a_region_another_robot_heads_for_is_kept_clear_of() -> None:
@@ -35,4 +35,4 @@ def test_a_region_another_robot_heads_for_is_kept_clear_of() -> None:
 
 def test_a_reserved_outline_that_is_no_polygon_is_refused_naming_the_robot() -> None:
     with pytest.raises(BadScene, match="r2"):
-        answer_grasp(msgspec.structs.replace(PLAIN, reserved=[Reserved("r2", [[Point2(0, 0), Point2(1, 1)]], MARGIN)]))
+        answer_grasp(msgspec.structs.replace(PLAIN, reserved=[Reserved("r2", [Outline([Point2(0, 0), Point2(1, 1)])], MARGIN)]))

@@ -12,7 +12,7 @@ from services.kb.knowledge_base import KnowledgeBase
 from services.kb.service import build
 from services.kb.vocabulary import ROBOT_NAME
 from shared.errors import DomainError
-from shared.geometry import Point2
+from shared.geometry import Outline, Point2
 from shared.messages import kb as m
 from shared.testing import rpc_client, running_router, running_service
 
@@ -55,14 +55,14 @@ def test_one_robots_reset_keeps_the_others_where_they_are_and_what_they_hold(kb:
 
 
 def test_a_robot_may_not_reserve_a_region_within_the_margin_of_anothers(kb: KnowledgeBase) -> None:
-    square = [Point2(0.0, 0.0), Point2(1.0, 0.0), Point2(1.0, 1.0), Point2(0.0, 1.0)]
+    square = Outline([Point2(0.0, 0.0), Point2(1.0, 0.0), Point2(1.0, 1.0), Point2(0.0, 1.0)])
     kb.update(m.Reserve([square], 0.9), "r2")
     before = kb.version
-    near = [Point2(p.x + 1.5, p.y) for p in square]  # 0.5 m off: inside r2's margin
+    near = Outline([Point2(p.x + 1.5, p.y) for p in square.points])  # 0.5 m off: inside r2's margin
     with pytest.raises(DomainError) as taken:
         kb.update(m.Reserve([near], 0.9), "r1")
     assert taken.value.code == "unavailable" and "r2" in str(taken.value) and kb.version == before
-    far = [Point2(p.x + 2.0, p.y) for p in square]
+    far = Outline([Point2(p.x + 2.0, p.y) for p in square.points])
     kb.update(m.Reserve([far], 0.9), "r1")
     kb.reset(m.Reset("ipa-kitchen", robot="r1"))  # r1 starts afresh; r2 is still heading for its region
     robots = {r.name: r for r in kb.robots().robots}
