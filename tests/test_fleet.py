@@ -1,7 +1,8 @@
 """Several robots on one server: each robot's own services carry its name in their keys (srs/v1/sim/<robot>/...,
 srs/v1/coordinator/<robot>/...), every host its own router meshed with the server's, and each robot's
 coordinator drives its own simulator only; one robot's reset keeps the others' state, a task without --robot goes
-to the robot that would finish it first (its queue counted), and robots ground out of each other's regions."""
+to the robot that would finish it first (its queue counted), and robots ground out of each other's regions and
+bodies (the KB told where each stands after its drives)."""
 
 from __future__ import annotations
 
@@ -19,8 +20,8 @@ from shared.geometry import Outline, Point2
 from shared.launcher.registry import DEFAULT_REGISTRY, load_registry
 from shared.messages.coordinator import FetchResult, StartReply, StartRequest, TaskRequest, TaskStatus
 from shared.messages.grounding import MultiPolygon
-from shared.messages.kb import Reserve, RobotsReply, RobotsRequest, RobotState, UpdateReply, UpdateRequest
-from shared.messages.sim import NavigateReply, NavigateRequest, RegionGoal
+from shared.messages.kb import Reserve, RobotsReply, RobotsRequest, RobotState, Stands, UpdateReply, UpdateRequest
+from shared.messages.sim import NavigateReply, NavigateRequest, RegionGoal, SimState, StateRequest
 from shared.profile import load_profile
 from shared.recording.traffic import link_traffic
 from shared.replay.log_reader import read
@@ -98,6 +99,25 @@ def _robots_ground_out_of_each_others_regions(server: str) -> None:
         client.call("kb", "update", UpdateRequest(Reserve([]), "r2"), UpdateReply)
 
 
+def _at_user(state: RobotState) -> bool:
+    """The robot delivered: at the user, holding nothing and heading for nowhere."""
+    return state.at == "order" and not (state.holding or state.tray or state.reserved)
+
+
+def _a_robot_standing_still_is_an_obstacle(server: str) -> None:
+    """r2 told the KB it stands in the middle of the region r1 grounded: r1's next groundings keep the margin from
+    r2's base centre."""
+    with rpc_client(server) as client:
+        first = _fetched(client, "r1").groundings[0].region
+        mid = shapely.unary_union([shapely.Polygon(Point2.pairs(part.points)) for part in _parts(first)]).point_on_surface()
+        client.call("kb", "update", UpdateRequest(Stands(mid.x, mid.y), "r2"), UpdateReply)
+        second = _fetched(client, "r1")
+        assert second.groundings, second.reason
+        for g in second.groundings:
+            mine = shapely.unary_union([shapely.Polygon(Point2.pairs(part.points)) for part in _parts(g.region)])
+            assert mine.distance(mid) >= MARGIN_M - 0.02, (mine.distance(mid), g.bounded_by)
+
+
 def _robot(client: Client, name: str) -> RobotState:
     return next(r for r in client.call("kb", "robots", RobotsRequest(), RobotsReply, timeout=30).robots if r.name == name)
 
@@ -119,8 +139,10 @@ def test_two_robots_on_one_server_each_drive_their_own_sim(tmp_path):
             assert done.returncode == 0, done.stdout[-2000:]
             with rpc_client(server) as client:  # the KB heard the robot's own feedback: where it went, what it holds
                 known = {k.name: k for k in client.call("kb", "robots", RobotsRequest(), RobotsReply, timeout=30).robots}
-            assert known[r] == RobotState(r, "order") and known["COB3"].at == "home"  # the fetch's --env reset the rest
-            assert all(known[o] == RobotState(o, "order") for o in ROBOTS[:ROBOTS.index(r)])  # but kept the other robots
+                there = client.call(f"sim/{r}", "state", StateRequest(), SimState, timeout=30).pose
+            assert known[r].stands is not None and math.dist((known[r].stands.x, known[r].stands.y), (there.x, there.y)) < 0.1
+            assert _at_user(known[r]) and known["COB3"].at == "home"  # the fetch's --env reset the rest
+            assert all(_at_user(known[o]) and known[o].stands for o in ROBOTS[:ROBOTS.index(r)])  # but kept the other robots
         milk = next(o for o in load_environment("ipa-kitchen").objects if o.name == "MilkBox0")
         with rpc_client(robots["r2"]) as client:  # r2 goes next to the milk: without --robot the task is r2's
             near = client.call("sim/r2", "navigate", NavigateRequest(region=RegionGoal(Point2.of(
@@ -134,6 +156,7 @@ def test_two_robots_on_one_server_each_drive_their_own_sim(tmp_path):
         assert refused.returncode != 0 and "coordinator/r3" in refused.stderr + refused.stdout
         _a_robot_with_a_queue_is_passed_over(server, robots["r1"], milk)
         _robots_ground_out_of_each_others_regions(server)
+        _a_robot_standing_still_is_an_obstacle(server)
         time.sleep(1.0)  # the last records reach the recorder
     finally:
         for p in reversed(procs):
@@ -144,4 +167,4 @@ def test_two_robots_on_one_server_each_drive_their_own_sim(tmp_path):
         assert (f"coordinator/{r}", f"sim/{r}") in pairs and (f"coordinator/{r}", "grounding-grasp") in pairs
     assert not {("coordinator/r1", "sim/r2"), ("coordinator/r2", "sim/r1")} & pairs
     calls = link_traffic(log, load_registry(DEFAULT_REGISTRY))["calls"]
-    assert "sim/r1/navigate" not in calls and calls["planner/plan"]["calls"] == 6  # robot-local stays local; a plan per fetch
+    assert "sim/r1/navigate" not in calls and calls["planner/plan"]["calls"] == 8  # robot-local stays local; a plan per fetch

@@ -1,7 +1,8 @@
 """How a task calls the other services: through the monitoring gate, abandoned at once on pre-emption
 (the reply thread finishes on its own), and logged as a step of the task's journal. Around each simulator call
 the task's SimWatch looks for a restart of the simulator; one seen interrupts the run (the task takes it up
-again, or fails, as the world it finds allows). A fleet robot's grasp groundings go through its reservations."""
+again, or fails, as the world it finds allows). A fleet robot's grasp groundings go through its reservations, and
+where its drives (or localisations) leave it is told to the KB for the others'."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ from services.coordinator.reservations import Reservations
 from services.coordinator.statemachine import Context
 from services.coordinator.world_watch import SimWatch
 from shared.messages.grounding import GraspReply, GraspRequest
+from shared.messages.sim import LocaliseReply, NavigateReply
 from shared.rpc import Client, RpcError
 
 T = TypeVar("T")
@@ -63,6 +65,8 @@ class Link:
                 self._check_world(ctx)
             raise
         self.journal.step(ctx.path, f"{service}.{method}", detail, "", reply)
+        if self.reservations is not None and sim and isinstance(reply, NavigateReply | LocaliseReply):
+            self.reservations.stands(reply.pose.x, reply.pose.y)
         if sim:
             self.world.learn()
             self._check_world(ctx)

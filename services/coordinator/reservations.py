@@ -1,5 +1,6 @@
 """A fleet robot's reserved regions, shared through the KB: before grounding its grasp, a robot asks where the
-others are heading (kb/robots) and grounds with those regions as obstacles; the region it gets it then reserves
+others are heading and where they stand (kb/robots) and grounds with those regions and bodies as obstacles; it
+tells the KB where it stands after each of its own drives; the region it gets it then reserves
 (kb/update, Reserve), which the KB refuses while it comes too near another's (two coordinators grounding at once:
 it grounds again with the newcomer's region); at the task's end it releases it."""
 
@@ -13,7 +14,7 @@ import msgspec
 from shared.fleet_margin import margin
 from shared.geometry import Outline
 from shared.messages import kb
-from shared.messages.grounding import GraspReply, GraspRequest, MultiPolygon, Reserved
+from shared.messages.grounding import GraspReply, GraspRequest, MultiPolygon, Reserved, Standing
 from shared.profile import load_profile
 from shared.rpc import Client, RpcError
 
@@ -30,20 +31,31 @@ class Reservations:
         self.client = client
         self.robot = robot
 
-    def others(self, keep: float) -> list[Reserved]:
-        """The regions the other robots are heading for, each with the margin its robot keeps (`keep` if none)."""
-        robots = self.client.call("kb", "robots", kb.RobotsRequest(), kb.RobotsReply, KB_TIMEOUT_S).robots
-        return [Reserved(r.name, r.reserved, r.margin or keep) for r in robots if r.reserved and r.name != self.robot]
+    def others(self, request: GraspRequest, keep: float) -> GraspRequest:
+        """`request` with the regions the other robots are heading for (each with the margin its robot keeps, `keep`
+        if none) and where they stand (keeping `keep`) as obstacles."""
+        robots = [r for r in self.client.call("kb", "robots", kb.RobotsRequest(), kb.RobotsReply, KB_TIMEOUT_S).robots if r.name != self.robot]
+        reserved = [Reserved(r.name, r.reserved, r.margin or keep) for r in robots if r.reserved]
+        standing = [Standing(r.name, r.stands.x, r.stands.y, keep) for r in robots if r.stands is not None]
+        return msgspec.structs.replace(request, reserved=reserved, standing=standing)
+
+    def stands(self, x: float, y: float) -> None:
+        """Tell the KB where the robot's base stands now (after a drive), for the others' groundings; a KB that does
+        not answer is logged (the next drive tells it again)."""
+        try:
+            self.client.call("kb", "update", kb.UpdateRequest(kb.Stands(x, y), self.robot), kb.UpdateReply, KB_TIMEOUT_S)
+        except RpcError as exc:
+            log.warning("robot %s: the KB was not told where it stands: %s", self.robot, exc)
 
     def ground(self, request: GraspRequest, ground: Callable[[GraspRequest], GraspReply]) -> GraspReply:
-        """Ground `request` (by `ground`) with the others' regions as obstacles and reserve the region got; when
+        """Ground `request` (by `ground`) with the others' regions and bodies as obstacles and reserve the region got; when
         another robot reserved a region too near it meanwhile, ground again with that one (up to GROUND_TRIES).
         The margin kept is two bases of the request's profile and the fleet's clearance (the KB does not know the
         others' profiles)."""
         keep = margin(load_profile(request.profile), load_profile(request.profile))
         attempt = 1
         while True:
-            reply = ground(msgspec.structs.replace(request, reserved=self.others(keep)))
+            reply = ground(self.others(request, keep))
             try:
                 self.hold(reply.region, keep)
                 return reply

@@ -1,7 +1,8 @@
 """Regions other robots are heading for, as obstacles to a robot's grounding (a fleet in one home): a robot may
 stand anywhere in its reserved region R*, so another's base centre must keep out of R* grown by both bodies'
 radii and the clearance between them; that, as the smallest box around it, is an obstacle like a piece of
-furniture (thesis eq. 4.6), so two robots' grounded regions never put their bodies closer than the clearance."""
+furniture (thesis eq. 4.6), so two robots' grounded regions never put their bodies closer than the clearance.
+A robot standing still is a disc of that margin round its base centre, as a person is (services/grounding/people.py)."""
 
 from __future__ import annotations
 
@@ -11,8 +12,9 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from services.grounding.errors import BadScene
+from services.grounding.obstacles import Capsule
 from shared.geometry import Box, Point2
-from shared.messages.grounding import Reserved
+from shared.messages.grounding import Reserved, Standing
 
 RESERVED_HEIGHT = 2.0
 """A reserved footprint blocks at every height (a robot's body, not a low table)."""
@@ -40,3 +42,11 @@ def reserved_boxes(reserved: list[Reserved]) -> list[Box]:
                 raise BadScene(f"the region reserved by {r.robot!r} is not made of valid polygons with a margin of 0 m or more")
             boxes.append(reserved_box(r.robot, region, r.margin))
     return boxes
+
+
+def standing_discs(standing: list[Standing]) -> list[Capsule]:
+    """The obstacles the other robots standing still are, a disc of its margin round each; BadScene for a margin
+    below 0 m."""
+    if any(s.margin < 0 for s in standing):
+        raise BadScene("a standing robot keeps a margin of 0 m or more")
+    return [Capsule(f"robot {s.robot}", (s.x, s.y), (s.x, s.y), s.margin) for s in standing]

@@ -6,6 +6,8 @@ before anything is written.
 
 from __future__ import annotations
 
+import math
+
 import msgspec
 import shapely
 from pyoxigraph import Literal, NamedNode, Quad, Store, Triple
@@ -14,12 +16,13 @@ from services.kb import reads
 from services.kb.errors import KbError, NoMap, RegionTaken, UnknownName
 from services.kb.vocabulary import RDF_TYPE, ROBOT_NAME, individual, local_name, srs
 from shared.geometry import Outline, Point2
-from shared.messages.kb import Change, Delivered, Detected, Grasped, Moved, NotFound, OnTray, Reserve
+from shared.messages.kb import Change, Delivered, Detected, Grasped, Moved, NotFound, OnTray, Reserve, Stands
 
 Delta = tuple[list[Triple], list[Triple]]
 _WHERE = ("aboveOf", "heldBy", "onTrayOf", "deliveredTo")
 _POSITION = ("xCoord", "yCoord", "zCoord", "detected")
 _RESERVED = ("reservedRegion", "reservedMargin")
+_STANDS = ("xCoord", "yCoord")
 GAP_TOLERANCE = 0.02
 """How much closer than the margin two reserved regions may come (m): the grounding keeps the margin to the box
 around the other's region grown by it, which rounds the other's outline a little."""
@@ -73,6 +76,16 @@ def _relocate(store: Store, name: str, predicate: str, target: NamedNode) -> Del
 def _moved(store: Store, c: Moved, robot: NamedNode) -> Delta:
     target = _require(store, c.to, ("NamedPlace", "FurniturePiece"), "place or furniture piece")
     return _current(store, robot, ("robotAt",)), [Triple(robot, srs("robotAt"), target)]
+
+
+def _stands(store: Store, c: Stands, robot: NamedNode) -> Delta:
+    if not (math.isfinite(c.x) and math.isfinite(c.y)):
+        raise KbError("a robot stands at finite coordinates")
+    return _current(store, robot, _STANDS), _standing(robot, c.x, c.y)
+
+
+def _standing(robot: NamedNode, x: float, y: float) -> list[Triple]:
+    return [Triple(robot, srs("xCoord"), Literal(float(x))), Triple(robot, srs("yCoord"), Literal(float(y)))]
 
 
 def _reserve(store: Store, c: Reserve, robot: NamedNode) -> Delta:
@@ -135,6 +148,8 @@ def delta(store: Store, change: Change, robot_name: str = "") -> Delta:
             deletes, inserts = _relocate(store, name, "deliveredTo", _require(store, "order", ("NamedPlace",), "place"))
         case Moved():
             deletes, inserts = _moved(store, change, robot)
+        case Stands():
+            deletes, inserts = _stands(store, change, robot)
         case Reserve():
             deletes, inserts = _reserve(store, change, robot)
     return deletes, new + inserts
@@ -143,7 +158,7 @@ def delta(store: Store, change: Change, robot_name: str = "") -> Delta:
 def kept_robots(store: Store, but: str, fresh: list[Triple]) -> list[Triple]:
     """`fresh` (a reset's triples) with every fleet robot of `store` other than `but` and the home's own kept: its
     type, where it is (if `fresh` has that place), what it holds (those of `fresh`'s objects) and, on the same map,
-    the region it is heading for, so one robot's reset leaves the others as they were."""
+    the region it is heading for and where it stands, so one robot's reset leaves the others as they were."""
     try:
         kept = [r for r in reads.robots(store) if r.name not in (but, ROBOT_NAME)]
     except NoMap:
@@ -161,4 +176,6 @@ def kept_robots(store: Store, but: str, fresh: list[Triple]) -> list[Triple]:
             out.append(Triple(node, srs("robotAt"), individual(r.at)))
         if r.reserved and same_map:
             out += _reserved(node, Reserve(r.reserved, r.margin))
+        if r.stands is not None and same_map:
+            out += _standing(node, r.stands.x, r.stands.y)
     return out

@@ -8,7 +8,7 @@ from pyoxigraph import NamedNode, Quad, QuerySolution, QuerySolutions, Store, Va
 from services.kb.errors import NoMap, UnknownName
 from services.kb.vocabulary import KB_NAME, PREFIXES, RDF_TYPE, ROBOT_NAME, AnyTerm, individual, local_name, srs, text
 from shared.environment import Furniture, Place
-from shared.geometry import Cylinder, Outline, Point3D, Wall
+from shared.geometry import Cylinder, Outline, Point2, Point3D, Wall
 from shared.messages.kb import ObjectInfo, ObjectStatus, RobotState, Workspace
 
 Term = AnyTerm
@@ -161,8 +161,8 @@ _decode_outline = msgspec.json.Decoder(list[Outline]).decode
 
 
 def robots(store: Store) -> list[RobotState]:
-    """Every robot: the home's own first, then by name; where it is, what it holds (by the objects' relations) and
-    the region it reserved."""
+    """Every robot: the home's own first, then by name; where it is, what it holds (by the objects' relations), the
+    region it reserved and where it last stood."""
     map_name(store)
     out = []
     for node in sorted(_nodes_of(store, "Robot"), key=lambda n: (local_name(n) != ROBOT_NAME, local_name(n))):
@@ -171,7 +171,9 @@ def robots(store: Store) -> list[RobotState]:
         tray = sorted(local_name(q.subject) for q in store.quads_for_pattern(None, srs("onTrayOf"), node))
         region = next((_decode_outline(text(q.object)) for q in store.quads_for_pattern(node, srs("reservedRegion"), None)), [])
         margin = next((float(text(q.object)) for q in store.quads_for_pattern(node, srs("reservedMargin"), None)), 0.0)
-        out.append(RobotState(local_name(node), at, holding, tray, region, margin))
+        xy = [next((float(text(q.object)) for q in store.quads_for_pattern(node, srs(p), None)), None) for p in ("xCoord", "yCoord")]
+        stands = Point2(xy[0], xy[1]) if xy[0] is not None and xy[1] is not None else None
+        out.append(RobotState(local_name(node), at, holding, tray, region, margin, stands))
     return out
 
 

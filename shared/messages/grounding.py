@@ -46,6 +46,16 @@ class Reserved(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, f
     margin: float
 
 
+class Standing(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
+    """Where another robot of the fleet stands: a base centre keeps `margin` from (x, y) (both bodies' radii and the
+    clearance between them)."""
+
+    robot: str
+    x: float
+    y: float
+    margin: float
+
+
 class GraspRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Ground a grasp: give `object_id` (the KB supplies object and obstacles) or `object` with explicit
     obstacles; `furniture` includes the piece holding the object. Also the format of a scene file."""
@@ -78,6 +88,8 @@ class GraspRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
     reserved: list[Reserved] = []
     """The regions the fleet's other robots are heading for: obstacles like furniture, so two robots' regions keep
     their bodies apart."""
+    standing: list[Standing] = []
+    """Where the fleet's other robots stand: each a disc of its margin, so a robot standing still is not driven into."""
 
 
 class Ring(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):

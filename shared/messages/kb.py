@@ -169,6 +169,13 @@ class Moved(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, froz
     to: str
 
 
+class Stands(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="stands"):
+    """The robot's base now stands at (x, y) on the map (told after each drive): a fleet's other robots ground round it."""
+
+    x: float
+    y: float
+
+
 class Reserve(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True, tag_field="kind", tag="reserve"):
     """The robot is heading for `parts` (the outlines of its grounded base region's parts; none: it reserves
     nothing now), keeping `margin` from the others': refused (unavailable) while another robot's region is closer."""
@@ -187,7 +194,7 @@ class Reset(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, froz
     robot: str = ""
 
 
-Change = Detected | NotFound | Grasped | OnTray | Delivered | Moved | Reserve
+Change = Detected | NotFound | Grasped | OnTray | Delivered | Moved | Stands | Reserve
 
 
 class UpdateRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
@@ -203,8 +210,8 @@ class RobotsRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tr
 
 
 class RobotState(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
-    """A robot as the KB knows it: the place or furniture piece it is near, what its gripper holds, its tray, and
-    the region it is heading for (with the margin it keeps from the others'), if any."""
+    """A robot as the KB knows it: the place or furniture piece it is near, what its gripper holds, its tray, the
+    region it is heading for (with the margin it keeps from the others'), if any, and where its base last stood."""
 
     name: str
     at: str = ""
@@ -213,6 +220,8 @@ class RobotState(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True,
     reserved: list[Outline] = []
     """The outlines of the parts of the region the robot is heading for."""
     margin: float = 0.0
+    stands: Point2 | None = None
+    """Where the robot's base stood at the end of its last drive (None: not told since the KB's reset)."""
 
 
 class RobotsReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):

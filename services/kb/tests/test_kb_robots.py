@@ -78,3 +78,16 @@ def test_robots_over_the_service(tmp_path: Path) -> None:
         client.call("kb", "update", m.UpdateRequest(m.Moved("order"), robot="r2"), m.UpdateReply)
         got = client.call("kb", "robots", m.RobotsRequest(), m.RobotsReply)
         assert [(r.name, r.at) for r in got.robots] == [(ROBOT_NAME, "home"), ("r2", "order")]
+
+
+def test_where_a_robot_stands_is_replaced_by_its_next_drive_and_kept_over_anothers_reset(kb: KnowledgeBase) -> None:
+    kb.update(m.Stands(1.0, 2.0), "r2")
+    kb.update(m.Stands(1.5, -0.5), "r2")
+    kb.update(m.Stands(0.0, 0.0), "r1")
+    assert {r.name: r.stands for r in kb.robots().robots if r.name != ROBOT_NAME} == {"r1": Point2(0.0, 0.0), "r2": Point2(1.5, -0.5)}
+    with pytest.raises(DomainError, match="finite"):
+        kb.update(m.Stands(float("nan"), 0.0), "r1")
+    kb.reset(m.Reset("ipa-kitchen", robot="r1"))
+    assert {r.name: r.stands for r in kb.robots().robots if r.name != ROBOT_NAME} == {"r2": Point2(1.5, -0.5)}
+    kb.reset(m.Reset("milan-home"))  # another map: where r2 stood on the kitchen's means nothing there
+    assert {r.name: r for r in kb.robots().robots}["r2"].stands is None
