@@ -23,6 +23,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "log": ("shared.backbone_cli", "Inspect and repair MCAP logs."),
     "plan": ("services.planner.cli", "Solve a PDDL domain and problem offline and print the validated plan."),
     "plot": ("services.grounding.cli", "Pictures (PNG)."),
+    "queue": ("services.coordinator.cli", "List what each robot has to do: its running (or paused) task, then the queued "
+              "ones in the order they will run."),
     "replay": ("shared.backbone_cli", "Replay a recorded MCAP log: re-publish it, verify live services against it, "
                "stand in for a service, or play it to Foxglove."),
     "router": ("shared.backbone_cli", "Run only the Zenoh router (what the compose file's router container runs); it "

@@ -41,4 +41,14 @@ def fetch(obj: str, env: str, scenario: str, scenario_file: Path | None, profile
                                   priority=priority, profile=profile, e_nav=e_nav, e_obj=e_obj), robot)
 
 
-commands: list[click.Command] = [fetch]
+@click.command("queue")
+@click.option("--robot", default=None, help="In a fleet: only this robot's queue (default: every robot's).")
+@zenoh_options()
+def queue(robot: str | None, zenoh: ZenohOptions) -> None:
+    """List what each robot has to do: its running (or paused) task, then the queued ones in the order they will run."""
+    from services.coordinator.queue_view import show_queue
+
+    show_queue(zenoh, robot)
+
+
+commands: list[click.Command] = [fetch, queue]
