@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import functools
 import math
+import time
+from collections.abc import Callable
 
 import msgspec
 import numpy as np
@@ -100,25 +102,42 @@ def cluttered(req: GraspRequest) -> GraspRequest:
 
 
 def _hard_case(req: GraspRequest, n: int) -> dict:
-    """Ours on the cluttered scene with people against the thesis's construction of the bare scene."""
+    """Ours on the cluttered scene with people against the thesis's construction of the bare scene, call by call in
+    turn (_side_by_side), wall and CPU time."""
     hard = cluttered(req)
-    bare = msgspec.structs.replace(req, profile="sim")
-    ours = percentiles(time_calls(lambda: answer_grasp(hard), n))
-    thesis = percentiles(time_calls(lambda: answer_grasp(bare), n))
-    return {"ours": ours, "thesis_bare_scene": thesis, "ratio_p50": ours["p50_ms"] / thesis["p50_ms"],
+    bare_scene = msgspec.structs.replace(req, profile="sim")
+    wall, cpu, thesis_wall, thesis_cpu = (percentiles(t) for t in _side_by_side(lambda: answer_grasp(hard), lambda: answer_grasp(bare_scene), n))
+    return {"ours": wall, "thesis_bare_scene": thesis_wall, "ratio_p50": wall["p50_ms"] / thesis_wall["p50_ms"],
+            "ours_cpu": cpu, "thesis_bare_scene_cpu": thesis_cpu, "ratio_p50_cpu": cpu["p50_ms"] / thesis_cpu["p50_ms"],
             "open_types": answer_grasp(hard).open_types}
+
+
+def _side_by_side(ours: Callable[[], object], thesis: Callable[[], object], rounds: int) -> tuple[list[float], ...]:
+    """Wall and CPU seconds of `rounds` calls of each, alternating (after one untimed call of each), so that both see
+    the same load on a shared machine: (ours wall, ours CPU, thesis wall, thesis CPU)."""
+    ours(), thesis()
+    out: tuple[list[float], ...] = ([], [], [], [])
+    for _ in range(rounds):
+        for call, wall, cpu in ((ours, out[0], out[1]), (thesis, out[2], out[3])):
+            w, c = time.perf_counter(), time.process_time()
+            call()
+            wall.append(time.perf_counter() - w)
+            cpu.append(time.process_time() - c)
+    return out
 
 
 def _hard_world(rounds: int) -> dict:
     """Ours on every stored grounding of the hard world (hard_scenes.py: clutter, grasp types that failed, people),
-    each `rounds` times, against the thesis's construction of the same scenes bare."""
+    each `rounds` times, against the thesis's construction of the same scenes bare, call by call in turn; wall time
+    and the process's CPU time (what the grounding itself costs when other work shares the cores)."""
     scenes = load_hard_scenes()
-    ours = [time_calls(functools.partial(attempt, s), rounds) for s in scenes]
-    thesis = [t for b in map(bare, scenes) for t in time_calls(functools.partial(attempt, b), rounds)]
-    both = [t for s, times in zip(scenes, ours) if s.clutter and s.people for t in times]
-    figures = {"ours": percentiles([t for times in ours for t in times]), "thesis_bare_scenes": percentiles(thesis),
-               "ours_clutter_and_people": percentiles(both)}
-    return {**figures, "ratio_p50": figures["ours"]["p50_ms"] / figures["thesis_bare_scenes"]["p50_ms"], "scenes": len(scenes)}
+    runs = [_side_by_side(functools.partial(attempt, s), functools.partial(attempt, bare(s)), rounds) for s in scenes]
+    every = [[t for run in runs for t in run[k]] for k in range(4)]
+    both = [t for s, run in zip(scenes, runs) if s.clutter and s.people for t in run[0]]
+    figures = {"ours": percentiles(every[0]), "thesis_bare_scenes": percentiles(every[2]), "ours_clutter_and_people": percentiles(both),
+               "ours_cpu": percentiles(every[1]), "thesis_bare_scenes_cpu": percentiles(every[3])}
+    return {**figures, "ratio_p50": figures["ours"]["p50_ms"] / figures["thesis_bare_scenes"]["p50_ms"],
+            "ratio_p50_cpu": figures["ours_cpu"]["p50_ms"] / figures["thesis_bare_scenes_cpu"]["p50_ms"], "scenes": len(scenes)}
 
 
 def _over_zenoh(req: GraspRequest, n: int) -> dict:
