@@ -34,8 +34,7 @@ from shared.messages import sim
 from shared.messages.backbone import Health, HealthRequest
 from shared.messages.coordinator import StartReply, StartRequest, TaskEvent, TaskRequest, TaskStatus
 from shared.messages.record import Exchange
-from shared.recording.ledger import ledger_path
-from shared.recording.pairing import PAIR_WINDOW_S
+from shared.recording.ledger import durable_ns, ledger_path
 from shared.rpc import Client, RpcError
 from shared.testing import free_port
 from shared.zconfig import open_client
@@ -52,8 +51,6 @@ TASK_S = 240.0
 STILL_M = 1e-4
 """The base counts as stopped once it moves less than this between two looks POLL_S apart."""
 POLL_S = 0.05
-FLUSH_SLACK_S = 0.1
-"""How long after its pairing wait a record may take to be written (the writer wakes every quarter window)."""
 
 
 @dataclass
@@ -299,9 +296,8 @@ def run_part(system: System, part: str, when: Callable[[TaskEvent], bool] | None
         else:
             t_kill, kill_ns = time.monotonic(), time.time_ns()
             old = system.kill(part)
-            if part == "recorder":  # its last flush: what had come in by then (less the pairing wait) was on disk
-                with contextlib.suppress(OSError):
-                    row.extra["flushed_before_kill_s"] = (kill_ns - ledger_path(system.root / "run.mcap").stat().st_mtime_ns) / 1e9
+            if part == "recorder" and (durable := durable_ns(ledger_path(system.root / "run.mcap"))):
+                row.extra["durable_before_kill_s"] = (kill_ns - durable) / 1e9  # its ledger's last word: received by then, on disk
             if part == "coordinator":
                 stopped = base_stopped(system, t_kill + 10.0)
                 row.base_stopped_s = None if stopped is None else stopped - t_kill
@@ -327,8 +323,8 @@ def run_part(system: System, part: str, when: Callable[[TaskEvent], bool] | None
         missing, last_kept = missing_around(coordinator_records(system.root), start_ns, end_ns)
         row.extra["coordinator_records_missing"] = missing
         bounds = [(kill_ns - last_kept) / 1e9] if last_kept is not None else []
-        if "flushed_before_kill_s" in row.extra:
-            bounds.append(row.extra["flushed_before_kill_s"] + PAIR_WINDOW_S + FLUSH_SLACK_S)
+        if "durable_before_kill_s" in row.extra:
+            bounds.append(row.extra["durable_before_kill_s"])
         if missing and bounds:
             row.extra["loss_window_s"] = min(bounds)
     return row

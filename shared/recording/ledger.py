@@ -15,10 +15,20 @@ import msgspec
 log = logging.getLogger(__name__)
 
 
+def durable_ns(path: Path) -> int:
+    """The time a ledger at `path` says every record received before was on disk (0: no such ledger, or not known)."""
+    try:
+        return msgspec.json.decode(path.read_bytes(), type=_Saved).durable_ns
+    except (OSError, msgspec.DecodeError):
+        return 0
+
+
 class _Saved(msgspec.Struct, forbid_unknown_fields=True):
-    """The file: per process, [highest seq seen, seqs accounted for] of its current run."""
+    """The file: per process, [highest seq seen, seqs accounted for] of its current run; and the time (ns since the
+    epoch) before which every record the recorder received was on disk (0: not known), so a loss can be dated."""
 
     processes: dict[str, tuple[int, int]]
+    durable_ns: int = 0
 
 
 def ledger_path(log_file: Path) -> Path:
@@ -65,10 +75,11 @@ class Ledger:
         for process in owners:
             self.accounted[process] = self.accounted.get(process, 0) + 1
 
-    def save(self) -> None:
+    def save(self, durable_ns: int = 0) -> None:
         """Replace the file (written aside, then renamed: never half a ledger); the predecessor's entries of the
-        processes not heard from again are kept."""
-        data = msgspec.json.encode(_Saved({**self.before, **{p: (t, self.accounted.get(p, 0)) for p, t in self.top.items()}}))
+        processes not heard from again are kept. `durable_ns`: what was received before then is on disk."""
+        data = msgspec.json.encode(_Saved({**self.before, **{p: (t, self.accounted.get(p, 0)) for p, t in self.top.items()}},
+                                          durable_ns))
         tmp = self.path.with_name(self.path.name + ".tmp")
         try:
             tmp.write_bytes(data)

@@ -59,5 +59,11 @@ class Pairing:
             del self._pending[rid]
             yield item
 
+    def oldest_ns(self) -> int | None:
+        """When the oldest record still waiting for its other half was received (ns since the epoch), or None."""
+        for _, item, _ in self._pending.values():
+            return item[3]
+        return None
+
     def __len__(self) -> int:
         return len(self._pending)

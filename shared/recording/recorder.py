@@ -2,7 +2,8 @@
 
 Zenoh callbacks only enqueue. One writer thread owns the file: it creates a channel per key (with a
 JSON Schema asked of the service that owns the key), writes messages and closes a chunk at least
-every `flush_s` seconds, so a SIGKILL loses at most about that much. Drops are counted two ways:
+every `flush_s` seconds (0.1 by default), so a SIGKILL loses at most about that much, and what was still waiting
+for its other half (pairing.py); the ledger dates each flush by what it made durable (`durable_ns`). Drops are counted two ways:
 records the writer queue could not take, and gaps in each process's `seq` (lost before arriving); a restarted
 recorder also counts what its predecessor received but never wrote, from the ledger kept beside the log (ledger.py).
 An existing log is never overwritten: a restarted recorder continues in `<stem>-2.mcap` (and says so, in
@@ -88,7 +89,7 @@ def next_free(path: Path) -> Path:
 class Recorder:
     """Writes what arrives to an MCAP file; see the module docstring."""
 
-    def __init__(self, session: zenoh.Session, path: Path, flush_s: float = 0.5, capacity: int = 100_000) -> None:
+    def __init__(self, session: zenoh.Session, path: Path, flush_s: float = 0.1, capacity: int = 100_000) -> None:
         self.flush_s = flush_s
         self.received = 0
         self.written = 0
@@ -100,6 +101,7 @@ class Recorder:
         self._unflushed: list[tuple[str, str, bytes, int]] = []  # written since the last chunk reached the OS
         self._unflushed_owners: list[str] = []  # whose numbered records those are (a joined record: both ends')
         self._owners: dict[str, list[str]] = {}  # exchange id -> the processes whose records of it arrived
+        self._taken_ns = 0  # when the last exchange record the writer took from the queue was received
         self._queue: queue.Queue[tuple[str, str, bytes, int] | None] = queue.Queue(capacity)
         self._schemas = Client(session, "recorder")  # not recorded: it would record its own schema look-ups
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -163,6 +165,7 @@ class Recorder:
         if item[0] != "exchange":
             self._put(item)
             return
+        self._taken_ns = item[3]
         try:
             rec = validate.exchange(item[1], item[2], item[3])
             self._count_gap(rec.process, rec.seq, item[3])
@@ -177,10 +180,15 @@ class Recorder:
             self._put(item)
 
     def _on_disk(self) -> None:
-        """The records written so far reached the OS: account for them in the ledger, and save it."""
+        """The records written so far reached the OS: account for them in the ledger, and save it with the time before
+        which all that was received is on disk: now if the queue is empty, else when the last record taken from it was
+        received; earlier if a record still waits for its other half (only the writer thread takes and writes)."""
         self._ledger.written(self._unflushed_owners)
         self._unflushed_owners.clear()
-        self._ledger.save()
+        durable = time.time_ns() if self._queue.empty() else self._taken_ns
+        if (held := self._pairs.oldest_ns()) is not None:
+            durable = min(durable, held)
+        self._ledger.save(durable)
 
     def _put(self, item: tuple[str, str, bytes, int]) -> None:
         """Write one record (refusing a bad one); an OSError is the file's, left to the caller."""
@@ -338,8 +346,8 @@ class RecorderOptions(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
 
     log: str = ""
     """The MCAP file to write ('': var/logs/srs-<time>.mcap)."""
-    flush_s: float = 0.5
-    """Longest time between chunk flushes: what a killed recorder loses at most."""
+    flush_s: float = 0.1
+    """Longest time between chunk flushes: what a killed recorder loses at most (with what waits for its other half)."""
 
 
 def build(ctx: ServiceContext) -> None:

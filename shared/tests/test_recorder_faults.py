@@ -21,12 +21,17 @@ from shared.messages.backbone import Health, HealthRequest
 from shared.messages.record import Exchange
 from shared.recording import recorder
 from shared.recording.emitter import ExchangeEmitter
+from shared.recording.ledger import durable_ns
 from shared.recording.logfile import recover
 from shared.testing import fill_disk, mounted_tmpfs, rpc_client, running_service, spawn_service, stop_process, wait_alive
 from shared.testing import until as _until
 from shared.tests.conftest import ECHO_REGISTRY
 from shared.tests.echo_service import Echo, build
 from shared.zconfig import open_client
+
+RECORD_WAY_NS = 1_000_000_000
+"""How long after its call ended a record may still be on its way to the recorder (the emitter's drain, the router,
+the recorder's queue), on a loaded machine."""
 
 
 def _health(router: str) -> Health:
@@ -121,6 +126,40 @@ def test_records_a_killed_recorder_had_not_written_are_counted_lost_by_the_next(
     # each lost call is two records (the caller's and the echo's); the dead recorder's own records of the health
     # polls it served after its last flush are lost too
     assert 2 * lost <= h.extra["gaps"] <= 2 * lost + polls + 2
+
+
+def test_a_killed_recorder_loses_only_what_came_after_the_time_its_ledger_says_was_on_disk(router, tmp_path):
+    """Calls back to back, the recorder killed (SIGKILL) among them: the calls missing from the logs are the last
+    ones before the kill, every one ended after the ledger's `durable_ns` (less the way of a record to the recorder),
+    and the next recorder counts their records lost."""
+    log = tmp_path / "run.mcap"
+    first = spawn_service("recorder", router, {"log": str(log)}, registry=ECHO_REGISTRY, data_root=tmp_path)
+    wait_alive(router, "recorder", 30)
+    second = None
+    ended: list[int] = []
+    try:
+        with running_service("echo", build, router), running_service("caller", lambda ctx: None, router) as caller:
+            started = time.monotonic()
+            while time.monotonic() - started < 1.5 or not (tmp_path / "run.mcap.seqs").exists():
+                caller.client.call("echo", "echo", Echo("x", len(ended)), Echo)
+                ended.append(time.time_ns())
+                time.sleep(0.005)
+            os.kill(first.pid, signal.SIGKILL)
+            kill_ns = time.time_ns()
+            first.wait(10)
+            durable = durable_ns(tmp_path / "run.mcap.seqs")
+            second = _spawn_recorder(router, log, tmp_path)
+            caller.client.call("echo", "echo", Echo("x", len(ended)), Echo)
+            h = _until(lambda: (h := _health(router)).extra["written"] >= 1 and h, what="the next recorder writing")
+    finally:
+        stop_process(first)
+        if second is not None:
+            stop_process(second)
+    kept = set(_echo_ns(log))
+    lost = [n for n in range(len(ended)) if n not in kept]
+    assert 0 < durable <= kill_ns and kept.issuperset(range(min(lost, default=len(ended))))  # lost: only a tail
+    assert all(ended[n] >= durable - RECORD_WAY_NS for n in lost), (lost, [(durable - ended[n]) / 1e9 for n in lost])
+    assert h.extra["gaps"] == 2 * len(lost)  # the caller's and the echo's record of each
 
 
 def _forged(process: str, seq: int) -> bytes:
