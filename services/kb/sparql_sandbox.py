@@ -4,7 +4,9 @@ Queries run in a child process (services.kb.sparql_worker) on a copy of the stor
 when the KB's version changes; a query past its deadline is ended by killing that child. A spare
 child is kept started ahead and loaded with the store the last query saw, so the query after a kill
 neither waits for a process start nor reloads the store; the children run at a lower CPU priority
-(SPARQL_NICENESS), so a runaway query takes what the KB's own reads leave. Updates, CONSTRUCT/DESCRIBE
+(services.kb.sparql_worker.NICENESS), so a runaway query takes what the KB's own reads leave. They lower it
+themselves once started, so the KB starts them without a fork of its own (no preexec_fn: no copy of its
+address space made while it holds the interpreter). Updates, CONSTRUCT/DESCRIBE
 and federated SERVICE calls are refused by parsing in the child (services.kb.sparql_check, under the
 same time cap, so no query text can hold the KB's own threads), and the child has no network at all
 (services.kb.no_network).
@@ -12,12 +14,8 @@ same time cap, so no query text can hold the KB's own threads), and the child ha
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
-import functools
 import os
 import select
-import signal
 import subprocess
 import sys
 import threading
@@ -32,9 +30,6 @@ from shared.messages.kb import SparqlReply
 
 Snapshot = tuple[int, bytes]
 
-SPARQL_NICENESS = 10
-"""How many steps below the KB's own CPU priority the query processes (and their sessions) run (19 is the lowest)."""
-_PR_SET_PDEATHSIG = 1
 START_S = 60.0
 """Seconds a query process may take to start or to load the store before it is given up."""
 
@@ -45,25 +40,12 @@ def _pipes(proc: subprocess.Popen[bytes]) -> tuple[IO[bytes], IO[bytes]]:
     return proc.stdin, proc.stdout
 
 
-def _lowered(parent: int) -> None:
-    """In the child before exec (a session of its own by then): killed when the KB dies (no runaway query outlives
-    it), out at once if it already has; then its CPU priority lowered, and its session's too where the kernel shares
-    the CPU out by session (autogroup: a nice value only weighs against the same session's threads)."""
-    ctypes.CDLL(None).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-    if os.getppid() != parent:
-        os._exit(1)
-    os.nice(SPARQL_NICENESS)
-    with contextlib.suppress(OSError), open("/proc/self/autogroup", "w") as group:
-        group.write(str(min(19, SPARQL_NICENESS + os.getpriority(os.PRIO_PROCESS, parent))))
-
-
 class _Worker:
     """One query process and the version of the store it holds (None: empty)."""
 
     def __init__(self) -> None:
-        self.proc = subprocess.Popen([sys.executable, "-m", "services.kb.sparql_worker"], stdin=subprocess.PIPE,
-                                     stdout=subprocess.PIPE, bufsize=0, start_new_session=True,
-                                     preexec_fn=functools.partial(_lowered, os.getpid()))
+        self.proc = subprocess.Popen([sys.executable, "-m", "services.kb.sparql_worker", str(os.getpid())],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0, start_new_session=True)
         self.loaded: int | None = None
         try:
             hello = self.answer(START_S)

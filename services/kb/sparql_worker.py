@@ -1,6 +1,7 @@
-"""The child process that evaluates read-only SPARQL for the KB (`python -m services.kb.sparql_worker`).
+"""The child process that evaluates read-only SPARQL for the KB (`python -m services.kb.sparql_worker KB_PID`).
 
-Before anything else it takes the network away from itself (services.kb.no_network).
+Before anything else it arranges to be killed with the KB (no runaway query outlives it), lowers its CPU priority
+and its session's (NICENESS) and takes the network away from itself (services.kb.no_network).
 It holds an in-memory copy of the store, replaced when the parent sends a new snapshot, and
 talks in length-prefixed msgpack frames on stdin/stdout: [snapshot or None, query, max_rows]
 in; ["ok", SparqlReply] or ["error", code, message] out; a query of None only loads the snapshot
@@ -9,6 +10,9 @@ in; ["ok", SparqlReply] or ["error", code, message] out; a query of None only lo
 
 from __future__ import annotations
 
+import contextlib
+import os
+import signal
 import sys
 
 from pyoxigraph import QueryBoolean, QuerySolutions, RdfFormat, Store
@@ -19,6 +23,18 @@ from services.kb.vocabulary import PREFIXES
 from shared.errors import DomainError
 from shared.frames import read_frame, write_frame
 from shared.messages.kb import Row, SparqlReply
+from shared.orphans import die_with_parent
+
+NICENESS = 10
+"""How many steps below the KB's own CPU priority the query processes (and their sessions) run (19 is the lowest)."""
+
+
+def lower_priority(parent: int) -> None:
+    """Run NICENESS steps below `parent`, and so does this process's session where the kernel shares the CPU out by
+    session (autogroup: a nice value only weighs against the same session's threads; the KB starts it in a new one)."""
+    os.nice(NICENESS)  # from the KB's own, inherited
+    with contextlib.suppress(OSError), open("/proc/self/autogroup", "w") as group:
+        group.write(str(min(19, NICENESS + os.getpriority(os.PRIO_PROCESS, parent))))
 
 
 def evaluate(store: Store, query: str, max_rows: int) -> SparqlReply:
@@ -41,6 +57,9 @@ def evaluate(store: Store, query: str, max_rows: int) -> SparqlReply:
 
 def main() -> None:
     """Serve queries from stdin until it closes."""
+    parent = int(sys.argv[1])
+    die_with_parent(parent, signal.SIGKILL)
+    lower_priority(parent)
     stdin, stdout = sys.stdin.buffer, sys.stdout.buffer
     try:
         forbid_network()

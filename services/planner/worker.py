@@ -8,7 +8,8 @@ domain parsed), so a request does not wait for an interpreter, and gives a child
 near its idle size (a child that was killed, hit its memory limit or grew is replaced). They talk in frames
 (shared/frames.py): the child says ["ready", idle_mb], then answers each [kind, request, time_s, memory_mb] with
 [status, reply or code, message, peak_mb, rss_mb], status "ok" or "error". A child whose parent dies leaves within
-PARENT_POLL_S (it watches its parent's pid), and its CPU limit (RLIMIT_CPU, the time limit plus a margin) backs that.
+shared.orphans.POLL_S (it watches its parent's pid: the threads that start the spares end, so no PDEATHSIG), and its
+CPU limit (RLIMIT_CPU, the time limit plus a margin) backs that.
 """
 
 from __future__ import annotations
@@ -37,11 +38,11 @@ from services.planner.sexpr import PddlError
 from shared.errors import DomainError
 from shared.frames import read_frame, write_frame
 from shared.messages.planner import FetchStep, PlanReply, PlanRequest, SolveReply, SolveRequest, Step
+from shared.orphans import watch_parent
 from shared.rpc import RpcError
 
 START_S = 60.0  # how long a child may take to start on a loaded machine
 CPU_MARGIN_S = 5  # an orphaned child's CPU allowance beyond its time limit
-PARENT_POLL_S = 0.2
 REUSE_GROWTH_MB = 64.0  # a child grown more than this over its idle size is replaced rather than given more work
 _PAGE = os.sysconf("SC_PAGE_SIZE")
 
@@ -109,13 +110,6 @@ def _rss_mb() -> float:
         return int(f.read().split()[1]) * _PAGE / 2**20
 
 
-def _leave_with(parent: int) -> None:
-    """Exit at once when `parent` is no longer this process's parent (it died: nobody waits for the answer)."""
-    while os.getppid() == parent:
-        time.sleep(PARENT_POLL_S)
-    os._exit(1)
-
-
 def _serve(kind: str, request: Any, limits: Limits) -> list[Any]:
     """One request within `limits`: [status, reply or code, message]."""
     out_of_memory = _memory_limit(limits.memory_mb)  # made before the cap: there may be no room for it after
@@ -135,7 +129,7 @@ def _serve(kind: str, request: Any, limits: Limits) -> list[Any]:
 
 def main() -> None:
     """Child side: get ready, then answer requests until the parent closes the pipe."""
-    threading.Thread(target=_leave_with, args=(int(sys.argv[1]),), daemon=True).start()
+    watch_parent(int(sys.argv[1]))  # the parent died: nobody waits for the answer
     fetch_domain()
     stdin, stdout = sys.stdin.buffer, sys.stdout.buffer
     write_frame(stdout, ["ready", _rss_mb()])

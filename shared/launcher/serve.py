@@ -16,13 +16,13 @@ from pathlib import Path
 
 from shared.launcher.logbounds import bounded_logging
 from shared.launcher.registry import ENV_PARENT_PID, ServiceSpec
+from shared.orphans import watch_parent
 from shared.secure.profile import ENV_IDENTITY
 from shared.service import ServiceContext, ServiceGroup, open_fleet_service, open_service
 from shared.zenoh_cli import ZenohOptions
 
 CLOSE_GRACE_S = 4.0  # a clean close, within the launcher's 5 s before it kills
 ORPHAN_GRACE_S = 1.5  # the launcher is gone: nobody waits for a clean close
-PARENT_POLL_S = 0.2
 
 
 def serve(spec: ServiceSpec, zenoh: ZenohOptions, options: dict[str, str], data_root: Path, connect_timeout_ms: int,
@@ -44,7 +44,7 @@ def serve(spec: ServiceSpec, zenoh: ZenohOptions, options: dict[str, str], data_
         signal.signal(sig, on_signal)
     parent = int(os.environ.get(ENV_PARENT_PID, "0"))
     if parent:
-        _watch_parent(parent)
+        watch_parent(parent, _orphaned)
     ctx: ServiceContext | ServiceGroup
     if robots:
         ctx = open_fleet_service(spec.name, spec.load(), robots, zenoh.connect, {**spec.options, **options}, data_root,
@@ -64,16 +64,10 @@ def serve(spec: ServiceSpec, zenoh: ZenohOptions, options: dict[str, str], data_
         ctx.close()
 
 
-def _watch_parent(parent: int) -> None:
-    """Signal this process (SIGTERM) as soon as `parent` is no longer its parent: the launcher died."""
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(PARENT_POLL_S)
-        os.kill(os.getpid(), signal.SIGTERM)
-        # The handler runs only when the main thread gets back to Python; blocked in a native call (a session
-        # still opening toward the dead launcher's router) it never does, so leave without it.
-        time.sleep(ORPHAN_GRACE_S)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+def _orphaned() -> None:
+    """The launcher died: stop this service as SIGTERM would (its close bounded by ORPHAN_GRACE_S)."""
+    os.kill(os.getpid(), signal.SIGTERM)
+    # The handler runs only when the main thread gets back to Python; blocked in a native call (a session
+    # still opening toward the dead launcher's router) it never does, so leave without it.
+    time.sleep(ORPHAN_GRACE_S)
+    os._exit(1)

@@ -9,7 +9,6 @@ the kernel if the launcher itself dies (PR_SET_PDEATHSIG), so nothing is left or
 
 from __future__ import annotations
 
-import ctypes
 import functools
 import logging
 import os
@@ -30,6 +29,7 @@ from shared.launcher.logbounds import MAX_LOG_BYTES, rotate_if_big
 from shared.launcher.registry import ENV_PARENT_PID, ServiceSpec
 from shared.liveliness import alive_instances, alive_services
 from shared.messages.launcher import LauncherStatus, ProcessStatus, StatusRequest
+from shared.orphans import die_with_parent
 from shared.rpc import Server
 from shared.secure.profile import ENV_IDENTITY
 from shared.zenoh_cli import ZenohOptions
@@ -58,14 +58,6 @@ def service_command(name: str, endpoint: str, registry: Path | None = None, data
     if data_root is not None:
         cmd += ["--data-root", str(data_root)]
     return cmd
-
-
-def _die_with_parent(parent: int) -> None:
-    """In the child before exec: SIGTERM when the launcher dies, and out at once if it already has."""
-    libc = ctypes.CDLL("libc.so.6", use_errno=True)
-    libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    if os.getppid() != parent:
-        os._exit(1)
 
 
 @dataclass
@@ -132,7 +124,8 @@ class Supervisor:
         out = open(self._log_of(child), "ab")  # noqa: SIM115 - the child inherits it; closed below
         argv = [sys.executable, "-m", "shared.cli", *child.command[1:]]
         child.proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                      preexec_fn=functools.partial(_die_with_parent, os.getpid()), start_new_session=True,
+                                      preexec_fn=functools.partial(die_with_parent, os.getpid(), signal.SIGTERM),
+                                      start_new_session=True,
                                       env={**os.environ, "PYTHONUNBUFFERED": "1", ENV_IDENTITY: child.spec.name,
                                            ENV_PARENT_PID: str(os.getpid())})
         out.close()

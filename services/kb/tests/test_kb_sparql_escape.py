@@ -4,6 +4,7 @@ process has no network even when a SERVICE query reaches it directly (no parser 
 from __future__ import annotations
 
 import http.server
+import os
 import socket
 import subprocess
 import sys
@@ -105,7 +106,7 @@ def test_the_query_process_has_no_network(endpoint: tuple[str, list[str]]) -> No
 
 def test_the_worker_refuses_service_itself() -> None:
     """The parse runs in the worker (under the time cap), so a SERVICE query sent to it straight is refused."""
-    proc = subprocess.Popen([sys.executable, "-m", "services.kb.sparql_worker"],
+    proc = subprocess.Popen([sys.executable, "-m", "services.kb.sparql_worker", str(os.getpid())],
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0)
     try:
         assert read_frame(proc.stdout) == "ready"
