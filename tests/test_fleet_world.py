@@ -2,25 +2,36 @@
 one PyBullet world (srs/v1/sim/r1/..., srs/v1/sim/r2/...) and a coordinator per robot; both fetch at once, each
 driven by its own coordinator, and their bodies never come within the near-miss distance of each other.
 
-The sim drives over wall time (pace), so a robot that waits for another really lets it move meanwhile; a robot
-that has handed over is sent to park (as an operator would: the coordinator does not park it), since the second
-can hand over only once the first has left the user's side."""
+The sim drives over wall time (pace), so a robot that waits for another really lets it move meanwhile; each
+coordinator parks its robot once it has handed over (nothing else queued), so the second reaches the user once the
+first has left. People are the world's: a person started through r1's keys is on r2's way and in r2's sensing.
+Every wait is for a condition, with bounds generous enough for a loaded machine."""
 
 from __future__ import annotations
 
 import math
 import subprocess
 import threading
-import time
 
 import msgspec
 
 from services.sim.fleet import NEAR_MISS
 from services.sim.robot import BASE_RADIUS
-from shared.geometry import Pose2D
+from shared.environment import load_environment
+from shared.geometry import Point2
 from shared.launcher.registry import DEFAULT_REGISTRY
-from shared.messages.sim import NavigateReply, NavigateRequest, SimState
+from shared.messages.sim import (
+    HumanReply,
+    HumanWalkReply,
+    HumanWalkRequest,
+    NavigateReply,
+    NavigateRequest,
+    SenseHumanRequest,
+    SimState,
+    StateRequest,
+)
 from shared.replay.log_reader import read
+from shared.rpc import Client
 from shared.testing import free_port, rpc_client, stop_process
 from shared.testing import until as wait_for
 from shared.zconfig import open_client
@@ -29,15 +40,23 @@ from tests.test_fleet import SERVER_SIDE, _alive, _srs
 
 ROBOTS = ("r1", "r2")
 FETCHES = {"r1": "MilkBox1", "r2": "Cup1"}  # salford-house: the kitchen table and the counter beside it
-PARK = {"r1": Pose2D(5.0, 1.75, 0.0), "r2": Pose2D(7.0, 2.0, 0.0)}  # in the corridor by the charging place
+USER = load_environment("salford-house").place("order")
 PACE = 5.0
+FETCH_TIMEOUT_S = 900.0
+"""Bounds for a loaded machine (2 shared cores, several people's work): the fetches take 1-3 minutes unloaded."""
+
+
 def _gap(state: SimState) -> float:
     """The gap (edge to edge) between the two robots' bodies in one world state."""
     a, b = (r.pose for r in state.robots)
     return math.dist((a.x, a.y), (b.x, b.y)) - 2 * BASE_RADIUS
 
 
-def test_two_robots_in_one_live_world_fetch_at_once_and_keep_clear(tmp_path):
+def _state(client: Client, robot: str) -> SimState:
+    return client.call(f"sim/{robot}", "state", StateRequest(), SimState, timeout=60)
+
+
+def test_two_robots_in_one_live_world_fetch_at_once_park_and_share_people(tmp_path):
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     registry = tmp_path / "services.toml"  # the product's services, the sim driving at PACE times real time
     registry.write_text(DEFAULT_REGISTRY.read_text().replace("one_for_fleet = true\n", f"one_for_fleet = true\noptions = {{ pace = {PACE} }}\n"))
@@ -54,43 +73,45 @@ def test_two_robots_in_one_live_world_fetch_at_once_and_keep_clear(tmp_path):
 
     done: dict[str, tuple[int, str]] = {}
 
-    def fetch_then_park(robot: str) -> None:
-        fetch = subprocess.run(_srs("fetch", FETCHES[robot], "--env", "salford-house", "--robot", robot, "--connect", endpoint),
-                               capture_output=True, text=True, stdin=subprocess.DEVNULL, timeout=600)
-        with rpc_client(endpoint) as client:
-            client.call(f"sim/{robot}", "navigate", NavigateRequest(pose=PARK[robot]), NavigateReply, timeout=300)
-        done[robot] = (fetch.returncode, fetch.stdout + fetch.stderr)
+    def fetch(robot: str) -> None:
+        run = subprocess.run(_srs("fetch", FETCHES[robot], "--env", "salford-house", "--robot", robot, "--connect", endpoint),
+                             capture_output=True, text=True, stdin=subprocess.DEVNULL, timeout=FETCH_TIMEOUT_S)
+        done[robot] = (run.returncode, run.stdout + run.stderr)
 
     session = None
     try:
         wanted = SERVER_SIDE | {f"{s}/{r}" for s in ("sim", "coordinator") for r in ROBOTS}
-        wait_for(lambda: _alive(endpoint) >= wanted, 180, "both robots' services")
+        wait_for(lambda: _alive(endpoint) >= wanted, 300, "both robots' services", every=1.0)
         assert "sim" not in _alive(endpoint)
-        launcher = subprocess.run(_srs("status", "--json", "--connect", endpoint), capture_output=True, text=True, timeout=60)
+        launcher = subprocess.run(_srs("status", "--json", "--connect", endpoint), capture_output=True, text=True, timeout=120)
         sims = [p for p in msgspec.json.decode(launcher.stdout)["launcher"]["processes"] if p["name"].startswith("sim")]
         assert [p["name"] for p in sims] == ["sim/r1+r2"]  # one process, one world, for both
         session = open_client(endpoint)
         subscriber = session.declare_subscriber("srs/v1/sim/*/world", on_state)
-        robots = [threading.Thread(target=fetch_then_park, args=(r,)) for r in ROBOTS]  # at once: each robot's
-        for t in robots:  # coordinator drives its own body
+        robots = [threading.Thread(target=fetch, args=(r,)) for r in ROBOTS]  # at once: each robot's
+        for t in robots:  # coordinator drives its own body, and parks it
             t.start()
         for t in robots:
-            t.join(900)
+            t.join(FETCH_TIMEOUT_S + 60)
         for r in ROBOTS:
             code, out = done[r]
             assert code == 0, f"{r}: {out[-3000:]}"
-        time.sleep(1.0)  # the last states and records arrive
+        with rpc_client(endpoint) as client:
+            parked = {r: _state(client, r) for r in ROBOTS}
+            for r, state in parked.items():  # handed over and left the user's side for its parking place
+                assert FETCHES[r] not in state.tray and state.holding is None
+                assert math.dist((state.pose.x, state.pose.y), (USER.x, USER.y)) > 1.5, (r, state.pose)
+            wait_for(lambda: all(states[r] and states[r][-1].pose == parked[r].pose for r in ROBOTS), 60, "the parked states streamed")
+            people_are_the_worlds(client, parked["r2"])
         subscriber.undeclare()
     finally:
         if session is not None:
             session.close()
-        stop_process(up, timeout=30)
+        stop_process(up, timeout=60)
     with lock:
         both = [s for r in ROBOTS for s in states[r]]
     for r in ROBOTS:
         assert states[r] and all({x.name for x in s.robots} == set(ROBOTS) for s in states[r])  # every body in the stream
-        last = states[r][-1]
-        assert FETCHES[r] not in last.tray and last.holding is None  # handed over
     assert min(_gap(s) for s in both) >= NEAR_MISS
     closest = min(s.closest_robot for s in both if s.closest_robot is not None)  # the sim's own: every step of every drive
     assert closest >= NEAR_MISS, closest
@@ -100,3 +121,20 @@ def test_two_robots_in_one_live_world_fetch_at_once_and_keep_clear(tmp_path):
     pairs = {(e["caller"], e["callee"]) for m in read(log) if m.is_exchange for e in [m.exchange()]}
     assert {("coordinator/r1", "sim/r1"), ("coordinator/r2", "sim/r2")} <= pairs
     assert not {("coordinator/r1", "sim/r2"), ("coordinator/r2", "sim/r1")} & pairs
+
+
+def people_are_the_worlds(client: Client, r2: SimState) -> None:
+    """A drive of r2 among robots only counts no person; a person walk_human starts through r1's keys is in r2's
+    world state and sensing (once) and on r2's way: its drive keeps its gap from them."""
+    goal = NavigateRequest(pose=msgspec.structs.replace(r2.pose, x=r2.pose.x + 0.3 * (USER.x - r2.pose.x), y=r2.pose.y + 0.3 * (USER.y - r2.pose.y)))
+    there = client.call("sim/r2", "navigate", goal, NavigateReply, timeout=300)
+    assert there.closest_person is None and there.closest_robot is not None, there  # r1 stands near: a robot, no person
+    back = NavigateRequest(pose=r2.pose)
+    way = [(there.pose.x, there.pose.y), (r2.pose.x, r2.pose.y)]  # the person walks r2's way back, towards it
+    client.call("sim/r1", "walk_human", HumanWalkRequest(Point2.of(way), 0.3), HumanWalkReply, timeout=60)
+    seen = client.call("sim/r2", "sense_human", SenseHumanRequest(), HumanReply, timeout=60)
+    assert [p.name for p in seen.people] == ["person"]
+    assert _state(client, "r2").human is not None and _state(client, "r1").human is not None
+    drive = client.call("sim/r2", "navigate", back, NavigateReply, timeout=600)
+    assert drive.closest_person is not None, drive  # r2's navigation met r1's person
+    assert drive.closest_person > 0.0 and drive.outcome in ("arrived", "blocked"), drive

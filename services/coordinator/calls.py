@@ -7,6 +7,7 @@ where its drives (or localisations) leave it is told to the KB for the others'."
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from typing import Any, TypeVar
 
 import msgspec
@@ -38,6 +39,8 @@ class Link:
         self.world = world or SimWatch(client)
         self.reservations = Reservations(client, self.robot) if self.robot else None
         """A fleet robot's: its grasp groundings keep out of the regions the others reserved, and reserve theirs."""
+        self.idle: Callable[[], bool] = lambda: True
+        """Whether no other task waits for the robot (the scheduler's queue is empty): a fleet robot then parks."""
 
     @property
     def robot(self) -> str:

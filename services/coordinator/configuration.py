@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from services.coordinator.calls import Link
 from services.coordinator.fetch import fetch
-from services.coordinator.generic_states import Reset
+from services.coordinator.generic_states import Park, Reset, ResetSim
 from services.coordinator.outcomes import COUNTERS, FAILED, SUCCEEDED
 from services.coordinator.statemachine import StateMachine
 from shared.environment import Scenario, load_environment, load_scenario
@@ -48,13 +48,17 @@ def check_request(req: StartRequest) -> Scenario | None:
 
 def task_machine(req: StartRequest, scenario: Scenario | None, link: Link) -> StateMachine:
     """The task's top machine: reset the simulator (truth) and the KB (belief, for this robot: the others keep their
-    state) if a scenario is given, then fetch."""
+    state) if a scenario is given, then fetch; a fleet robot with nothing queued then parks where the reset started
+    it, out of the user's way for the next robot (a task that used the running system as it is has no such place)."""
     sm = StateMachine(outcomes=(SUCCEEDED, FAILED), input_keys=COUNTERS, output_keys=COUNTERS)
+    park = scenario is not None and bool(link.robot)  # a fleet robot parks where the reset started it
     if scenario is not None:
         shipped = req.inline is None and bool(req.scenario)
         reset = sim.ResetRequest(scenario=scenario.name) if shipped else sim.ResetRequest(inline=scenario)
         belief = kb.Reset(scenario.env, scenario.belief or None, link.robot)  # keeps the other robots of a fleet
-        sm.add("RESET_SIM", Reset(link, "sim", reset, sim.ResetReply, f"scenario {scenario.name}"), {SUCCEEDED: "RESET_KB"})
+        sm.add("RESET_SIM", ResetSim(link, reset, f"scenario {scenario.name}"), {SUCCEEDED: "RESET_KB"})
         sm.add("RESET_KB", Reset(link, "kb", belief, kb.ResetReply, f"map {scenario.env}"), {SUCCEEDED: "FETCH"})
-    sm.add("FETCH", fetch(link, req))
+    sm.add("FETCH", fetch(link, req), {SUCCEEDED: "PARK"} if park else None)
+    if park:
+        sm.add("PARK", Park(link))
     return sm

@@ -22,6 +22,7 @@ from services.coordinator.outcomes import (
     FOUND,
     GRASP_ATTEMPTS,
     NOT_SEEN,
+    PARKING,
     REACHABLE,
     SIGHTINGS,
     SUCCEEDED,
@@ -49,6 +50,9 @@ again around them (at most the task's people patience)."""
 WATCHED_REGROUNDINGS = 3
 """A drive into the grasp region ends as soon as a person comes into the region or the way, to ground again around
 them (issue 15 §3), until people have made the task ground again this often; after that it waits for them."""
+HANDOVER_WAIT_S = 120.0
+"""How long a fleet robot's drive to the user waits for whoever stands in its way: another robot handing over there
+leaves for its parking place once it has (Park)."""
 BASE_SPEED = 0.3
 STARTUP_S = 4.0
 """The base's speed (m/s) and start-up (s), to tell the grounding when the robot will arrive where people walk."""
@@ -303,13 +307,17 @@ class Navigate(CallState[sim.NavigateRequest, sim.NavigateReply]):
         self.link.journal.step(path, "sim.stop", "stop the base", "", reply)
 
     def keep(self, ud: UserDataView, reply: sim.NavigateReply) -> str:
-        """A drive stopped short (by someone else's stop) or held up by a person past the simulator's patience
-        fails; one that arrived goes on. The closest gap to a person is kept for the result."""
+        """A drive stopped short (by someone else's stop), or held up by a person or another robot past the simulator's
+        patience, fails; one that arrived goes on. The closest gap to a person is kept for the result."""
         f = self.link.journal.findings
         if reply.closest_person is not None:
             f.closest_person = reply.closest_person if f.closest_person is None else min(f.closest_person, reply.closest_person)
         if reply.outcome == "stopped":
             self.link.journal.fail(f"the base was stopped at {fmt_pose(reply.pose)} before its goal")
+            return FAILED
+        if reply.outcome == "blocked_by_robot":  # another robot of the fleet, not a person: no grounding round people
+            self.link.journal.fail(f"{reply.blocked_by} of the fleet stood in the way at {fmt_pose(reply.pose)} for longer than the "
+                                   "simulator's patience")
             return FAILED
         if reply.outcome in ("blocked", "entered"):
             return self.blocked(reply)
@@ -381,7 +389,52 @@ class NavigateToPlace(Navigate):
         place: Place = ud["place"]
         disc = [(place.x + DELIVERY_RADIUS * math.cos(a), place.y + DELIVERY_RADIUS * math.sin(a))
                 for a in (2 * math.pi * k / 16 for k in range(16))]
-        return sim.NavigateRequest(region=sim.RegionGoal(Point2.of(disc), face=(place.x, place.y), working_direction_deg=0.0))
+        return sim.NavigateRequest(region=sim.RegionGoal(Point2.of(disc), face=(place.x, place.y), working_direction_deg=0.0),
+                                   patience_s=HANDOVER_WAIT_S if self.link.robot else None)
+
+
+class Park(Navigate):
+    """A fleet robot's last move of a task, with nothing queued for it: back to its parking place (where the task's
+    reset started it), out of the user's way so the next robot can hand over. The task has delivered by then:
+    a park that fails is logged and leaves the task's outcome as it was."""
+
+    def __init__(self, link: Link) -> None:
+        super().__init__(link, input_keys=(PARKING,))
+
+    def request(self, ud: UserDataView) -> sim.NavigateRequest:
+        return sim.NavigateRequest(pose=ud[PARKING])
+
+    def detail(self, request: sim.NavigateRequest) -> str:
+        assert request.pose is not None
+        return f"park at {fmt_pose(request.pose)}"
+
+    def execute(self, ud: UserDataView, ctx: Context) -> str:
+        """Park unless another task waits for the robot (it goes on from here)."""
+        if not self.link.idle():
+            return SUCCEEDED
+        return super().execute(ud, ctx)
+
+    def keep(self, ud: UserDataView, reply: sim.NavigateReply) -> str:
+        if reply.outcome != "arrived":
+            log.warning("%s did not park: %s at %s (%s)", self.link.robot, reply.outcome, fmt_pose(reply.pose), reply.blocked_by)
+        return SUCCEEDED
+
+    def refused(self, error: RpcError) -> str:
+        log.warning("%s did not park: %s", self.link.robot, error)
+        return SUCCEEDED
+
+
+class ResetSim(Reset):
+    """Reset the simulator for the task's scenario and keep where it started the robot: a fleet robot's parking place."""
+
+    def __init__(self, link: Link, reset: sim.ResetRequest, what: str) -> None:
+        super().__init__(link, "sim", reset, sim.ResetReply, what)
+        self.output_keys = (PARKING,)
+
+    def keep(self, ud: UserDataView, reply: msgspec.Struct) -> str:
+        assert isinstance(reply, sim.ResetReply)
+        ud[PARKING] = reply.robot
+        return SUCCEEDED
 
 
 def grounded_region_goal(grounding: g.GraspReply) -> sim.RegionGoal:

@@ -30,6 +30,8 @@ COUNTERS = (REPLANS, REGROUNDINGS, GRASP_ATTEMPTS)
 0 in the root userdata; every container on the way to a state that counts declares them as input and output
 keys, so each count is visible where it is kept and comes back up for the task's result."""
 
+PARKING = "parking"
+"""Userdata key: where the task's reset started the robot, a fleet robot's parking place (generic_states.Park)."""
 SIGHTINGS = "sightings"
 """Userdata key: the detections of the object since it last may have moved (their mean is the detection)."""
 FAILED_GRASPS = "failed_grasps"

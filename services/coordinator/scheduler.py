@@ -122,6 +122,7 @@ class Scheduler:
         """A task that starts the next queued one when it ends; ValueError if its request cannot be run."""
         task = Task(task_id, req, self.client, self.publish, self.store, restored)
         task.on_end = self._ended
+        task.link.idle = lambda: not self.queue  # read, not changed: a task queued a moment later waits for the park
         return task
 
     def _running(self) -> Task | None:

@@ -94,11 +94,14 @@ class CrowdDrive:
     smallest gap to a person. `people` is the walks list, delayed in place as people stand aside."""
 
     def __init__(self, path: Path, goal: Pose2D, start: Pose2D, exact: bool, time: TimeModel, t0: float, people: list[HumanWalk],
-                 nav: NavMap, replan: Replan, patience: float = PATIENCE_S, watch: BaseGeometry | None = None) -> None:
+                 nav: NavMap, replan: Replan, patience: float = PATIENCE_S, watch: BaseGeometry | None = None,
+                 robots: frozenset[str] = frozenset()) -> None:
         """`watch`: the goal (its region, or its pose as a point) to end the move at as soon as a person comes within
-        CLEARANCE of it or of the way ahead who was not there when it started (`entered_by` says who)."""
+        CLEARANCE of it or of the way ahead who was not there when it started (`entered_by` says who). `robots`: the
+        names of the walkers that are other robots of a shared world: kept clear of and driven round as people are,
+        but never a person who enters, and their gaps kept apart (`closest_robot`)."""
         self.time, self.exact, self.nav, self.replan, self.patience = time, exact, nav, replan, patience
-        self.watch, self.entered_by = watch, ""
+        self.watch, self.entered_by, self.robots = watch, "", robots
         self.base_radius = nav.radius
         self.people, self.held, self.aside = people, set[str](), False
         self.closer_moves = 0
@@ -107,9 +110,18 @@ class CrowdDrive:
         self.t, self.waited, self.stuck, self.since_round, self.blocked_by = t0, 0.0, 0.0, 0.0, ""
         self.driven: list[tuple[float, float]] = [path.points[0]]
         self._leg(path, goal, start, 0.0)
-        self.closest = gap(self.xy(), people, t0, self.base_radius)[0]
+        self.closest, self.closest_robot = math.inf, math.inf
+        """The smallest gaps to a person and to another robot so far."""
+        self._note_gaps()
         self.present = self._in_the_way()
         """Who was in the goal or the way when the move started (planned round already), while they stay there."""
+
+    def _note_gaps(self) -> None:
+        """Keep the smallest gaps from the base now to a person and to another robot."""
+        people = [w for w in self.people if w.name not in self.robots]
+        robots = [w for w in self.people if w.name in self.robots] if self.robots else []
+        self.closest = min(self.closest, gap(self.xy(), people, self.t, self.base_radius)[0])
+        self.closest_robot = min(self.closest_robot, gap(self.xy(), robots, self.t, self.base_radius)[0])
 
     def _in_the_way(self) -> set[str]:
         """Who is now within CLEARANCE (edge to edge with the base) of the watched goal or of the way ahead."""
@@ -119,7 +131,7 @@ class CrowdDrive:
         ahead = [done[-1], *self.path.points[len(done) - 1:]]
         area = shapely.union(self.watch, shapely.LineString(ahead)) if len(ahead) > 1 else self.watch
         reach = CLEARANCE + self.base_radius
-        return {w.name for w in self.people if area.distance(shapely.Point(w.position(self.t))) - w.radius < reach}
+        return {w.name for w in self.people if w.name not in self.robots and area.distance(shapely.Point(w.position(self.t))) - w.radius < reach}
 
     def _leg(self, path: Path, goal: Pose2D, start: Pose2D, elapsed: float, aside: bool = False) -> None:
         """Set out on a path to a goal from a pose, `elapsed` seconds into the move already (no second start-up);
@@ -226,7 +238,7 @@ class CrowdDrive:
             moved, stood = (gap(xy, self.people, self.t + DT, self.base_radius)[0] for xy in (there, here))
             self.closer_moves += moved < min(CLEARANCE, stood) - 1e-9
         self.elapsed, self.t = step, self.t + DT
-        self.closest = min(self.closest, gap(self.xy(), self.people, self.t, self.base_radius)[0])
+        self._note_gaps()
         if self.watch is not None and not self.arrived:
             there_now = self._in_the_way()
             self.entered_by = min(there_now - self.present, default="")

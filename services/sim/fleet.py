@@ -14,6 +14,9 @@ bodies are now (`live`: walkers standing there, looked at again at every paced s
 people); an unpaced drive holds the world's one lock throughout, so the others do stand meanwhile. A robot's
 `reset` (`reset_one`) loads the world for every robot only when the map changes; on the same map the objects go
 back where the scenario puts them (but those another robot holds or carries) and only that robot starts afresh.
+People are the world's: every robot senses and drives among the same ones (human.People, timed on the logs'
+timeline, each robot seeing them at its own clock), whichever robot's call started them; a reset puts them back
+as the scenario has them, for every robot.
 """
 
 from __future__ import annotations
@@ -132,6 +135,7 @@ class Fleet:
         self.first = first
         for body in self.bodies.values():
             body.sim.lock = first.lock  # one world, one lock, from the start
+            body.sim.world_people = first.world_people  # and one set of people, whichever robot's call started them
         self.resetting = threading.Lock()
         """Held through a live robot's reset: two robots' first resets must not both load the world."""
         self._maps: dict[tuple[tuple[float, float], ...], NavMap] = {}

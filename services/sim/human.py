@@ -4,7 +4,8 @@ and how fast they move at any sim time (closed form: they do not react to the ro
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field, replace
 
 from shared.environment import Walker
 from shared.geometry import Point2
@@ -74,3 +75,24 @@ class HumanWalk:
     def walking(self, t: float) -> bool:
         """Whether the person is still under way at sim time t."""
         return self.start_time <= t < self.end_time
+
+
+@dataclass
+class People:
+    """The people of one world and who of them walk_human started: their walks timed on the logs' timeline from
+    `epoch_ns` (wall-clock ns), so the robots of a shared world, each on its own clock, all see the same people
+    (Simulation.people shifts them to the robot's clock)."""
+
+    walks: list[HumanWalk] = field(default_factory=list)
+    human_name: str | None = None
+    epoch_ns: int = field(default_factory=time.time_ns)
+
+    def seen_from(self, epoch_ns: int) -> list[HumanWalk]:
+        """The walks timed on a clock whose time 0 is `epoch_ns`."""
+        shift = (epoch_ns - self.epoch_ns) / 1e9
+        return [replace(w, start_time=w.start_time - shift) for w in self.walks] if shift else list(self.walks)
+
+    def set_from(self, epoch_ns: int, walks: list[HumanWalk]) -> None:
+        """Replace the walks with `walks` timed on a clock whose time 0 is `epoch_ns`."""
+        shift = (epoch_ns - self.epoch_ns) / 1e9
+        self.walks = [replace(w, start_time=w.start_time + shift) for w in walks] if shift else list(walks)

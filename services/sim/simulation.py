@@ -25,7 +25,7 @@ from services.sim.detection import visible
 from services.sim.errors import SimFailure
 from services.sim.grasp_motion import Failed, GraspMotion, furthest
 from services.sim.grasping import GRASP_TYPES
-from services.sim.human import HumanWalk
+from services.sim.human import HumanWalk, People
 from services.sim.navigation import Disc, NavMap, Path
 from services.sim.robot import ARM_PARK, BASE_RADIUS
 from services.sim.timing import TimeModel
@@ -97,10 +97,8 @@ class Simulation:
         self.holding: str | None = None
         self.grip: tuple[tuple[float, float, float], tuple[float, float, float, float]] | None = None
         self.tray: list[str] = []
-        self.people: list[HumanWalk] = []
-        """The scenario's walkers and the person walk_human starts: navigation yields to them all."""
-        self.human_name: str | None = None
-        """Which of them walk_human started."""
+        self.world_people = People()
+        """The world's people (a fleet's robots share them): see `people`."""
         self.closest_person = math.inf
         """The smallest gap (m, edge to edge) between the base and a person since the reset."""
         self.closer_moves = 0
@@ -143,7 +141,7 @@ class Simulation:
         self.epoch_ns = max(time.time_ns(), self.clock_ns() + 1_000_000)  # never back in time from the last run
         self.sim_time = 0.0
         self.holding, self.grip, self.tray, self.human_name = None, None, [], None
-        self.people = [HumanWalk.of(w) for w in scenario.people]
+        self.people = [HumanWalk.of(w) for w in scenario.people]  # a shared world's people go back to the scenario's too
         self.closest_person, self.closer_moves = math.inf, 0
         self.world.robot.set_arm(ARM_PARK)
         self.world.robot.set_base(start)
@@ -179,6 +177,25 @@ class Simulation:
             self.people, self.closest_person = list(walks), min(self.closest_person, closest)
         self.sim_time += duration
         return duration
+
+    @property
+    def people(self) -> list[HumanWalk]:
+        """The scenario's walkers and the person walk_human started, on this robot's clock (a copy): navigation yields
+        to them all, and in a shared world every robot sees them, whichever robot's call started them."""
+        return self.world_people.seen_from(self.epoch_ns)
+
+    @people.setter
+    def people(self, walks: list[HumanWalk]) -> None:
+        self.world_people.set_from(self.epoch_ns, walks)
+
+    @property
+    def human_name(self) -> str | None:
+        """Which of the people walk_human started."""
+        return self.world_people.human_name
+
+    @human_name.setter
+    def human_name(self, name: str | None) -> None:
+        self.world_people.human_name = name
 
     @property
     def human(self) -> HumanWalk | None:
@@ -247,10 +264,11 @@ class Simulation:
                 duration = self.time.travel(path.length, turn, exact)
                 self.stop_flag.clear()
                 fellows = self.fellows()
-                walks = [*self.people, *fellows] if fellows else self.people  # people alone: delayed in place
+                walks = [*self.people, *fellows]
                 watch = (Polygon(Point2.pairs(req.region.polygon)) if req.region is not None else Point(goal.x, goal.y)) if req.watch_people else None
                 crowd = CrowdDrive(path, goal, start, exact, self.time, self.sim_time, walks, self.nav,
-                                   functools.partial(self._round, req), req.patience_s or PATIENCE_S, watch) if walks else None
+                                   functools.partial(self._round, req), req.patience_s or PATIENCE_S, watch,
+                                   frozenset(w.name for w in fellows)) if walks else None
             if crowd is not None:
                 return self._among_people(crowd)
             driven = self._drive(start, path, turn, duration)
@@ -269,7 +287,6 @@ class Simulation:
         "blocked", after PATIENCE_S without progress; the closest gap is kept for the reports."""
         assert self.world is not None
         sim0, wall0 = self.sim_time, time.monotonic()
-        people = len(self.people) if crowd.people is not self.people else None  # the walks' first, the robots after
         with self.lock:
             self.moving = self.pace > 0.0
         try:
@@ -277,8 +294,8 @@ class Simulation:
             while going and not stopped:
                 stopped = self.pace > 0.0 and self.stop_flag.wait(PACE_STEP_S)
                 with self.lock:
-                    if people is not None:
-                        crowd.people[people:] = self.fellows()  # where the other robots got to meanwhile
+                    people = self.people  # the world's people as the other robots' drives left them, the robots after
+                    crowd.people[:] = [*people, *self.fellows()]  # where the other robots got to meanwhile
                     until = math.inf if self.pace <= 0.0 else sim0 + (time.monotonic() - wall0) * self.pace
                     while going and crowd.t < until - 1e-9:
                         going = crowd.step()
@@ -288,8 +305,7 @@ class Simulation:
                     self.world.robot.set_base(crowd.pose())
                     self._carry()
                     self._advance(crowd.t - self.sim_time, people_done=True)
-                    if people is not None:
-                        self.people = crowd.people[:people]
+                    self.people = crowd.people[:len(people)]
         finally:
             with self.lock:
                 self.moving = False
@@ -299,16 +315,19 @@ class Simulation:
             trail = crowd.trail()
             length = sum(math.dist(a, b) for a, b in zip(trail, trail[1:]))
             exact, duration = crowd.exact, crowd.t - sim0
+            person, robot = (d if math.isfinite(d) else None for d in (crowd.closest, crowd.closest_robot))
             if not crowd.arrived:
+                outcome: m.NavigateOutcome = ("entered" if crowd.entered_by else "blocked_by_robot" if crowd.blocked_by in crowd.robots
+                           else "blocked" if crowd.blocked_by else "stopped")
                 return m.NavigateReply(self.world.robot.base_pose(), Point2.of(trail), length, exact, duration, self.sim_time,
-                                       "entered" if crowd.entered_by else "blocked" if crowd.blocked_by else "stopped",
-                                       crowd.entered_by or crowd.blocked_by, crowd.closest)
+                                       outcome, crowd.entered_by or crowd.blocked_by, person, robot)
             self._place_base(crowd.goal)
             here = self.world.robot.base_pose()
             if gap((here.x, here.y), crowd.people, self.sim_time, BASE_RADIUS)[0] < min(CLEARANCE, crowd.closest_now()):
                 self.world.robot.set_base(crowd.goal)  # the execution error never puts the base nearer to a person
                 self._carry()
-            return m.NavigateReply(crowd.goal, Point2.of(trail), length, exact, duration, self.sim_time, closest_person=crowd.closest)
+            return m.NavigateReply(crowd.goal, Point2.of(trail), length, exact, duration, self.sim_time, closest_person=person,
+                                   closest_robot=robot)
 
     def _round(self, req: m.NavigateRequest, here: Pose2D, discs: Sequence[Disc]) -> tuple[Path, Pose2D] | None:
         """A new way to a navigation goal from `here` around discs standing on the map, or None if they leave none."""

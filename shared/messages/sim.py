@@ -67,6 +67,9 @@ class NavigateRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=
     (issue 15 §3) rather than wait for them."""
 
 
+NavigateOutcome = Literal["arrived", "stopped", "blocked", "blocked_by_robot", "entered"]
+
+
 class NavigateReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Where navigation ended (its goal, or where `stop` left the base), the path driven and how long it took."""
 
@@ -76,12 +79,15 @@ class NavigateReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tr
     exact: bool
     duration_s: float
     sim_time: float
-    outcome: Literal["arrived", "stopped", "blocked", "entered"] = "arrived"
+    outcome: NavigateOutcome = "arrived"
     blocked_by: str = ""
-    """Who stood in the way for longer than the simulator's patience (outcome "blocked"), or who came into the goal or
-    the way of a drive watching for people (outcome "entered")."""
+    """Who stood in the way for longer than the simulator's patience (outcome "blocked" for a person,
+    "blocked_by_robot" for another robot of a shared world, named "robot <name>"), or which person came into the goal
+    or the way of a drive watching for people (outcome "entered"; robots coming near never end a drive so)."""
     closest_person: float | None = None
-    """The smallest gap (m, edge to edge) to a person on the way, if people walk about."""
+    """The smallest gap (m, edge to edge) to a person on the way, if people walk about (never another robot)."""
+    closest_robot: float | None = None
+    """The smallest gap (m, edge to edge) to another robot's body on the way, in a shared world."""
 
 
 class EstimateRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
