@@ -5,7 +5,9 @@ discs), so a person who stopped in a corridor or in part of a goal region is dri
 `patience` seconds without progress (a person standing in the only way or region), or after WAIT_ROUNDS times
 that in waits all told (people who keep it dancing round them); held up by someone who waits
 for it (the base stands in their way) it gives way instead: drives to the nearest spot clear of where they are about
-to walk, waits there and then plans its way on. People walk their routes;
+to walk, waits there and then plans its way on; held up by a walker with the right of way (another robot of a shared
+world whose drive was committed first) with no way round, it makes way: drives to the nearest spot off that robot's
+way ahead and plans its way on from there once it has passed. People walk their routes;
 they only stop, and walk on later, where one more step would bring them within PERSONAL_GAP of the base (people
 pass a robot closer than it keeps from them, but do not walk into it), so their walks come out delayed; after
 TURN_BACK_S standing for the base they turn back the way they came (a robot working where they wanted to go). Turning
@@ -127,11 +129,15 @@ class CrowdDrive:
         """Who is now within CLEARANCE (edge to edge with the base) of the watched goal or of the way ahead."""
         if self.watch is None:
             return set()
-        done = self.path.prefix(self._progress(self.elapsed)).points
-        ahead = [done[-1], *self.path.points[len(done) - 1:]]
+        ahead = self.way_ahead()
         area = shapely.union(self.watch, shapely.LineString(ahead)) if len(ahead) > 1 else self.watch
         reach = CLEARANCE + self.base_radius
         return {w.name for w in self.people if w.name not in self.robots and area.distance(shapely.Point(w.position(self.t))) - w.radius < reach}
+
+    def way_ahead(self) -> list[tuple[float, float]]:
+        """The rest of the path the base is on, from where it is."""
+        done = self.path.prefix(self._progress(self.elapsed)).points
+        return [done[-1], *self.path.points[len(done) - 1:]]
 
     def _leg(self, path: Path, goal: Pose2D, start: Pose2D, elapsed: float, aside: bool = False) -> None:
         """Set out on a path to a goal from a pose, `elapsed` seconds into the move already (no second start-up);
@@ -193,13 +199,27 @@ class CrowdDrive:
         waiting = [w for w in self.people if w.name in self.held]
         keep = [(*w.position(self.t + k * LOOK_STEP), w.radius + self.base_radius + CLEARANCE)
                 for w in waiting for k in range(int(GIVE_WAY_S / LOOK_STEP) + 1)]
-        path = self.nav.avoiding(discs([w for w in self.people if w.name not in self.held], self.t)).away_from(self.xy(), keep)
+        return self._aside([w for w in self.people if w.name not in self.held], keep)
+
+    def _aside(self, others: Sequence[HumanWalk], keep: Sequence[tuple[float, float, float]]) -> bool:
+        """Set out for the nearest spot clear of every point (x, y, r) of `keep`, round `others` where they stand
+        (the move goes on from there); whether there is one."""
+        path = self.nav.avoiding(discs(others, self.t)).away_from(self.xy(), keep)
         if path is None:
             return False
         here = self.pose()
         self.driven = self.trail()
         self._leg(path, Pose2D(*path.points[-1], here.yaw), here, min(self.elapsed, self.time.startup_s), aside=True)
         return True
+
+    def _make_way(self) -> bool:
+        """Held up by a walker with the right of way (another robot whose drive was committed first) and no way round
+        it: drive to the nearest spot CLEARANCE off its way ahead and wait there; whether there is one."""
+        first = next((w for w in self.people if w.name == gap(self.xy(), self.people, self.t, self.base_radius)[1]), None)
+        if first is None or not first.right_of_way:
+            return False
+        reach = first.radius + self.base_radius + CLEARANCE
+        return self._aside([w for w in self.people if w is not first], [(x, y, reach) for x, y in Path(list(first.right_of_way)).samples(LOOK_STEP)])
 
     def _may_go(self, there: tuple[float, float]) -> bool:
         """Whether the base may step on to `there`: it keeps CLEARANCE over the look-ahead, or (within someone's
@@ -230,7 +250,7 @@ class CrowdDrive:
                 return False
             if self.since_round >= REPLAN_S - 1e-9:
                 self.since_round = 0.0
-                if self._give_way() if self.held else self._round():
+                if self._give_way() if self.held else self._round() or self._make_way():
                     step = self.elapsed
         here, there = self.xy(), self._at(step)
         self.held = step_people(self.people, there, self.t, self.base_radius)

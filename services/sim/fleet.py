@@ -11,7 +11,8 @@ still in the way is driven round (`around`: the map with the standing robots as 
 Live (the sim service serving several robots, `srs up --robots r1,r2`), the robots' calls come when their
 coordinators make them, not in the order of their clocks, so a robot's navigation meets the others where their
 bodies are now (`live`: walkers standing there, looked at again at every paced step, as crowd.py drives among
-people); an unpaced drive holds the world's one lock throughout, so the others do stand meanwhile. A robot's
+people), and the robot whose drive was committed first has the right of way: held up by it with no way round (two
+head-on in a passage too narrow to pass), the later one gets off its way and lets it by; an unpaced drive holds the world's one lock throughout, so the others do stand meanwhile. A robot's
 `reset` (`reset_one`) loads the world for every robot only when the map changes; on the same map the objects go
 back where the scenario puts them (but those another robot holds or carries) and only that robot starts afresh.
 People are the world's: every robot senses and drives among the same ones (human.People, timed on the logs'
@@ -236,8 +237,19 @@ class Fleet:
             return {n: b.sim.world.robot.base_pose() for n, b in self.bodies.items() if b.sim.world is not None}
 
     def standing_now(self, name: str) -> list[HumanWalk]:
-        """The other robots where their bodies are now, as walkers standing there."""
-        return [Track(((p.x, p.y),), 1.0, 0.0, BASE_RADIUS, name=f"robot {n}") for n, p in self.poses().items() if n != name]
+        """The other robots where their bodies are now, as walkers standing there; one whose drive was committed
+        before robot `name`'s (or is under way while `name` is about to commit one) has the right of way along the
+        rest of its path: `name`, held up by it with no way round, gets off that way and lets it by."""
+        with self.first.lock:
+            mine = self.bodies[name].sim.drive
+            out: list[HumanWalk] = []
+            for n, p in self.poses().items():
+                drive = self.bodies[n].sim.drive
+                first = n != name and drive is not None and (mine is None or (drive[0], n) < (mine[0], name))
+                way = tuple(drive[1].way_ahead()) if first and drive is not None else ()
+                if n != name:
+                    out.append(Track(((p.x, p.y),), 1.0, 0.0, BASE_RADIUS, name=f"robot {n}", right_of_way=way))
+            return out
 
     def carried(self, name: str) -> dict[str, str]:
         """What the robots other than `name` hold or carry on their trays, and which robot."""

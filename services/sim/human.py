@@ -24,6 +24,9 @@ class HumanWalk:
     name: str = "person"
     held_s: float = 0.0
     """How long they have been standing for a robot in their way, without a step."""
+    right_of_way: tuple[tuple[float, float], ...] = ()
+    """The way ahead of a walker the base must let by (another robot whose drive was committed first): held up by
+    them with no way round, the base gets off it (crowd.CrowdDrive)."""
 
     @staticmethod
     def of(walker: Walker, t0: float = 0.0) -> HumanWalk:

@@ -48,6 +48,14 @@ class Path:
         """Total length in metres."""
         return sum(math.dist(a, b) for a, b in zip(self.points, self.points[1:]))
 
+    def samples(self, step: float) -> list[tuple[float, float]]:
+        """Points along the path every `step` metres from its start, and its end."""
+        if len(self.points) < 2:
+            return list(self.points)
+        line = shapely.LineString(self.points)
+        at = shapely.line_interpolate_point(line, np.append(np.arange(0.0, line.length, step), line.length))
+        return [(float(x), float(y)) for x, y in shapely.get_coordinates(at)]
+
     def prefix(self, fraction: float) -> Path:
         """The first `fraction` of the path by length: what has been driven that far into it."""
         left = min(1.0, max(0.0, fraction)) * self.length

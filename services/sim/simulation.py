@@ -109,6 +109,9 @@ class Simulation:
         self.fellows: Callable[[], list[HumanWalk]] = list
         """The other robots of a shared world as walkers standing where they are now (fleet.py sets it): navigation
         keeps its clearance from them as from people, looking again at every paced step."""
+        self.drive: tuple[float, CrowdDrive] | None = None
+        """The drive among walkers under way and when it was committed (monotonic wall s): in a shared world a robot
+        whose drive was committed later gets off its way ahead (fleet.py), so two head-on in a narrow passage pass."""
         self.carried_by_others: Callable[[], dict[str, str]] = dict
         """In a shared world, the objects the other robots hold or carry and which robot: none to detect or grasp."""
         self.boot = uuid.uuid4().hex[:12]
@@ -289,6 +292,7 @@ class Simulation:
         sim0, wall0 = self.sim_time, time.monotonic()
         with self.lock:
             self.moving = self.pace > 0.0
+            self.drive = (time.monotonic(), crowd)
         try:
             going, stopped = True, False
             while going and not stopped:
@@ -308,7 +312,7 @@ class Simulation:
                     self.people = crowd.people[:len(people)]
         finally:
             with self.lock:
-                self.moving = False
+                self.moving, self.drive = False, None
         with self.lock:
             self.closest_person = min(self.closest_person, crowd.closest)
             self.closer_moves += crowd.closer_moves

@@ -10,7 +10,7 @@ import pytest
 from services.sim.fleet import CHECK_STEP_S, CLEARANCE, NEAR_MISS, START_GAP, START_WITHIN, Fleet, Track, closest_approaches
 from services.sim.robot import BASE_RADIUS
 from shared.environment import GraspableObject, Scenario
-from shared.geometry import Pose2D
+from shared.geometry import Point2, Pose2D
 from shared.messages import sim as m
 
 MILK = GraspableObject("MilkBox0", "MilkBox", "KitchenTable1", 2.0, 5.35, 0.07, 0.07, 0.2)
@@ -138,10 +138,59 @@ def test_two_paced_robots_crossing_at_once_never_come_near():
             t.join(60)
         assert set(replies) == {"r1", "r2"}
         assert fleet.closest >= NEAR_MISS, fleet.closest
-        outcomes = sorted(r.outcome for r in replies.values())  # each yields to the other as to a person: one at least
-        assert outcomes in (["arrived", "arrived"], ["arrived", "blocked"]), replies  # gets past (most often both)
+        assert all(r.outcome == "arrived" for r in replies.values()), replies  # each yields to the other, or makes way
     finally:
         fleet.close()
+
+
+def _backed(points, goal):
+    """How far (m) a driven trail went back from its goal at most, from the nearest it had come before."""
+    d = [math.dist((p.x, p.y), (goal.x, goal.y)) for p in points]
+    return max(d[i] - min(d[:i]) for i in range(1, len(d)))
+
+
+def test_two_paced_robots_head_on_through_a_door_too_narrow_to_pass_take_turns():
+    """The study door of salford-house (1.2 m between the walls at x = 6) lets one base through at a time: r1's drive,
+    committed first, keeps the right of way, r2 gets off it and goes once r1 is through; both arrive."""
+    import threading
+    import time
+
+    fleet = Fleet(["r1", "r2"], pace=10.0)
+    try:
+        starts = [Pose2D(7.5, 2.0, 180.0), Pose2D(4.8, 2.0, 0.0)]  # the study and the hall, either side of the door
+        fleet.reset(Scenario("door", "salford-house", starts[0], []), starts)
+        for name in fleet.bodies:
+            fleet.live(name)
+        goals = {"r1": Pose2D(4.8, 1.0, 180.0), "r2": Pose2D(7.5, 2.6, 0.0)}
+        replies = {}
+
+        def go(name, delay):
+            time.sleep(delay)
+            replies[name] = fleet.bodies[name].sim.navigate(m.NavigateRequest(pose=goals[name]))
+
+        threads = [threading.Thread(target=go, args=("r1", 0.0)), threading.Thread(target=go, args=("r2", 0.5))]  # r1 first
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(300)
+        assert {n: r.outcome for n, r in replies.items()} == {"r1": "arrived", "r2": "arrived"}, replies
+        assert fleet.closest >= NEAR_MISS, fleet.closest
+        assert replies["r2"].closest_robot >= NEAR_MISS and replies["r2"].closest_person is None  # r1 is no person
+        assert _backed(replies["r2"].path, goals["r2"]) > 0.2  # r2 went back from the door, out of r1's way
+    finally:
+        fleet.close()
+
+
+def test_people_are_the_worlds_whichever_robot_started_them(live):
+    r1, r2 = live.bodies["r1"].sim, live.bodies["r2"].sim
+    r1.wait(30.0)  # the robots' clocks differ: each sees the person at its own
+    assert r2.navigate(m.NavigateRequest(pose=Pose2D(3.25, 5.25, 0.0))).closest_person is None  # r1 is no person
+    r1.walk_human(m.HumanWalkRequest([Point2(4.6, 5.75), Point2(4.6, 4.75)], 0.3))  # across r2's way through the hall
+    assert [p.name for p in r2.sense_human().people] == ["person"] and r2.state().human is not None
+    reply = r2.navigate(m.NavigateRequest(pose=Pose2D(6.0, 5.25, 0.0)))
+    assert reply.outcome == "arrived" and reply.closest_person is not None and reply.closest_person >= 0.5 - 1e-6, reply
+    live.reset_one("r1", m.ResetRequest(inline=SALFORD))  # the world back as the scenario has it: nobody
+    assert r2.human is None and r2.people == []
 
 
 def test_a_reset_on_the_same_map_starts_only_that_robot_and_another_map_reloads_all(live):
