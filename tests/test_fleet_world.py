@@ -125,16 +125,16 @@ def test_two_robots_in_one_live_world_fetch_at_once_park_and_share_people(tmp_pa
 
 def people_are_the_worlds(client: Client, r2: SimState) -> None:
     """A drive of r2 among robots only counts no person; a person walk_human starts through r1's keys is in r2's
-    world state and sensing (once) and on r2's way: its drive keeps its gap from them."""
+    world state and sensing (once), and r2's drive keeps its gap from them."""
     goal = NavigateRequest(pose=msgspec.structs.replace(r2.pose, x=r2.pose.x + 0.3 * (USER.x - r2.pose.x), y=r2.pose.y + 0.3 * (USER.y - r2.pose.y)))
     there = client.call("sim/r2", "navigate", goal, NavigateReply, timeout=300)
     assert there.closest_person is None and there.closest_robot is not None, there  # r1 stands near: a robot, no person
     back = NavigateRequest(pose=r2.pose)
-    way = [(there.pose.x, there.pose.y), (r2.pose.x, r2.pose.y)]  # the person walks r2's way back, towards it
+    way = [(USER.x, USER.y), (USER.x, USER.y - 1.0)]  # the user's place, towards r2
     client.call("sim/r1", "walk_human", HumanWalkRequest(Point2.of(way), 0.3), HumanWalkReply, timeout=60)
     seen = client.call("sim/r2", "sense_human", SenseHumanRequest(), HumanReply, timeout=60)
     assert [p.name for p in seen.people] == ["person"]
     assert _state(client, "r2").human is not None and _state(client, "r1").human is not None
     drive = client.call("sim/r2", "navigate", back, NavigateReply, timeout=600)
-    assert drive.closest_person is not None, drive  # r2's navigation met r1's person
-    assert drive.closest_person > 0.0 and drive.outcome in ("arrived", "blocked"), drive
+    assert drive.outcome == "arrived" and drive.closest_person is not None, drive  # r2's navigation kept r1's person
+    assert drive.closest_person >= 0.5 - 1e-6, drive  # in view, at its clearance at least

@@ -143,12 +143,6 @@ def test_two_paced_robots_crossing_at_once_never_come_near():
         fleet.close()
 
 
-def _backed(points, goal):
-    """How far (m) a driven trail went back from its goal at most, from the nearest it had come before."""
-    d = [math.dist((p.x, p.y), (goal.x, goal.y)) for p in points]
-    return max(d[i] - min(d[:i]) for i in range(1, len(d)))
-
-
 def test_two_paced_robots_head_on_through_a_door_too_narrow_to_pass_take_turns():
     """The study door of salford-house (1.2 m between the walls at x = 6) lets one base through at a time: r1's drive,
     committed first, keeps the right of way, r2 gets off it and goes once r1 is through; both arrive."""
@@ -176,7 +170,8 @@ def test_two_paced_robots_head_on_through_a_door_too_narrow_to_pass_take_turns()
         assert {n: r.outcome for n, r in replies.items()} == {"r1": "arrived", "r2": "arrived"}, replies
         assert fleet.closest >= NEAR_MISS, fleet.closest
         assert replies["r2"].closest_robot >= NEAR_MISS and replies["r2"].closest_person is None  # r1 is no person
-        assert _backed(replies["r2"].path, goals["r2"]) > 0.2  # r2 went back from the door, out of r1's way
+        alone = fleet.first.nav.to_pose((starts[1].x, starts[1].y), (goals["r2"].x, goals["r2"].y)).length
+        assert replies["r2"].length > alone + 0.2, (replies["r2"].length, alone)  # r2 got off r1's way first
     finally:
         fleet.close()
 
