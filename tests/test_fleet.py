@@ -99,9 +99,9 @@ def _robots_ground_out_of_each_others_regions(server: str) -> None:
         client.call("kb", "update", UpdateRequest(Reserve([]), "r2"), UpdateReply)
 
 
-def _at_user(state: RobotState) -> bool:
-    """The robot delivered: at the user, holding nothing and heading for nowhere."""
-    return state.at == "order" and not (state.holding or state.tray or state.reserved)
+def _parked(state: RobotState) -> bool:
+    """The robot delivered and parked: back home (its coordinator parks it), holding nothing and heading for nowhere."""
+    return state.at == "home" and not (state.holding or state.tray or state.reserved)
 
 
 def _a_robot_standing_still_is_an_obstacle(server: str) -> None:
@@ -141,8 +141,8 @@ def test_two_robots_on_one_server_each_drive_their_own_sim(tmp_path):
                 known = {k.name: k for k in client.call("kb", "robots", RobotsRequest(), RobotsReply, timeout=30).robots}
                 there = client.call(f"sim/{r}", "state", StateRequest(), SimState, timeout=30).pose
             assert known[r].stands is not None and math.dist((known[r].stands.x, known[r].stands.y), (there.x, there.y)) < 0.1
-            assert _at_user(known[r]) and known["COB3"].at == "home"  # the fetch's --env reset the rest
-            assert all(_at_user(known[o]) and known[o].stands for o in ROBOTS[:ROBOTS.index(r)])  # but kept the other robots
+            assert _parked(known[r]) and known["COB3"].at == "home"  # the fetch's --env reset the rest
+            assert all(_parked(known[o]) and known[o].stands for o in ROBOTS[:ROBOTS.index(r)])  # but kept the other robots
         milk = next(o for o in load_environment("ipa-kitchen").objects if o.name == "MilkBox0")
         with rpc_client(robots["r2"]) as client:  # r2 goes next to the milk: without --robot the task is r2's
             near = client.call("sim/r2", "navigate", NavigateRequest(region=RegionGoal(Point2.of(

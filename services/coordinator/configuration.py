@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from services.coordinator.calls import Link
 from services.coordinator.fetch import fetch
-from services.coordinator.generic_states import Park, Reset, ResetSim
+from services.coordinator.generic_states import Park, Reset, ResetSim, TellKb
 from services.coordinator.outcomes import COUNTERS, FAILED, SUCCEEDED
 from services.coordinator.statemachine import StateMachine
 from shared.environment import Scenario, load_environment, load_scenario
@@ -13,6 +13,9 @@ from shared.geometry import Pose2D
 from shared.messages import kb, sim
 from shared.messages.coordinator import StartRequest
 from shared.profile import profile_names
+
+HOME = "home"
+"""The place a KB reset puts the robot at, and a map's robot starts at: a fleet robot's parking place is its spot there."""
 
 
 def scenario_of(req: StartRequest) -> Scenario | None:
@@ -26,7 +29,7 @@ def scenario_of(req: StartRequest) -> Scenario | None:
         scenario = load_scenario(req.scenario)
     elif req.env:
         env = load_environment(req.env)
-        home = next((p for p in env.places if p.name == "home"), None)
+        home = next((p for p in env.places if p.name == HOME), None)
         start = Pose2D(home.x, home.y, home.yaw) if home is not None else Pose2D(0.0, 0.0)
         scenario = Scenario(name=env.name, env=env.name, robot=start, truth=env.objects)
     else:
@@ -59,6 +62,7 @@ def task_machine(req: StartRequest, scenario: Scenario | None, link: Link) -> St
         sm.add("RESET_SIM", ResetSim(link, reset, f"scenario {scenario.name}"), {SUCCEEDED: "RESET_KB"})
         sm.add("RESET_KB", Reset(link, "kb", belief, kb.ResetReply, f"map {scenario.env}"), {SUCCEEDED: "FETCH"})
     sm.add("FETCH", fetch(link, req), {SUCCEEDED: "PARK"} if park else None)
-    if park:
-        sm.add("PARK", Park(link))
+    if park:  # the delivery is done: not parking fails no task
+        sm.add("PARK", Park(link), {SUCCEEDED: "TELL_PARKED", FAILED: SUCCEEDED})
+        sm.add("TELL_PARKED", TellKb(link, lambda ud: kb.Moved(HOME)), {FAILED: SUCCEEDED})
     return sm

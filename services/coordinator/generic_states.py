@@ -395,8 +395,9 @@ class NavigateToPlace(Navigate):
 
 class Park(Navigate):
     """A fleet robot's last move of a task, with nothing queued for it: back to its parking place (where the task's
-    reset started it), out of the user's way so the next robot can hand over. The task has delivered by then:
-    a park that fails is logged and leaves the task's outcome as it was."""
+    reset started it, the KB's `home`), out of the user's way so the next robot can hand over. SUCCEEDED once
+    parked; FAILED when it did not park (a task waits for the robot, or the drive failed: logged), which the task
+    takes as its fetch's outcome, the delivery being done."""
 
     def __init__(self, link: Link) -> None:
         super().__init__(link, input_keys=(PARKING,))
@@ -411,17 +412,18 @@ class Park(Navigate):
     def execute(self, ud: UserDataView, ctx: Context) -> str:
         """Park unless another task waits for the robot (it goes on from here)."""
         if not self.link.idle():
-            return SUCCEEDED
+            return FAILED
         return super().execute(ud, ctx)
 
     def keep(self, ud: UserDataView, reply: sim.NavigateReply) -> str:
         if reply.outcome != "arrived":
             log.warning("%s did not park: %s at %s (%s)", self.link.robot, reply.outcome, fmt_pose(reply.pose), reply.blocked_by)
+            return FAILED
         return SUCCEEDED
 
     def refused(self, error: RpcError) -> str:
         log.warning("%s did not park: %s", self.link.robot, error)
-        return SUCCEEDED
+        return FAILED
 
 
 class ResetSim(Reset):
