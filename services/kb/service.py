@@ -1,7 +1,7 @@
 """The kb service on the backbone: the KnowledgeBase core behind the `srs/v1/kb/<method>` queryables.
 
 Options (KbOptions): store (directory; default <data_dir>/store), map (loaded when the store is empty;
-default ipa-kitchen), sparql_timeout (seconds, default 2), sparql_rows (row cap, default 10000).
+default ipa-kitchen), sparql_timeout (CPU seconds of the query process, default 2), sparql_rows (row cap, default 10000).
 Every accepted change is published on `srs/v1/kb/events`. `_health` tells about the SPARQL query processes
 under extra["sparql"] (services.kb.sparql_sandbox.SandboxStats).
 """

@@ -19,6 +19,7 @@ import select
 import subprocess
 import sys
 import threading
+import time
 from dataclasses import asdict, dataclass
 from typing import IO, Any
 
@@ -32,6 +33,10 @@ Snapshot = tuple[int, bytes]
 
 START_S = 60.0
 """Seconds a query process may take to start or to load the store before it is given up."""
+STARVED_FACTOR = 10.0
+"""A query's time cap counts the CPU its process spends, so a busy machine, which gives the lowered process little,
+does not stop every query; a process starved even so is given up after this many times the cap in wall time."""
+_TICKS = os.sysconf("SC_CLK_TCK")
 
 
 def _pipes(proc: subprocess.Popen[bytes]) -> tuple[IO[bytes], IO[bytes]]:
@@ -58,6 +63,27 @@ class _Worker:
     def send(self, snapshot: bytes | None, query: str | None, max_rows: int) -> None:
         """One request: load `snapshot` first if given, then answer `query` (None: only load)."""
         write_frame(_pipes(self.proc)[0], [snapshot, query, max_rows])
+
+    def cpu_s(self) -> float:
+        """The CPU seconds (user and system) the child has spent so far, from /proc; 0 once it is gone."""
+        try:
+            with open(f"/proc/{self.proc.pid}/stat", "rb") as stat:
+                fields = stat.read().rsplit(b")", 1)[1].split()
+        except OSError:
+            return 0.0
+        return (int(fields[11]) + int(fields[12])) / _TICKS
+
+    def answer_within_cpu(self, cpu_s: float) -> Any:
+        """The next frame from the child; QueryTimeout once it spent `cpu_s` of CPU waiting for it (or, starved,
+        STARVED_FACTOR times that in wall time), EOFError if it died."""
+        out = _pipes(self.proc)[1]
+        spent, starved = self.cpu_s(), time.monotonic() + STARVED_FACTOR * cpu_s
+        while not select.select([out], [], [], min(0.05, cpu_s))[0]:
+            if self.cpu_s() - spent >= cpu_s:
+                raise QueryTimeout(f"the query used more than {cpu_s:g} s of CPU and was stopped")
+            if time.monotonic() >= starved:
+                raise QueryTimeout(f"the query got too little CPU to finish within {STARVED_FACTOR * cpu_s:g} s and was stopped")
+        return read_frame(out)
 
     def answer(self, timeout_s: float) -> Any:
         """The next frame from the child; QueryTimeout if none comes within `timeout_s`, EOFError if it died."""
@@ -96,7 +122,8 @@ class SandboxStats:
 
 
 class SparqlSandbox:
-    """One child process answering read-only queries, one query at a time, each within `timeout_s`, and a spare."""
+    """One child process answering read-only queries, one query at a time, each within `timeout_s` of its CPU, and
+    a spare."""
 
     def __init__(self, timeout_s: float, row_cap: int) -> None:
         self.timeout_s = timeout_s
@@ -132,7 +159,7 @@ class SparqlSandbox:
                 self.stats.loads_on_request += 1
             try:
                 worker.send(data if worker.loaded != version else None, query, min(max_rows, self.row_cap))
-                answer = worker.answer(self.timeout_s)
+                answer = worker.answer_within_cpu(self.timeout_s)
             except QueryTimeout:
                 self._drop_active()
                 raise

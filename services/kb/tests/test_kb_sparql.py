@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import signal
+import threading
+import time
+
 import msgspec
 import pytest
 
@@ -72,6 +77,36 @@ def test_a_runaway_query_times_out_and_the_kb_keeps_serving(kb: KnowledgeBase) -
     assert _refused(kb, _RUNAWAY).code == "timeout"
     assert kb.sparql("ASK { map:Table0 a srs:Table }", 1).boolean is True
     assert kb.location_of("MilkBox0").parent == "Table0"
+
+
+def _stopped_for(kb: KnowledgeBase, seconds: float | None) -> threading.Thread:
+    """A thread that stops the query process as soon as it is given a query (SIGSTOP: no CPU at all, as on a machine
+    too busy to give a lowered process any) and, after `seconds` (None: never), lets it go on."""
+    def starve() -> None:
+        while kb._sandbox.stats.pid == 0:
+            time.sleep(0.001)
+        os.kill(pid := kb._sandbox.stats.pid, signal.SIGSTOP)
+        if seconds is not None:
+            time.sleep(seconds)
+            os.kill(pid, signal.SIGCONT)
+    return threading.Thread(target=starve, daemon=True)
+
+
+def test_a_query_starved_of_cpu_for_longer_than_its_cap_is_still_answered(kb: KnowledgeBase) -> None:
+    starve = _stopped_for(kb, 2.0)  # twice the 1 s cap, with no CPU spent meanwhile
+    starve.start()
+    began = time.monotonic()
+    assert kb.sparql("ASK { map:Table0 a srs:Table }", 1).boolean is True
+    assert time.monotonic() - began >= 2.0
+    starve.join()
+
+
+def test_a_query_that_gets_no_cpu_at_all_is_given_up(kb: KnowledgeBase) -> None:
+    starve = _stopped_for(kb, None)
+    starve.start()
+    err = _refused(kb, "ASK { map:Table0 a srs:Table }")
+    assert err.code == "timeout" and "too little CPU" in err.message
+    assert kb.sparql("ASK { map:Table0 a srs:Table }", 1).boolean is True  # on the spare; the stopped one was killed
 
 
 def test_a_result_far_over_a_pipe_buffer_arrives_whole(tmp_path) -> None:
