@@ -14,6 +14,7 @@ import time
 import pytest
 import shapely
 
+from services.coordinator.generic_states import DELIVERY_RADIUS
 from shared.environment import GraspableObject, Scenario, load_environment
 from shared.fleet_margin import margin
 from shared.geometry import Outline, Point2
@@ -118,10 +119,43 @@ def _a_robot_standing_still_is_an_obstacle(server: str) -> None:
             assert mine.distance(mid) >= MARGIN_M - 0.02, (mine.distance(mid), g.bounded_by)
 
 
+def _a_robot_waits_for_room_round_the_user_to_hand_over_in(server: str) -> None:
+    """r2 holds a spot by the user (as a robot handing over there does): r1, come to hand over, waits in CLAIM_ROOM
+    with nothing of the room reserved; once r2 lets it go, r1 reserves a part of the room, drives in and delivers."""
+    user = load_environment("ipa-kitchen").place("order")
+    room = shapely.Point(user.x, user.y).buffer(DELIVERY_RADIUS + 0.01)
+    milk = next(o for o in load_environment("ipa-kitchen").objects if o.name == "MilkBox0")
+    away = math.atan2(user.y - milk.y, user.x - milk.x)  # r2's spot on the user's far side, out of r1's way to the milk
+    x, y = user.x + 0.45 * math.cos(away), user.y + 0.45 * math.sin(away)
+    spot = Outline(Point2.of(shapely.Point(x, y).buffer(0.1, quad_segs=2).exterior.coords[:-1]))
+    with rpc_client(server) as client:
+        client.call("kb", "update", UpdateRequest(Stands(x, y), "r2"), UpdateReply)
+        client.call("kb", "update", UpdateRequest(Reserve([spot], MARGIN_M), "r2"), UpdateReply)
+        task = client.call("coordinator/r1", "start", StartRequest("MilkBox0", env="ipa-kitchen"), StartReply).task_id
+        status = lambda: client.call("coordinator/r1", "status", TaskRequest(task), TaskStatus, timeout=10)
+        waiting = until(lambda: s if ((s := status()).result is not None or "CLAIM_ROOM" in s.active) else None, 200,
+                        "r1 asking for room round the user")
+        assert waiting.result is None, waiting.result and waiting.result.reason  # it did not end before the hand-over
+        time.sleep(3.0)
+        assert "CLAIM_ROOM" in status().active and status().result is None  # still waiting for r2's spot
+        assert not _region(_robot(client, "r1")).within(room)
+        client.call("kb", "update", UpdateRequest(Reserve([]), "r2"), UpdateReply)
+        claimed = until(lambda: _robot(client, "r1").reserved and _region(_robot(client, "r1")).within(room), 60,
+                        "r1 reserving room round the user")
+        assert claimed
+        result = until(lambda: status().result, 120, "r1's fetch")
+    assert result.outcome == "succeeded", result.reason
+
+
+def _region(state: RobotState) -> shapely.Geometry:
+    return shapely.unary_union([shapely.Polygon(Point2.pairs(p.points)) for p in state.reserved])
+
+
 def _robot(client: Client, name: str) -> RobotState:
     return next(r for r in client.call("kb", "robots", RobotsRequest(), RobotsReply, timeout=30).robots if r.name == name)
 
 
+@pytest.mark.timeout(600)  # nine fetches on a shared machine
 def test_two_robots_on_one_server_each_drive_their_own_sim(tmp_path):
     server = f"tcp/127.0.0.1:{free_port()}"
     robots = {r: f"tcp/127.0.0.1:{free_port()}" for r in ROBOTS}
@@ -157,6 +191,7 @@ def test_two_robots_on_one_server_each_drive_their_own_sim(tmp_path):
         _a_robot_with_a_queue_is_passed_over(server, robots["r1"], milk)
         _robots_ground_out_of_each_others_regions(server)
         _a_robot_standing_still_is_an_obstacle(server)
+        _a_robot_waits_for_room_round_the_user_to_hand_over_in(server)
         time.sleep(1.0)  # the last records reach the recorder
     finally:
         for p in reversed(procs):
@@ -167,4 +202,4 @@ def test_two_robots_on_one_server_each_drive_their_own_sim(tmp_path):
         assert (f"coordinator/{r}", f"sim/{r}") in pairs and (f"coordinator/{r}", "grounding-grasp") in pairs
     assert not {("coordinator/r1", "sim/r2"), ("coordinator/r2", "sim/r1")} & pairs
     calls = link_traffic(log, load_registry(DEFAULT_REGISTRY))["calls"]
-    assert "sim/r1/navigate" not in calls and calls["planner/plan"]["calls"] == 8  # robot-local stays local; a plan per fetch
+    assert "sim/r1/navigate" not in calls and calls["planner/plan"]["calls"] == 9  # robot-local stays local; a plan per fetch

@@ -36,7 +36,7 @@ SKILLS: dict[str, Skill] = {
     "move-to-object": lambda link, args, config: approach(link, args[0], args[1], config),
     "grasp": lambda link, args, config: grasp(link, args[0], args[1], config),
     "put-on-tray": lambda link, args, config: put_on_tray(link, args[0]),
-    "move-to-user": lambda link, args, config: move_to_user(link, args[1]),
+    "move-to-user": lambda link, args, config: move_to_user(link, args[1], config.profile),
     "deliver": lambda link, args, config: deliver(link, args[0], args[1]),
 }
 FOLDED = frozenset({"move-to-workspace"})

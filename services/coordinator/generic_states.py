@@ -379,17 +379,24 @@ class NavigateToGrasp(Navigate):
         return SUCCEEDED
 
 
-class NavigateToPlace(Navigate):
-    """Drive near a named place, the tray (the robot's front) facing it."""
+def hand_over_room(place: Place) -> list[tuple[float, float]]:
+    """Where the base may stop to hand over at `place`: a 16-gon of DELIVERY_RADIUS round it."""
+    return [(place.x + DELIVERY_RADIUS * math.cos(a), place.y + DELIVERY_RADIUS * math.sin(a))
+            for a in (2 * math.pi * k / 16 for k in range(16))]
 
-    def __init__(self, link: Link) -> None:
-        super().__init__(link, input_keys=("place",))
+
+class NavigateToPlace(Navigate):
+    """Drive near a named place, the tray (the robot's front) facing it: into the hand-over room round it or, for a
+    fleet robot, into the part of it reserved for this robot (`claimed`, userdata "room")."""
+
+    def __init__(self, link: Link, claimed: bool = False) -> None:
+        super().__init__(link, input_keys=("place", "room") if claimed else ("place",))
+        self.claimed = claimed
 
     def request(self, ud: UserDataView) -> sim.NavigateRequest:
         place: Place = ud["place"]
-        disc = [(place.x + DELIVERY_RADIUS * math.cos(a), place.y + DELIVERY_RADIUS * math.sin(a))
-                for a in (2 * math.pi * k / 16 for k in range(16))]
-        return sim.NavigateRequest(region=sim.RegionGoal(Point2.of(disc), face=(place.x, place.y), working_direction_deg=0.0),
+        room = ud["room"] if self.claimed else Point2.of(hand_over_room(place))
+        return sim.NavigateRequest(region=sim.RegionGoal(room, face=(place.x, place.y), working_direction_deg=0.0),
                                    patience_s=HANDOVER_WAIT_S if self.link.robot else None)
 
 

@@ -1,8 +1,9 @@
 """A fleet robot's reserved regions, shared through the KB: before grounding its grasp, a robot asks where the
 others are heading and where they stand (kb/robots) and grounds with those regions and bodies as obstacles; it
-tells the KB where it stands after each of its own drives; the region it gets it then reserves
+tells the KB where it stands after each of its own drives. The region it gets it then reserves
 (kb/update, Reserve), which the KB refuses while it comes too near another's (two coordinators grounding at once:
-it grounds again with the newcomer's region); at the task's end it releases it."""
+it grounds again with the newcomer's region); at the task's end it releases it. The region round the user it hands
+over in is shared out the same way: the part the others' regions leave it, reserved before it drives there."""
 
 from __future__ import annotations
 
@@ -10,9 +11,10 @@ import logging
 from collections.abc import Callable
 
 import msgspec
+import shapely
 
 from shared.fleet_margin import margin
-from shared.geometry import Outline
+from shared.geometry import Outline, Point2
 from shared.messages import kb
 from shared.messages.grounding import GraspReply, GraspRequest, MultiPolygon, Reserved, Standing
 from shared.profile import load_profile
@@ -21,6 +23,8 @@ from shared.rpc import Client, RpcError
 GROUND_TRIES = 3
 """How often a grounding whose region another robot took meanwhile is made again."""
 KB_TIMEOUT_S = 10.0
+MIN_ROOM_M2 = 0.01
+"""A part of the hand-over region smaller than this is no room to stand in (the bench's rule)."""
 log = logging.getLogger(__name__)
 
 
@@ -67,8 +71,32 @@ class Reservations:
     def hold(self, region: MultiPolygon, keep: float) -> None:
         """Reserve every part of `region` (the base may end in any), by its outer ring, keeping `keep` from the
         others'; RpcError unavailable if it is taken."""
-        parts = [Outline(part.rings[0].points[:-1]) for part in region.polygons]
+        self._reserve([Outline(part.rings[0].points[:-1]) for part in region.polygons], keep)
+
+    def _reserve(self, parts: list[Outline], keep: float) -> None:
         self.client.call("kb", "update", kb.UpdateRequest(kb.Reserve(parts, keep), self.robot), kb.UpdateReply, KB_TIMEOUT_S)
+
+    def hand_over(self, room: shapely.Polygon, profile: str) -> shapely.Polygon | None:
+        """The largest part of `room` (the region round the user) that keeps the margin from the regions the other
+        robots reserved, now reserved for this robot (replacing its grasp region); None when they leave no part
+        or another robot took it meanwhile (ask again later)."""
+        keep = margin(load_profile(profile), load_profile(profile))
+        robots = self.client.call("kb", "robots", kb.RobotsRequest(), kb.RobotsReply, KB_TIMEOUT_S).robots
+        for r in robots:
+            if r.reserved and r.name != self.robot:
+                theirs = shapely.unary_union([shapely.Polygon(Point2.pairs(part.points)) for part in r.reserved])
+                room = room.difference(theirs.buffer(max(keep, r.margin)))
+        parts = [p for p in shapely.get_parts(room) if isinstance(p, shapely.Polygon) and p.area >= MIN_ROOM_M2]
+        if not parts:
+            return None
+        part = max(parts, key=lambda p: p.area)
+        try:
+            self._reserve([Outline(Point2.of(part.exterior.coords[:-1]))], keep)
+        except RpcError as exc:
+            if exc.code != "unavailable":
+                raise
+            return None
+        return part
 
     def release(self) -> None:
         """Reserve nothing any more (the task ended); a KB that does not answer is logged, the next grounding

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import math
 
+import shapely
+
 from services.coordinator.calls import Link
 from services.coordinator.generic_states import (
     CheckReach,
@@ -22,6 +24,7 @@ from services.coordinator.generic_states import (
     PutOnTray,
     SensePeople,
     TellKb,
+    hand_over_room,
 )
 from services.coordinator.outcomes import (
     AGAIN,
@@ -41,16 +44,18 @@ from services.coordinator.outcomes import (
     UNREACHABLE,
 )
 from services.coordinator.statemachine import (
+    PREEMPTED,
     Context,
     FunctionState,
     Iterator,
     StateMachine,
     UserDataView,
 )
-from shared.geometry import Point3D, Pose2D
+from shared.geometry import Point2, Point3D, Pose2D
 from shared.messages import grounding as g
 from shared.messages import kb
 from shared.messages.coordinator import StartRequest
+from shared.rpc import RpcError
 
 
 def tell_detected(link: Link, obj: str, workspace: str) -> TellKb:
@@ -195,11 +200,44 @@ def put_on_tray(link: Link, obj: str) -> StateMachine:
     return sm
 
 
-def move_to_user(link: Link, place: str) -> StateMachine:
-    """move(base, near, User): find the user's place in the KB, drive near it, tell the KB."""
+HAND_OVER_WAIT_S = 1.0
+"""How long a fleet robot the others leave no hand-over room waits before it looks again."""
+HAND_OVER_PATIENCE_S = 180.0
+"""How long it waits in all before its task fails."""
+
+
+def move_to_user(link: Link, place: str, profile: str) -> StateMachine:
+    """move(base, near, User): find the user's place in the KB, drive near it, tell the KB. A fleet robot first
+    reserves the part of the hand-over room round the user the others' regions leave it (waiting while they leave
+    none), so two robots delivering at once do not plan to stand in overlapping regions."""
+    reservations = link.reservations
+
+    def claim(ud: UserDataView, ctx: Context) -> str:
+        """Reserve a part of the room round the user (SUCCEEDED, userdata "room"), waiting while there is none."""
+        assert reservations is not None
+        room = shapely.Polygon(hand_over_room(ud["place"]))
+        waited = 0.0
+        while True:
+            try:
+                part = reservations.hand_over(room, profile)
+            except RpcError as exc:
+                link.journal.fail(f"the KB could not share out the room round {place} to hand over in: {exc.message}")
+                return FAILED
+            if part is not None:
+                ud["room"] = Point2.of(part.exterior.coords[:-1])
+                return SUCCEEDED
+            if waited >= HAND_OVER_PATIENCE_S:
+                link.journal.fail(f"the other robots' regions left no room round {place} to hand over in for {waited:.0f} s")
+                return FAILED
+            if ctx.wait(HAND_OVER_WAIT_S):
+                return PREEMPTED
+            waited += HAND_OVER_WAIT_S
+
     sm = StateMachine(outcomes=(SUCCEEDED, FAILED))
-    sm.add("FIND_PLACE", FindPlace(link, place), {SUCCEEDED: "MOVE"})
-    sm.add("MOVE", NavigateToPlace(link), {SUCCEEDED: "TELL_MOVED"})
+    sm.add("FIND_PLACE", FindPlace(link, place), {SUCCEEDED: "MOVE" if reservations is None else "CLAIM_ROOM"})
+    if reservations is not None:
+        sm.add("CLAIM_ROOM", FunctionState(claim, (SUCCEEDED, FAILED), input_keys=("place",), output_keys=("room",)), {SUCCEEDED: "MOVE"})
+    sm.add("MOVE", NavigateToPlace(link, claimed=reservations is not None), {SUCCEEDED: "TELL_MOVED"})
     sm.add("TELL_MOVED", TellKb(link, lambda ud: kb.Moved(place)))
     return sm
 
