@@ -154,7 +154,7 @@ def strips_schemas(problem: Problem) -> list[StripsSchema]:
                     conditional.append(CondEffect(variables, _dedupe(cond), effect.literal))
         plain = _literals(action.precondition)
         if plain is not None and not any(lit.atom[0] == "=" for lit in plain):
-            out.append(StripsSchema(action.name, action.parameters, len(action.parameters), _dedupe(plain), tuple(add), tuple(delete), tuple(conditional), action.cost))
+            out.append(StripsSchema(action.name, action.parameters, len(action.parameters), tuple(dict.fromkeys(plain)), tuple(add), tuple(delete), tuple(conditional), action.cost))
             continue
         for extra, pre in compiler.dnf(action.precondition, {}):
             params = action.parameters + extra

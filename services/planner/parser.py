@@ -188,7 +188,16 @@ def _formula(parent: list[Node], i: int, ctx: _Context, where: str) -> Formula:
     head = _head(lst)
     n = len(lst) - 1
     if head == "and" or head == "or":
-        return Junction(head, tuple([_formula(lst, j, ctx, where) for j in range(1, n + 1)]))  # type: ignore[arg-type]
+        predicates, terms = ctx.predicates, ctx.terms
+        parts: list[Formula] = []
+        for j in range(1, n + 1):
+            item = lst[j]
+            # A plain atom (the common case) is read here, without a call per part.
+            if isinstance(item, list) and item and isinstance(item[0], str) and item[0] in predicates:
+                parts.append(Literal(_atom(item, predicates, terms), True))
+            else:
+                parts.append(_formula(lst, j, ctx, where))
+        return Junction(head, tuple(parts))  # type: ignore[arg-type]
     if head == "not":
         if n != 1:
             raise Located("'not' takes exactly one formula", lst)
@@ -253,7 +262,18 @@ def _collect(
     head = _head(lst)
     n = len(lst) - 1
     if head == "and":
+        predicates = ctx.predicates
         for j in range(1, n + 1):
+            item = lst[j]
+            # Plain atoms and their negations (the common case) are read here, without a call per effect.
+            if isinstance(item, list) and item:
+                first = item[0]
+                if isinstance(first, str) and first in predicates:
+                    effects.append(Effect(variables, condition, Literal(_effect_atom(item, ctx), True)))
+                    continue
+                if first == "not" and len(item) == 2 and isinstance(item[1], list) and item[1] and isinstance(item[1][0], str) and item[1][0] in predicates:
+                    effects.append(Effect(variables, condition, Literal(_effect_atom(item[1], ctx), False)))
+                    continue
             _collect(lst, j, ctx, functions, variables, condition, effects, costs)
     elif head == "not":
         if n != 1:
