@@ -12,7 +12,7 @@ import itertools
 import math
 from collections import defaultdict
 from collections.abc import Callable, Iterator, Sequence
-from operator import itemgetter
+from operator import call, itemgetter
 from typing import NamedTuple
 
 from services.planner.model import Atom, Literal, Problem
@@ -62,29 +62,44 @@ class _Schema:
     else the one with the fewest objects."""
 
     def __init__(self, schema: StripsSchema, statics: set[str], init: frozenset[Atom], sizes: list[int]) -> None:
+        # Plain loops rather than comprehensions: this runs once per schema, where each
+        # comprehension's own call costs more than its few items (airport has ~40 schemas a task).
         self.schema = schema
-        names = [p.name for p in schema.parameters]
-        atoms = [lit.atom for lit in schema.precondition] + list(schema.add + schema.delete)
-        constants = sorted({t for atom in atoms for t in atom[1:] if t[0] != "?"})
-        predicates = sorted({atom[0] for atom in atoms})
-        self.fixed = constants + predicates
-        slot = {n: i for i, n in enumerate(names)}
-        slot.update((c, len(names) + i) for i, c in enumerate(constants))
+        n = len(schema.parameters)
+        slot: dict[str, int] = {}
+        for p in schema.parameters:
+            slot[p.name] = len(slot)
+        pred_slot: dict[str, int] = {}
+        fixed: list[str] = []
+        atoms = [lit.atom for lit in schema.precondition]
+        atoms += schema.add
+        atoms += schema.delete
+        for atom in atoms:
+            for t in atom[1:]:
+                if t not in slot:
+                    slot[t] = n + len(fixed)
+                    fixed.append(t)
+            if atom[0] not in pred_slot:
+                pred_slot[atom[0]] = n + len(fixed)
+                fixed.append(atom[0])
+        self.fixed = fixed
         self._slot = slot
-        self._pred_slot = {p: len(names) + len(constants) + i for i, p in enumerate(predicates)}
-        n = len(names)
+        self._pred_slot = pred_slot
         self.static_ok = True
         static: list[tuple[Literal, list[int]]] = []
         for lit in schema.precondition:
             if lit.atom[0] in statics:
-                slots = [slot[t] for t in lit.atom[1:]]
-                if any(i < n for i in slots):
+                slots = list(map(slot.__getitem__, lit.atom[1:]))
+                if slots and min(slots) < n:
                     static.append((lit, slots))
                 elif (lit.atom in init) != lit.positive:
                     self.static_ok = False
-        self.order: list[int] = []
         self.static_checks: list[list[tuple[Template, bool]]] = [[] for _ in range(n)]
         self.generators: list[tuple[str, int, tuple[int, ...]] | None] = [None] * n
+        if not static:
+            self.order = sorted(range(n), key=sizes.__getitem__)
+            return
+        self.order = []
         if not self.static_ok:
             return
         bound: set[int] = set()
@@ -100,7 +115,7 @@ class _Schema:
                     self.generators[pick] = (lit.atom[0], pos, tuple(slots[:pos] + slots[pos + 1 :]))
                     break
             if pick is None:
-                pick = min((i for i in range(n) if i not in bound), key=lambda i: sizes[i])
+                pick = min((i for i in range(n) if i not in bound), key=sizes.__getitem__)
             self.order.append(pick)
             bound.add(pick)
         position = {p: k for k, p in enumerate(self.order)}
@@ -114,19 +129,17 @@ class _Schema:
     def template(self, atom: Atom) -> Template:
         """The atom as a getter (a zero-arity atom is a one-item slice, so values must be a tuple)."""
         p = self._pred_slot[atom[0]]
-        slot = self._slot
-        return itemgetter(p, *[slot[t] for t in atom[1:]]) if len(atom) > 1 else itemgetter(slice(p, p + 1))
+        return itemgetter(p, *map(self._slot.__getitem__, atom[1:])) if len(atom) > 1 else itemgetter(slice(p, p + 1))
 
     def templates(self, statics: set[str]) -> tuple[list[Template], list[Template], list[Template], list[Template]]:
         """Getters of the fluent preconditions (positive, negative), adds and deletes; built only for
         schemas that have bindings."""
-        pre = [lit for lit in self.schema.precondition if lit.atom[0] not in statics]
-        return (
-            [self.template(lit.atom) for lit in pre if lit.positive],
-            [self.template(lit.atom) for lit in pre if not lit.positive],
-            [self.template(a) for a in self.schema.add],
-            [self.template(a) for a in self.schema.delete],
-        )
+        pos: list[Template] = []
+        neg: list[Template] = []
+        for lit in self.schema.precondition:
+            if lit.atom[0] not in statics:
+                (pos if lit.positive else neg).append(self.template(lit.atom))
+        return pos, neg, list(map(self.template, self.schema.add)), list(map(self.template, self.schema.delete))
 
 
 def _is_generator(slots: list[int], gen: tuple[str, int, tuple[int, ...]]) -> bool:
@@ -165,6 +178,9 @@ def _bindings(s: _Schema, domains: list[list[str]], init: frozenset[Atom], index
     if not s.static_ok:
         return []
     order = s.order
+    if order == list(range(n)) and not any(s.static_checks) and not any(s.generators):
+        fixed = tuple(s.fixed)  # no static literal over the parameters: every combination, in the same order
+        return [combo + fixed for combo in itertools.product(*domains)]
     allowed = [set(d) for d in domains]
     values: list[str] = [""] * n + s.fixed
     out: list[tuple[str, ...]] = []
@@ -277,25 +293,27 @@ def instantiate(problem: Problem) -> GroundTask:
     actions: list[GroundAction] = []
     for schema in schemas:
         n = len(schema.parameters)
-        names = [p.name for p in schema.parameters]
+        domains: list[list[str]] = []
         for p in schema.parameters:
             if p.types not in objects:
                 objects[p.types] = problem.objects_of(p.types)
-        domains = [objects[p.types] for p in schema.parameters]
-        s = _Schema(schema, statics, init, [len(d) for d in domains])
+            domains.append(objects[p.types])
+        s = _Schema(schema, statics, init, list(map(len, domains)))
         bindings = _bindings(s, domains, init, index)
         if not bindings:
             continue
         t_pos, t_neg, t_add, t_delete = s.templates(statics)
-        fixed_cost = problem.cost_of(schema.cost, {}) if all(isinstance(t, int) for t in schema.cost) else None
+        fixed_cost = problem.cost_of(schema.cost, {}) if not problem.metric or all(map(isinstance, schema.cost, itertools.repeat(int))) else None
+        names = [p.name for p in schema.parameters] if schema.conditional or fixed_cost is None else []
         for values in bindings:
             shown = values[: schema.shown]
-            binding = dict(zip(names, values[:n], strict=True)) if schema.conditional or fixed_cost is None else {}
+            binding = dict(zip(names, values[:n], strict=True)) if names else {}
             cost = fixed_cost if fixed_cost is not None else problem.cost_of(schema.cost, binding)
-            pre_pos = frozenset([t(values) for t in t_pos])
-            pre_neg = frozenset([t(values) for t in t_neg]) if t_neg else _EMPTY
-            add = frozenset([t(values) for t in t_add])
-            delete = frozenset([t(values) for t in t_delete])
+            each = itertools.repeat(values)
+            pre_pos = frozenset(map(call, t_pos, each))
+            pre_neg = frozenset(map(call, t_neg, each)) if t_neg else _EMPTY
+            add = frozenset(map(call, t_add, each))
+            delete = frozenset(map(call, t_delete, each))
             if not schema.conditional:
                 actions.append(GroundAction(schema.name, shown, pre_pos, pre_neg, add, delete if add.isdisjoint(delete) else delete - add, cost))
                 continue
