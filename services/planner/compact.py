@@ -106,7 +106,7 @@ def compile_task(task: GroundTask) -> CompactTask:
 
     def indices(fs: frozenset[Fact] | set[Fact]) -> tuple[int, ...]:
         """The ascending indices of a set of relevant facts."""
-        return tuple(sorted([index[f] for f in fs]))
+        return tuple(sorted(map(index.__getitem__, fs)))
 
     def mask(ids: tuple[int, ...]) -> int:
         """The bitmask of a set of fact indices."""

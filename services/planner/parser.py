@@ -126,7 +126,9 @@ def _atom(lst: list[Node], predicates: dict[str, int], terms: set[str] | None) -
     allowed as arguments.  The common case runs without per-argument calls (parsing's hot path)."""
     if not lst:
         raise Located("empty atom '()'", lst)
-    pred = _sym(lst, 0, "a predicate name")
+    pred = lst[0]
+    if isinstance(pred, list):
+        raise Located("expected a predicate name, found a list", pred)
     arity = predicates.get(pred)
     if arity is None:
         if pred in NUMERIC:
@@ -262,17 +264,17 @@ def _collect(
     head = _head(lst)
     n = len(lst) - 1
     if head == "and":
-        predicates = ctx.predicates
+        predicates, terms = ctx.predicates, ctx.terms
         for j in range(1, n + 1):
             item = lst[j]
             # Plain atoms and their negations (the common case) are read here, without a call per effect.
             if isinstance(item, list) and item:
                 first = item[0]
-                if isinstance(first, str) and first in predicates:
-                    effects.append(Effect(variables, condition, Literal(_effect_atom(item, ctx), True)))
+                if isinstance(first, str) and first in predicates:  # a declared predicate, so not '='
+                    effects.append(Effect(variables, condition, Literal(_atom(item, predicates, terms), True)))
                     continue
                 if first == "not" and len(item) == 2 and isinstance(item[1], list) and item[1] and isinstance(item[1][0], str) and item[1][0] in predicates:
-                    effects.append(Effect(variables, condition, Literal(_effect_atom(item[1], ctx), False)))
+                    effects.append(Effect(variables, condition, Literal(_atom(item[1], predicates, terms), False)))
                     continue
             _collect(lst, j, ctx, functions, variables, condition, effects, costs)
     elif head == "not":

@@ -66,7 +66,9 @@ def read_file(path: Path | str) -> str:
     if nul >= 0:
         raise PddlError(f"binary data, not PDDL text: NUL byte at byte offset {nul}", data.count(b"\n", 0, nul) + 1)
     try:
-        return data.decode("utf-8-sig")
+        # Plain UTF-8 and the mark stripped here: the 'utf-8-sig' codec would be imported on the
+        # first call of every fresh process (about a millisecond).
+        return data.decode("utf-8").removeprefix("\ufeff")
     except UnicodeDecodeError as exc:
         line = data.count(b"\n", 0, exc.start) + 1
         raise PddlError(f"not UTF-8 text: byte 0x{data[exc.start]:02x} at byte offset {exc.start}", line) from None

@@ -28,7 +28,7 @@ class SuccessorGenerator:
         self._by_fact: list[list[int]] = [[] for _ in task.facts]
         for op, pre in enumerate(task.pre_facts):
             if pre:
-                self._by_fact[min(pre, key=lambda f: uses[f])].append(op)
+                self._by_fact[min(pre, key=uses.__getitem__)].append(op)
             else:
                 self._always.append(op)
         self._pre = task.pre
