@@ -106,9 +106,9 @@ class CrowdDrive:
         self.watch, self.entered_by, self.robots = watch, "", robots
         self.base_radius = nav.radius
         self.people, self.held, self.aside = people, set[str](), False
-        self.closer_moves = 0
-        """Steps where the base's own move left it nearer than CLEARANCE to a person and nearer than standing would
-        have (navigation's promise is that there are none)."""
+        self.closer_moves, self.closer_robot_moves = 0, 0
+        """Steps where the base's own move left it nearer than CLEARANCE to a person (to another robot) and nearer to
+        them than standing would have (navigation's promise is that there are none); each counts its own walkers."""
         self.t, self.waited, self.stuck, self.since_round, self.blocked_by = t0, 0.0, 0.0, 0.0, ""
         self.driven: list[tuple[float, float]] = [path.points[0]]
         self._leg(path, goal, start, 0.0)
@@ -118,10 +118,13 @@ class CrowdDrive:
         self.present = self._in_the_way()
         """Who was in the goal or the way when the move started (planned round already), while they stay there."""
 
+    def _apart(self) -> tuple[list[HumanWalk], list[HumanWalk]]:
+        """The walkers that are people, and those that are other robots."""
+        return [w for w in self.people if w.name not in self.robots], [w for w in self.people if w.name in self.robots]
+
     def _note_gaps(self) -> None:
         """Keep the smallest gaps from the base now to a person and to another robot."""
-        people = [w for w in self.people if w.name not in self.robots]
-        robots = [w for w in self.people if w.name in self.robots] if self.robots else []
+        people, robots = self._apart()
         self.closest = min(self.closest, gap(self.xy(), people, self.t, self.base_radius)[0])
         self.closest_robot = min(self.closest_robot, gap(self.xy(), robots, self.t, self.base_radius)[0])
 
@@ -231,6 +234,12 @@ class CrowdDrive:
         now = gap(there, self.people, self.t + DT, self.base_radius)[0]
         return now >= min(CLEARANCE, gap(here, self.people, self.t, self.base_radius)[0]) and soon >= self._soon(here, self.t + DT)
 
+    def _nearer(self, walks: Sequence[HumanWalk], there: tuple[float, float], here: tuple[float, float]) -> bool:
+        """Whether stepping from here to there over the next DT leaves the base within CLEARANCE of one of `walks`
+        and nearer to them than standing would."""
+        moved, stood = (gap(xy, walks, self.t + DT, self.base_radius)[0] for xy in (there, here))
+        return moved < min(CLEARANCE, stood) - 1e-9
+
     def step(self) -> bool:
         """Drive DT seconds on (or stand, or back off); False once the move is over: arrived, blocked or (watching)
         someone entered the goal or the way."""
@@ -255,8 +264,9 @@ class CrowdDrive:
         here, there = self.xy(), self._at(step)
         self.held = step_people(self.people, there, self.t, self.base_radius)
         if there != here:
-            moved, stood = (gap(xy, self.people, self.t + DT, self.base_radius)[0] for xy in (there, here))
-            self.closer_moves += moved < min(CLEARANCE, stood) - 1e-9
+            people, robots = self._apart()
+            self.closer_moves += self._nearer(people, there, here)
+            self.closer_robot_moves += self._nearer(robots, there, here)
         self.elapsed, self.t = step, self.t + DT
         self._note_gaps()
         if self.watch is not None and not self.arrived:

@@ -164,3 +164,24 @@ def test_a_drive_watching_for_people_ends_as_one_comes_into_its_way_and_not_for_
     assert run(sim, CROSSING).outcome == "arrived", "without watching the base waits for her and goes on"
     sim.reset(m.ResetRequest(inline=msgspec.structs.replace(load_scenario("exp1"), people=[STANDING])))
     assert sim.navigate(m.NavigateRequest(pose=SEARCH_POSE, watch_people=True)).outcome == "arrived", "Dora stood there from the start"
+
+
+def test_moves_near_another_robot_are_counted_apart_from_moves_near_people() -> None:
+    nav = NavMap(load_environment("ipa-kitchen"), BASE_RADIUS)
+    goal = SEARCH_POSE
+    behind = HumanWalk(((BASE_RADIUS + 0.25 + 0.1, 0.0),), 0.0, 0.0, name="close")
+    ahead = HumanWalk(((-(BASE_RADIUS + 0.25 + 0.3), 0.0),), 0.0, 0.0, name="ahead")
+
+    def drive(robots: frozenset[str]) -> CrowdDrive:
+        """The base leaving the one standing close behind it towards the other standing ahead, within its clearance."""
+        crowd = CrowdDrive(nav.to_pose((0.0, 0.0), (goal.x, goal.y)), goal, Pose2D(0.0, 0.0, 180.0), True, TimeModel(), 0.0,
+                           [behind, ahead], nav, lambda here, discs: None, patience=3.0, robots=robots)
+        while crowd.step():
+            pass
+        return crowd
+
+    robot_ahead = drive(frozenset({"ahead"}))
+    assert robot_ahead.closer_robot_moves > 0 and robot_ahead.closer_moves == 0  # nearer the robot only: no person
+    person_ahead = drive(frozenset({"close"}))
+    assert person_ahead.closer_moves > 0 and person_ahead.closer_robot_moves == 0  # nearer the person, off the robot
+    assert person_ahead.closer_moves == robot_ahead.closer_robot_moves  # the same steps, counted for whom they near
