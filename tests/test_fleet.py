@@ -49,7 +49,7 @@ def _alive(endpoint: str) -> set[str]:
 
 
 def _a_robot_with_a_queue_is_passed_over(server: str, r1: str, milk: GraspableObject) -> None:
-    """r1 next to the milk but busy (a paused task, another queued behind it): the task goes to r2, at the user."""
+    """r1 next to the milk but busy (a paused task, another queued behind it): the task goes to r2, parked."""
     with rpc_client(r1) as client:
         near = client.call("sim/r1", "navigate", NavigateRequest(region=RegionGoal(Point2.of(
             shapely.Point(milk.x, milk.y).buffer(1.0).exterior.coords[:-1]))), NavigateReply, timeout=120).pose
