@@ -23,6 +23,15 @@ def holds(problem: Problem, f: Formula, state: set[Atom] | frozenset[Atom], bind
         return true == f.positive
     if isinstance(f, Not):
         return not holds(problem, f.part, state, binding)
+    if isinstance(f, Junction) and f.kind == "and":  # the common case, literals checked in place
+        for part in f.parts:
+            if isinstance(part, Literal):
+                atom = (part.atom[0], *[binding.get(t, t) for t in part.atom[1:]])
+                if (atom[1] == atom[2] if atom[0] == "=" else atom in state) != part.positive:
+                    return False
+            elif not holds(problem, part, state, binding):
+                return False
+        return True
     if isinstance(f, Junction):
         test = all if f.kind == "and" else any
         return test(holds(problem, p, state, binding) for p in f.parts)
