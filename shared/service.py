@@ -52,6 +52,24 @@ def parse_options(service: str, options: dict[str, str], struct: type[O]) -> O:
 RESTART_WAIT_S = 10.0  # how long a service's call waits for a restarting callee to come back
 
 
+def schema_of(name: str, server: Server, topics: dict[str, type], req: SchemaRequest) -> SchemaReply:
+    """What `_schema` answers for the process `name`: a method of `server` (its types, idempotence, size limit) or one
+    of its `topics` (the message type)."""
+    if req.method is not None:
+        m = server.methods.get(req.method)
+        if m is None:
+            raise RpcError("not_found", f"{name} has no method {req.method!r}")
+        return SchemaReply(request=foxglove_schema(m.request_type), reply=foxglove_schema(m.reply_type),
+                           names=[m.request_type.__name__, m.reply_type.__name__], idempotent=m.idempotent, max_bytes=m.max_bytes)
+    if req.topic is not None:
+        tp = topics.get(req.topic)
+        if tp is None:
+            raise RpcError("not_found", f"{name} declares no topic {req.topic!r}")
+        schema_name, schema = foxglove_type_schema(tp) or (tp.__name__, foxglove_schema(tp))
+        return SchemaReply(message=schema, names=[schema_name])
+    raise RpcError("bad_request", "give a method or a topic")
+
+
 class ServiceContext:
     """Everything a service's build function and handlers need."""
 
@@ -132,19 +150,7 @@ class ServiceContext:
                       problem or "", self.emitter.waiting)
 
     def _schema(self, req: SchemaRequest) -> SchemaReply:
-        if req.method is not None:
-            m = self.server.methods.get(req.method)
-            if m is None:
-                raise RpcError("not_found", f"{self.name} has no method {req.method!r}")
-            return SchemaReply(request=foxglove_schema(m.request_type), reply=foxglove_schema(m.reply_type),
-                               names=[m.request_type.__name__, m.reply_type.__name__], idempotent=m.idempotent, max_bytes=m.max_bytes)
-        if req.topic is not None:
-            tp = self.topics.get(req.topic)
-            if tp is None:
-                raise RpcError("not_found", f"{self.name} declares no topic {req.topic!r}")
-            name, schema = foxglove_type_schema(tp) or (tp.__name__, foxglove_schema(tp))
-            return SchemaReply(message=schema, names=[name])
-        raise RpcError("bad_request", "give a method or a topic")
+        return schema_of(self.name, self.server, self.topics, req)
 
     def serve_builtins(self) -> None:
         """Declare `_health` and `_schema`, before the build runs: what it publishes can be described at once."""

@@ -134,8 +134,9 @@ def methods(client: Client) -> list[Method]:
             got = client.call(spec.name, "_schema", SchemaRequest(method=name), SchemaReply)
             assert got.request is not None and got.max_bytes is not None, (spec.name, name)
             found.append(Method(spec.name, name, got.request, _reply_type(got.names[1], got.reply, types), got.max_bytes))
-    # the launcher serves its process table too (it has no _schema: its types are known here)
-    found.append(Method("launcher", "status", foxglove_schema(StatusRequest), LauncherStatus, DEFAULT_REQUEST_BYTES))
+    got = client.call("launcher", "_schema", SchemaRequest(method="status"), SchemaReply)  # its process table too
+    assert got.names == ["StatusRequest", "LauncherStatus"] and got.idempotent and got.max_bytes == DEFAULT_REQUEST_BYTES
+    found.append(Method("launcher", "status", got.request, _reply_type(got.names[1], got.reply, types), got.max_bytes))
     return found
 
 

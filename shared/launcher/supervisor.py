@@ -28,10 +28,12 @@ from shared.launcher.deployment import Instance, instances
 from shared.launcher.logbounds import MAX_LOG_BYTES, rotate_if_big
 from shared.launcher.registry import ENV_PARENT_PID, ServiceSpec
 from shared.liveliness import alive_instances, alive_services
+from shared.messages.backbone import SchemaReply, SchemaRequest
 from shared.messages.launcher import LauncherStatus, ProcessStatus, StatusRequest
 from shared.orphans import die_with_parent
 from shared.rpc import Server
 from shared.secure.profile import ENV_IDENTITY
+from shared.service import schema_of
 from shared.zenoh_cli import ZenohOptions
 
 log = logging.getLogger("srs.launcher")
@@ -108,8 +110,10 @@ class Supervisor:
         self.session = self.network.open_router()
         # one launcher per host: each answers as an instance of its own, so `srs status` asks them all
         instance = f"{socket.gethostname()}-{os.getpid()}"
-        self._server = Server(self.session, "launcher", workers=1, instance=instance)
-        self._server.add("status", StatusRequest, LauncherStatus, lambda _: self.status(), idempotent=True)
+        server = self._server = Server(self.session, "launcher", workers=1, instance=instance)
+        server.add("status", StatusRequest, LauncherStatus, lambda _: self.status(), idempotent=True)
+        server.add("_schema", SchemaRequest, SchemaReply, lambda r: schema_of("launcher", server, {}, r),
+                   idempotent=True)  # as every service: what its methods take and answer
         self._token = self.session.liveliness().declare_token(instance_alive_key("launcher", instance))
         with self._lock:
             for child in self.children:
