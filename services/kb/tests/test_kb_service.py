@@ -69,7 +69,7 @@ def test_bad_input_gets_typed_errors_and_the_service_keeps_serving(tmp_path: Pat
         assert _code(lambda: client.call("kb", "reset", m.Reset("atlantis"), m.ResetReply)) == "bad_request"
         assert _code(lambda: client.call("kb", "sparql", m.SparqlRequest("DELETE WHERE { ?s ?p ?o }"), m.SparqlReply)) == "bad_request"
         runaway = m.SparqlRequest("SELECT (COUNT(*) AS ?n) WHERE { ?a ?b ?c . ?d ?e ?f . ?g ?h ?i . ?j ?k ?l }")
-        assert _code(lambda: client.call("kb", "sparql", runaway, m.SparqlReply)) == "timeout"
+        assert _code(lambda: client.call("kb", "sparql", runaway, m.SparqlReply, timeout=30)) == "timeout"  # at its cap, which a busy machine stretches (up to 10 times)
         assert client.call("kb", "location_of", m.LocationRequest("MilkBox0"), m.ObjectInfo).parent == "Table0"
 
 
