@@ -1,11 +1,13 @@
 """`srs bench planner`: ours and pyperplan side by side on the same IPC tasks and searches (A* +
 h_max, greedy best-first + h_FF), each timed from PDDL files to a plan inside a forked child so a
 slow run can be cut off; plus the fetch task's planning latency.  Both planners are imported
-before forking, so no run pays for imports.  Tasks pyperplan cannot read (equality, action
+before forking, so no run pays for imports, and the bench's heap is frozen out of the garbage collector first, so
+no run pays for a collection walking the parent's objects (3-5 ms on a task of 1-2 ms).  Tasks pyperplan cannot read (equality, action
 costs, ADL) are marked unsupported for it, not cut off.  Fast Downward (`fd.py`) is the anchor."""
 
 from __future__ import annotations
 
+import gc
 import logging
 import multiprocessing as mp
 import os
@@ -98,6 +100,7 @@ def _child(solver: Solver, args: tuple[Path, Path, SearchName], repeat: int, con
 def timed(solver: Solver, domain_file: Path, problem_file: Path, search: SearchName, repeat: int, timeout_s: float) -> Run:
     """Run a solver in a forked child; a run that takes over `timeout_s` cuts the task off."""
     ctx = mp.get_context("fork")
+    gc.freeze()  # the bench's own heap out of the child's collections: a fresh `srs plan` has no such heap to walk
     parent, child = ctx.Pipe(duplex=False)
     proc = ctx.Process(target=_child, args=(solver, (domain_file, problem_file, search), repeat, child))
     proc.start()
