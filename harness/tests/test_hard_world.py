@@ -149,3 +149,10 @@ def test_outcomes_are_kept_as_they_come_and_a_run_goes_on_where_it_stopped(trial
     new: list = []
     both = run_trials(trials[:2], ["ours", "naive"], 20, done=load_outcomes(path), record=new.append)
     assert both[:2] == first and [o.trial for o in new] == [trials[1].index] * 2, "only the trial not finished runs"
+
+
+def test_a_grounding_whose_region_the_failed_bearings_emptied_is_no_grounding_not_a_crash() -> None:
+    """Trials 62 and 122 of `--trials 300 --seed 0` stopped the run at bc918e6: the bearings closed after failed grasps
+    left a type p* but an empty region, and entering it raised. That type now gives no grounding and the next is tried."""
+    outcomes = run_trials(load_trials(Path(__file__).with_name("hard_seed0_empty_region.json")), ["ours"])
+    assert [o.trial for o in outcomes] == [62, 122] and all(o.reason for o in outcomes)

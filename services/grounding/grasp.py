@@ -88,9 +88,14 @@ def ground_grasp(obj: Point3D, robot: Pose2D, obstacles: Obstacles, profile: Rob
         ranked.append((-_rank(cuts) if len(open_types) > 1 else 0.0, -ring.support, k, cuts, t))
     for _, _, _, cuts, t in sorted(ranked, key=lambda r: r[:3]):
         try:
-            return _ground_on(cuts, robot, profile, e, [t])
+            g = _ground_on(cuts, robot, profile, e, [t])
         except NoCollisionFreePose as exc:
             why.append(f"{t}: {exc}")
+            continue
+        if g.region.polygon.is_empty:  # the closed bearings left p* a point but no region round it
+            why.append(f"{t}: the bearings left open to it leave no region")
+            continue
+        return g
     raise NoCollisionFreePose("no grasp type leaves a base pose: " + "; ".join(why))
 
 
