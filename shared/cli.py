@@ -13,12 +13,15 @@ import importlib
 from collections.abc import Mapping
 from gettext import gettext
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
 from shared.command_table import BENCHES, COMMANDS
 from shared.errors import DomainError
+
+if TYPE_CHECKING:
+    from click.shell_completion import CompletionItem
 
 
 def discover(exports: str) -> dict[str, tuple[str, click.Command]]:
@@ -68,15 +71,26 @@ class LazyGroup(click.Group):
                 self.add_command(found[cmd_name], cmd_name)
         return self.commands.get(cmd_name)
 
-    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
-        """Click's command list, with the one-line help of a command not imported yet taken from the table."""
+    def _shown(self, ctx: click.Context) -> list[tuple[str, click.Command]]:
+        """The commands to list, by name: each imported one, or else a stand-in carrying the table's one-line help."""
         listed = [(name, self.commands.get(name) or click.Command(name, help=self.table[name][1]))
                   for name in self.list_commands(ctx)]
-        shown = [(name, cmd) for name, cmd in listed if not cmd.hidden]
+        return [(name, cmd) for name, cmd in listed if not cmd.hidden]
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """Click's command list, with the one-line help of a command not imported yet taken from the table."""
+        shown = self._shown(ctx)
         if shown:
             limit = formatter.width - 6 - max(len(name) for name, _ in shown)
             with formatter.section(gettext("Commands")):
                 formatter.write_dl([(name, cmd.get_short_help_str(limit)) for name, cmd in shown])
+
+    def shell_complete(self, ctx: click.Context, incomplete: str) -> list[CompletionItem]:
+        """Shell completion of command names from the table (click's own imports every command to read its help)."""
+        from click.shell_completion import CompletionItem
+
+        return [CompletionItem(name, help=cmd.get_short_help_str()) for name, cmd in self._shown(ctx)
+                if name.startswith(incomplete)] + click.Command.shell_complete(self, ctx, incomplete)
 
 
 class SrsGroup(LazyGroup):

@@ -19,12 +19,13 @@ HEAVY = ["numpy", "zenoh", "pybullet", "pyoxigraph", "shapely", "matplotlib", "m
 COMMAND_MODULES = sorted({module for module, _ in (*COMMANDS.values(), *BENCHES.values())})
 
 
-def _srs(watched: list[str], *args: str) -> tuple[str, list[str]]:
-    """Run `srs ARGS` in a fresh process (80 columns): what it printed, and which of `watched` it had imported."""
+def _srs(watched: list[str], *args: str, env: dict[str, str] | None = None) -> tuple[str, list[str]]:
+    """Run `srs ARGS` in a fresh process (80 columns, `env` added): what it printed, and which of `watched` it had
+    imported."""
     script = (f"import json, sys\nfrom shared.cli import main\ntry:\n    main({list(args)!r}, prog_name='srs')\n"
               f"finally:\n    print(json.dumps([m for m in {watched!r} if m in sys.modules]))")
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60,
-                         env=os.environ | {"COLUMNS": "80"})
+                         env=os.environ | {"COLUMNS": "80"} | (env or {}))
     assert out.returncode == 0, out.stderr
     *printed, loaded = out.stdout.splitlines()
     return "\n".join(printed), json.loads(loaded)
@@ -53,6 +54,21 @@ def test_a_command_imports_only_its_own_module():
     assert _srs(COMMAND_MODULES, "plan", "--help")[1] == ["services.planner.cli"]
     assert _srs(COMMAND_MODULES, "bench", "planner", "--help")[1] == ["services.planner.cli"]
     assert _srs(COMMAND_MODULES, "fetch", "--help")[1] == ["services.coordinator.cli"]
+
+
+def test_completing_a_command_name_imports_no_command_and_offers_its_own_help():
+    """Shell completion (what `eval "$(_SRS_COMPLETE=zsh_source srs)"` sets up) runs at every Tab: it must be as
+    quick as `srs --help`, and offer the names and one-line help click would."""
+    for words, offered in (("srs pl", {"plan", "plot"}), ("srs bench pl", {"planner"}), ("srs st", {"status"})):
+        printed, loaded = _srs(COMMAND_MODULES, env={"_SRS_COMPLETE": "zsh_complete", "COMP_WORDS": words,
+                                                     "COMP_CWORD": str(len(words.split()) - 1)})
+        assert loaded == [], words
+        lines = printed.splitlines()  # zsh: type, value, help; three lines per offer
+        table = BENCHES if words.startswith("srs bench") else COMMANDS
+        helps = {lines[i + 1]: lines[i + 2] for i in range(0, len(lines), 3)}
+        assert set(helps) == offered, words
+        real = {name: cmd for name, (_, cmd) in discover("benches" if table is BENCHES else "commands").items()}
+        assert all(helps[name] == real[name].get_short_help_str() for name in offered), helps
 
 
 def test_an_unknown_command_is_refused_in_one_line():
