@@ -12,6 +12,7 @@ import click
 
 from shared.cli import discover
 from shared.command_table import BENCHES, COMMANDS
+from shared.command_table_writer import TABLE, render
 
 ROOT = Path(__file__).resolve().parents[1]
 SERVICES = sorted(p.name for p in (ROOT / "services").iterdir() if (p / "__init__.py").is_file())
@@ -53,13 +54,11 @@ def test_the_check_sees_an_import(tmp_path: Path) -> None:
     assert _imported_services(module) == {"kb", "sim"}
 
 
-def test_the_command_table_lists_exactly_what_discovery_finds_with_its_one_line_help() -> None:
+def test_the_command_table_is_what_its_writer_writes_from_discovery() -> None:
     """A command added, renamed or re-worded in a cli.py needs its line in shared/command_table.py, where `srs` finds
-    it without importing every module (and `srs --help` lists it)."""
+    it without importing every module (and `srs --help` lists it): `python -m shared.command_table_writer` writes it."""
+    assert TABLE.read_text() == render(), "shared/command_table.py is stale: run python -m shared.command_table_writer"
     for kind, table in (("commands", COMMANDS), ("benches", BENCHES)):
-        found = discover(kind)
-        assert {name: module for name, (module, _) in found.items()} == {n: m for n, (m, _) in table.items()}, kind
-        for name, (_, cmd) in found.items():
-            assert table[name][1] == cmd.get_short_help_str(limit=10**6), (kind, name)
+        for name, (_, cmd) in discover(kind).items():
             stand_in = click.Command(name, help=table[name][1])
             assert all(stand_in.get_short_help_str(n) == cmd.get_short_help_str(n) for n in range(10, 200)), (kind, name)
