@@ -44,12 +44,9 @@ def fetch_s(nav: NavMap, time: TimeModel, start: Spot, obj: Spot, reach: float, 
 
 def estimate(sim: Simulation, req: m.EstimateRequest) -> m.EstimateReply:
     """The `estimate` method: a fetch's seconds for this simulator's robot, from `req.start` or where it is."""
-    with sim.lock:  # the world's bodies are read under its lock; the grid search after it is the robot's own
-        world, nav = sim._ready(), sim.nav
-        here = world.robot.base_pose()
-    assert nav is not None
+    nav, env, here = sim.planning()  # the grid search after it is the robot's own, outside the world's lock
     try:
-        user = world.env.place(req.user)
+        user = env.place(req.user)
         reach = load_profile(req.profile).layer_at(req.obj.z).r_c
     except UnreachableAltitude:
         return m.EstimateReply(None)

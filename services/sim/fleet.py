@@ -231,10 +231,9 @@ class Fleet:
 
     def poses(self) -> dict[str, Pose2D]:
         """Where every robot's body is now (none before the world is loaded)."""
-        with self.first.lock:
-            if not self.loaded:
-                return {}
-            return {n: b.sim.world.robot.base_pose() for n, b in self.bodies.items() if b.sim.world is not None}
+        if not self.loaded:
+            return {}
+        return {n: pose for n, b in self.bodies.items() if (pose := b.sim.base_pose()) is not None}
 
     def standing_now(self, name: str) -> list[HumanWalk]:
         """The other robots where their bodies are now, as walkers standing there; one whose drive was committed

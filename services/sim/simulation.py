@@ -171,6 +171,19 @@ class Simulation:
             raise SimFailure("unavailable", "no scenario loaded: call reset first")
         return self.world
 
+    def planning(self) -> tuple[NavMap, Environment, Pose2D]:
+        """What a drive planned outside the world's lock needs, read under it: the navigation map, the map's
+        environment and where the base is now (SimFailure before a reset)."""
+        with self.lock:
+            world = self._ready()
+            assert self.nav is not None
+            return self.nav, world.env, world.robot.base_pose()
+
+    def base_pose(self) -> Pose2D | None:
+        """Where the base is now, read under the world's lock (None before a scenario is loaded)."""
+        with self.lock:
+            return self.world.robot.base_pose() if self.world is not None else None
+
     def _advance(self, duration: float, people_done: bool = False) -> float:
         """Move the sim clock on by an action's duration (the people walking on meanwhile, standing aside for the
         base where it is, unless the action moved them already); returns the duration."""
