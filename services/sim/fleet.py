@@ -12,7 +12,9 @@ Live (the sim service serving several robots, `srs up --robots r1,r2`), the robo
 coordinators make them, not in the order of their clocks, so a robot's navigation meets the others where their
 bodies are now (`live`: walkers standing there, looked at again at every paced step, as crowd.py drives among
 people), and the robot whose drive was committed first has the right of way: held up by it with no way round (two
-head-on in a passage too narrow to pass), the later one gets off its way and lets it by; an unpaced drive holds the world's one lock throughout, so the others do stand meanwhile. A robot's
+head-on in a passage too narrow to pass), the later one gets off its way and lets it by. The world has one clock
+(timeline.py): a robot idle meanwhile joins the world's now at its next call, and drives are stepped in clock order,
+the world's lock held per step, so the others' calls are served while an unpaced drive is under way. A robot's
 `reset` (`reset_one`) loads the world for every robot only when the map changes; on the same map the objects go
 back where the scenario puts them (but those another robot holds or carries) and only that robot starts afresh.
 People are the world's: every robot senses and drives among the same ones (human.People, timed on the logs'
@@ -38,6 +40,7 @@ from services.sim.human import HumanWalk
 from services.sim.navigation import Disc, NavMap
 from services.sim.robot import BASE_RADIUS, Robot
 from services.sim.simulation import Simulation, checked_scenario
+from services.sim.timeline import Timeline
 from services.sim.world import World
 from shared.environment import Scenario
 from shared.fleet_margin import ROBOT_CLEARANCE as CLEARANCE
@@ -134,6 +137,8 @@ class Fleet:
         first = Simulation(gui=gui, pace=pace)
         self.bodies = {n: Body(n, first if k == 0 else Simulation(pace=pace)) for k, n in enumerate(names)}
         self.first = first
+        self.timeline = Timeline([b.sim for b in self.bodies.values()])
+        """The world's one clock, which a live robot's calls join and its drives step by (`live`)."""
         for body in self.bodies.values():
             body.sim.lock = first.lock  # one world, one lock, from the start
             body.sim.world_people = first.world_people  # and one set of people, whichever robot's call started them
@@ -151,6 +156,8 @@ class Fleet:
         self.first.reset(m.ResetRequest(inline=scenario))
         world = self.first.world
         assert world is not None and self.first.nav is not None
+        epoch = max(self.first.epoch_ns, *(b.sim.clock_ns() + 1_000_000 for b in self.bodies.values() if b.sim is not self.first))
+        self.first.epoch_ns = epoch  # every robot's clock starts at once: one timeline for the world
         for k, (body, start) in enumerate(zip(self.bodies.values(), starts, strict=True)):
             sim = body.sim
             if sim is not self.first:
@@ -158,7 +165,7 @@ class Fleet:
                 if view is None:
                     view = BodyView(world, world.add_robot(f"robot {body.name}"))
                 sim.world, sim.nav, sim.lock = view, self.first.nav, self.first.lock  # type: ignore[assignment]
-                sim.begin(scenario, self.first.truth, start, scenario.seed + k)
+                sim.begin(scenario, self.first.truth, start, scenario.seed + k, epoch)
             else:
                 world.robot.set_base(start)
             hit = self.first.nav.blocker(start.x, start.y)
@@ -218,6 +225,7 @@ class Fleet:
         nor grasp what they hold or carry, and note the gaps between the bodies at every moment of its drives
         (wrapping the watcher it has now)."""
         sim = self.bodies[name].sim
+        sim.timeline = self.timeline
         sim.fellows = functools.partial(self.standing_now, name)
         sim.carried_by_others = functools.partial(self.carried, name)
         shown = sim.watch
@@ -311,7 +319,7 @@ class Fleet:
                     world.add_object(placed, heights[placed.parent] + placed.h / 2)
                     truth[placed.name] = placed
             start = self.spot(scenario.robot, [b.sim.world.robot.base_pose() for n, b in self.bodies.items() if n != name and b.sim.world])
-            body.sim.begin(scenario, truth, start, scenario.seed + list(self.bodies).index(name))
+            body.sim.begin(scenario, truth, start, scenario.seed + list(self.bodies).index(name), self.timeline.now_ns())  # at the world's now
             body.times, body.points = [], []
             body.mark()
             return m.ResetReply(scenario.name, env.name, start, [o.name for o in scenario.truth if o.name not in carried], 0.0, 0.0)

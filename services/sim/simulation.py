@@ -3,8 +3,8 @@
 Every action is kinematic (no physics stepping) and advances the sim clock by its modelled duration,
 so the simulation runs far faster than wall time; with a pace (real-time factor) navigation instead
 drives its path over wall time in small steps and `stop` can interrupt it. One lock serialises all
-access (PyBullet is not thread-safe); a paced drive takes it per step only, so other calls and `stop`
-are served meanwhile. Failures raise SimFailure with an RPC error code and the reason.
+access (PyBullet is not thread-safe); a drive among walkers takes it per step only, paced or not, so other calls,
+`stop` and the other robots of a shared world are served meanwhile (timeline.py: their one clock). Failures raise SimFailure with an RPC error code and the reason.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import numpy as np
 import pybullet as p
 from shapely.geometry import Point, Polygon
 
-from services.sim.crowd import CLEARANCE, PATIENCE_S, CrowdDrive, gap, stand_among
+from services.sim.crowd import CLEARANCE, DT, PATIENCE_S, CrowdDrive, gap, stand_among
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
 from services.sim.grasp_motion import Failed, GraspMotion, furthest
@@ -28,6 +28,7 @@ from services.sim.grasping import GRASP_TYPES
 from services.sim.human import HumanWalk, People
 from services.sim.navigation import Disc, NavMap, Path
 from services.sim.robot import ARM_PARK, BASE_RADIUS
+from services.sim.timeline import Timeline
 from services.sim.timing import TimeModel
 from services.sim.world import World
 from shared.environment import Environment, GraspableObject, Scenario, load_environment, load_scenario
@@ -114,6 +115,9 @@ class Simulation:
         whose drive was committed later gets off its way ahead (fleet.py), so two head-on in a narrow passage pass."""
         self.carried_by_others: Callable[[], dict[str, str]] = dict
         """In a shared world, the objects the other robots hold or carry and which robot: none to detect or grasp."""
+        self.timeline: Timeline | None = None
+        """In a shared world, its one clock (fleet.py sets it): an idle robot joins the world's now at its next call,
+        and drives are stepped in clock order."""
         self.boot = uuid.uuid4().hex[:12]
         """This process's restart identity, in every state (a restarted simulator has a new one)."""
 
@@ -135,13 +139,14 @@ class Simulation:
             self.begin(scenario, {o.name: o for o in scenario.truth}, scenario.robot, scenario.seed)
             return m.ResetReply(scenario.name, env.name, scenario.robot, [o.name for o in scenario.truth], 0.0, 0.0)
 
-    def begin(self, scenario: Scenario, truth: dict[str, GraspableObject], start: Pose2D, seed: int) -> None:
-        """Start this robot on a loaded world: its clock at 0, nothing held, the arm parked, the base at `start`.
-        A fleet's robots share one `truth` (and world) and each begin on their own start and noise seed."""
+    def begin(self, scenario: Scenario, truth: dict[str, GraspableObject], start: Pose2D, seed: int, epoch_ns: int | None = None) -> None:
+        """Start this robot on a loaded world: its clock at 0 (at `epoch_ns` on the logs' timeline, default now and
+        never back in time from the last run), nothing held, the arm parked, the base at `start`. A fleet's robots
+        share one `truth` (and world) and each begin on their own start and noise seed."""
         assert self.world is not None
         self.scenario, self.truth = scenario, truth
         self.rng = np.random.default_rng(seed)
-        self.epoch_ns = max(time.time_ns(), self.clock_ns() + 1_000_000)  # never back in time from the last run
+        self.epoch_ns = max(time.time_ns(), self.clock_ns() + 1_000_000) if epoch_ns is None else epoch_ns
         self.sim_time = 0.0
         self.holding, self.grip, self.tray, self.human_name = None, None, [], None
         self.people = [HumanWalk.of(w) for w in scenario.people]  # a shared world's people go back to the scenario's too
@@ -166,10 +171,18 @@ class Simulation:
         self.nav = NavMap(env, BASE_RADIUS)
 
     def _ready(self) -> World:
-        """The world, or SimFailure when no scenario has been reset yet."""
+        """The world, or SimFailure when no scenario has been reset yet; in a shared world a robot not driving first
+        joins the world's now (it stood meanwhile, and the people walked on as the others' actions moved them)."""
         if self.world is None or self.scenario is None:
             raise SimFailure("unavailable", "no scenario loaded: call reset first")
+        if self.timeline is not None and not self.driving_now and not self.moving:
+            self.sim_time += max(0, self.timeline.now_ns() - self.clock_ns()) / 1e9
         return self.world
+
+    @property
+    def driving_now(self) -> bool:
+        """Whether a drive among walkers is under way (its clock moves step by step)."""
+        return self.drive is not None
 
     def planning(self) -> tuple[NavMap, Environment, Pose2D]:
         """What a drive planned outside the world's lock needs, read under it: the navigation map, the map's
@@ -309,11 +322,15 @@ class Simulation:
         try:
             going, stopped = True, False
             while going and not stopped:
-                stopped = self.pace > 0.0 and self.stop_flag.wait(PACE_STEP_S)
+                if self.pace > 0.0:
+                    stopped = self.stop_flag.wait(PACE_STEP_S)
+                elif self.timeline is not None:  # unpaced in a shared world: one step at a time, in clock order
+                    self.timeline.wait_turn(self)
+                    stopped = self.stop_flag.is_set()
                 with self.lock:
                     people = self.people  # the world's people as the other robots' drives left them, the robots after
                     crowd.people[:] = [*people, *self.fellows()]  # where the other robots got to meanwhile
-                    until = math.inf if self.pace <= 0.0 else sim0 + (time.monotonic() - wall0) * self.pace
+                    until = sim0 + (time.monotonic() - wall0) * self.pace if self.pace > 0.0 else crowd.t + DT if self.timeline else math.inf
                     while going and crowd.t < until - 1e-9:
                         going = crowd.step()
                         if self.watch is not None:
@@ -323,9 +340,13 @@ class Simulation:
                     self._carry()
                     self._advance(crowd.t - self.sim_time, people_done=True)
                     self.people = crowd.people[:len(people)]
+                if self.timeline is not None:
+                    self.timeline.moved()
         finally:
             with self.lock:
                 self.moving, self.drive = False, None
+            if self.timeline is not None:
+                self.timeline.moved()
         with self.lock:
             self.closest_person = min(self.closest_person, crowd.closest)
             self.closer_moves += crowd.closer_moves

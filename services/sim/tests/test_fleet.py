@@ -223,3 +223,26 @@ def test_what_one_live_robot_carries_is_not_there_for_another_to_grasp():
         assert r1.tray == ["MilkBox0"] and "MilkBox0" in r1.world.objects
     finally:
         fleet.close()
+
+
+def test_an_unpaced_live_drive_lets_the_others_calls_in_and_shares_one_clock(live):
+    """An unpaced drive takes the world's lock per step: r2's calls are answered while r1 is under way, and r2, idle
+    meanwhile, joins the world's one clock (where r1's drive has got to), not its own."""
+    import threading
+
+    r1, r2 = live.bodies["r1"].sim, live.bodies["r2"].sim
+    goal = Pose2D(5.0, 1.0, 0.0)  # through the hall to the study door: a drive of about a minute of sim time
+    reply = {}
+    drive = threading.Thread(target=lambda: reply.update(r=r1.navigate(m.NavigateRequest(pose=goal))))
+    drive.start()
+    seen = []
+    while drive.is_alive():
+        state = r2.state()  # answered between two of r1's steps
+        if r1.drive is not None:
+            seen.append((state.sim_time, live.poses()["r1"]))
+    drive.join()
+    assert reply["r"].outcome == "arrived" and seen, reply
+    mid = [(t, p) for t, p in seen if math.dist((p.x, p.y), (START.x, START.y)) > 0.2 and math.dist((p.x, p.y), (goal.x, goal.y)) > 0.2]
+    assert mid, seen  # r2 was served with r1 on its way, neither at its start nor at its goal
+    assert 0.0 < mid[-1][0] < reply["r"].sim_time  # r2's clock is the world's: as far as r1's drive had come
+    assert r2.state().sim_time == pytest.approx(r1.sim_time, abs=1e-6)  # idle since, it joins the world's now
