@@ -90,6 +90,14 @@ class Openings:
         """Whether some grasp type is open at each bearing."""
         return np.logical_or.reduce([self.open[t] for t in GRASP_TYPES])
 
+    def open_at(self, bearings_deg: np.ndarray, types: Sequence[str]) -> np.ndarray:
+        """Whether each bearing (deg) may be open to some type of `types`: False only well inside (1e-6 deg) the wedge
+        closed_sectors() builds round a closed bearing, so a point where this is False lies in no open sector."""
+        shut = ~np.logical_or.reduce([self.open[t] for t in types])
+        steps = (np.asarray(bearings_deg) - self.bearings[0]) / BEARING_STEP_DEG
+        nearest = np.rint(steps)
+        return ~(shut[nearest.astype(int) % len(shut)] & (np.abs(steps - nearest) * BEARING_STEP_DEG < BEARING_STEP_DEG / 2 - 1e-6))
+
     def closed_sectors(self, cx: float, cy: float, radius: float, types: Sequence[str] = GRASP_TYPES) -> BaseGeometry:
         """The wedges around (cx, cy), out to `radius`, of the bearings where every type of `types` is closed: one
         polygon per run of closed bearings (so that neighbouring bearings leave no slivers between them)."""

@@ -28,6 +28,8 @@ class RingSamples:
         radii = np.array([layer.r_in, layer.r_c, layer.r_out])
         self.xs = ox + np.outer(radii, _COS).ravel()
         self.ys = oy + np.outer(radii, _SIN).ravel()
+        self.bearings_deg = np.tile(_DEGREES, len(radii))
+        """Each sample's bearing from the object."""
         self.gap = math.hypot(math.pi * layer.r_out / BRACKET_SAMPLES, layer.plateau / 2)
         """Half the sample spacing diagonally: D is 1-Lipschitz, so the best sample is within it of the best D."""
         self._obstacles, self._idx = obstacles, idx
@@ -37,9 +39,38 @@ class RingSamples:
         """D at each sample."""
         return self._obstacles.clearances(self.xs, self.ys, self._idx)
 
+    def best_in(self, domain: Domain | None, keep: np.ndarray | None = None) -> float:
+        """The largest D of the samples in `domain` (all if None) and, if given, where `keep` is True; 0 if none."""
+        seen = np.ones(len(self.xs), dtype=bool) if domain is None else shapely.intersects_xy(domain.area, self.xs, self.ys)
+        if keep is not None:
+            seen &= keep
+        return float(self.clear[seen].max()) if seen.any() else 0.0
+
+
+class RingNear:
+    """What one object's ring determines among the obstacles whatever bearings clutter closes: the support ring, the
+    obstacles near it, their gaps to it, D sampled on the ring, the walls' domain and the footprints ready to grow.
+    Grasp types with the same ring share one; a type's own CutSets adds its closed bearings."""
+
+    def __init__(self, ox: float, oy: float, layer: Layer, obstacles: Obstacles, robot_xy: tuple[float, float]) -> None:
+        self.support = annulus(ox, oy, layer.r_c - layer.support, layer.r_c + layer.support)
+        self.idx = obstacles.near(self.support, layer.r_in + layer.plateau)
+        self.gaps = shapely.distance(obstacles.cores[self.idx], self.support) - obstacles.radii[self.idx]
+        self.samples = RingSamples(ox, oy, layer, obstacles, self.idx)
+        self.half = layer.r_c + 2 * layer.support
+        """Half the size of the box around the object that base locations are held to."""
+        self.domain = base_domain(obstacles.walls, robot_xy, (ox, oy), self.half)
+        self.obstacles = obstacles
+
+    @functools.cached_property
+    def growth(self) -> Growth:
+        """The near obstacles' footprints ready to be grown."""
+        return self.obstacles.growth(self.idx)
+
 
 _ANGLES = np.linspace(0.0, 2 * math.pi, BRACKET_SAMPLES, endpoint=False)
 _COS, _SIN = np.cos(_ANGLES), np.sin(_ANGLES)
+_DEGREES = np.degrees(_ANGLES)
 
 
 @functools.lru_cache(maxsize=1024)
@@ -63,44 +94,31 @@ class CutSets:
     """The obstacles near one object's support ring, the walls' domain and grown footprints, each level computed once."""
 
     def __init__(self, ox: float, oy: float, layer: Layer, obstacles: Obstacles, robot_xy: tuple[float, float],
-                 closed: BaseGeometry | None = None, twin: CutSets | None = None) -> None:
-        """`twin`, if given, is a CutSets of the same object, ring and obstacles (another grasp type's, closed elsewhere):
+                 closed: BaseGeometry | None = None, near: RingNear | None = None) -> None:
+        """`near`, if given, is the RingNear of the same object, ring, obstacles and robot (shared with other grasp types):
         what depends only on those is taken from it, not computed again."""
         self.ox, self.oy = ox, oy
         self.layer = layer
         self.d_max = layer.r_in
         self.obstacles = obstacles
-        self.support = annulus(ox, oy, layer.r_c - layer.support, layer.r_c + layer.support)
+        self.near = RingNear(ox, oy, layer, obstacles, robot_xy) if near is None else near
+        self.support, self.idx, self.gaps, self.samples = self.near.support, self.near.idx, self.near.gaps, self.near.samples
         self.clip = self.support.bounds
-        if twin is None:
-            self.idx = obstacles.near(self.support, self.d_max + layer.plateau)
-            self.gaps = shapely.distance(obstacles.cores[self.idx], self.support) - obstacles.radii[self.idx]
-            self.samples = RingSamples(ox, oy, layer, obstacles, self.idx)
-        else:
-            self.idx, self.gaps, self.samples = twin.idx, twin.gaps, twin.samples
-        self._twin = twin
-        half = layer.r_c + 2 * layer.support
-        self.domain = base_domain(obstacles.walls, robot_xy, (ox, oy), half)
+        self.domain = self.near.domain
         if closed is not None and not closed.is_empty:
-            self.domain = without(self.domain, closed, (ox, oy), half)
+            self.domain = without(self.domain, closed, (ox, oy), self.near.half)
         self._excluded: dict[float, BaseGeometry] = {}
 
-    @functools.cached_property
+    @property
     def growth(self) -> Growth:
-        """The near obstacles' footprints ready to be grown (a twin's, if it has them)."""
-        return self.obstacles.growth(self.idx) if self._twin is None else self._twin.growth
+        """The near obstacles' footprints ready to be grown (shared by the grasp types of the ring)."""
+        return self.near.growth
 
     @functools.cached_property
     def ring_clearance(self) -> tuple[float, float, float]:
         """D sampled on the ring (RingSamples): its best in the walls' domain, its best anywhere and the samples' gap,
         within which the best sample is of the best D on the ring."""
-        clear = self.samples.clear
-        if self.domain is not None:
-            seen = shapely.intersects_xy(self.domain.area, self.samples.xs, self.samples.ys)
-            best_seen = float(clear[seen].max()) if seen.any() else 0.0
-        else:
-            best_seen = float(clear.max())
-        return best_seen, float(clear.max()), self.samples.gap
+        return self.samples.best_in(self.domain), float(self.samples.clear.max()), self.samples.gap
 
     def within(self, r_in: float, r_out: float) -> BaseGeometry:
         """The annulus r_in <= d <= r_out around the object held to the walls' domain."""

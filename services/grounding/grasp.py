@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import heapq
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
-from services.grounding.clutter import FailedFrom, openings
-from services.grounding.cutsets import CutSets
+from services.grounding.clutter import FailedFrom, Openings, openings
+from services.grounding.cutsets import CutSets, RingNear
 from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import reachability
 from services.grounding.obstacles import Obstacles
@@ -14,7 +15,7 @@ from services.grounding.optimum import OptimalPose, optimal_pose
 from services.grounding.region import Region, optimal_region, reach_of_margin
 from shared.geometry import Box, Point3D, Pose2D
 from shared.messages.grounding import GRASP_TYPES
-from shared.profile import RobotProfile
+from shared.profile import Layer, RobotProfile
 
 
 @dataclass(frozen=True)
@@ -53,6 +54,51 @@ def _rank(cuts: CutSets) -> float:
     return min(1.0, best_seen / cuts.d_max)
 
 
+@dataclass
+class _Option:
+    """An open grasp type with a ring thick enough for the errors: its ring, what that ring shares with the other
+    types' (RingNear), and its own CutSets once built (the bearings closed to it cut out of the walls' domain)."""
+
+    k: int
+    grasp_type: str
+    ring: Layer
+    near: RingNear
+    cuts: CutSets | None = None
+
+    def cuts_among(self, obj: Point3D, robot: Pose2D, gaps: Openings) -> CutSets:
+        """Its CutSets, built on first use: the closed wedges and the domain less them are the costly part."""
+        if self.cuts is None:
+            closed = gaps.closed_sectors(obj.x, obj.y, 2 * (self.ring.r_c + 2 * self.ring.support), [self.grasp_type])
+            self.cuts = CutSets(obj.x, obj.y, self.ring, self.near.obstacles, (robot.x, robot.y), closed, self.near)
+        return self.cuts
+
+    def rank_bound(self, gaps: Openings) -> float:
+        """An upper bound on _rank of its CutSets without building them: the best D of the ring's samples in the walls'
+        domain on the bearings clutter does not close to it (the closed wedges only take samples away)."""
+        if len(self.near.idx) == 0:
+            return 1.0
+        keep = gaps.open_at(self.near.samples.bearings_deg, [self.grasp_type])
+        return min(1.0, self.near.samples.best_in(self.near.domain, keep) / self.ring.r_in)
+
+
+def _best_first(options: list[_Option], obj: Point3D, robot: Pose2D, gaps: Openings) -> Iterator[_Option]:
+    """The options by sampled c* (best first), then the wider ring, then the order of GRASP_TYPES, each c* worked out
+    only as far as the order needs: every option starts at the bound 1, is then bounded by rank_bound() and only then
+    gets its CutSets and exact _rank; an option comes out once its exact key is ahead of every other's bound. Mostly
+    the type grounded is the only one whose closed wedges and domain are built."""
+    heap = [((-1.0, -o.ring.support, o.k), 0) for o in options]
+    by_k = {o.k: o for o in options}
+    heapq.heapify(heap)
+    while heap:
+        (_, support, k), level = heapq.heappop(heap)
+        option = by_k[k]
+        if level == 2:
+            yield option
+            continue
+        better = option.rank_bound(gaps) if level == 0 else _rank(option.cuts_among(obj, robot, gaps))
+        heapq.heappush(heap, ((-better, support, k), level + 1))
+
+
 def ground_grasp(obj: Point3D, robot: Pose2D, obstacles: Obstacles, profile: RobotProfile, e: float,
                  clutter: Sequence[Box] = (), target_yaw: float | None = None, exclude: Sequence[str] = (),
                  failed: Sequence[FailedFrom] = (), sweep: bool = True) -> GraspGrounding:
@@ -74,26 +120,25 @@ def ground_grasp(obj: Point3D, robot: Pose2D, obstacles: Obstacles, profile: Rob
         raise NoCollisionFreePose(f"clutter blocks every grasp type of the object at ({obj.x:g}, {obj.y:g}) from every side"
                                   + (f" left untried ({', '.join(tried)} failed)" if tried else ""))
     why: list[str] = []
-    ranked: list[tuple[float, float, int, CutSets, str]] = []
-    by_ring: dict[tuple[float, float, float], CutSets] = {}  # types with the same ring share what depends on it alone
+    options: list[_Option] = []
+    shared: dict[tuple[float, float, float], RingNear] = {}  # types with the same ring share what depends on it alone
     for k, t in enumerate(open_types):
         ring = layer.for_types([t])
         if e >= ring.support - ring.plateau:
             why.append(f"{t}: its ring ({ring.r_c - ring.support:.2f}-{ring.r_c + ring.support:.2f} m) is too thin for errors of {e:g} m")
             continue
-        closed = gaps.closed_sectors(obj.x, obj.y, 2 * (ring.r_c + 2 * ring.support), [t])
         same = (ring.r_c, ring.plateau, ring.support)
-        cuts = CutSets(obj.x, obj.y, ring, obstacles, (robot.x, robot.y), closed, by_ring.get(same))
-        by_ring.setdefault(same, cuts)
-        ranked.append((-_rank(cuts) if len(open_types) > 1 else 0.0, -ring.support, k, cuts, t))
-    for _, _, _, cuts, t in sorted(ranked, key=lambda r: r[:3]):
+        if same not in shared:
+            shared[same] = RingNear(obj.x, obj.y, ring, obstacles, (robot.x, robot.y))
+        options.append(_Option(k, t, ring, shared[same]))
+    for option in _best_first(options, obj, robot, gaps) if len(options) > 1 else options:
         try:
-            g = _ground_on(cuts, robot, profile, e, [t])
+            g = _ground_on(option.cuts_among(obj, robot, gaps), robot, profile, e, [option.grasp_type])
         except NoCollisionFreePose as exc:
-            why.append(f"{t}: {exc}")
+            why.append(f"{option.grasp_type}: {exc}")
             continue
         if g.region.polygon.is_empty:  # the closed bearings left p* a point but no region round it
-            why.append(f"{t}: the bearings left open to it leave no region")
+            why.append(f"{option.grasp_type}: the bearings left open to it leave no region")
             continue
         return g
     raise NoCollisionFreePose("no grasp type leaves a base pose: " + "; ".join(why))
