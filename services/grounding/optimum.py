@@ -24,7 +24,7 @@ from services.grounding.critical import critical_points
 from services.grounding.cutsets import CutSets
 from services.grounding.errors import NoCollisionFreePose
 from services.grounding.frs import working_heading
-from services.grounding.obstacles import ARC_STEP, annulus
+from services.grounding.obstacles import ARC_STEP, EMPTY, annulus
 from shared.profile import RobotProfile
 
 TIE = 1e-3
@@ -77,6 +77,17 @@ class CutLevels:
         self.cuts, self.ring = cuts, ring
         self.below, self.above = -math.inf, math.inf
         self.r_max = float(cuts.obstacles.radii[cuts.idx].max())
+        self._seed()
+
+    def _seed(self) -> None:
+        """Bounds from D sampled on the ring (CutSets.samples) before any polygon: no point of the ring is farther from
+        every footprint than the best sample plus the samples' gap (D is 1-Lipschitz), and a sample inside the ring
+        polygon is a point of S(t) below the same level as a polygon's vertex would be (_learn)."""
+        samples = self.cuts.samples
+        self.above = float(samples.clear.max()) + samples.gap + MARGIN
+        inside = shapely.contains_xy(self.ring, samples.xs, samples.ys)
+        if inside.any():
+            self._below(float(samples.clear[inside].max()))
 
     def empty(self, t: float) -> bool:
         """Whether S(t) (t <= d_max) is empty."""
@@ -96,7 +107,10 @@ class CutLevels:
         d = self.cuts.obstacles.distances(xy[:, 0], xy[:, 1], self.cuts.idx)
         starts = np.flatnonzero(np.r_[True, part[1:] != part[:-1]])
         self.above = min(self.above, float(np.maximum.reduceat(d, starts, axis=1).min(axis=0).max()) + MARGIN)
-        deepest = float(d.min(axis=0).max())
+        self._below(float(d.min(axis=0).max()))
+
+    def _below(self, deepest: float) -> None:
+        """Levels under which S(t) is not empty, from a point of the ring `deepest` from every footprint."""
         self.below = max(self.below, SHRINK * (deepest - MARGIN) - (1.0 - SHRINK) * self.r_max - MARGIN)
 
 
@@ -157,11 +171,12 @@ class DepthSets:
                 f"no base pose on the robot's side of the walls: the plateau ring around ({self.cuts.ox:g}, "
                 f"{self.cuts.oy:g}) lies outside the robot's part of the map or behind walls ({hiding or 'none'})"
             )
-        full = self.cuts.cut(self.ring, self.d_max)
-        if not full.is_empty:
+        known = CutLevels(self.cuts, self.ring) if len(self.cuts.idx) else None
+        full = EMPTY if known is not None and self.d_max > known.above else self.cuts.cut(self.ring, self.d_max)
+        if not full.is_empty:  # c* = 1: t* is d_max plus the clearance of p* in F
             t_star = self.d_max + _inscribed_radius(full, self.layer.plateau)
             return t_star, max(self.d_max, t_star - TIE)
-        known = CutLevels(self.cuts, self.ring)
+        assert known is not None  # with no obstacle near, the whole ring is F
         if known.empty(0.0):
             names = ", ".join(self.cuts.obstacles.names[i] for i in self.cuts.idx)
             raise NoCollisionFreePose(
