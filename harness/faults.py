@@ -162,13 +162,13 @@ class System:
                         return p.pid
         return None
 
-    def kill(self, name: str) -> int:
-        """kill -9 service `name` (or the launcher itself, "launcher"); its pid."""
+    def kill(self, name: str, sig: int = signal.SIGKILL) -> int:
+        """kill -9 (or send `sig` to) service `name` (or the launcher itself, "launcher"); its pid."""
         assert self.up is not None
         pid = self.up.pid if name == "launcher" else self.pid(name)
         if pid is None:
             raise RuntimeError(f"{name} is not running")
-        os.kill(pid, signal.SIGKILL)
+        os.kill(pid, sig)
         return pid
 
     def back(self, name: str, old: int, deadline: float) -> float:
@@ -271,9 +271,11 @@ KILL_AT: dict[str, Callable[[TaskEvent], bool]] = {
 way in); the others DRIVE_DELAY_S into the first drive."""
 
 
-def run_part(system: System, part: str, when: Callable[[TaskEvent], bool] | None = None, task_s: float = TASK_S) -> Row:
+def run_part(system: System, part: str, when: Callable[[TaskEvent], bool] | None = None, task_s: float = TASK_S,
+             sig: int = signal.SIGKILL) -> Row:
     """One fetch with `part` killed mid-fetch ("none": the baseline), at the task's first event matching `when`
-    (default: where KILL_AT says, else DRIVE_DELAY_S into the first drive); what came of it."""
+    (default: where KILL_AT says, else DRIVE_DELAY_S into the first drive), by `sig` (SIGTERM: a clean stop);
+    what came of it."""
     before = system.recorder_losses()
     t_start, start_ns = time.monotonic(), time.time_ns()
     kill_ns = start_ns
@@ -288,14 +290,14 @@ def run_part(system: System, part: str, when: Callable[[TaskEvent], bool] | None
         if part == "launcher":
             before = 0  # every counter starts again with the new recorder
             t_kill, kill_ns = time.monotonic(), time.time_ns()
-            system.kill("launcher")
+            system.kill("launcher", sig)
             assert system.up is not None
             system.up.wait(30)
             system.disconnect()
             row.restart_s = system.start()
         else:
             t_kill, kill_ns = time.monotonic(), time.time_ns()
-            old = system.kill(part)
+            old = system.kill(part, sig)
             if part == "recorder" and (durable := durable_ns(ledger_path(system.root / "run.mcap"))):
                 row.extra["durable_before_kill_s"] = (kill_ns - durable) / 1e9  # its ledger's last word: received by then, on disk
             if part == "coordinator":

@@ -95,6 +95,7 @@ class ServiceContext:
         self.health_problem: Callable[[], str | None] | None = None  # why the service is unhealthy, or None
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._closers: list[Callable[[], None]] = []
+        self._stoppers: list[Callable[[], None]] = []
         self._tokens: list[zenoh.LivelinessToken] = []
         self._ready = False  # set by start(), once every method is declared
         self._encode = msgspec.json.Encoder().encode
@@ -141,6 +142,11 @@ class ServiceContext:
         """Run `fn` when the service shuts down (last registered, first run)."""
         self._closers.append(fn)
 
+    def on_stop(self, fn: Callable[[], None]) -> None:
+        """Run `fn` first when the service shuts down, while it still holds its token, serves and calls (the
+        coordinator leaves its running task to its successor there, before the simulator sees it go)."""
+        self._stoppers.append(fn)
+
     def _health(self, _: HealthRequest) -> Health:
         problem = "starting: not every method is declared yet" if not self._ready else (
             self.health_problem() if self.health_problem else None)
@@ -166,7 +172,12 @@ class ServiceContext:
                         for k in (alive_key(self.name), instance_alive_key(self.name, self.instance))]
 
     def close(self) -> None:
-        """Drop the token first (so nobody calls a dying service), then stop serving and clean up."""
+        """Run the stop hooks, drop the token (so nobody calls a dying service), then stop serving and clean up."""
+        for fn in reversed(self._stoppers):
+            try:
+                fn()
+            except Exception:
+                log.exception("%s: stop hook failed", self.name)
         for token in self._tokens:
             token.undeclare()
         self._tokens.clear()

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -61,6 +62,22 @@ def test_a_killed_coordinator_stops_the_base_and_its_successor_takes_the_task_up
     system.back("coordinator", old, 1e12)
     again = status(system, row.task_id)
     assert again.state == "succeeded" and again.result is not None and len(again.steps) == len(steps)
+
+
+def test_a_coordinator_stopped_cleanly_leaves_its_task_to_its_successor(system: System) -> None:
+    """SIGTERM mid-drive (as the launcher stops a service): the base is stopped, the task saved interrupted with its
+    last step rather than preempted, and the next coordinator takes it up to the end."""
+    row = run_part(system, "coordinator", sig=signal.SIGTERM)
+    assert row.base_stopped_s is not None and row.base_stopped_s < 1.0
+    assert row.outcome == "succeeded" and row.resumes == 1, row
+    left = system.wait_event(lambda e: e.task_id == row.task_id and e.kind == "task" and e.state == "interrupted", 1.0)
+    done = status(system, row.task_id)
+    assert done.interrupted.startswith("the coordinator stopped after step "), done.interrupted
+    last = int(done.interrupted.split()[5])  # the step before the drive it cut short
+    assert left.seq > 0 and [s.index for s in done.steps] == list(range(1, len(done.steps) + 1))
+    assert done.steps[last].call == "sim.stop"  # the stopping coordinator stopped the base, then left
+    calls = [s.call for s in done.steps[last + 1:]]
+    assert calls[0] == "planner.plan" and "sim.navigate" in calls and calls[-1] == "kb.update", calls
 
 
 def test_a_coordinator_killed_between_the_grasp_and_telling_the_kb_goes_on_from_the_object_in_hand(system: System) -> None:
@@ -141,7 +158,9 @@ def test_a_simulator_that_lost_its_world_fails_the_task_with_the_reason(forgetfu
 def test_after_the_launcher_is_killed_the_task_is_reported_interrupted_with_its_last_step(forgetful: System) -> None:
     row = run_part(forgetful, "launcher")
     assert row.outcome == "interrupted", row
-    assert "the coordinator restarted" in row.reason and "no scenario loaded" in row.reason and "after step" in row.reason
+    # its orphaned coordinator stops cleanly if it can within its grace (and says so), else it is found crashed
+    assert row.reason.startswith(("the coordinator restarted", "the coordinator stopped")), row
+    assert "no scenario loaded" in row.reason and "after step" in row.reason
 
 
 @pytest.mark.slow
@@ -156,3 +175,12 @@ def test_bench_core_runs_the_baseline_and_killed_parts_end_to_end(tmp_path: Path
     # killed just after a call, the recorder may lose that call's records: its successor counts every one lost
     killed = rows["recorder"]
     assert killed["records_lost"] >= killed["extra"]["coordinator_records_missing"]
+
+
+def test_after_srs_down_and_up_a_task_whose_world_is_gone_is_reported_interrupted_with_its_last_step(forgetful: System) -> None:
+    """`srs down` (SIGTERM to the launcher, which stops every service cleanly) mid-drive, then `srs up` again with a
+    simulator that comes back empty: the task left by the stopping coordinator is reported, not lost."""
+    row = run_part(forgetful, "launcher", sig=signal.SIGTERM)
+    assert row.outcome == "interrupted", row
+    assert row.reason.startswith("the coordinator stopped and the simulator's world was lost") and "after step" in row.reason, row
+    assert status(forgetful, row.task_id).interrupted.startswith("the coordinator stopped after step ")

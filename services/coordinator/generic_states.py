@@ -300,7 +300,7 @@ class Navigate(CallState[sim.NavigateRequest, sim.NavigateReply]):
     def stop_base(self, path: str) -> None:
         """Ask the simulator to stop the base (on the pre-empting thread, before the state ends); logged as a step."""
         try:
-            reply = self.link.client.call("sim", "stop", sim.StopRequest(), sim.StopReply, STOP_TIMEOUT_S)
+            reply = self.link.client.call("sim", "stop", sim.StopRequest(), sim.StopReply, STOP_TIMEOUT_S, retry=False)  # gone: no drive
         except RpcError as exc:
             log.warning("%s: could not stop the base: %s", path, exc)
             return

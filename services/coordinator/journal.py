@@ -59,6 +59,8 @@ class Journal:
         self._seq = 0
         self._lock = threading.Lock()
         self.resumes = 0
+        self.interruption = ""
+        """What last stopped the task under it, and after which step (TaskStatus.interrupted)."""
         self.persist: Callable[[], None] | None = None
         """Called after every step and change of the task's state (the durable journal saves the task there)."""
 
@@ -67,6 +69,7 @@ class Journal:
         with self._lock:
             self._steps, self._seq = list(status.steps), seq + 1  # the event after the last save may have gone out
         self.findings, self.active, self.resumes = findings, status.active, status.resumes
+        self.interruption = status.interrupted
 
     @property
     def seq(self) -> int:
@@ -79,6 +82,18 @@ class Journal:
         """The latest call the task made, if any."""
         with self._lock:
             return self._steps[-1] if self._steps else None
+
+    def where(self) -> str:
+        """Where the task had got to, for the user: its last step."""
+        last = self.last_step
+        return f"after step {last.index} ({last.call}: {last.detail})" if last is not None else "before its first step"
+
+    def interrupt(self, why: str, state: TaskState | None = None) -> None:
+        """Note that `why` stopped the task under it here (and its new `state`, if any); saved and told."""
+        self.interruption = f"{why} {self.where()}"
+        if state is not None:
+            self.state = state
+        self._emit("task")
 
     def step(self, path: str, call: str, detail: str, reason: str, reply: Any) -> None:
         """Log one call: failed when `reason` is given; sim time read from the reply when it carries it."""
@@ -127,7 +142,8 @@ class Journal:
         """The task as it is now."""
         with self._lock:
             steps = list(self._steps)
-        return TaskStatus(self.task_id, self.obj, self.priority, self.state, self.active, steps, self.result, self.resumes)
+        return TaskStatus(self.task_id, self.obj, self.priority, self.state, self.active, steps, self.result, self.resumes,
+                          interrupted=self.interruption)
 
     def _emit(self, kind: str, **fields: Any) -> None:
         """Publish the next event of this task, in order; a step or a change of state is saved first (whoever

@@ -20,6 +20,8 @@ class Monitor:
         self.cancelled = False
         self.interrupted = ""
         """Why the run was stopped from within (to be taken up again), or ""."""
+        self.suspended = False
+        """Whether the coordinator is stopping: the run ends, the task is left to the next coordinator."""
         self._running = threading.Event()
         self._running.set()
 
@@ -49,9 +51,17 @@ class Monitor:
         self.interrupted = reason
         self.token.preempt()
 
+    def suspend(self) -> None:
+        """End the run now (as a preemption does: in-flight calls abandoned, a drive stopped) without ending the
+        task: the coordinator is stopping and its successor takes the task up."""
+        self.suspended = True
+        self.token.preempt()
+        self._running.set()
+
     def rearm(self) -> bool:
-        """A fresh token for the next run of an interrupted task; False if the user preempted it meanwhile."""
-        if self.cancelled:
+        """A fresh token for the next run of an interrupted task; False if the user preempted it (or the
+        coordinator is stopping) meanwhile."""
+        if self.cancelled or self.suspended:
             return False
         self.token, self.interrupted = CancelToken(), ""
         return True

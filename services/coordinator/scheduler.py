@@ -233,10 +233,11 @@ class Scheduler:
         return task.status()
 
     def close(self) -> None:
-        """Preempt the running task (the service is stopping); the queued ones stay queued on disk for the next."""
+        """The service is stopping: suspend the running task (saved interrupted with its last step, its drive
+        stopped) for the next coordinator to take up, as after a crash; the queued ones stay queued on disk."""
         with self._lock:
             self._closing = True
             queued = list(self.queue)
         for task in list(self.tasks.values()):
-            if task.running and task not in queued:
-                task.cancel("the coordinator stopped", STOP_WAIT_S)
+            if isinstance(task, Task) and task.running and task not in queued:
+                task.suspend("the coordinator stopped", STOP_WAIT_S)

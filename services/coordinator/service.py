@@ -1,8 +1,8 @@
 """The coordinator as a service "coordinator": start a fetch task (returns its id and, when the robot is busy, its
 place in the queue), status, queue (what the robot has to do), pause, resume and cancel; every task's events are published on srs/v1/coordinator/events and as log lines on
 viz/log, both logged on the simulator's timeline (the clock of its latest state). Every task is kept on disk (tasks/ in the service's
-state directory): a coordinator restarted after a crash answers for them, takes up the one that was running
-and keeps the queue."""
+state directory): a coordinator restarted after a crash, or after a clean stop (which leaves its running task
+saved as interrupted), answers for them, takes up the one that was running and keeps the queue."""
 
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ def build(ctx: ServiceContext) -> None:
         ctx.publish("viz/log", event_log(event, now), now)
 
     scheduler = Scheduler(ctx.client, publish, TaskStore(ctx.data_dir / "tasks", KEPT_TASKS))
-    ctx.on_close(scheduler.close)
+    ctx.on_stop(scheduler.close)  # before its token goes: the running task left for the next coordinator
     ctx.server.add("start", StartRequest, StartReply, scheduler.start, max_bytes=MAX_REQUEST_BYTES)  # an inline scenario
     ctx.server.add("status", TaskRequest, TaskStatus, scheduler.status, idempotent=True)
     ctx.server.add("queue", QueueRequest, QueueReply, scheduler.queued, idempotent=True)

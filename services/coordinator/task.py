@@ -4,7 +4,9 @@ when the coordinator has a task store), and the machine the configuration layer 
 A task goes on after a restart under it, from what the KB knows (the fetch plans again, so it re-localises,
 re-grounds and re-detects before acting): after the simulator restarted, if the world it finds still holds what
 the task did there; after the coordinator restarted (a task taken up from the store), the same, and the task is
-reported `interrupted` with its last step when it cannot go on."""
+reported `interrupted` with its last step when it cannot go on. A coordinator that stops cleanly (SIGTERM) does
+as well as one that crashed: it suspends the running task (the base stopped, the task saved `interrupted` with its
+last step) for the next coordinator to take up."""
 
 from __future__ import annotations
 
@@ -51,6 +53,14 @@ class Task:
         self.world = SimWatch(client, "" if fresh else restored.sim_boot if restored is not None else "")
         self.link = Link(client, self.monitor, self.journal, self.world)
         self.resumed = restored is not None
+        self.leaving = False
+        """Whether this coordinator is stopping and leaves the task to the next (saved as `left`)."""
+        self.taken_up_after = ""
+        """Why an earlier coordinator left the task: it stopped (and said so on disk) or it restarted (a crash)."""
+        if restored is not None:
+            self.taken_up_after = "the coordinator stopped" if restored.left else "the coordinator restarted"
+            if not restored.left:  # a crash left no word: say it now
+                self.journal.interruption = f"{self.taken_up_after} {self.journal.where()}"
         self.machine = self._machine(fresh)
         if restored is not None and restored.status.state == "paused":
             self.monitor.pause()
@@ -72,7 +82,7 @@ class Task:
         assert self.store is not None
         self.store.save(TaskRecord(request=self.request, status=self.journal.status(), findings=self.journal.findings,
                                    counts=dict(self.counts), resumes=self.journal.resumes, sim_boot=self.world.boot,
-                                   seq=self.journal.seq))
+                                   seq=self.journal.seq, left=self.leaving))
 
     @property
     def running(self) -> bool:
@@ -81,7 +91,7 @@ class Task:
 
     def start(self) -> None:
         """Save the task (it exists from now on, whatever happens to the coordinator) and run it on its thread."""
-        if self.journal.state == "queued":
+        if self.journal.state in ("queued", "interrupted"):
             self.journal.set_state("running")  # saved as it is told
         elif self.store is not None:
             self._save()
@@ -101,7 +111,7 @@ class Task:
         machine: StateMachine | None = self.machine
         why, gave_up_as = "", "failed"
         if self.resumed:
-            (machine, why), gave_up_as = self._go_on("the coordinator restarted"), "interrupted"
+            (machine, why), gave_up_as = self._go_on(self.taken_up_after), "interrupted"
         ended = PREEMPTED
         while machine is not None:
             ended = run(machine, self.counts, token=self.monitor.token, listeners=[self.journal.on_event], label="TASK")
@@ -109,6 +119,8 @@ class Task:
             if ended != PREEMPTED or not cause or not self.monitor.rearm():
                 break
             (machine, why), gave_up_as = self._go_on(cause), "failed"
+        if self.leaving and not self.monitor.cancelled:
+            return  # the coordinator stops: the task stays on disk, interrupted, for the next one
         outcome: Outcome = gave_up_as if why else OUTCOMES.get(ended, "failed")  # type: ignore[assignment]
         if why:
             self.journal.fail(why)
@@ -120,23 +132,18 @@ class Task:
 
     def abandon(self, why: str) -> None:
         """End a task taken up from the store without running it: interrupted, with its last step."""
-        self.journal.fail(f"{why}; stopped {self._after()}")
+        self.journal.fail(f"{why}; stopped {self.journal.where()}")
         self.journal.finish("interrupted", self.scenario.name if self.scenario else "", "", self.counts)
-
-    def _after(self) -> str:
-        """Where the task had got to, for the user: its last step."""
-        last = self.journal.last_step
-        return f"after step {last.index} ({last.call}: {last.detail})" if last is not None else "before its first step"
 
     def _go_on(self, cause: str) -> tuple[StateMachine | None, str]:
         """After a restart (`cause`): the machine to take the task up with, or None and why it cannot go on."""
         if self.journal.resumes >= MAX_RESUMES:
-            return None, f"{cause}; stopped {self._after()}: {self.journal.resumes} restarts under this task already"
+            return None, f"{cause}; stopped {self.journal.where()}: {self.journal.resumes} restarts under this task already"
         self.journal.resumes += 1
         if not self.world.boot:  # nothing done in the simulator yet: start from the top
             return self._machine(True), ""
         if lost := self.world.world_lost(self.request.obj, self.journal.status().steps):
-            return None, f"{cause} and the simulator's world was lost: {lost}; stopped {self._after()}"
+            return None, f"{cause} and the simulator's world was lost: {lost}; stopped {self.journal.where()}"
         self._tell_kb_what_the_sim_holds()
         return self._machine(False), ""
 
@@ -169,6 +176,15 @@ class Task:
     def cancel(self, reason: str, wait_s: float) -> None:
         """Preempt the task and wait up to `wait_s` for it to end."""
         self.monitor.preempt(reason)
+        if self._thread.is_alive():
+            self._thread.join(wait_s)
+
+    def suspend(self, why: str, wait_s: float) -> None:
+        """The coordinator is stopping: save the task as interrupted here (paused stays paused) before anything
+        else can go wrong, then end its run (its drive stopped) and wait up to `wait_s` for that."""
+        self.leaving = True
+        self.journal.interrupt(why, None if self.monitor.paused else "interrupted")
+        self.monitor.suspend()
         if self._thread.is_alive():
             self._thread.join(wait_s)
 

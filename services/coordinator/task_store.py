@@ -30,6 +30,8 @@ class TaskRecord(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True,
     sim_boot: str = ""
     seq: int = 0
     """The number of the task's latest event: a resumed task numbers on from it."""
+    left: bool = False
+    """Whether its coordinator stopped cleanly and left the task to the next (else it crashed under it)."""
 
 
 _decode = msgspec.json.Decoder(TaskRecord).decode

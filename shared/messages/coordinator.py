@@ -120,6 +120,9 @@ class TaskStatus(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True,
     resumes: int = 0
     queue_position: int = 0
     """While queued, its place in the robot's queue (1: next to run); 0 otherwise."""
+    interrupted: str = ""
+    """What last stopped the task under it and where it had got to (the coordinator stopped or crashed, the
+    simulator restarted), "" if nothing did; it then went on (`resumes` counts how often) or ended `interrupted`."""
 
 
 class QueueRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):

@@ -62,18 +62,21 @@ class Client:
             d = self._decoders[reply_type] = msgspec.json.Decoder(reply_type)
         return d
 
-    def call(self, service: str, method: str, request: msgspec.Struct, reply_type: type[T], timeout: float = 5.0) -> T:
-        """Send `request` to srs/v1/<service>/<method> and return its typed reply, or raise an RpcError."""
-        return self.call_raw(service, method, _encode(request), reply_type, timeout)
+    def call(self, service: str, method: str, request: msgspec.Struct, reply_type: type[T], timeout: float = 5.0,
+             retry: bool = True) -> T:
+        """Send `request` to srs/v1/<service>/<method> and return its typed reply, or raise an RpcError; with
+        retry=False a restarting callee is not waited for (the caller handles its restart itself)."""
+        return self.call_raw(service, method, _encode(request), reply_type, timeout, retry)
 
-    def call_raw(self, service: str, method: str, payload: bytes, reply_type: type[T], timeout: float = 5.0) -> T:
+    def call_raw(self, service: str, method: str, payload: bytes, reply_type: type[T], timeout: float = 5.0,
+                 retry: bool = True) -> T:
         """As `call`, with an already encoded JSON request (replay re-sends recorded bytes)."""
         service = self.aliases.get(service, service)
         sent_to_someone = self._alive is None or self._alive.is_alive(service)
         try:
             return self._attempt(service, method, payload, reply_type, timeout)
         except (NoService, CallTimeout) as exc:
-            if self._alive is None or (idempotent := self._back(service, method)) is None:
+            if not retry or self._alive is None or (idempotent := self._back(service, method)) is None:
                 raise
             reached_nobody = isinstance(exc, NoService) and not sent_to_someone
             if not (reached_nobody or idempotent):
