@@ -99,6 +99,7 @@ class System:
         self.session: zenoh.Session | None = None
         self.client: Client | None = None
         self._events: list[TaskEvent] = []
+        self._heard: dict[tuple[str, int], float] = {}
         self._cond = threading.Condition()
         self._sub: Any = None
 
@@ -133,7 +134,13 @@ class System:
     def _on_event(self, event: TaskEvent) -> None:
         with self._cond:
             self._events.append(event)
+            self._heard.setdefault((event.task_id, event.seq), time.monotonic())
             self._cond.notify_all()
+
+    def heard_at(self, event: TaskEvent) -> float:
+        """When (monotonic) the bench first heard `event`."""
+        with self._cond:
+            return self._heard[(event.task_id, event.seq)]
 
     def wait_event(self, match: Callable[[TaskEvent], bool], timeout: float) -> TaskEvent:
         """The first coordinator event matching (TimeoutError if none comes)."""

@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import threading
 import time
+from collections.abc import Callable, Iterator
 
 import zenoh
 
@@ -63,6 +64,7 @@ class AliveWatch:
     def __init__(self, session: zenoh.Session) -> None:
         self._alive: set[str] = set()
         self._departures: dict[str, int] = {}
+        self._listeners: dict[str, list[Callable[[], None]]] = {}
         self._changed = threading.Condition()
         self._sub = session.liveliness().declare_subscriber(f"{ALIVE_PREFIX}/**", self._on_sample, history=True)
 
@@ -75,6 +77,20 @@ class AliveWatch:
                 self._alive.discard(name)
                 self._departures[name] = self._departures.get(name, 0) + 1
             self._changed.notify_all()
+            told = list(self._listeners.get(name, ())) if sample.kind == zenoh.SampleKind.DELETE else []
+        for fn in told:
+            fn()
+
+    @contextlib.contextmanager
+    def departures_told(self, name: str, fn: Callable[[], None]) -> Iterator[None]:
+        """Within the block, call `fn` when `name`'s token goes (in the Zenoh callback: `fn` must not block)."""
+        with self._changed:
+            self._listeners.setdefault(name, []).append(fn)
+        try:
+            yield
+        finally:
+            with self._changed:
+                self._listeners[name].remove(fn)
 
     def is_alive(self, name: str) -> bool:
         """Whether `name` holds its token now, as far as this session has heard."""

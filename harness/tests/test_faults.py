@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from harness.faults import PARTS, System, bench_faults, run_part
+from harness.faults import DRIVE_DELAY_S, PARTS, TASK_S, System, bench_faults, run_part
 from shared.messages.coordinator import QueueReply, QueueRequest, StartReply, StartRequest, TaskRequest, TaskStatus
 from shared.testing import until
 
@@ -143,6 +143,43 @@ def test_a_restarted_simulator_is_noticed_and_the_task_localises_again(system: S
     noticed = next(i for i, s in enumerate(steps) if s.call == "sim.state" and "the simulator restarted" in s.reason)
     after = [s.call for s in steps[noticed + 1:] if s.call != "sim.stop"]  # the drive cut short is stopped first
     assert after[0] == "planner.plan" and "sim.localise" in after and "sim.detect" in after
+
+
+@pytest.fixture(scope="module")
+def slow(tmp_path_factory) -> Iterator[System]:
+    """The system with the simulator paced at SLOW_PACE: a drive lasts many seconds of wall time."""
+    s = System(tmp_path_factory.mktemp("slow"), pace=SLOW_PACE)
+    try:
+        s.start()
+        yield s
+    finally:
+        s.stop()
+
+
+SLOW_PACE = 1.0
+
+
+def test_a_simulator_killed_mid_drive_is_noticed_as_it_comes_back_not_when_the_drive_would_have_ended(slow: System) -> None:
+    """kill -9 the simulator DRIVE_DELAY_S into a long drive: its token's departure wakes the task, which waits for
+    the simulator's return (its new boot) and localises again at once, long before the old drive would have
+    ended; the drive after it, from the same start, tells how long the old one had to go."""
+    task = slow.call("coordinator", "start", StartRequest("MilkBox0", scenario="exp2"), StartReply).task_id
+    slow.wait_event(lambda e: e.task_id == task and e.kind == "enter" and e.path.endswith("/MOVE"), 60.0)
+    time.sleep(DRIVE_DELAY_S)
+    t_kill = time.monotonic()
+    back = slow.back("sim", slow.kill("sim"), t_kill + 60.0)
+    noticed = slow.wait_event(lambda e: e.task_id == task and e.kind == "step" and e.step is not None
+                              and e.step.call == "sim.state" and "the simulator restarted" in e.step.reason, 60.0)
+    reacted_s, restart_s = slow.heard_at(noticed) - t_kill, back - t_kill
+    done = until(lambda: (s := status(slow, task)).result is not None and s, TASK_S, "the task's end")
+    assert done.result.outcome == "succeeded", done.result.reason
+    assert noticed.step is not None
+    after = [s for s in done.steps[noticed.step.index:] if s.call != "sim.stop"]
+    assert after[0].call == "planner.plan" and "sim.localise" in [s.call for s in after]
+    drive_s = next(s.duration_s for s in after if s.call == "sim.navigate") / SLOW_PACE  # wall seconds of a whole drive
+    remaining_s = drive_s - DRIVE_DELAY_S
+    assert reacted_s < min(restart_s + 2.0, remaining_s / 2), (reacted_s, restart_s, remaining_s)
+    assert done.interrupted.startswith("the simulator restarted (boot "), done.interrupted
 
 
 def test_a_simulator_restarted_after_the_grasp_fails_the_task_with_the_reason(system: System) -> None:

@@ -1,11 +1,13 @@
 """How a task calls the other services: through the monitoring gate, abandoned at once on pre-emption
 (the reply thread finishes on its own), and logged as a step of the task's journal. Around each simulator call
-the task's SimWatch looks for a restart of the simulator; one seen interrupts the run (the task takes it up
+the task's SimWatch looks for a restart of the simulator, and during it the simulator's liveliness token is
+watched (its departure wakes the task's thread); a restart seen interrupts the run (the task takes it up
 again, or fails, as the world it finds allows). A fleet robot's grasp groundings go through its reservations, and
 where its drives (or localisations) leave it is told to the KB for the others'."""
 
 from __future__ import annotations
 
+import contextlib
 import threading
 from collections.abc import Callable
 from typing import Any, TypeVar
@@ -19,7 +21,7 @@ from services.coordinator.statemachine import Context
 from services.coordinator.world_watch import SimWatch
 from shared.messages.grounding import GraspReply, GraspRequest
 from shared.messages.sim import LocaliseReply, NavigateReply
-from shared.rpc import Client, RpcError
+from shared.rpc import CallTimeout, Client, NoService, RpcError
 
 T = TypeVar("T")
 TIMEOUT_S = {"planner": 30.0, "kb": 10.0, "grounding-grasp": 30.0, "grounding-scan": 30.0, "sim": 60.0}
@@ -55,17 +57,19 @@ class Link:
         sim = service == "sim"
         if sim and method != "reset":
             self._check_world(ctx)
+        watched = sim and bool(self.world.boot)  # the task has a world there: a restart is the task's to handle, at once
         try:
             reply: Any
             if self.reservations is not None and (service, method) == ("grounding-grasp", "ground"):
                 assert isinstance(request, GraspRequest)
                 reply = self.reservations.ground(request, lambda req: _preemptible_call(self.client, ctx, service, method, req, GraspReply))
             else:
-                reply = _preemptible_call(self.client, ctx, service, method, request, reply_type)
+                reply = _preemptible_call(self.client, ctx, service, method, request, reply_type, not watched,
+                                          (lambda: self._check_world(ctx, gone=True)) if watched else None)
         except RpcError as exc:
             self.journal.step(ctx.path, f"{service}.{method}", detail, exc.message, None)
             if sim:
-                self._check_world(ctx)
+                self._check_world(ctx, gone=watched and isinstance(exc, NoService | CallTimeout))
             raise
         self.journal.step(ctx.path, f"{service}.{method}", detail, "", reply)
         if self.reservations is not None and sim and isinstance(reply, NavigateReply | LocaliseReply):
@@ -75,31 +79,44 @@ class Link:
             self._check_world(ctx)
         return reply
 
-    def _check_world(self, ctx: Context) -> None:
-        """Interrupt the run (raise Preempted) if the simulator restarted under the task, logging why as a step."""
-        if why := self.world.restarted():
+    def _check_world(self, ctx: Context, gone: bool = False) -> None:
+        """Interrupt the run (raise Preempted) if the simulator restarted under the task (or, `gone` mid-call, did
+        not come back), logging why as a step."""
+        if why := self.world.restarted(gone):
             self.journal.step(ctx.path, "sim.state", "check the simulator", why, None)
+            self.journal.interruption = f"{why} {self.journal.where()}"
             self.monitor.interrupt(why)
             raise Preempted(ctx.path)
 
 
 def _preemptible_call(client: Client, ctx: Context, service: str, method: str, request: msgspec.Struct,
-                      reply_type: type[T]) -> T:
-    """Make the call on a helper thread and wait for its reply or for the state's pre-emption."""
+                      reply_type: type[T], retry: bool = True, on_gone: Callable[[], None] | None = None) -> T:
+    """Make the call on a helper thread and wait for its reply or for the state's pre-emption; with `on_gone`, wake
+    too when the service's token goes and let `on_gone` judge (it raises to abandon the call, or returns to wait on).
+    `retry`: whether the client rides out a restart of the callee itself."""
     done = threading.Event()
     box: dict[str, Any] = {}
 
     def work() -> None:
         try:
-            box["reply"] = client.call(service, method, request, reply_type, TIMEOUT_S[service])
+            box["reply"] = client.call(service, method, request, reply_type, TIMEOUT_S[service], retry)
         except RpcError as exc:
             box["error"] = exc
         finally:
             done.set()
 
     threading.Thread(target=work, name=f"call {service}.{method}", daemon=True).start()
-    with ctx.on_preempt(done.set):
-        done.wait()
+    told = client.departures_told(service, done.set) if on_gone is not None else contextlib.nullcontext()
+    with ctx.on_preempt(done.set), told:
+        while True:
+            done.wait()
+            if ctx.preempt_requested or box:
+                break
+            done.clear()  # woken by the token's departure
+            if box:
+                break
+            assert on_gone is not None
+            on_gone()
     if ctx.preempt_requested:
         raise Preempted(ctx.path)
     if "error" in box:

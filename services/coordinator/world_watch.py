@@ -1,4 +1,5 @@
-"""The simulator under a task, known by its boot id (in every sim state): notices that it restarted mid-task, and
+"""The simulator under a task, known by its boot id (in every sim state): notices that it restarted mid-task (as
+soon as its liveliness token goes, even inside a call the old simulator will never answer), and
 judges whether the task can go on in the world the simulator has now (it then plans again from the KB, so it
 re-localises, re-grounds and re-detects before acting) or whether what the task had done there is gone."""
 
@@ -36,16 +37,20 @@ class SimWatch:
                 return
             self._seen = self._marks()
 
-    def restarted(self) -> str:
-        """Why the simulator is not the one the task knew ("" if it is); asks it only when it may have restarted."""
-        if not self.boot or self._marks() == self._seen:
+    def restarted(self, gone: bool = False) -> str:
+        """Why the simulator is not the one the task knew ("" if it is); asks it only when it may have restarted,
+        or when `gone` (its token went, or a call found nobody, mid-call): then one that does not come back while
+        the client waits for it is a reason too."""
+        if not self.boot or (self._marks() == self._seen and not gone):
             return ""
         self._seen = self._marks()
         try:
             boot = self.state().boot
         except RemoteError as exc:  # it answers, but has no world: a restart that lost it
             return f"the simulator restarted ({exc.message})"
-        except RpcError:
+        except RpcError as exc:
+            if gone:
+                return f"the simulator went away mid-call and did not come back ({exc.message})"
             self._seen = None  # not back yet: look again at the next call
             return ""
         return "" if boot == self.boot else f"the simulator restarted (boot {self.boot} -> {boot})"

@@ -16,8 +16,10 @@ answer is passed over, so the retry goes to another replica while the dead one's
 
 from __future__ import annotations
 
+import contextlib
 import time
 import uuid
+from collections.abc import Callable
 from typing import TypeVar
 
 import msgspec
@@ -104,6 +106,13 @@ class Client:
     def departures(self, service: str) -> int:
         """How often `service`'s liveliness token has gone since this client began (0 without a restart watch)."""
         return self._alive.departures(self.aliases.get(service, service)) if self._alive is not None else 0
+
+    def departures_told(self, service: str, fn: Callable[[], None]) -> contextlib.AbstractContextManager[None]:
+        """Within the block, `fn` is called (in a Zenoh callback: it must not block) when `service`'s token goes;
+        a client without a restart watch never calls it."""
+        if self._alive is None:
+            return contextlib.nullcontext()
+        return self._alive.departures_told(self.aliases.get(service, service), fn)
 
     def idempotent(self, service: str, method: str) -> bool:
         """Whether `service` declares `method` safe to call twice: from its replies, else from its `_schema`."""

@@ -107,6 +107,31 @@ def test_a_non_idempotent_call_whose_replier_dies_mid_call_is_not_retried(echoes
         assert c.call("echo", "echo", Echo("back"), Echo) == Echo("back", 1)
 
 
+def test_with_retry_off_an_idempotent_call_whose_replier_dies_is_not_retried(echoes, router):
+    """The caller handles the restart itself (a task whose simulator restarted must not drive again there)."""
+    with service_client(router) as c:
+        c.call("echo", "echo", Echo("warm"), Echo)
+        threading.Timer(0.5, echoes.kill).start()
+        with pytest.raises(NoService):
+            c.call("echo", "sleep", Sleep(1.5), Sleep, timeout=10, retry=False)
+        assert c.retries == 0
+
+
+def test_a_callee_token_departure_is_told_at_once_inside_the_block_only(echoes, router):
+    """`departures_told` calls its listener from the liveliness callback as the killed callee's token goes."""
+    with service_client(router) as c:
+        c.call("echo", "echo", Echo("warm"), Echo)
+        gone = threading.Event()
+        with c.departures_told("echo", gone.set):
+            echoes.kill()
+            assert gone.wait(5.0)
+        echoes.start()
+        gone.clear()
+        echoes.kill()
+        wait_alive(router, "echo", 10, present=False)
+        assert not gone.is_set() and c.departures("echo") == 2
+
+
 def test_a_timeout_is_retried_once_for_an_idempotent_method_only(router):
     with running_service("echo", build, router), service_client(router) as c:
         with pytest.raises(CallTimeout):
