@@ -31,7 +31,7 @@ from services.grounding.obstacles import Capsule, Obstacles
 from services.grounding.reserved import reserved_box
 from services.sim.errors import SimFailure
 from services.sim.estimate import HAND_OVER, fetch_s
-from services.sim.fleet import CHECK_STEP_S, CLEARANCE, NEAR_MISS, Body, Fleet, Track, closest_approaches
+from services.sim.fleet import CLEARANCE, NEAR_MISS, Body, Fleet, Track, closest_approaches
 from services.sim.navigation import FREE, NavMap
 from services.sim.robot import BASE_RADIUS
 from services.sim.simulation import Simulation
@@ -39,7 +39,7 @@ from shared.dispatch import Load, earliest_finish
 from shared.environment import Scenario
 from shared.errors import DomainError
 from shared.fleet_margin import margin
-from shared.geometry import Box, Point2, Point3D, Pose2D, wrap_deg
+from shared.geometry import Box, Point2, Point3D, Pose2D
 from shared.messages import sim as m
 from shared.region_goal import region_goal
 
@@ -199,14 +199,7 @@ class Run:
         plain, waited = sim.nav, 0.0
         try:
             while True:
-                moments = self.planned(sim, req)
-                hit = self.fleet.conflict(body.name, moments)
-                if hit is not None:
-                    sim.nav = self.fleet.around(self.fleet.standing(body.name, moments[0][0], moments[-1][0]))
-                    try:
-                        hit = self.fleet.conflict(body.name, self.planned(sim, req))
-                    except SimFailure as exc:  # the robots standing there leave no way (yet)
-                        hit = (moments[0][0], exc.message)
+                hit = self.fleet.clear_move(body.name, req)  # services/sim/fleet.py
                 if hit is None:
                     break
                 sim.nav = plain
@@ -221,17 +214,6 @@ class Run:
         body.mark()
         yield
         return reply
-
-    @staticmethod
-    def planned(sim: Simulation, req: m.NavigateRequest) -> list[tuple[float, tuple[float, float]]]:
-        """Where the base would be, every CHECK_STEP_S sim seconds, on the move `req` from now (SimFailure if none)."""
-        assert sim.world is not None
-        start = sim.world.robot.base_pose()
-        path, goal = sim._path(req, start)
-        turn = wrap_deg(goal.yaw - start.yaw)
-        duration = sim.time.travel(path.length, turn, req.pose is not None)
-        ts = np.arange(0.0, duration + CHECK_STEP_S, CHECK_STEP_S)
-        return [(sim.sim_time + t, path.prefix(sim.time.progress(t, path.length, turn)).points[-1]) for t in ts]
 
     def act(self, body: Body, action: Callable[[], T]) -> Generator[None, None, T]:
         """Run one sim action where the robot stands, marking its track."""

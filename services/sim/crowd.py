@@ -10,7 +10,9 @@ world whose drive was committed first) with no way round, it makes way: drives t
 way ahead and plans its way on from there once it has passed. People walk their routes;
 they only stop, and walk on later, where one more step would bring them within PERSONAL_GAP of the base (people
 pass a robot closer than it keeps from them, but do not walk into it), so their walks come out delayed; after
-TURN_BACK_S standing for the base they turn back the way they came (a robot working where they wanted to go). Turning
+TURN_BACK_S standing for the base they turn back the way they came (a robot working where they wanted to go). Other
+robots of a shared world are walkers too, as their timed plans or where they stand, but never held up by the base (they
+yield by their own drives); a drive may stand at its start first (`wait`), to let a robot with the right of way by. Turning
 or aligning on the spot brings the base nearer to nobody, so it goes on whoever is about. The unpaced and the paced drive step the same way.
 """
 
@@ -43,6 +45,11 @@ GIVE_WAY_S = 6.0
 """Giving way, the base keeps clear of where a waiting person will walk over this many seconds."""
 """Held up this long, the base plans a new way around the people where they stand (and again as often)."""
 
+PLAN_STEP_S = 0.5
+"""Sim seconds between two points of the timed plan a drive shows the other robots of a shared world."""
+Moments = list[tuple[float, tuple[float, float]]]
+"""Where a base is at given sim times, ascending."""
+
 Replan = Callable[[Pose2D, Sequence[Disc]], tuple[Path, Pose2D] | None]
 """A new path and goal pose from where the base stands around the discs, or None if they leave none."""
 
@@ -55,6 +62,29 @@ def gap(xy: tuple[float, float], walks: Sequence[HumanWalk], t: float, base_radi
         if d < best:
             best, who = d, w.name
     return best, who
+
+
+def moments(path: Path, turn: float, exact: bool, time: TimeModel, t0: float, step: float, wait: float = 0.0) -> Moments:
+    """Where a base driving `path` (turning `turn` degrees, aligning at the end if `exact`) from sim time t0 is, every
+    `step` sim seconds and at its end, standing at the start for `wait` seconds first."""
+    duration = time.travel(path.length, turn, exact)
+    n = max(1, math.ceil(duration / step))
+    out = [(t0 + k * step, path.points[0]) for k in range(math.ceil(wait / step - 1e-9))]
+    return out + [(t0 + wait + e, path.prefix(time.progress(e, path.length, turn)).points[-1]) for e in (min(duration, k * step) for k in range(n + 1))]
+
+
+def conflict(timed: Moments, tracks: Sequence[HumanWalk], keep: float, base_radius: float) -> tuple[float, str] | None:
+    """The first moment (sim time, whose track) at which a base at the timed positions comes within `keep` (edge to
+    edge) of one of `tracks` at the same time, nearer than at the first moment (drawing away from a robot already too
+    near is no conflict); None if it keeps clear throughout."""
+    t0, xy0 = timed[0]
+    for track in tracks:
+        first = gap(xy0, [track], t0, base_radius)[0]
+        for t, xy in timed:
+            d = gap(xy, [track], t, base_radius)[0]
+            if d < keep and d < first - 1e-6:
+                return t, track.name
+    return None
 
 
 def discs(walks: Sequence[HumanWalk], t: float) -> list[Disc]:
@@ -97,11 +127,12 @@ class CrowdDrive:
 
     def __init__(self, path: Path, goal: Pose2D, start: Pose2D, exact: bool, time: TimeModel, t0: float, people: list[HumanWalk],
                  nav: NavMap, replan: Replan, patience: float = PATIENCE_S, watch: BaseGeometry | None = None,
-                 robots: frozenset[str] = frozenset()) -> None:
+                 robots: frozenset[str] = frozenset(), wait: float = 0.0) -> None:
         """`watch`: the goal (its region, or its pose as a point) to end the move at as soon as a person comes within
         CLEARANCE of it or of the way ahead who was not there when it started (`entered_by` says who). `robots`: the
         names of the walkers that are other robots of a shared world: kept clear of and driven round as people are,
-        but never a person who enters, and their gaps kept apart (`closest_robot`)."""
+        but never a person who enters, and their gaps kept apart (`closest_robot`). `wait`: sim seconds to stand
+        before setting out (to let another robot's planned track by)."""
         self.time, self.exact, self.nav, self.replan, self.patience = time, exact, nav, replan, patience
         self.watch, self.entered_by, self.robots = watch, "", robots
         self.base_radius = nav.radius
@@ -110,6 +141,7 @@ class CrowdDrive:
         """Steps where the base's own move left it nearer than CLEARANCE to a person (to another robot) and nearer to
         them than standing would have (navigation's promise is that there are none); each counts its own walkers."""
         self.t, self.waited, self.stuck, self.since_round, self.blocked_by = t0, 0.0, 0.0, 0.0, ""
+        self.sets_out = t0 + wait
         self.driven: list[tuple[float, float]] = [path.points[0]]
         self._leg(path, goal, start, 0.0)
         self.closest, self.closest_robot = math.inf, math.inf
@@ -136,6 +168,18 @@ class CrowdDrive:
         area = shapely.union(self.watch, shapely.LineString(ahead)) if len(ahead) > 1 else self.watch
         reach = CLEARANCE + self.base_radius
         return {w.name for w in self.people if w.name not in self.robots and area.distance(shapely.Point(w.position(self.t))) - w.radius < reach}
+
+    def plan(self, step: float = PLAN_STEP_S) -> tuple[list[float], list[tuple[float, float]]]:
+        """Where the base will be from now if nothing holds it up (sim times, points): standing until it sets out, then
+        along the rest of its leg, every `step` seconds; what another robot of a shared world yields to."""
+        t = max(self.t, self.sets_out)
+        times, points = ([self.t], [self.xy()]) if t > self.t else ([], [])
+        n = max(1, math.ceil((self.duration - self.elapsed) / step))
+        for k in range(n + 1):
+            e = min(self.duration, self.elapsed + k * step)
+            times.append(t + e - self.elapsed)
+            points.append(self._at(e))
+        return times, points
 
     def way_ahead(self) -> list[tuple[float, float]]:
         """The rest of the path the base is on, from where it is."""
@@ -240,11 +284,22 @@ class CrowdDrive:
         moved, stood = (gap(xy, walks, self.t + DT, self.base_radius)[0] for xy in (there, here))
         return moved < min(CLEARANCE, stood) - 1e-9
 
+    def _step_people(self, there: tuple[float, float]) -> None:
+        """The people's step as the base goes to `there` (the other robots' tracks are theirs, not held up by it)."""
+        people, robots = self._apart()
+        self.held = step_people(people, there, self.t, self.base_radius)
+        self.people[:] = [*people, *robots]
+
     def step(self) -> bool:
         """Drive DT seconds on (or stand, or back off); False once the move is over: arrived, blocked or (watching)
         someone entered the goal or the way."""
         if self.arrived or self.blocked_by or self.entered_by:
             return False
+        if self.t < self.sets_out - 1e-9:  # standing to let another robot by first
+            self._step_people(self.xy())
+            self.t += DT
+            self._note_gaps()
+            return True
         ahead = min(self.duration, self.elapsed + DT)
         step = ahead
         if self._at(ahead) != self.xy() and not self._may_go(self._at(ahead)):  # stand, back off or (a person coming from behind) go on, whichever keeps furthest
@@ -262,7 +317,7 @@ class CrowdDrive:
                 if self._give_way() if self.held else self._round() or self._make_way():
                     step = self.elapsed
         here, there = self.xy(), self._at(step)
-        self.held = step_people(self.people, there, self.t, self.base_radius)
+        self._step_people(there)
         if there != here:
             people, robots = self._apart()
             self.closer_moves += self._nearer(people, there, here)

@@ -6,15 +6,18 @@ keeps it clear of another robot. Beyond the last moment a robot has simulated, i
 A move is committed in the order of the robots' clocks (the fleet's caller steps the robot that is furthest
 behind), so every track a move is checked against is known up to at least the move's start: a move that would
 come within CLEARANCE of another robot waits (yields to the moves committed before it), and a robot standing
-still in the way is driven round (`around`: the map with the standing robots as round obstacles).
+still in the way is driven round (`clear_move`; `around`: the map with the standing robots as round obstacles).
 
 Live (the sim service serving several robots, `srs up --robots r1,r2`), the robots' calls come when their
-coordinators make them, not in the order of their clocks, so a robot's navigation meets the others where their
-bodies are now (`live`: walkers standing there, looked at again at every paced step, as crowd.py drives among
-people), and the robot whose drive was committed first has the right of way: held up by it with no way round (two
-head-on in a passage too narrow to pass), the later one gets off its way and lets it by. The world has one clock
-(timeline.py): a robot idle meanwhile joins the world's now at its next call, and drives are stepped in clock order,
-the world's lock held per step, so the others' calls are served while an unpaced drive is under way. A robot's
+coordinators make them, not in the order of their clocks; the world has one clock (timeline.py): a robot idle
+meanwhile joins the world's now at its next call, and drives are stepped in clock order, the world's lock held per
+step, so the others' calls are served while an unpaced drive is under way and every step meets the others as they
+are at its moment. A drive committed before another's has the right of way: the later one knows its timed plan
+(`fellows`), plans its first way round the footprints of the robots standing still and either waits at its start
+until that plan keeps clear of it or goes round its way ahead, whichever arrives first (`way_among`, with the
+same timed check, crowd.conflict, as `clear_move`), yields to where it will be as it drives (crowd.py's look-ahead)
+and, held up by it with no way round (two head-on in a passage too narrow to pass), gets off its way and lets it
+by; the robots without the right of way are walkers standing where their bodies are now. A robot's
 `reset` (`reset_one`) loads the world for every robot only when the map changes; on the same map the objects go
 back where the scenario puts them (but those another robot holds or carries) and only that robot starts afresh.
 People are the world's: every robot senses and drives among the same ones (human.People, timed on the logs'
@@ -34,23 +37,27 @@ from dataclasses import dataclass, field
 import msgspec
 
 from services.sim.crowd import CLEARANCE as WALKER_CLEARANCE
-from services.sim.crowd import gap
+from services.sim.crowd import Moments, conflict, moments
 from services.sim.errors import SimFailure
 from services.sim.human import HumanWalk
-from services.sim.navigation import Disc, NavMap
+from services.sim.navigation import Disc, NavMap, Path
 from services.sim.robot import BASE_RADIUS, Robot
 from services.sim.simulation import Simulation, checked_scenario
 from services.sim.timeline import Timeline
 from services.sim.world import World
 from shared.environment import Scenario
 from shared.fleet_margin import ROBOT_CLEARANCE as CLEARANCE
-from shared.geometry import Pose2D
+from shared.geometry import Pose2D, wrap_deg
 from shared.messages import sim as m
 
 NEAR_MISS = 0.3
 """Closer than this (edge to edge) two robots have a near miss; below 0 they collide."""
 CHECK_STEP_S = 0.1
 """Sim seconds between two moments of a planned move checked against the other robots' tracks."""
+WAIT_STEP_S = 1.0
+"""Sim seconds between two waits tried before a live drive sets out to let another robot's planned track by."""
+WAY_SAMPLE_M = 0.25
+"""Metres between two points of a moving robot's way ahead that a live drive may plan round."""
 KEPT_MAPS = 64
 START_GAP = WALKER_CLEARANCE + 0.25
 """How far apart (edge to edge) robots start in a live world: outside each other's clearance as walkers."""
@@ -144,7 +151,7 @@ class Fleet:
             body.sim.world_people = first.world_people  # and one set of people, whichever robot's call started them
         self.resetting = threading.Lock()
         """Held through a live robot's reset: two robots' first resets must not both load the world."""
-        self._maps: dict[tuple[tuple[float, float], ...], NavMap] = {}
+        self._maps: dict[tuple[float, tuple[tuple[float, float], ...]], NavMap] = {}
         self.loaded = False
         self.closest = math.inf
         """The smallest gap (edge to edge) between two bodies seen since the world was loaded (`observe`)."""
@@ -190,29 +197,37 @@ class Fleet:
                 out.append(here)
         return out
 
-    def around(self, spots: list[tuple[float, float]]) -> NavMap:
-        """The navigation map with robots standing at `spots` as discs the base keeps CLEARANCE from (navigation's
-        own `avoiding`, as for people standing in the way)."""
-        key = tuple(sorted((round(x, 2), round(y, 2)) for x, y in spots))
+    def around(self, spots: list[tuple[float, float]], keep: float = CLEARANCE) -> NavMap:
+        """The navigation map with robots standing at `spots` as discs of their base radius the base keeps `keep` from
+        (navigation's own `avoiding`, as for people standing in the way)."""
+        at = tuple(sorted((round(x, 2), round(y, 2)) for x, y in spots))
+        key = (keep, at)
         if key not in self._maps:
             if len(self._maps) >= KEPT_MAPS:
                 self._maps.pop(next(iter(self._maps)))
             assert self.first.nav is not None
-            self._maps[key] = self.first.nav.avoiding([Disc(f"robot at ({x:.2f}, {y:.2f})", x, y, BASE_RADIUS, CLEARANCE) for x, y in key])
+            self._maps[key] = self.first.nav.avoiding([Disc(f"robot at ({x:.2f}, {y:.2f})", x, y, BASE_RADIUS, keep) for x, y in at])
         return self._maps[key]
 
-    def conflict(self, name: str, moments: Sequence[tuple[float, tuple[float, float]]]) -> tuple[float, str] | None:
+    def conflict(self, name: str, timed: Moments) -> tuple[float, str] | None:
         """The first moment (sim time, other robot) at which robot `name` at the given timed positions would come
-        within CLEARANCE of another robot's track, nearer than they were at the first moment (drawing away from a
-        robot already too near is no conflict); None if it keeps clear throughout."""
-        (t0, xy0), *_ = moments
-        for track in self.others(name):
-            first = gap(xy0, [track], t0, BASE_RADIUS)[0]
-            for t, xy in moments:
-                d = gap(xy, [track], t, BASE_RADIUS)[0]
-                if d < CLEARANCE and d < first - 1e-6:
-                    return t, track.name
-        return None
+        within CLEARANCE of another robot's track (crowd.conflict); None if it keeps clear throughout."""
+        return conflict(timed, self.others(name), CLEARANCE, BASE_RADIUS)
+
+    def clear_move(self, name: str, req: m.NavigateRequest) -> tuple[float, str] | None:
+        """Make robot `name`'s move `req` keep clear of the others' tracks, committed in the order of the clocks: on
+        the map if that keeps clear, else round the robots standing still over it (its map set to that); the
+        first conflict left (sim time, robot or why there is no way), None if clear."""
+        sim = self.bodies[name].sim
+        timed = sim.planned(req, CHECK_STEP_S)
+        hit = self.conflict(name, timed)
+        if hit is None:
+            return None
+        sim.nav = self.around(self.standing(name, timed[0][0], timed[-1][0]))
+        try:
+            return self.conflict(name, sim.planned(req, CHECK_STEP_S))
+        except SimFailure as exc:  # the robots standing there leave no way (yet)
+            return timed[0][0], exc.message
 
     def close(self) -> None:
         """Disconnect the shared world."""
@@ -226,7 +241,8 @@ class Fleet:
         (wrapping the watcher it has now)."""
         sim = self.bodies[name].sim
         sim.timeline = self.timeline
-        sim.fellows = functools.partial(self.standing_now, name)
+        sim.fellows = functools.partial(self.fellows, name)
+        sim.way_among = functools.partial(self.way_among, name)
         sim.carried_by_others = functools.partial(self.carried, name)
         shown = sim.watch
 
@@ -243,20 +259,66 @@ class Fleet:
             return {}
         return {n: pose for n, b in self.bodies.items() if (pose := b.sim.base_pose()) is not None}
 
-    def standing_now(self, name: str) -> list[HumanWalk]:
-        """The other robots where their bodies are now, as walkers standing there; one whose drive was committed
-        before robot `name`'s (or is under way while `name` is about to commit one) has the right of way along the
-        rest of its path: `name`, held up by it with no way round, gets off that way and lets it by."""
-        with self.first.lock:
-            mine = self.bodies[name].sim.drive
-            out: list[HumanWalk] = []
-            for n, p in self.poses().items():
-                drive = self.bodies[n].sim.drive
-                first = n != name and drive is not None and (mine is None or (drive[0], n) < (mine[0], name))
-                way = tuple(drive[1].way_ahead()) if first and drive is not None else ()
-                if n != name:
-                    out.append(Track(((p.x, p.y),), 1.0, 0.0, BASE_RADIUS, name=f"robot {n}", right_of_way=way))
-            return out
+    def fellows(self, name: str) -> list[HumanWalk]:
+        """The other robots as robot `name` drives among them (called under the world's lock, as its drive steps): one
+        whose drive was committed before `name`'s (or is under way while `name` is about to commit one) has the right of
+        way, and comes as its timed plan on `name`'s clock, so `name` yields to where it will be, and, held up by it
+        with no way round, gets off its way ahead; the others stand where their bodies are now."""
+        me = self.bodies[name].sim
+        mine = me.drive
+        out: list[HumanWalk] = []
+        for n, body in self.bodies.items():
+            pose = body.sim.base_pose()
+            if n == name or pose is None:
+                continue
+            drive = body.sim.drive
+            if drive is not None and (mine is None or (drive[0], n) < (mine[0], name)):
+                times, points = drive[1].plan()
+                shift = (body.sim.epoch_ns - me.epoch_ns) / 1e9  # its clock on the world's timeline, read on name's
+                out.append(Track(tuple(points), 1.0, times[0] + shift, BASE_RADIUS, name=f"robot {n}",
+                                 right_of_way=tuple(drive[1].way_ahead()), times=tuple(t + shift for t in times)))
+            else:
+                out.append(Track(((pose.x, pose.y),), 1.0, 0.0, BASE_RADIUS, name=f"robot {n}"))
+        return out
+
+    def way_among(self, name: str, req: m.NavigateRequest, start: Pose2D) -> tuple[Path, Pose2D, float]:
+        """Robot `name`'s first way for `req` from `start` among the others (under the world's lock): round the
+        footprints of those standing still (their base radius plus the clearance its drive keeps from walkers,
+        crowd.CLEARANCE, more than the fleet's ROBOT_CLEARANCE), or on the map where they
+        leave none (the drive then waits for them, or fails naming one); against the timed plans of those under way
+        (`fellows`), whichever arrives first of setting out once their tracks keep clear of it and going round their
+        ways ahead; neither keeping clear, it sets out and yields as it goes."""
+        sim = self.bodies[name].sim
+        fellows = self.fellows(name)
+        moving = [w for w in fellows if w.right_of_way]
+        still = [w.position(sim.sim_time) for w in fellows if not w.right_of_way]
+        try:
+            path, goal = sim.route(req, start, self.around(still, WALKER_CLEARANCE))
+        except SimFailure:
+            path, goal = sim.route(req, start)
+        if not moving:
+            return path, goal, 0.0
+        exact = req.pose is not None
+        options = []
+        last = max(w.end_time for w in moving)
+        for k in range(max(1, math.ceil((last - sim.sim_time) / WAIT_STEP_S) + 1)):
+            timed = moments(path, wrap_deg(goal.yaw - start.yaw), exact, sim.time, sim.sim_time, CHECK_STEP_S, k * WAIT_STEP_S)
+            if conflict(timed, moving, WALKER_CLEARANCE, BASE_RADIUS) is None:
+                options.append((timed[-1][0], path, goal, k * WAIT_STEP_S))
+                break
+        ahead = [(x, y) for w in moving for x, y in Path(list(w.right_of_way)).samples(WAY_SAMPLE_M)]
+        try:
+            round_path, round_goal = sim.route(req, start, self.first.nav.avoiding(  # type: ignore[union-attr]
+                [Disc(f"robot at ({x:.2f}, {y:.2f})", x, y, BASE_RADIUS, WALKER_CLEARANCE) for x, y in [*still, *ahead]]))
+            timed = moments(round_path, wrap_deg(round_goal.yaw - start.yaw), exact, sim.time, sim.sim_time, CHECK_STEP_S)
+            if conflict(timed, moving, WALKER_CLEARANCE, BASE_RADIUS) is None:
+                options.append((timed[-1][0], round_path, round_goal, 0.0))
+        except SimFailure:
+            pass  # their ways ahead leave no way round
+        if not options:
+            return path, goal, 0.0
+        _, path, goal, wait = min(options, key=lambda o: o[0])
+        return path, goal, wait
 
     def carried(self, name: str) -> dict[str, str]:
         """What the robots other than `name` hold or carry on their trays, and which robot."""

@@ -20,7 +20,7 @@ import numpy as np
 import pybullet as p
 from shapely.geometry import Point, Polygon
 
-from services.sim.crowd import CLEARANCE, DT, PATIENCE_S, CrowdDrive, gap, stand_among
+from services.sim.crowd import CLEARANCE, DT, PATIENCE_S, CrowdDrive, Moments, gap, moments, stand_among
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
 from services.sim.grasp_motion import Failed, GraspMotion, furthest
@@ -113,6 +113,9 @@ class Simulation:
         self.drive: tuple[float, CrowdDrive] | None = None
         """The drive among walkers under way and when it was committed (monotonic wall s): in a shared world a robot
         whose drive was committed later gets off its way ahead (fleet.py), so two head-on in a narrow passage pass."""
+        self.way_among: Callable[[m.NavigateRequest, Pose2D], tuple[Path, Pose2D, float]] = lambda req, start: (*self.route(req, start), 0.0)
+        """A drive's first way from `start` and the sim seconds to stand before setting out on it: on the map, or in a
+        shared world planned with the other robots (fleet.py: round those standing, let a moving one's track by)."""
         self.carried_by_others: Callable[[], dict[str, str]] = dict
         """In a shared world, the objects the other robots hold or carry and which robot: none to detect or grasp."""
         self.timeline: Timeline | None = None
@@ -286,7 +289,7 @@ class Simulation:
             with self.lock:
                 world = self._ready()
                 start = world.robot.base_pose()
-                path, goal = self._path(req, start)
+                path, goal, wait = self.way_among(req, start)
                 assert self.nav is not None
                 exact = req.pose is not None
                 turn = wrap_deg(goal.yaw - start.yaw)
@@ -297,7 +300,7 @@ class Simulation:
                 watch = (Polygon(Point2.pairs(req.region.polygon)) if req.region is not None else Point(goal.x, goal.y)) if req.watch_people else None
                 crowd = CrowdDrive(path, goal, start, exact, self.time, self.sim_time, walks, self.nav,
                                    functools.partial(self._round, req), req.patience_s or PATIENCE_S, watch,
-                                   frozenset(w.name for w in fellows)) if walks else None
+                                   frozenset(w.name for w in fellows), wait) if walks else None
             if crowd is not None:
                 return self._among_people(crowd)
             driven = self._drive(start, path, turn, duration)
@@ -371,11 +374,11 @@ class Simulation:
         """A new way to a navigation goal from `here` around discs standing on the map, or None if they leave none."""
         assert self.nav is not None
         try:
-            return self._path(req, here, self.nav.avoiding(discs))
+            return self.route(req, here, self.nav.avoiding(discs))
         except SimFailure:
             return None
 
-    def _path(self, req: m.NavigateRequest, start: Pose2D, nav: NavMap | None = None) -> tuple[Path, Pose2D]:
+    def route(self, req: m.NavigateRequest, start: Pose2D, nav: NavMap | None = None) -> tuple[Path, Pose2D]:
         """The planned path of a valid request and its goal pose (a region's heading is set where it is entered), on
         the map or on `nav` (the map with people on it)."""
         nav = nav or self.nav
@@ -387,6 +390,14 @@ class Simulation:
             raise SimFailure("bad_request", f"a region needs at least 3 vertices, got {len(req.region.polygon)}")
         path = nav.into_region((start.x, start.y), Polygon(Point2.pairs(req.region.polygon)))
         return path, Pose2D(*path.points[-1], self._region_heading(req.region, path.points[-1], start.yaw))
+
+    def planned(self, req: m.NavigateRequest, step: float, wait: float = 0.0) -> Moments:
+        """Where the base would be every `step` sim seconds of the move `req` from now on the map as it stands, after
+        standing `wait` seconds (SimFailure if there is no way)."""
+        with self.lock:
+            start = self._ready().robot.base_pose()
+            path, goal = self.route(req, start)
+            return moments(path, wrap_deg(goal.yaw - start.yaw), req.pose is not None, self.time, self.sim_time, step, wait)
 
     def _drive(self, start: Pose2D, path: Path, turn: float, duration: float) -> float:
         """Spend the move's sim time: at once without a pace, else along the path in wall-time steps until done

@@ -12,6 +12,7 @@ import msgspec
 
 from services.sim import scene
 from services.sim.simulation import Simulation
+from services.sim.world import World
 from shared.geometry import Point2, Pose2D
 from shared.messages import foxglove as fg
 from shared.messages import sim as m
@@ -52,8 +53,8 @@ class SimViz:
         """A moment of a motion (called under the action lock): frames (the links only if the arm moved), pose, and
         what is carried or walks; every few moments the trajectory so far."""
         world, t = self.sim.world, self.sim.clock_ns(sim_time)
-        assert world is not None and self._view is not None
-        self.send("tf", self._view.frames(t, links=arm), t)
+        assert world is not None
+        self.send("tf", self._seen(world).frames(t, links=arm), t)
         pose = world.robot.base_pose()
         self.send("pose", scene.base_pose(pose, t), t)
         if self.sim.holding is not None or self.sim.human is not None:
@@ -63,6 +64,12 @@ class SimViz:
             self._moments += 1
             if self._moments % TRAJECTORY_EVERY == 0:
                 self.send("trajectory", scene.poses(self._trajectory, t), t)
+
+    def _seen(self, world: World) -> scene.RobotView:
+        """The robot's view of the world, made on first use when another robot of a shared world loaded it."""
+        if self._view is None:
+            self._view = scene.RobotView(world, self.robot)
+        return self._view
 
     def _sizes(self) -> dict[str, tuple[float, float, float]]:
         return {name: (o.l, o.w, o.h) for name, o in self.sim.truth.items()}
@@ -81,13 +88,13 @@ class SimViz:
                 self.send("home", scene.home(world, now), now)
                 self.send("robot", self._view.body(now), now)
                 self.send("path", scene.poses([], now), now)
-            assert self._view is not None
+            view = self._seen(world)
             if isinstance(reply, m.NavigateReply):
                 began = self.sim.clock_ns(reply.sim_time - reply.duration_s)
                 self.send("path", scene.poses(scene.along(Point2.pairs(reply.path), reply.pose.yaw), began), began)
             pose = world.robot.base_pose()
             self._trajectory.append(pose)
-            self.send("tf", self._view.frames(now), now)
+            self.send("tf", view.frames(now), now)
             self.send("pose", scene.base_pose(pose, now), now)
             self.send("things", scene.things(world, self._sizes(), now, self._human(self.sim.sim_time)), now)
             self.send("trajectory", scene.poses(self._trajectory, now), now)

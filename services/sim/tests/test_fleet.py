@@ -26,13 +26,7 @@ def fleet():
 
 
 def moments(fleet, name, req):
-    sim = fleet.bodies[name].sim
-    start = sim.world.robot.base_pose()
-    path, goal = sim._path(req, start)
-    turn = goal.yaw - start.yaw
-    duration = sim.time.travel(path.length, turn, True)
-    n = math.ceil(duration / CHECK_STEP_S)
-    return [(sim.sim_time + k * CHECK_STEP_S, path.prefix(sim.time.progress(k * CHECK_STEP_S, path.length, turn)).points[-1]) for k in range(n + 1)]
+    return fleet.bodies[name].sim.planned(req, CHECK_STEP_S)
 
 
 def test_robots_share_one_world_and_its_truth(fleet):
@@ -112,6 +106,20 @@ def test_a_live_robot_drives_round_another_standing_in_its_way(live):
     assert reply.outcome == "arrived" and math.dist((reply.pose.x, reply.pose.y), (beyond.x, beyond.y)) < 1e-6
     assert NEAR_MISS <= live.closest < START_GAP + 0.5  # it came by r2, never near it
     assert live.poses()["r2"] == r2  # standing still all along
+
+
+def test_a_live_robots_first_way_goes_round_the_footprint_of_one_standing_still(live):
+    from services.sim.crowd import CLEARANCE as WALKER_CLEARANCE
+
+    r2 = live.poses()["r2"]
+    r1 = live.bodies["r1"].sim
+    beyond = m.NavigateRequest(pose=Pose2D(2 * r2.x - START.x, 2 * r2.y - START.y, 0.0))
+    plain, _ = r1.route(beyond, START)
+    path, _, wait = r1.way_among(beyond, START)
+    assert wait == 0.0  # nobody under way to let by
+    near = [min(math.dist(xy, (r2.x, r2.y)) for xy in p.samples(0.02)) for p in (plain, path)]
+    assert near[0] < 2 * BASE_RADIUS + WALKER_CLEARANCE - 0.1  # on the map alone the way runs by r2's body
+    assert near[1] >= 2 * BASE_RADIUS + WALKER_CLEARANCE - 0.02, near  # the first way keeps the drive's clearance
 
 
 def test_two_paced_robots_crossing_at_once_never_come_near():
