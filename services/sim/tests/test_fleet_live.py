@@ -1,17 +1,16 @@
 """The sim served for two robots by one real process (`srs serve sim --robots r1,r2`, one world) on loopback, unpaced:
 a drive's first way knows the other robot's timed plan (two robots whose ways cross in the study door both arrive,
-the second waiting at its start for the first to pass rather than meeting it in the door), and while r1 drives,
-r2's calls are answered at the world's one clock."""
+the second waiting at its start for the first to pass rather than meeting it in the door), and while r1 drives
+unpaced, r2's calls are answered at the world's one clock."""
 
 from __future__ import annotations
 
+import contextlib
 import math
 import subprocess
 import sys
 import threading
 from collections.abc import Iterator
-
-import pytest
 
 from services.sim.fleet import NEAR_MISS
 from services.sim.navigation import NavMap
@@ -29,16 +28,20 @@ LIVING = Pose2D(3.3, 4.7, 0.0)
 """By the kitchen table of salford-house, above the hall; the study door (1.2 m wide at x = 6, y 1.4-2.6) is down
 the hall on its left."""
 IN_STUDY = Pose2D(8.8, 1.5, 180.0)
+PACE = 10.0
+"""Sim seconds per wall second of the drives through the door: r2's call comes while r1 is still on its way there,
+however loaded the machine (unpaced, r1's whole drive takes a fraction of a wall second)."""
 TIMEOUT_S = 120.0
 """Bound on one call on a loaded machine (a drive of about a minute of sim time takes a few wall seconds)."""
 
 
-@pytest.fixture(scope="module")
-def served() -> Iterator[Client]:
-    """One sim process serving r1 and r2 in one world, the robots reset: r1 by the kitchen table, r2 in the study."""
+@contextlib.contextmanager
+def served(pace: float) -> Iterator[Client]:
+    """One sim process serving r1 and r2 in one world at `pace`, the robots reset: r1 by the kitchen table, r2 in the
+    study."""
     with running_router() as endpoint:
-        proc = subprocess.Popen([sys.executable, "-m", "shared.cli", "serve", "sim", "--robots", "r1,r2", "--connect", endpoint],
-                                start_new_session=True, stdin=subprocess.DEVNULL)
+        proc = subprocess.Popen([sys.executable, "-m", "shared.cli", "serve", "sim", "--robots", "r1,r2", "--connect", endpoint,
+                                 "--option", f"pace={pace}"], start_new_session=True, stdin=subprocess.DEVNULL)
         try:
             with rpc_client(endpoint) as client:
                 wait_alive(endpoint, "sim/r2", 120)
@@ -68,7 +71,12 @@ def _under_way(client: Client, robot: str, goal: Pose2D) -> tuple[threading.Thre
     return drive, reply
 
 
-def test_two_robots_whose_first_ways_cross_in_the_door_both_arrive_and_never_come_near(served):
+def test_two_robots_whose_first_ways_cross_in_the_door_both_arrive_and_never_come_near():
+    with served(PACE) as client:
+        _cross_in_the_door(client)
+
+
+def _cross_in_the_door(served: Client) -> None:
     r1_goal, r2_goal = Pose2D(8.5, 3.0, 0.0), Pose2D(5.0, 0.9, 180.0)  # r1 into the study, r2 out: both through the door
     r2_from = _state(served, "r2").pose
     alone = NavMap(HOUSE, BASE_RADIUS).to_pose((r2_from.x, r2_from.y), (r2_goal.x, r2_goal.y)).length
@@ -82,9 +90,14 @@ def test_two_robots_whose_first_ways_cross_in_the_door_both_arrive_and_never_com
     assert r2.duration_s > TimeModel().travel(alone, 0.0, True) + 2.0, r2  # it stood at its start to let r1 by first
 
 
-def test_a_call_on_r2_is_answered_while_r1_drives_unpaced_at_the_worlds_clock(served):
+def test_a_call_on_r2_is_answered_while_r1_drives_unpaced_at_the_worlds_clock():
+    with served(0.0) as client:
+        _answered_meanwhile(client)
+
+
+def _answered_meanwhile(served: Client) -> None:
     start = _state(served, "r1")
-    goal = Pose2D(8.0, 5.2, 0.0)  # the living room, by the TV: metres away from wherever the other test left r1
+    goal = Pose2D(8.0, 5.2, 0.0)  # the living room, by the TV: metres away from the kitchen table
     drive, reply = _under_way(served, "r1", goal)
     seen = []
     while drive.is_alive():
