@@ -24,6 +24,7 @@ from services.grounding.baselines import naive_pose, sampled_pose, srs_pose
 from services.grounding.clutter import FailedFrom
 from services.grounding.frs import working_heading
 from services.grounding.grasp import ground_grasp, reach_check
+from services.grounding.hard_scenes import HardScene
 from services.grounding.obstacles import Obstacles
 from services.grounding.people import person_capsules
 from services.grounding.scan import scan_plan
@@ -47,7 +48,7 @@ from shared.errors import DomainError
 from shared.geometry import Box, Point2, Point3D, Pose2D, mean_point
 from shared.messages import sim as m
 from shared.messages.coordinator import StartRequest
-from shared.messages.grounding import GRASP_TYPES, Person
+from shared.messages.grounding import GRASP_TYPES, FailedGrasp, Person
 from shared.profile import RobotProfile, load_profile
 from shared.region_goal import region_goal
 
@@ -323,24 +324,27 @@ def people_seen(sim: Simulation) -> list[Person]:
 
 
 def ground(method: str, sim: Simulation, trial: Trial, seen: Point3D, robot: Pose2D, samples: int, clutter: list[Box] | None = None,
-           people: list[Person] | None = None, exclude: tuple[str, ...] = (), failed: tuple[FailedFrom, ...] = (), sweep: bool = True) -> Goal:
+           people: list[Person] | None = None, exclude: tuple[str, ...] = (), failed: tuple[FailedFrom, ...] = (), sweep: bool = True,
+           heard: Callable[[HardScene], None] = lambda s: None) -> Goal:
     """Where `method` sends the base to grasp the object detected at `seen`, the robot believing it is at `robot`;
     ours also knows, in the hard world, the `clutter` it saw around the object and the target's footprint yaw (as
     the KB knows an object's class and pose), so it grounds per grasp type, the grasp types whose goal the base
     could not reach (`exclude`), the bearings grasps of a type `failed` from, and the `people` walking about, each
     an obstacle grown along their velocity until the robot gets there (services/grounding/people.py); the
-    baselines do not look."""
+    baselines do not look. Each grounding of ours is passed to heard() as a stored scene would hold it."""
     sc, profile = scene(trial.env), sim_profile()
     if method in ("ours", "ours-pose"):
         boxes = clutter or []
         per_type = bool(trial.clutter)
         e = error_budget(trial, seen, per_type)
-        obstacles = sc.obstacles
+        obstacles, arrive_s, yaw = sc.obstacles, 0.0, trial.obj.yaw if per_type else None
         if people:
             arrive_s = DEFAULTS_TIME.startup_s + math.hypot(seen.x - robot.x, seen.y - robot.y) / DEFAULTS_TIME.speed
             env = sc.env
             obstacles = Obstacles([f.box() for f in env.furniture], env.cylinders, env.walls, person_capsules(people, arrive_s))
-        g = ground_grasp(seen, robot, obstacles, profile, e, boxes, trial.obj.yaw if per_type else None, exclude, failed, sweep)
+        heard(HardScene(trial.index, trial.env, robot, seen, e, boxes, yaw, list(exclude), people or [], arrive_s,
+                        failed=[FailedGrasp(f.grasp_type, f.bearing_deg) for f in failed], sweep=sweep))  # type: ignore[arg-type]
+        g = ground_grasp(seen, robot, obstacles, profile, e, boxes, yaw, exclude, failed, sweep)
         pose = Pose2D(g.pose.x, g.pose.y, g.pose.yaw)
         region = region_goal(g.region.polygon, pose, (seen.x, seen.y), profile.working_direction_deg) if method == "ours" else None
         return Goal(pose, region, e, tuple(g.open_types))
@@ -407,7 +411,7 @@ def bearing(pose: Pose2D, obj: Point3D) -> float:
     return math.degrees(math.atan2(pose.y - obj.y, pose.x - obj.x))
 
 
-def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outcome:
+def run_trial(sim: Simulation, trial: Trial, method: str, samples: int, heard: Callable[[HardScene], None] = lambda s: None) -> Outcome:
     """One method on one trial, as the coordinator runs a fetch: scan and detect, ground, drive, (ours) detect again
     from where it stands and re-check the reach against the detections (thesis Figs. 4.3 and 4.9, eq. 4.4),
     re-grounding below the threshold (out of re-groundings, try the grasp from where it stands: the arm may reach
@@ -415,7 +419,7 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
     failed and from the object's detection after it (the grasp may have moved it), up to the coordinator's
     attempts, and without a type whose goal the base cannot reach; when the clutter it saw and the types left
     leave no grounding, it grounds once more as on an empty surface (every type open where square to the target,
-    none excluded)."""
+    none excluded). Each grounding of ours is passed to heard() (ground())."""
     sim.reset(m.ResetRequest(inline=trial.scenario()))
     found = scan(sim, trial)
     if found is None:
@@ -447,7 +451,7 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int) -> Outco
         unseen = False
         t = time.perf_counter()
         try:
-            goal = ground(method, sim, trial, seen, robot, samples, clutter, around, (), failed, relax == 0)
+            goal = ground(method, sim, trial, seen, robot, samples, clutter, around, (), failed, relax == 0, heard)
         except DomainError as exc:
             times.append(time.perf_counter() - t)
             if around:

@@ -1,7 +1,9 @@
 """Grounding scenes of the hard world, stored as data (services/grounding/hard_scenes.json): every grounding our
 method asked for in `srs bench fetch --world hard --trials 60 --seed 0` (clutter, the target's yaw, the grasp types
-that failed, the people seen), each with the answer the grounding gave when they were recorded, so that a faster
-grounding can be checked to give the same answers and timed on the hard world's own load without the simulator.
+that failed, the people seen), then those after a failed grasp or without the top grasp's sweep in 20 trials drawn
+with seed 0 (`python -m harness.record_scenes`), each with the answer the grounding gave when they were recorded, so
+that a faster grounding can be checked to give the same answers and timed on the hard world's own load without the
+simulator.
 
 When the grounding is meant to answer differently (a change of the model, not of its speed), write the new answers
 with `python -m services.grounding.hard_scenes` and say why in the commit."""
@@ -15,13 +17,14 @@ from pathlib import Path
 import msgspec
 import shapely
 
+from services.grounding.clutter import FailedFrom
 from services.grounding.grasp import GraspGrounding, ground_grasp
 from services.grounding.obstacles import Obstacles
 from services.grounding.people import person_capsules
 from services.grounding.scene import environment_scene
 from shared.errors import DomainError
 from shared.geometry import Box, Point3D, Pose2D
-from shared.messages.grounding import Person
+from shared.messages.grounding import FailedGrasp, Person
 from shared.profile import load_profile
 
 PROFILE = "sim"
@@ -50,7 +53,8 @@ class Answer(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
 
 class HardScene(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     """One grounding of the hard world: the map, where the robot believed it stood, the detected object, the error
-    budget e, the clutter seen, the target's yaw, the grasp types excluded, the people seen and the time to arrive."""
+    budget e, the clutter seen, the target's yaw, the grasp types excluded, the people seen and the time to arrive,
+    the bearings grasps failed from and whether the top grasp's sweep counted (GraspRequest.failed and .sweep)."""
 
     trial: int
     env: str
@@ -63,6 +67,8 @@ class HardScene(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     people: list[Person] = []
     arrive_s: float = 0.0
     answer: Answer = Answer()
+    failed: list[FailedGrasp] = []
+    sweep: bool = True
 
 
 @functools.cache
@@ -89,13 +95,14 @@ def scene_obstacles(scene: HardScene) -> Obstacles:
 
 
 def ground_scene(scene: HardScene) -> GraspGrounding:
-    """Ground the scene as the hard world's fetch does: among its obstacles, with its clutter, yaw and excluded types."""
+    """Ground the scene as the hard world's fetch does: among its obstacles, with its clutter, yaw, excluded types,
+    failed bearings and sweep."""
     return ground_grasp(scene.object, scene.robot, scene_obstacles(scene), load_profile(PROFILE), scene.e, scene.clutter,
-                        scene.object_yaw, scene.exclude)
+                        scene.object_yaw, scene.exclude, [FailedFrom(f.grasp_type, f.bearing_deg) for f in scene.failed], scene.sweep)
 
 
 def bare(scene: HardScene) -> HardScene:
-    """The scene as the thesis grounds it: no clutter, yaw, excluded types or people, on the HDZ-g, with e held under
+    """The scene as the thesis grounds it: no clutter, yaw, excluded types, failed grasps or people, on the HDZ-g, with e held under
     its support margin as in the thesis world's fetch (eq. 5.9 needs e < s - p)."""
     e = load_profile(PROFILE).layer_at(scene.object.z).error_budget(scene.e, per_type=False)
     return HardScene(scene.trial, scene.env, scene.robot, scene.object, e)

@@ -31,7 +31,7 @@ def test_the_scenes_hold_clutter_people_and_failures() -> None:
     scenes = load_hard_scenes()
     assert len(scenes) >= 100
     assert any(s.clutter and s.people for s in scenes)
-    assert any(s.exclude for s in scenes)
+    assert any(s.exclude for s in scenes) and any(s.failed for s in scenes) and any(not s.sweep for s in scenes)
     assert any(s.answer.error for s in scenes) and any(not s.answer.error for s in scenes)
 
 
