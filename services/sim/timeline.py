@@ -6,6 +6,7 @@ own moment and no robot's drive runs ahead of another robot's drive under way (`
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Sequence
 from typing import Protocol
 
@@ -47,6 +48,7 @@ class Timeline:
         with self.changed:
             while self.behind(sim) and not sim.stop_flag.is_set():
                 self.changed.wait(TURN_POLL_S)
+        time.sleep(0)  # give up the interpreter between two steps: a call waiting for the world's lock gets it now
 
     def moved(self) -> None:
         """Tell the drives waiting for their turn that a clock moved on or a drive ended."""
