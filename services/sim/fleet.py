@@ -163,7 +163,7 @@ class Fleet:
         self.first.reset(m.ResetRequest(inline=scenario))
         world = self.first.world
         assert world is not None and self.first.nav is not None
-        epoch = max(self.first.epoch_ns, *(b.sim.clock_ns() + 1_000_000 for b in self.bodies.values() if b.sim is not self.first))
+        epoch = max([self.first.epoch_ns, *(b.sim.clock_ns() + 1_000_000 for b in self.bodies.values() if b.sim is not self.first)])
         self.first.epoch_ns = epoch  # every robot's clock starts at once: one timeline for the world
         for k, (body, start) in enumerate(zip(self.bodies.values(), starts, strict=True)):
             sim = body.sim

@@ -254,3 +254,12 @@ def test_an_unpaced_live_drive_lets_the_others_calls_in_and_shares_one_clock(liv
     assert mid, seen  # r2 was served with r1 on its way, neither at its start nor at its goal
     assert 0.0 < mid[-1][0] < reply["r"].sim_time  # r2's clock is the world's: as far as r1's drive had come
     assert r2.state().sim_time == pytest.approx(r1.sim_time, abs=1e-6)  # idle since, it joins the world's now
+
+
+def test_a_fleet_of_one_robot_loads_its_world():
+    fleet = Fleet(["r1"])  # the fleet bench's baseline
+    try:
+        fleet.reset(Scenario("one", "salford-house", START, [MILK]), [START])
+        assert fleet.poses() == {"r1": fleet.first.world.robot.base_pose()} and fleet.first.sim_time == 0.0
+    finally:
+        fleet.close()
