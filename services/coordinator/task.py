@@ -119,8 +119,8 @@ class Task:
             if ended != PREEMPTED or not cause or not self.monitor.rearm():
                 break
             (machine, why), gave_up_as = self._go_on(cause), "failed"
-        if self.leaving and not self.monitor.cancelled:
-            return  # the coordinator stops: the task stays on disk, interrupted, for the next one
+        if self.leaving and ended == PREEMPTED and not why and not self.monitor.cancelled:
+            return  # the coordinator stops: the task stays on disk, interrupted, for the next one (one ending now ends)
         outcome: Outcome = gave_up_as if why else OUTCOMES.get(ended, "failed")  # type: ignore[assignment]
         if why:
             self.journal.fail(why)
