@@ -120,11 +120,12 @@ def bench_scale(seconds: float, kill_seconds: float) -> None:
 @click.command("faults")
 @click.option("--part", "parts", multiple=True, metavar="NAME",
               help="kill only this part (repeatable; default every one: kb, planner, grounding-grasp, grounding-scan, sim, "
-                   "recorder, coordinator, launcher)")
+                   "recorder, coordinator, coordinator-stop (a clean stop, SIGTERM), launcher)")
 @click.option("--data-root", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="where the system's state, logs and MCAP log go (default: a temporary folder)")
 def bench_faults(parts: tuple[str, ...], data_root: Path | None) -> None:
-    """A fetch per part of the system with that part killed (kill -9) mid-fetch: restart time, task outcome, time to outcome, records lost."""
+    """A fetch per part of the system with that part killed (kill -9; coordinator-stop: SIGTERM) mid-fetch: restart time, task
+    outcome, time to outcome, records lost."""
     import sys
     import tempfile
 

@@ -4,7 +4,8 @@ supervised process, a paced simulator so that a fetch lasts some seconds). Per p
 how the task ended and how long after the kill, and how many exchange records the recorder lost meanwhile. The
 baseline is the same fetch with nothing killed, in the same run.
 
-The parts are killed where they matter: the planner as the task plans, the groundings as it grounds, the KB as it
+The coordinator's second row stops it cleanly (SIGTERM) instead: it must do as well as after a crash. The parts
+are killed where they matter: the planner as the task plans, the groundings as it grounds, the KB as it
 tells the KB where it is, the rest while the base drives. The launcher's row starts `srs up` again on the same
 state directory: every process restarted at once, the coordinator takes its task up from its journal.
 """
@@ -39,7 +40,9 @@ from shared.rpc import Client, RpcError
 from shared.testing import free_port
 from shared.zconfig import open_client
 
-PARTS = ("kb", "planner", "grounding-grasp", "grounding-scan", "sim", "recorder", "coordinator", "launcher")
+PARTS = ("kb", "planner", "grounding-grasp", "grounding-scan", "sim", "recorder", "coordinator", "coordinator-stop", "launcher")
+CLEAN_STOPS = {"coordinator-stop": "coordinator"}
+"""Rows whose process is stopped cleanly (SIGTERM, as the launcher stops or restarts it) rather than killed."""
 DRIVE_DELAY_S = 0.5
 """How far into a drive the parts killed while driving are killed."""
 PACE = 4.0
@@ -289,6 +292,7 @@ def run_part(system: System, part: str, when: Callable[[TaskEvent], bool] | None
     task_id = system.call("coordinator", "start", StartRequest(OBJECT, scenario=SCENARIO), StartReply).task_id
     row = Row(part, task_id)
     t_kill = t_start
+    name, sig = (CLEAN_STOPS[part], signal.SIGTERM) if part in CLEAN_STOPS else (part, sig)
     if part != "none":
         at = when or KILL_AT.get(part, DRIVING)
         system.wait_event(lambda e: e.task_id == task_id and at(e), 60.0)
@@ -304,13 +308,13 @@ def run_part(system: System, part: str, when: Callable[[TaskEvent], bool] | None
             row.restart_s = system.start()
         else:
             t_kill, kill_ns = time.monotonic(), time.time_ns()
-            old = system.kill(part, sig)
+            old = system.kill(name, sig)
             if part == "recorder" and (durable := durable_ns(ledger_path(system.root / "run.mcap"))):
                 row.extra["durable_before_kill_s"] = (kill_ns - durable) / 1e9  # its ledger's last word: received by then, on disk
-            if part == "coordinator":
+            if name == "coordinator":
                 stopped = base_stopped(system, t_kill + 10.0)
                 row.base_stopped_s = None if stopped is None else stopped - t_kill
-            row.restart_s = system.back(part, old, t_kill + 60.0) - t_kill
+            row.restart_s = system.back(name, old, t_kill + 60.0) - t_kill
             if part == "recorder":
                 before = 0  # the new recorder counts from 0, the losses around its predecessor's death included
     deadline = time.monotonic() + task_s
@@ -328,7 +332,7 @@ def run_part(system: System, part: str, when: Callable[[TaskEvent], bool] | None
     end_ns = time.time_ns()
     time.sleep(1.5)  # the last records reach the disk (the recorder's pairing window, then a flush)
     row.records_lost = system.recorder_losses() - before
-    if part not in ("coordinator", "launcher"):  # the coordinator numbers its records afresh when it restarts
+    if name not in ("coordinator", "launcher"):  # the coordinator numbers its records afresh when it restarts
         missing, last_kept = missing_around(coordinator_records(system.root), start_ns, end_ns)
         row.extra["coordinator_records_missing"] = missing
         bounds = [(kill_ns - last_kept) / 1e9] if last_kept is not None else []

@@ -43,8 +43,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
 
 # name -> (module exporting it in `benches`, one-line help), mounted under `srs bench`
 BENCHES: dict[str, tuple[str, str]] = {
-    "faults": ("harness.cli", "A fetch per part of the system with that part killed (kill -9) mid-fetch: restart "
-               "time, task outcome, time to outcome, records lost."),
+    "faults": ("harness.cli", "A fetch per part of the system with that part killed (kill -9; coordinator-stop: "
+               "SIGTERM) mid-fetch: restart time, task outcome, time to outcome, records lost."),
     "fetch": ("harness.cli", "Grasp success of our grounding against the SRS code's circle, a naive stand-off and a "
               "sampling placer."),
     "fleet": ("harness.cli", "Fetch tasks in salford-house served by 1, 2 and 4 robots in one world: tasks per sim "

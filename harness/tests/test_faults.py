@@ -67,7 +67,7 @@ def test_a_killed_coordinator_stops_the_base_and_its_successor_takes_the_task_up
 def test_a_coordinator_stopped_cleanly_leaves_its_task_to_its_successor(system: System) -> None:
     """SIGTERM mid-drive (as the launcher stops a service): the base is stopped, the task saved interrupted with its
     last step rather than preempted, and the next coordinator takes it up to the end."""
-    row = run_part(system, "coordinator", sig=signal.SIGTERM)
+    row = run_part(system, "coordinator-stop")
     assert row.base_stopped_s is not None and row.base_stopped_s < 1.0
     assert row.outcome == "succeeded" and row.resumes == 1, row
     left = system.wait_event(lambda e: e.task_id == row.task_id and e.kind == "task" and e.state == "interrupted", 1.0)
@@ -78,6 +78,22 @@ def test_a_coordinator_stopped_cleanly_leaves_its_task_to_its_successor(system: 
     assert done.steps[last].call == "sim.stop"  # the stopping coordinator stopped the base, then left
     calls = [s.call for s in done.steps[last + 1:]]
     assert calls[0] == "planner.plan" and "sim.navigate" in calls and calls[-1] == "kb.update", calls
+
+
+def test_a_paused_task_stays_paused_across_a_clean_stop_and_a_cancel_stays_a_cancel(system: System) -> None:
+    first = system.call("coordinator", "start", StartRequest("MilkBox0", scenario="exp2"), StartReply).task_id
+    system.wait_event(lambda e: e.task_id == first and e.kind == "enter" and e.path.endswith("/MOVE"), 60.0)
+    assert system.call("coordinator", "pause", TaskRequest(first), TaskStatus).state == "paused"
+    queued = system.call("coordinator", "start", StartRequest("MilkBox0", scenario="exp2"), StartReply).task_id
+    old = system.kill("coordinator", signal.SIGTERM)
+    system.back("coordinator", old, time.monotonic() + 60)
+    held = until(lambda: system.status(first), 30, "the paused task answered for")
+    assert held.state == "paused" and held.resumes == 1 and held.result is None, held
+    assert held.interrupted.startswith("the coordinator stopped after step "), held.interrupted
+    assert queue(system) == [(first, "paused"), (queued, "queued")]
+    cancelled = system.call("coordinator", "cancel", TaskRequest(first), TaskStatus)
+    assert cancelled.state == "preempted" and cancelled.result is not None and cancelled.result.reason == "cancelled"
+    assert system.call("coordinator", "cancel", TaskRequest(queued), TaskStatus).state == "preempted"
 
 
 def test_a_coordinator_killed_between_the_grasp_and_telling_the_kb_goes_on_from_the_object_in_hand(system: System) -> None:
