@@ -20,9 +20,9 @@ from shared.fleet_margin import margin
 from shared.geometry import Outline, Point2
 from shared.launcher.registry import DEFAULT_REGISTRY, load_registry
 from shared.messages.coordinator import FetchResult, StartReply, StartRequest, TaskRequest, TaskStatus
-from shared.messages.grounding import MultiPolygon
 from shared.messages.kb import Reserve, RobotsReply, RobotsRequest, RobotState, Stands, UpdateReply, UpdateRequest
 from shared.messages.sim import NavigateReply, NavigateRequest, RegionGoal, SimState, StateRequest
+from shared.outlines import outlines_region
 from shared.profile import load_profile
 from shared.recording.traffic import link_traffic
 from shared.replay.log_reader import read
@@ -76,27 +76,23 @@ def _fetched(client: Client, robot: str) -> FetchResult:
     return status.result
 
 
-def _parts(region: MultiPolygon) -> list[Outline]:
-    return [Outline(p.rings[0].points[:-1]) for p in region.polygons]
-
-
 def _robots_ground_out_of_each_others_regions(server: str) -> None:
     """r2 heading for the region r1 grounded: r1 grounds elsewhere, keeping the margin; the KB refuses a third robot
     that region; each task releases its own region at its end."""
     with rpc_client(server) as client:
         first = _fetched(client, "r1").groundings[0].region
         assert _robot(client, "r1").reserved == []  # released at the task's end
-        client.call("kb", "update", UpdateRequest(Reserve(_parts(first), MARGIN_M), "r2"), UpdateReply)
+        client.call("kb", "update", UpdateRequest(Reserve(first.outlines(), MARGIN_M), "r2"), UpdateReply)
         with pytest.raises(RemoteError) as taken:
-            client.call("kb", "update", UpdateRequest(Reserve(_parts(first), MARGIN_M), "r3"), UpdateReply)
+            client.call("kb", "update", UpdateRequest(Reserve(first.outlines(), MARGIN_M), "r3"), UpdateReply)
         assert taken.value.code == "unavailable" and "r2" in taken.value.message
         second = _fetched(client, "r1")
         assert second.groundings, second.reason
-        r2s = shapely.unary_union([shapely.Polygon(Point2.pairs(part.points)) for part in _parts(first)])
+        r2s = outlines_region(first.outlines())
         for g in second.groundings:
-            mine = shapely.unary_union([shapely.Polygon(Point2.pairs(part.points)) for part in _parts(g.region)])
+            mine = outlines_region(g.region.outlines())
             assert mine.distance(r2s) >= MARGIN_M, (mine.distance(r2s), g.bounded_by)
-        assert _robot(client, "r2").reserved == _parts(first)  # r1's resets kept r2's reservation
+        assert _robot(client, "r2").reserved == first.outlines()  # r1's resets kept r2's reservation
         client.call("kb", "update", UpdateRequest(Reserve([]), "r2"), UpdateReply)
 
 
@@ -110,12 +106,12 @@ def _a_robot_standing_still_is_an_obstacle(server: str) -> None:
     r2's base centre."""
     with rpc_client(server) as client:
         first = _fetched(client, "r1").groundings[0].region
-        mid = shapely.unary_union([shapely.Polygon(Point2.pairs(part.points)) for part in _parts(first)]).point_on_surface()
+        mid = outlines_region(first.outlines()).point_on_surface()
         client.call("kb", "update", UpdateRequest(Stands(mid.x, mid.y), "r2"), UpdateReply)
         second = _fetched(client, "r1")
         assert second.groundings, second.reason
         for g in second.groundings:
-            mine = shapely.unary_union([shapely.Polygon(Point2.pairs(part.points)) for part in _parts(g.region)])
+            mine = outlines_region(g.region.outlines())
             assert mine.distance(mid) >= MARGIN_M - 0.02, (mine.distance(mid), g.bounded_by)
 
 
@@ -148,7 +144,7 @@ def _a_robot_waits_for_room_round_the_user_to_hand_over_in(server: str) -> None:
 
 
 def _region(state: RobotState) -> shapely.Geometry:
-    return shapely.unary_union([shapely.Polygon(Point2.pairs(p.points)) for p in state.reserved])
+    return outlines_region(state.reserved)
 
 
 def _robot(client: Client, name: str) -> RobotState:

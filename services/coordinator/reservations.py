@@ -17,6 +17,7 @@ from shared.fleet_margin import margin
 from shared.geometry import Outline, Point2
 from shared.messages import kb
 from shared.messages.grounding import GraspReply, GraspRequest, MultiPolygon, Reserved, Standing
+from shared.outlines import outlines_region
 from shared.profile import load_profile
 from shared.rpc import Client, RpcError
 
@@ -71,7 +72,7 @@ class Reservations:
     def hold(self, region: MultiPolygon, keep: float) -> None:
         """Reserve every part of `region` (the base may end in any), by its outer ring, keeping `keep` from the
         others'; RpcError unavailable if it is taken."""
-        self._reserve([Outline(part.rings[0].points[:-1]) for part in region.polygons], keep)
+        self._reserve(region.outlines(), keep)
 
     def _reserve(self, parts: list[Outline], keep: float) -> None:
         self.client.call("kb", "update", kb.UpdateRequest(kb.Reserve(parts, keep), self.robot), kb.UpdateReply, KB_TIMEOUT_S)
@@ -84,7 +85,7 @@ class Reservations:
         robots = self.client.call("kb", "robots", kb.RobotsRequest(), kb.RobotsReply, KB_TIMEOUT_S).robots
         for r in robots:
             if r.reserved and r.name != self.robot:
-                theirs = shapely.unary_union([shapely.Polygon(Point2.pairs(part.points)) for part in r.reserved])
+                theirs = outlines_region(r.reserved)
                 room = room.difference(theirs.buffer(max(keep, r.margin)))
         parts = [p for p in shapely.get_parts(room) if isinstance(p, shapely.Polygon) and p.area >= MIN_ROOM_M2]
         if not parts:

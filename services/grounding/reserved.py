@@ -13,8 +13,9 @@ from shapely.geometry.base import BaseGeometry
 
 from services.grounding.errors import BadScene
 from services.grounding.obstacles import Capsule
-from shared.geometry import Box, Point2
+from shared.geometry import Box
 from shared.messages.grounding import Reserved, Standing
+from shared.outlines import outlines_region
 
 RESERVED_HEIGHT = 2.0
 """A reserved footprint blocks at every height (a robot's body, not a low table)."""
@@ -36,11 +37,10 @@ def reserved_boxes(reserved: list[Reserved]) -> list[Box]:
     that is no polygon."""
     boxes = []
     for r in reserved:
+        if not math.isfinite(r.margin) or r.margin < 0:
+            raise BadScene(f"the region reserved by {r.robot!r} keeps a margin of 0 m or more")
         for part in r.parts:
-            region = shapely.Polygon(Point2.pairs(part.points)) if len(part.points) >= 3 else None
-            if region is None or not region.is_valid or region.area <= 0 or not math.isfinite(r.margin) or r.margin < 0:
-                raise BadScene(f"the region reserved by {r.robot!r} is not made of valid polygons with a margin of 0 m or more")
-            boxes.append(reserved_box(r.robot, region, r.margin))
+            boxes.append(reserved_box(r.robot, outlines_region([part], f"the region reserved by {r.robot!r}"), r.margin))
     return boxes
 
 

@@ -9,14 +9,13 @@ from __future__ import annotations
 import math
 
 import msgspec
-import shapely
 from pyoxigraph import Literal, NamedNode, Quad, Store, Triple
 
 from services.kb import reads
 from services.kb.errors import KbError, NoMap, RegionTaken, UnknownName
 from services.kb.vocabulary import RDF_TYPE, ROBOT_NAME, individual, local_name, srs
-from shared.geometry import Outline, Point2
 from shared.messages.kb import Change, Delivered, Detected, Grasped, Moved, NotFound, OnTray, Reserve, Stands
+from shared.outlines import outlines_region
 
 Delta = tuple[list[Triple], list[Triple]]
 _WHERE = ("aboveOf", "heldBy", "onTrayOf", "deliveredTo")
@@ -94,22 +93,14 @@ def _reserve(store: Store, c: Reserve, robot: NamedNode) -> Delta:
     deletes = _current(store, robot, _RESERVED)
     if not c.parts:
         return deletes, []
-    mine = _region(c.parts)
+    mine = outlines_region(c.parts, f"the region robot {local_name(robot)} reserves")
     for other in reads.robots(store):
         if other.reserved and individual(other.name) != robot:
-            gap = mine.distance(_region(other.reserved))
+            gap = mine.distance(outlines_region(other.reserved))
             if gap < max(c.margin, other.margin) - GAP_TOLERANCE:
                 raise RegionTaken(f"the region comes within {gap:.2f} m of the one robot {other.name} is heading for "
                                   f"(it keeps {max(c.margin, other.margin):.2f} m)")
     return deletes, _reserved(robot, c)
-
-
-def _region(parts: list[Outline]) -> shapely.Geometry:
-    """The union of the parts' polygons; KbError if an outline is no valid polygon."""
-    polygons = [shapely.Polygon(Point2.pairs(part.points)) if len(part.points) >= 3 else None for part in parts]
-    if any(p is None or not p.is_valid or p.area <= 0 for p in polygons):
-        raise KbError("each part of a reserved region needs 3 or more points outlining a valid polygon")
-    return shapely.unary_union(polygons)
 
 
 def _reserved(robot: NamedNode, c: Reserve) -> list[Triple]:

@@ -114,6 +114,11 @@ class MultiPolygon(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
         """GeoJSON's coordinates: polygons of rings of (x, y) positions, outer ring first."""
         return [[Point2.pairs(r.points) for r in poly.rings] for poly in self.polygons]
 
+    def outlines(self) -> list[Outline]:
+        """Each polygon's outer ring as an Outline (its first point not repeated): the parts a robot may end in, as
+        a reservation carries them."""
+        return [Outline(poly.rings[0].points[:-1]) for poly in self.polygons]
+
 
 class GraspReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """Optimal base pose p* and region R*: c = C~(p*), c_star = max C~ on the plateau, R(L), alpha, branch

@@ -14,6 +14,7 @@ from services.kb.vocabulary import ROBOT_NAME
 from shared.errors import DomainError
 from shared.geometry import Outline, Point2
 from shared.messages import kb as m
+from shared.outlines import BadOutline
 from shared.testing import rpc_client, running_router, running_service
 
 
@@ -69,6 +70,13 @@ def test_a_robot_may_not_reserve_a_region_within_the_margin_of_anothers(kb: Know
     assert robots["r2"].reserved == [square] and robots["r2"].margin == 0.9 and "r1" not in robots
     kb.update(m.Reserve([]), "r2")  # r2 is done there
     assert {r.name: r for r in kb.robots().robots}["r2"].reserved == []
+
+
+def test_a_reserved_outline_that_is_no_polygon_is_refused_naming_the_robot(kb: KnowledgeBase) -> None:
+    before = kb.version
+    with pytest.raises(BadOutline, match="robot r1 reserves: outline 1 of 1 is no polygon"):
+        kb.update(m.Reserve([Outline([Point2(0.0, 0.0), Point2(1.0, 1.0)])], 0.9), "r1")
+    assert kb.version == before
 
 
 def test_robots_over_the_service(tmp_path: Path) -> None:
