@@ -27,8 +27,8 @@ import shapely
 
 from harness.fetch_trials import Trial, altitude, clutter_boxes, error_budget, place, scan_poses, scene, sim_profile
 from services.grounding.grasp import GraspGrounding, ground_grasp
-from services.grounding.obstacles import Capsule, Obstacles
-from services.grounding.reserved import reserved_box
+from services.grounding.obstacles import Capsule, Obstacles, Patch
+from services.grounding.reserved import region_patches
 from services.sim.errors import SimFailure
 from services.sim.estimate import HAND_OVER, fetch_s
 from services.sim.fleet import CLEARANCE, NEAR_MISS, Body, Fleet, Track, closest_approaches
@@ -225,9 +225,9 @@ class Run:
     def obstacles(self, name: str, at: float) -> Obstacles:
         """The map's obstacles plus the other robots' reserved regions and where they stand at sim time `at`."""
         env = scene(ENV).env
-        boxes = [f.box() for f in env.furniture] + [reserved_box(n, r, MARGIN) for n, r in self.reserved.items() if n != name]
-        bodies = [Capsule(f"robot {t.name}", t.position(at), t.position(at), MARGIN) for t in self.fleet.others(name)]
-        return Obstacles(boxes, env.cylinders, env.walls, bodies)
+        bodies: list[Capsule | Patch] = [Capsule(f"robot {t.name}", t.position(at), t.position(at), MARGIN) for t in self.fleet.others(name)]
+        bodies += [patch for n, r in self.reserved.items() if n != name for patch in region_patches(n, r, MARGIN)]
+        return Obstacles([f.box() for f in env.furniture], env.cylinders, env.walls, bodies)
 
     def fetch(self, body: Body, task: Task) -> Step:
         """One fetch by one robot, as the coordinator runs it: scan for the object, ground its grasp region among

@@ -8,6 +8,7 @@ where its drives (or localisations) leave it is told to the KB for the others'."
 from __future__ import annotations
 
 import contextlib
+import functools
 import threading
 from collections.abc import Callable
 from typing import Any, TypeVar
@@ -62,7 +63,9 @@ class Link:
             reply: Any
             if self.reservations is not None and (service, method) == ("grounding-grasp", "ground"):
                 assert isinstance(request, GraspRequest)
-                reply = self.reservations.ground(request, lambda req: _preemptible_call(self.client, ctx, service, method, req, GraspReply))
+                reply = self.reservations.ground(request, lambda req: _preemptible_call(self.client, ctx, service, method, req, GraspReply),
+                                                 functools.partial(_pause, ctx),
+                                                 lambda why: self.journal.step(ctx.path, "fleet.wait", why, "", None))
             else:
                 reply = _preemptible_call(self.client, ctx, service, method, request, reply_type, not watched,
                                           (lambda: self._check_world(ctx, gone=True)) if watched else None)
@@ -87,6 +90,12 @@ class Link:
             self.journal.interruption = f"{why} {self.journal.where()}"
             self.monitor.interrupt(why)
             raise Preempted(ctx.path)
+
+
+def _pause(ctx: Context, seconds: float) -> None:
+    """Wait `seconds` for the state `ctx`; Preempted if it is stopped meanwhile."""
+    if ctx.wait(seconds):
+        raise Preempted(ctx.path)
 
 
 def _preemptible_call(client: Client, ctx: Context, service: str, method: str, request: msgspec.Struct,

@@ -2,7 +2,9 @@
 others are heading and where they stand (kb/robots) and grounds with those regions and bodies as obstacles; it
 tells the KB where it stands after each of its own drives. The region it gets it then reserves
 (kb/update, Reserve), which the KB refuses while it comes too near another's (two coordinators grounding at once:
-it grounds again with the newcomer's region); at the task's end it releases it. The region round the user it hands
+it grounds again with the newcomer's region); at the task's end it releases it. When the regions the others are
+heading for leave it only a compromise (p* below R(L), bounded by their regions: next to the furniture, say), it
+waits, holding nothing, for them to move on and grounds again, up to GRASP_ROOM_PATIENCE_S. The region round the user it hands
 over in is shared out the same way: the part the others' regions leave it, reserved before it drives there."""
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import shapely
 from shared.fleet_margin import margin
 from shared.geometry import Outline, Point2
 from shared.messages import kb
-from shared.messages.grounding import GraspReply, GraspRequest, MultiPolygon, Reserved, Standing
+from shared.messages.grounding import RESERVED_BY, STANDING_ROBOT, GraspReply, GraspRequest, MultiPolygon, Reserved, Standing
 from shared.outlines import outlines_region
 from shared.profile import load_profile
 from shared.rpc import Client, RpcError
@@ -24,6 +26,10 @@ from shared.rpc import Client, RpcError
 GROUND_TRIES = 3
 """How often a grounding whose region another robot took meanwhile is made again."""
 KB_TIMEOUT_S = 10.0
+GRASP_ROOM_WAIT_S = 1.0
+"""How long a robot the others' regions leave only a compromise waits before it looks at the KB again."""
+GRASP_ROOM_PATIENCE_S = 120.0
+"""How long it waits in all before it takes the compromise (about a grasp and its drives, for the robot there)."""
 MIN_ROOM_M2 = 0.01
 """A part of the hand-over region smaller than this is no room to stand in (the bench's rule)."""
 log = logging.getLogger(__name__)
@@ -52,15 +58,29 @@ class Reservations:
         except RpcError as exc:
             log.warning("robot %s: the KB was not told where it stands: %s", self.robot, exc)
 
-    def ground(self, request: GraspRequest, ground: Callable[[GraspRequest], GraspReply]) -> GraspReply:
+    def ground(self, request: GraspRequest, ground: Callable[[GraspRequest], GraspReply],
+               pause: Callable[[float], None], note: Callable[[str], None]) -> GraspReply:
         """Ground `request` (by `ground`) with the others' regions and bodies as obstacles and reserve the region got; when
         another robot reserved a region too near it meanwhile, ground again with that one (up to GROUND_TRIES).
-        The margin kept is two bases of the request's profile and the fleet's clearance (the KB does not know the
-        others' profiles)."""
+        When their regions leave only a compromise, wait (by `pause`, which raises if the task is stopped) for them
+        to change and ground again, up to GRASP_ROOM_PATIENCE_S, and `note` the wait. The margin kept is two bases of the request's
+        profile and the fleet's clearance (the KB does not know the others' profiles)."""
         keep = margin(load_profile(request.profile), load_profile(request.profile))
-        attempt = 1
+        attempt, waited = 1, 0.0
         while True:
-            reply = ground(self.others(request, keep))
+            asked = self.others(request, keep)
+            reply = ground(asked)
+            if movers := crowded_by(reply, asked):
+                why = f"robots {', '.join(movers)} left only a compromise by {', '.join(reply.bounded_by)} (c = {reply.c:.2f} < R(L) = {reply.RL:.2f})"
+                self.release()  # holding nothing meanwhile, so that the others never wait for it in turn
+                began = waited
+                while crowded_by(reply, asked) and waited < GRASP_ROOM_PATIENCE_S:
+                    pause(GRASP_ROOM_WAIT_S)
+                    waited += GRASP_ROOM_WAIT_S
+                    fresh = self.others(request, keep)
+                    if (fresh.reserved, fresh.standing) != (asked.reserved, asked.standing):
+                        asked, reply = fresh, ground(fresh)
+                note(f"waited {waited - began:.0f} s: {why}" + ("" if not crowded_by(reply, asked) else "; took it at the patience's end"))
             try:
                 self.hold(reply.region, keep)
                 return reply
@@ -106,3 +126,14 @@ class Reservations:
             self.client.call("kb", "update", kb.UpdateRequest(kb.Reserve([]), self.robot), kb.UpdateReply, KB_TIMEOUT_S)
         except RpcError as exc:
             log.warning("robot %s: its reserved region was not released: %s", self.robot, exc)
+
+
+def crowded_by(reply: GraspReply, asked: GraspRequest) -> list[str]:
+    """The robots that bound `reply` to a compromise (p* below R(L), branch 2) and will move on: those whose reserved
+    region bounds it, or whose body does while they are heading elsewhere (`asked`'s reserved regions; each releases
+    its region once it is done there). A robot standing idle is no reason to wait."""
+    if reply.branch != 2:
+        return []
+    heading = {r.robot for r in asked.reserved}
+    return sorted({b.removeprefix(RESERVED_BY) for b in reply.bounded_by if b.startswith(RESERVED_BY)}
+                  | {b.removeprefix(STANDING_ROBOT) for b in reply.bounded_by if b.startswith(STANDING_ROBOT) and b.removeprefix(STANDING_ROBOT) in heading})

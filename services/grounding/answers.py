@@ -11,9 +11,9 @@ from shapely.geometry.base import BaseGeometry
 from services.grounding.clutter import FailedFrom
 from services.grounding.errors import BadScene
 from services.grounding.grasp import ground_grasp, reach_check
-from services.grounding.obstacles import Obstacles
+from services.grounding.obstacles import Capsule, Obstacles, Patch
 from services.grounding.people import person_capsules
-from services.grounding.reserved import reserved_boxes, standing_discs
+from services.grounding.reserved import reserved_patches, standing_discs
 from services.grounding.scan import scan_plan
 from services.grounding.validation import check_errors, check_finite, check_obstacles
 from shared.geometry import Point2, Pose2D
@@ -48,9 +48,9 @@ def answer_grasp(req: GraspRequest) -> GraspReply:
     e = check_errors(req.e_nav, req.e_obj)
     profile = load_profile(req.profile)
     check_obstacles(req.clutter, [], [])
-    furniture = [*req.furniture, *reserved_boxes(req.reserved)]  # where the fleet's other robots are heading
-    bodies = [*person_capsules(req.people, req.arrive_s), *standing_discs(req.standing)]  # and where they stand
-    obstacles = Obstacles(furniture, req.cylinders, req.walls, bodies)
+    bodies: list[Capsule | Patch] = [*person_capsules(req.people, req.arrive_s), *standing_discs(req.standing),
+                                     *reserved_patches(req.reserved)]  # where the fleet's robots stand and are heading
+    obstacles = Obstacles(req.furniture, req.cylinders, req.walls, bodies)
     g = ground_grasp(req.object, req.robot, obstacles, profile, e, req.clutter, req.object_yaw,
                      failed=[FailedFrom(f.grasp_type, f.bearing_deg) for f in req.failed], sweep=req.sweep)
     p, r = g.pose, g.region

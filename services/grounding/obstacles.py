@@ -2,7 +2,8 @@
 
 Every obstacle is a convex core plus a radius: a box is its footprint (4 corners, radius 0), a cylinder
 its centre (1 point, radius r), a moving person the segment they may sweep (2 points, radius r; people.py),
-a wall its segment (2 points, radius 0). Distances are exact. A footprint
+a region another robot may stand anywhere in a convex piece of it grown by the margin (3+ points, radius r;
+reserved.py), a wall its segment (2 points, radius 0). Distances are exact. A footprint
 grown by g is built directly as the Minkowski sum of the core with a disc: exact straight edges and
 arcs replaced by tangent segments, so the polygon contains the true grown shape and every polygon cut
 set lies inside the true one.
@@ -84,11 +85,25 @@ class Capsule:
         return (self.a,) if math.dist(self.a, self.b) < 1e-9 else (self.a, self.b)
 
 
+@dataclass(frozen=True)
+class Patch:
+    """A convex piece of an area grown by r: its corners counter-clockwise, none collinear (a piece of a region
+    another robot may stand anywhere in; reserved.py)."""
+
+    name: str
+    corners: tuple[tuple[float, float], ...]
+    r: float
+
+    def core(self) -> tuple[tuple[float, float], ...]:
+        """Its core: the piece's corners."""
+        return self.corners
+
+
 class Obstacles:
     """The obstacles of a scene, spatially indexed, with exact clearances and grown footprints."""
 
     def __init__(self, boxes: Sequence[Box], cylinders: Sequence[Cylinder] = (), walls: Sequence[Wall] = (),
-                 moving: Sequence[Capsule] = ()) -> None:
+                 moving: Sequence[Capsule | Patch] = ()) -> None:
         self.names: list[str] = [b.name for b in boxes]
         self.names += [f"cylinder{i}" for i in range(len(cylinders))]
         self.names += [c.name for c in moving]
@@ -103,7 +118,8 @@ class Obstacles:
         self.cores = np.concatenate([  # built in bulk: one call per kind
             shapely.polygons(np.array(corners).reshape(-1, 4, 2)),
             shapely.points(np.array(centres).reshape(-1, 2)),
-            np.array([shapely.Point(s[0]) if len(s) == 1 else shapely.LineString(s) for s in sweeps], dtype=object),
+            np.array([shapely.Point(s[0]) if len(s) == 1 else shapely.LineString(s) if len(s) == 2 else shapely.Polygon(s)
+                      for s in sweeps], dtype=object),
             shapely.linestrings(np.array(segments).reshape(-1, 2, 2)),
         ])
         self.radii = np.array([0.0] * len(boxes) + [c.r for c in cylinders] + [c.r for c in moving] + [0.0] * len(walls))
@@ -140,7 +156,8 @@ class Obstacles:
 
     def distances(self, xs: np.ndarray, ys: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """Per obstacle of `idx` (a row each, in order), each point's distance to its footprint: 0 inside a box's,
-        below 0 inside a disc's or a capsule's (the core's distance less the radius: convex in the point either way)."""
+        below 0 inside a disc's, a capsule's or a patch's (the core's distance less the radius, the core's distance 0
+        inside it: convex in the point either way)."""
         a, u, length2, first, radii, box = self._edges_of(idx)
         px, py = xs[None, :] - a[:, :1], ys[None, :] - a[:, 1:]
         f = np.clip((px * u[:, :1] + py * u[:, 1:]) / length2, 0.0, 1.0)
@@ -149,7 +166,7 @@ class Obstacles:
         if box.any():
             cross = u[:, :1] * py - u[:, 1:] * px
             inside = np.logical_and.reduceat(cross >= 0, first, axis=0) | np.logical_and.reduceat(cross <= 0, first, axis=0)
-            gap[box] = np.where(inside[box], 0.0, gap[box])
+            gap[box] = np.where(inside[box], -radii[box], gap[box])
         return gap
 
     def _edges_of(self, idx: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -165,7 +182,7 @@ class Obstacles:
             a, u, owner = a[pick], u[pick], owner[pick]
             length2 = np.maximum((u * u).sum(axis=1), 1e-300)[:, None]
             first = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])  # owners come in runs, in order
-            box = np.diff(np.r_[first, len(owner)]) > 2  # a box: inside when on the inner side of every edge
+            box = np.diff(np.r_[first, len(owner)]) > 2  # a box or patch: inside when on the inner side of every edge
             self._edges[key] = (a, u, length2, first, self.radii[owner[first]][:, None], box)
         return self._edges[key]
 

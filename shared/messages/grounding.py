@@ -37,6 +37,12 @@ class FailedGrasp(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True
     bearing_deg: float
 
 
+RESERVED_BY = "reserved by "
+"""How a grasp reply's bounded_by names another robot's reserved region: "reserved by r2"."""
+STANDING_ROBOT = "robot "
+"""How it names another robot standing still: "robot r2"."""
+
+
 class Reserved(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
     """A region another robot of the fleet is heading for (its parts' outlines): it may stand anywhere in it, so a
     base centre keeps `margin` from it (both bodies' radii and the clearance between them; services/grounding/reserved.py)."""

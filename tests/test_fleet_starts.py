@@ -1,0 +1,65 @@
+"""Two fleet robots of one live world (`srs up --robots r1,r2`) started at the same instant for two objects side by
+side on a small table (ipa-kitchen's Table0): the first to reserve leaves the second only a compromise next to the
+table (where its goal once collided with the table and the fetch failed), so the second waits, holding nothing,
+until the first has moved on, then grounds again. Both fetches succeed, round after round, and neither heads for
+a compromise."""
+
+from __future__ import annotations
+
+import msgspec
+import pytest
+
+from shared.environment import Scenario, load_environment
+from shared.geometry import Pose2D
+from shared.launcher.registry import DEFAULT_REGISTRY
+from shared.messages.coordinator import StartReply, StartRequest, TaskRequest, TaskStatus
+from shared.messages.grounding import RESERVED_BY, STANDING_ROBOT, GraspReply
+from shared.rpc import Client
+from shared.testing import free_port, rpc_client, stop_process, until
+from tests.netns import spawn
+from tests.test_fleet import ROBOTS, SERVER_SIDE, _alive, _srs
+
+ROUNDS = 3
+PACE = 5.0
+KITCHEN = load_environment("ipa-kitchen")
+MILK = next(o for o in KITCHEN.objects if o.name == "MilkBox0")
+OTHER = msgspec.structs.replace(MILK, name="MilkBox9", x=MILK.x + 0.25)  # beside it, by the same edge of Table0
+SIDE_BY_SIDE = Scenario("two-milks-on-table0", KITCHEN.name, Pose2D(0.0, 0.0, 0.0), [MILK, OTHER], belief=[MILK, OTHER])
+FETCHES = {"r1": MILK.name, "r2": OTHER.name}
+
+
+@pytest.mark.timeout(1500)  # six fetches in one paced world on a shared machine
+def test_two_fetches_started_at_once_by_one_table_both_succeed_round_after_round(tmp_path):
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    registry = tmp_path / "services.toml"  # the product's services, the sim driving at PACE times real time
+    registry.write_text(DEFAULT_REGISTRY.read_text().replace("one_for_fleet = true\n", f"one_for_fleet = true\noptions = {{ pace = {PACE} }}\n"))
+    up = spawn(_srs("up", "--robots", ",".join(ROBOTS), "--listen", endpoint, "--data-root", str(tmp_path), "--registry", str(registry)),
+               tmp_path / "up.out")
+    try:
+        wanted = SERVER_SIDE | {f"{s}/{r}" for s in ("sim", "coordinator") for r in ROBOTS}
+        until(lambda: _alive(endpoint) >= wanted, 300, "both robots' services", every=1.0)
+        waits = []
+        with rpc_client(endpoint) as client:
+            for round_ in range(ROUNDS):
+                tasks = {r: client.call(f"coordinator/{r}", "start", StartRequest(obj, inline=SIDE_BY_SIDE), StartReply).task_id
+                         for r, obj in FETCHES.items()}  # back to back: both ground before either reserves
+                for r, task in tasks.items():
+                    status = _status(client, r, task)
+                    result = status.result
+                    assert result is not None and result.outcome == "succeeded", (round_, r, status)
+                    assert result.groundings and not any(_compromise(g) for g in result.groundings), (round_, r, result.groundings)
+                    waits += [s.detail for s in status.steps if s.call == "fleet.wait"]
+        assert any(f"robots {r} left only a compromise" in w for w in waits for r in ROBOTS), waits  # the case came up
+    finally:
+        stop_process(up, timeout=60)
+
+
+def _status(client: Client, robot: str, task: str) -> TaskStatus:
+    """The task's status once it has a result."""
+    return until(lambda: (s := client.call(f"coordinator/{robot}", "status", TaskRequest(task), TaskStatus, timeout=30)).result and s,
+                 600, f"{robot}'s fetch")
+
+
+def _compromise(reply: GraspReply) -> bool:
+    """p* below R(L) (branch 2) where another robot, its region or its body, bounds the region."""
+    return reply.branch == 2 and any(b.startswith((RESERVED_BY, STANDING_ROBOT)) for b in reply.bounded_by)
