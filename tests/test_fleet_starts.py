@@ -11,16 +11,14 @@ import pytest
 
 from shared.environment import Scenario, load_environment
 from shared.geometry import Pose2D
-from shared.launcher.registry import DEFAULT_REGISTRY
 from shared.messages.coordinator import StartReply, StartRequest, TaskRequest, TaskStatus
 from shared.messages.grounding import RESERVED_BY, STANDING_ROBOT, GraspReply
 from shared.rpc import Client
 from shared.testing import free_port, rpc_client, stop_process, until
-from tests.netns import spawn
-from tests.test_fleet import ROBOTS, SERVER_SIDE, _alive, _srs
+from tests.test_fleet import ROBOTS, SERVER_SIDE, _alive
+from tests.test_fleet_world import paced_fleet
 
 ROUNDS = 3
-PACE = 5.0
 KITCHEN = load_environment("ipa-kitchen")
 MILK = next(o for o in KITCHEN.objects if o.name == "MilkBox0")
 OTHER = msgspec.structs.replace(MILK, name="MilkBox9", x=MILK.x + 0.25)  # beside it, by the same edge of Table0
@@ -31,10 +29,7 @@ FETCHES = {"r1": MILK.name, "r2": OTHER.name}
 @pytest.mark.timeout(1500)  # six fetches in one paced world on a shared machine
 def test_two_fetches_started_at_once_by_one_table_both_succeed_round_after_round(tmp_path):
     endpoint = f"tcp/127.0.0.1:{free_port()}"
-    registry = tmp_path / "services.toml"  # the product's services, the sim driving at PACE times real time
-    registry.write_text(DEFAULT_REGISTRY.read_text().replace("one_for_fleet = true\n", f"one_for_fleet = true\noptions = {{ pace = {PACE} }}\n"))
-    up = spawn(_srs("up", "--robots", ",".join(ROBOTS), "--listen", endpoint, "--data-root", str(tmp_path), "--registry", str(registry)),
-               tmp_path / "up.out")
+    up = paced_fleet(tmp_path, endpoint)
     try:
         wanted = SERVER_SIDE | {f"{s}/{r}" for s in ("sim", "coordinator") for r in ROBOTS}
         until(lambda: _alive(endpoint) >= wanted, 300, "both robots' services", every=1.0)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import subprocess
 import threading
+from pathlib import Path
 
 import msgspec
 
@@ -56,12 +57,17 @@ def _state(client: Client, robot: str) -> SimState:
     return client.call(f"sim/{robot}", "state", StateRequest(), SimState, timeout=60)
 
 
+def paced_fleet(tmp_path: Path, endpoint: str, pace: float = PACE) -> subprocess.Popen:
+    """`srs up --robots r1,r2` listening on `endpoint`, its one sim driving at `pace` times real time."""
+    registry = tmp_path / "services.toml"  # the product's services, the sim paced
+    registry.write_text(DEFAULT_REGISTRY.read_text().replace("one_for_fleet = true\n", f"one_for_fleet = true\noptions = {{ pace = {pace} }}\n"))
+    return spawn(_srs("up", "--robots", ",".join(ROBOTS), "--listen", endpoint, "--data-root", str(tmp_path), "--registry", str(registry)),
+                 tmp_path / "up.out")
+
+
 def test_two_robots_in_one_live_world_fetch_at_once_park_and_share_people(tmp_path):
     endpoint = f"tcp/127.0.0.1:{free_port()}"
-    registry = tmp_path / "services.toml"  # the product's services, the sim driving at PACE times real time
-    registry.write_text(DEFAULT_REGISTRY.read_text().replace("one_for_fleet = true\n", f"one_for_fleet = true\noptions = {{ pace = {PACE} }}\n"))
-    up = spawn(_srs("up", "--robots", ",".join(ROBOTS), "--listen", endpoint, "--data-root", str(tmp_path), "--registry", str(registry)),
-               tmp_path / "up.out")
+    up = paced_fleet(tmp_path, endpoint)
     states: dict[str, list[SimState]] = {r: [] for r in ROBOTS}
     lock = threading.Lock()
     decode = msgspec.json.Decoder(SimState).decode
