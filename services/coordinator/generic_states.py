@@ -21,6 +21,7 @@ from services.coordinator.outcomes import (
     FAILED_GRASPS,
     FOUND,
     GRASP_ATTEMPTS,
+    IN_THE_WAY,
     NOT_SEEN,
     PARKING,
     REACHABLE,
@@ -334,13 +335,21 @@ class Navigate(CallState[sim.NavigateRequest, sim.NavigateReply]):
 
 
 class NavigateToScanPose(Navigate):
-    """Drive to the scan pose in hand."""
+    """Drive to the scan pose in hand; another robot of the fleet in the way past the simulator's patience is
+    IN_THE_WAY, noted in `in_the_way` (its name, as the simulator gives it, and the scan pose), not a failure."""
 
-    def __init__(self, link: Link) -> None:
-        super().__init__(link, input_keys=("scan_pose",))
+    def __init__(self, link: Link, in_the_way: list[tuple[str, Pose2D]]) -> None:
+        super().__init__(link, outcomes=(SUCCEEDED, FAILED, IN_THE_WAY), input_keys=("scan_pose",))
+        self.in_the_way = in_the_way
 
     def request(self, ud: UserDataView) -> sim.NavigateRequest:
         return sim.NavigateRequest(pose=ud["scan_pose"])
+
+    def keep(self, ud: UserDataView, reply: sim.NavigateReply) -> str:
+        if reply.outcome == "blocked_by_robot":
+            self.in_the_way.append((reply.blocked_by, ud["scan_pose"]))
+            return IN_THE_WAY
+        return super().keep(ud, reply)
 
 
 class NavigateToGrasp(Navigate):

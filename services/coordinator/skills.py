@@ -8,7 +8,7 @@ import math
 
 import shapely
 
-from services.coordinator.calls import Link
+from services.coordinator.calls import Link, Preempted
 from services.coordinator.generic_states import (
     CheckReach,
     Deliver,
@@ -24,6 +24,7 @@ from services.coordinator.generic_states import (
     PutOnTray,
     SensePeople,
     TellKb,
+    fmt_pose,
     hand_over_room,
 )
 from services.coordinator.outcomes import (
@@ -35,6 +36,7 @@ from services.coordinator.outcomes import (
     FOUND,
     GIVE_UP,
     GRASP_ATTEMPTS,
+    IN_THE_WAY,
     NOT_FOUND,
     NOT_SEEN,
     REACHABLE,
@@ -53,7 +55,7 @@ from services.coordinator.statemachine import (
 )
 from shared.geometry import Point2, Point3D, Pose2D
 from shared.messages import grounding as g
-from shared.messages import kb
+from shared.messages import kb, sim
 from shared.messages.coordinator import StartRequest
 from shared.rpc import RpcError
 
@@ -74,12 +76,47 @@ def failed_from(grasp_type: str, base: Pose2D, obj: Point3D) -> g.FailedGrasp:
     return g.FailedGrasp(grasp_type, math.degrees(math.atan2(base.y - obj.y, base.x - obj.x)))  # type: ignore[arg-type]
 
 
+SCAN_WAIT_S = 10.0
+"""How long a fleet robot another kept from some scan poses waits before it scans the workspace again."""
+SCAN_WAITS = 2
+"""How often it waits and scans again before its task fails naming the robot in the way."""
+
+
 def search(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMachine:
     """move(base, near, workspace_of(Obj)) and search(Obj): ground the scan poses, then move and look pose by
-    pose until the object is seen; tell the KB where it is (SUCCEEDED) or that it is not there (NOT_FOUND)."""
+    pose until the object is seen; tell the KB where it is (SUCCEEDED) or that it is not there (NOT_FOUND). A
+    scan pose another robot of the fleet keeps the base from is passed over; when the object is not seen from the
+    others, the workspace was not searched: wait for that robot and scan again (SCAN_WAITS times), then fail
+    naming it and where it stands, the KB told nothing."""
     seen = ("detection", "clutter", "object_yaw", SIGHTINGS)
+    in_the_way: list[tuple[str, Pose2D]] = []
+    waits = [0]
+
+    def unseen(ud: UserDataView, ctx: Context) -> str:
+        """Not seen from any pose reached: not there (NOT_FOUND) if every pose was reached; else scan again after
+        a wait (AGAIN), or fail naming the robot in the way (FAILED)."""
+        if not in_the_way:
+            return NOT_FOUND
+        if waits[0] < SCAN_WAITS:
+            waits[0] += 1
+            in_the_way.clear()
+            return PREEMPTED if ctx.wait(SCAN_WAIT_S) else AGAIN
+        robot, pose = in_the_way[-1]
+        try:
+            bodies = link.call(ctx, "sim", "state", sim.StateRequest(), sim.SimState, f"where {robot} stands").robots
+        except Preempted:
+            return PREEMPTED
+        except RpcError:
+            bodies = []
+        stands = next((b.pose for b in bodies if f"robot {b.name}" == robot), None)  # the simulator names it so
+        at = "" if stands is None else f", standing at ({stands.x:.2f}, {stands.y:.2f}),"
+        link.journal.fail(f"{robot} of the fleet{at} kept the base from {len(in_the_way)} of the {len(ud['scan_poses'])} scan poses "
+                          f"of {workspace} (last {fmt_pose(pose)}) after {waits[0]} waits of {SCAN_WAIT_S:g} s; {obj} not seen "
+                          "from the others, so not reported missing")
+        return FAILED
+
     look = StateMachine(outcomes=(FOUND, NOT_SEEN, FAILED), input_keys=("scan_pose",), output_keys=seen)
-    look.add("MOVE", NavigateToScanPose(link), {SUCCEEDED: "AT_WORKSPACE", FAILED: NOT_SEEN})
+    look.add("MOVE", NavigateToScanPose(link, in_the_way), {SUCCEEDED: "AT_WORKSPACE", FAILED: NOT_SEEN, IN_THE_WAY: NOT_SEEN})
     look.add("AT_WORKSPACE", TellKb(link, lambda ud: kb.Moved(workspace)), {SUCCEEDED: "DETECT"})
     look.add("DETECT", Detect(link, obj))
     scan = Iterator(outcomes=(FOUND, EXHAUSTED, FAILED), items_key="scan_poses", item_key="scan_pose", body=look,
@@ -93,7 +130,9 @@ def search(link: Link, obj: str, workspace: str, config: StartRequest) -> StateM
     sm = StateMachine(outcomes=(SUCCEEDED, NOT_FOUND, FAILED), output_keys=seen)
     sm.add("LOCALISE", Localise(link), {SUCCEEDED: "GROUND_SCAN_POSES"})
     sm.add("GROUND_SCAN_POSES", GroundScan(link, obj, workspace, config.profile), {SUCCEEDED: "SCAN"})
-    sm.add("SCAN", scan, {FOUND: "FOUND", EXHAUSTED: "TELL_NOT_FOUND"})
+    sm.add("SCAN", scan, {FOUND: "FOUND", EXHAUSTED: "UNSEEN"})
+    sm.add("UNSEEN", FunctionState(unseen, (NOT_FOUND, AGAIN, FAILED), input_keys=("scan_poses",)),
+           {NOT_FOUND: "TELL_NOT_FOUND", AGAIN: "LOCALISE"})
     sm.add("FOUND", FunctionState(found_from, (SUCCEEDED,), input_keys=("scan_pose",)), {SUCCEEDED: "TELL_DETECTED"})
     sm.add("TELL_DETECTED", tell_detected(link, obj, workspace))
     sm.add("TELL_NOT_FOUND", TellKb(link, lambda ud: kb.NotFound(obj, workspace)), {SUCCEEDED: NOT_FOUND})
