@@ -78,6 +78,10 @@ def test_a_coordinator_stopped_cleanly_leaves_its_task_to_its_successor(system: 
     assert done.steps[last].call == "sim.stop"  # the stopping coordinator stopped the base, then left
     calls = [s.call for s in done.steps[last + 1:]]
     assert calls[0] == "planner.plan" and "sim.navigate" in calls and calls[-1] == "kb.update", calls
+    shown = subprocess.run([sys.executable, "-m", "shared.cli", "status", "--connect", system.endpoint, "--service", "coordinator"],
+                           capture_output=True, text=True, timeout=60, env={**os.environ, "COLUMNS": "400"})
+    assert f"coordinator: task {row.task_id} succeeded (MilkBox0), taken up after: the coordinator stopped after step {last} (" \
+        in shown.stdout, shown.stdout
 
 
 def test_a_paused_task_stays_paused_across_a_clean_stop_and_a_cancel_stays_a_cancel(system: System) -> None:

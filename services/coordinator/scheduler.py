@@ -232,6 +232,19 @@ class Scheduler:
         task.resume()
         return task.status()
 
+    def health(self) -> dict[str, str]:
+        """For `srs status`: the robot's latest task, and whether it was taken up after a stop or crash (or a
+        simulator restart) under it, or ended interrupted."""
+        if (task := self.current) is None:
+            return {}
+        s = task.status()
+        line = f"{s.task_id} {s.state} ({s.obj})"
+        if s.state == "interrupted" and s.result is not None:
+            line += f": {s.result.reason}"
+        elif s.interrupted:
+            line += f", taken up after: {s.interrupted}"
+        return {"task": line}
+
     def close(self) -> None:
         """The service is stopping: suspend the running task (saved interrupted with its last step, its drive
         stopped) for the next coordinator to take up, as after a crash; the queued ones stay queued on disk."""

@@ -38,6 +38,7 @@ def build(ctx: ServiceContext) -> None:
         ctx.publish("viz/log", event_log(event, now), now)
 
     scheduler = Scheduler(ctx.client, publish, TaskStore(ctx.data_dir / "tasks", KEPT_TASKS))
+    ctx.health_extra = scheduler.health  # srs status shows its task
     ctx.on_stop(scheduler.close)  # before its token goes: the running task left for the next coordinator
     ctx.server.add("start", StartRequest, StartReply, scheduler.start, max_bytes=MAX_REQUEST_BYTES)  # an inline scenario
     ctx.server.add("status", TaskRequest, TaskStatus, scheduler.status, idempotent=True)

@@ -69,4 +69,8 @@ def render(report: dict[str, Any]) -> None:
         t.add_row(n, "yes" if n in report["alive"] or n in instances else "[red]no[/red]", str(h.get("pid", p.get("pid", ""))),
                   f"{h['uptime_s']:.1f} s" if "uptime_s" in h else "", str(p.get("restarts", "")),
                   str(h.get("records_sent", "")), str(dropped))
-    Console().print(t)
+    console = Console()
+    console.print(t)
+    for n in names:  # a coordinator's task: running, taken up after a stop or crash under it, or interrupted
+        if task := (report["health"].get(n, {}).get("extra") or {}).get("task"):
+            console.print(f"{n}: task {task}", highlight=False)
