@@ -186,10 +186,13 @@ def test_two_paced_robots_head_on_through_a_door_too_narrow_to_pass_take_turns()
 
 def test_people_are_the_worlds_whichever_robot_started_them(live):
     r1, r2 = live.bodies["r1"].sim, live.bodies["r2"].sim
-    r1.wait(30.0)  # the robots' clocks differ: each sees the person at its own
+    r1.wait(30.0)  # r2, idle meanwhile, joins the world's one clock at its next call
     assert r2.navigate(m.NavigateRequest(pose=Pose2D(3.25, 5.25, 0.0))).closest_person is None  # r1 is no person
-    r1.walk_human(m.HumanWalkRequest([Point2(4.6, 5.75), Point2(4.6, 4.75)], 0.3))  # across r2's way through the hall
+    r1.walk_human(m.HumanWalkRequest([Point2(4.6, 5.75), Point2(4.6, 4.75)], 0.3))  # across r2's way, at the world's now
     assert [p.name for p in r2.sense_human().people] == ["person"] and r2.state().human is not None
+    r1.wait(2.0)  # the person walks on by r1's clock; r2, idle, sees them there too: one clock
+    seen = r1.state().human, r2.state().human
+    assert seen[0][1] < 5.75 - 0.2 and seen[1] == pytest.approx(seen[0]), seen
     reply = r2.navigate(m.NavigateRequest(pose=Pose2D(6.0, 5.25, 0.0)))
     assert reply.outcome == "arrived" and reply.closest_person is not None and reply.closest_person >= 0.5 - 1e-6, reply
     live.reset_one("r1", m.ResetRequest(inline=SALFORD))  # the world back as the scenario has it: nobody
