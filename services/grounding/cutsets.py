@@ -137,6 +137,13 @@ class CutSets:
             return area
         return area.difference(self.excluded(grow))
 
+    def cut_inside(self, area: BaseGeometry, grow: float) -> BaseGeometry:
+        """`area` ∩ C_lambda for lambda = grow / d_max, the footprints grown only within the bounding box of `area` (which
+        must lie in the support ring): for a small area, fewer and smaller polygons than excluded() keeps."""
+        if len(self.idx) == 0 or area.is_empty:
+            return area
+        return area.difference(self.growth.grown(grow, area.bounds, self.gaps <= grow))
+
     def hiding(self, area: BaseGeometry) -> list[str]:
         """Names of the walls that hide part of `area` from the object."""
         if self.domain is None:

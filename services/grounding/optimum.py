@@ -71,11 +71,17 @@ class CutLevels:
     of a polygon, so no point of A, nor of S(t') within it, is that far from every footprint); and S(t') is not
     empty for t' below SHRINK D(v) - (1 - SHRINK) r_max at a vertex v of A (D = min_i D_i, r_max the largest core
     radius): the polygons grown by t' lie within (r_i + t') / SHRINK of their cores (obstacles.offset_template), so
-    v, in the ring, lies outside all of them. MARGIN keeps both clear of rounding."""
+    v, in the ring, lies outside all of them. MARGIN keeps both clear of rounding.
+
+    The grown polygons are nested (a core plus a polygon scaled by r_i + t), so S(t') for t' above a level known
+    non-empty is that level's polygon less the footprints grown by t': a smaller polygon, among the footprints that
+    reach its bounding box, than the whole ring."""
 
     def __init__(self, cuts: CutSets, ring: BaseGeometry) -> None:
         self.cuts, self.ring = cuts, ring
         self.below, self.above = -math.inf, math.inf
+        self.highest: tuple[float, BaseGeometry] | None = None
+        """The highest level known non-empty and its polygon."""
         self.r_max = float(cuts.obstacles.radii[cuts.idx].max())
         self._seed()
 
@@ -95,9 +101,12 @@ class CutLevels:
             return False
         if t > self.above:
             return True
-        area = self.cuts.cut(self.ring, t)
+        if self.highest is not None and t <= self.highest[0]:
+            return False
+        area = self.cuts.cut(self.ring, t) if self.highest is None else self.cuts.cut_inside(self.highest[1], t)
         if area.is_empty:
             return True
+        self.highest = (t, area)
         self._learn(area)
         return False
 
