@@ -64,6 +64,11 @@ FAILED_HALF_WIDTH_DEG = 12.0
 base's own error (5 cm at 0.8 m, 3.6 deg) lies inside it."""
 
 
+_BEARINGS = np.arange(0.0, 360.0, BEARING_STEP_DEG)
+_COS, _SIN = np.cos(np.radians(_BEARINGS))[:, None], np.sin(np.radians(_BEARINGS))[:, None]
+_BEARINGS.flags.writeable = False
+
+
 @dataclass(frozen=True)
 class FailedFrom:
     """A grasp with this type failed from a base standing at this bearing (deg) from the object, or the base could
@@ -124,15 +129,18 @@ class Openings:
 
 
 def _outline_points(boxes: Sequence[Box]) -> np.ndarray:
-    """Points at most SAMPLE metres apart on the footprint outlines (x, y, top height)."""
+    """Points at most SAMPLE metres apart on the footprint outlines (x, y, top height), the boxes with as many points a
+    side laid out together (their order does not matter: only whether any point hits)."""
+    counts = np.array([max(1, math.ceil(max(box.l, box.w) / SAMPLE)) for box in boxes], dtype=int)
+    corners = np.array([box.corners() for box in boxes]).reshape(-1, 4, 2)
+    heights = np.array([box.h for box in boxes])
     out = []
-    for box in boxes:
-        corners = np.array(box.corners())
-        ends = np.roll(corners, -1, axis=0)
-        n = max(1, math.ceil(max(box.l, box.w) / SAMPLE))
-        f = np.arange(n)[None, :, None] / n
-        pts = (corners[:, None, :] + (ends - corners)[:, None, :] * f).reshape(-1, 2)
-        out.append(np.column_stack([pts, np.full(len(pts), box.h)]))
+    for n in np.unique(counts):
+        pick = counts == n
+        start = corners[pick][:, :, None, :]
+        f = np.arange(n)[None, None, :, None] / n
+        pts = (start + (np.roll(corners[pick], -1, axis=1)[:, :, None, :] - start) * f).reshape(-1, 2)
+        out.append(np.column_stack([pts, np.repeat(heights[pick], 4 * n)]))
     return np.concatenate(out) if out else np.zeros((0, 3))
 
 
@@ -152,7 +160,7 @@ def openings(obj: Point3D, clutter: Sequence[Box], target_yaw: float | None = No
 
 def _clutter_openings(obj: Point3D, clutter: Sequence[Box], target_yaw: float | None, sweep: bool) -> Openings:
     """The openings that clutter and the target's squareness leave (openings(), before the failed grasps)."""
-    bearings = np.arange(0.0, 360.0, BEARING_STEP_DEG)
+    bearings = _BEARINGS
     square = top_square = np.ones(bearings.size, dtype=bool)
     if target_yaw is not None:
         off = np.abs((bearings - target_yaw + 45.0) % 90.0 - 45.0)
@@ -162,23 +170,24 @@ def _clutter_openings(obj: Point3D, clutter: Sequence[Box], target_yaw: float | 
         return Openings(bearings, {t: top_square.copy() if t == "top" else square.copy() for t in GRASP_TYPES})
     dx, dy = pts[:, 0] - obj.x, pts[:, 1] - obj.y
     side_high = pts[:, 2] > obj.z - SIDE_CLEAR_BELOW
-    along, across = _towards(dx, dy, bearings)
-    forearm = (along >= 0) & (along <= FOREARM_LENGTH) & (np.abs(across) <= FOREARM_HALF_WIDTH) & side_high
-    turned = {"front": (along, across), "left": (-across, along), "right": (across, -along)}  # the bearing turned by OFFSET_DEG
-    out: dict[str, np.ndarray] = {}
-    for t, (a, c) in turned.items():
-        out[t] = _clear(((a >= -SIDE_BEHIND) & (a <= SIDE_LENGTH) & (np.abs(c) <= SIDE_HALF_WIDTH) & side_high) | forearm) & square
-    fingers = (np.abs(along) <= TOP_HALF_ALONG) & (np.abs(across) <= TOP_HALF_ACROSS) & (pts[:, 2] > obj.z + TOP_FINGERS_ABOVE)
-    swept = sweep & ((along >= TOP_SWEEP_ALONG[0]) & (along <= TOP_SWEEP_ALONG[1]) & (np.abs(across) >= TOP_SWEEP_ACROSS[0])
-             & (np.abs(across) <= TOP_SWEEP_ACROSS[1]) & (pts[:, 2] > obj.z + TOP_SWEEP_ABOVE))
+    along, across = _towards(dx, dy)
+    beside, aside = np.abs(along), np.abs(across)
+    forearm = (along >= 0) & (along <= FOREARM_LENGTH) & (aside <= FOREARM_HALF_WIDTH) & side_high
+    narrow = beside <= SIDE_HALF_WIDTH  # left's and right's corridors: across their approach, which is along the bearing
+    corridors = {"front": (along >= -SIDE_BEHIND) & (along <= SIDE_LENGTH) & (aside <= SIDE_HALF_WIDTH),
+                 "left": (across <= SIDE_BEHIND) & (across >= -SIDE_LENGTH) & narrow,
+                 "right": (across >= -SIDE_BEHIND) & (across <= SIDE_LENGTH) & narrow}  # the bearing turned by OFFSET_DEG
+    out = {t: _clear((hit & side_high) | forearm) & square for t, hit in corridors.items()}
+    fingers = (beside <= TOP_HALF_ALONG) & (aside <= TOP_HALF_ACROSS) & (pts[:, 2] > obj.z + TOP_FINGERS_ABOVE)
+    swept = sweep & ((along >= TOP_SWEEP_ALONG[0]) & (along <= TOP_SWEEP_ALONG[1]) & (aside >= TOP_SWEEP_ACROSS[0])
+             & (aside <= TOP_SWEEP_ACROSS[1]) & (pts[:, 2] > obj.z + TOP_SWEEP_ABOVE))
     out["top"] = _clear(fingers | swept) & top_square
     return Openings(bearings, {t: out[t] for t in GRASP_TYPES})
 
 
-def _towards(dx: np.ndarray, dy: np.ndarray, bearings_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Offsets (dx, dy) as (along, across) each bearing: a (bearings, points) pair of arrays."""
-    a = np.radians(bearings_deg)[:, None]
-    return dx * np.cos(a) + dy * np.sin(a), -dx * np.sin(a) + dy * np.cos(a)
+def _towards(dx: np.ndarray, dy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Offsets (dx, dy) as (along, across) each bearing of the openings: a (bearings, points) pair of arrays."""
+    return dx * _COS + dy * _SIN, -dx * _SIN + dy * _COS
 
 
 def _clear(hit: np.ndarray) -> np.ndarray:

@@ -24,7 +24,7 @@ from services.grounding.people import person_capsules
 from services.grounding.scene import environment_scene
 from shared.errors import DomainError
 from shared.geometry import Box, Point3D, Pose2D
-from shared.messages.grounding import FailedGrasp, Person
+from shared.messages.grounding import FailedGrasp, GraspRequest, Person
 from shared.profile import load_profile
 
 PROFILE = "sim"
@@ -79,9 +79,15 @@ def load_hard_scenes() -> tuple[HardScene, ...]:
 
 
 @functools.lru_cache(maxsize=8)
+def _map_scene(env: str) -> GraspRequest:
+    """A map's furniture, cylinders and walls, read once as the fetch trials read each map once."""
+    return environment_scene(env, None, Pose2D(0.0, 0.0, 0.0))
+
+
+@functools.lru_cache(maxsize=8)
 def _map_obstacles(env: str) -> Obstacles:
     """A map's obstacles, built once as the fetch trials do (people change, the furniture does not)."""
-    req = environment_scene(env, None, Pose2D(0.0, 0.0, 0.0))
+    req = _map_scene(env)
     return Obstacles(req.furniture, req.cylinders, req.walls)
 
 
@@ -90,7 +96,7 @@ def scene_obstacles(scene: HardScene) -> Obstacles:
     saw people."""
     if not scene.people:
         return _map_obstacles(scene.env)
-    req = environment_scene(scene.env, None, scene.robot)
+    req = _map_scene(scene.env)
     return Obstacles(req.furniture, req.cylinders, req.walls, person_capsules(scene.people, scene.arrive_s))
 
 

@@ -77,14 +77,13 @@ class Domain:
     @functools.cached_property
     def edges(self) -> np.ndarray:
         """Lines (px, py, ux, uy) through the edges of `area`, starting at their first vertex."""
-        lines = []
-        for ring in shapely.get_parts(self.boundary):
-            xy = shapely.get_coordinates(ring)
-            step = np.diff(xy, axis=0)
-            length = np.hypot(step[:, 0], step[:, 1])
-            keep = length > 0
-            lines.append(np.column_stack([xy[:-1][keep], step[keep] / length[keep, None]]))
-        return np.concatenate(lines) if lines else np.zeros((0, 4))
+        xy, ring = shapely.get_coordinates(shapely.get_parts(self.boundary), return_index=True)
+        if len(xy) < 2:
+            return np.zeros((0, 4))
+        step = np.diff(xy, axis=0)
+        length = np.hypot(step[:, 0], step[:, 1])
+        keep = (ring[1:] == ring[:-1]) & (length > 0)  # no edge from one ring's last vertex to the next ring's first
+        return np.column_stack([xy[:-1][keep], step[keep] / length[keep, None]])
 
 
 NOWHERE = Domain(shapely.Polygon(), [])
