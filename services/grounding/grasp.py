@@ -107,8 +107,8 @@ def ground_grasp(obj: Point3D, robot: Pose2D, obstacles: Obstacles, profile: Rob
     target's own footprint yaw, the types already `exclude`d (the base could not reach where they work) and the
     bearings a grasp of a type `failed` from close grasp types by bearing (clutter.py; the top grasp's sweep only
     with `sweep`); then each open type's own ring, less the bearings where it is closed, is ranked by its
-    sampled c* (then the wider ring, then the order of GRASP_TYPES), and the best that has a pose and a region where
-    the base fits (some point of R* clear of the obstacles by the base's radius) gives p* and R* (docs/clutter.md)."""
+    sampled c* (then the wider ring, then the order of GRASP_TYPES), and the best that has a pose gives p* and R*
+    (docs/clutter.md)."""
     layer = profile.layer_at(obj.z)
     if not clutter and target_yaw is None and not exclude and not failed:
         reach_of_margin(e, layer)
@@ -139,11 +139,6 @@ def ground_grasp(obj: Point3D, robot: Pose2D, obstacles: Obstacles, profile: Rob
             continue
         if g.region.polygon.is_empty:  # the closed bearings left p* a point but no region round it
             why.append(f"{option.grasp_type}: the bearings left open to it leave no region")
-            continue
-        cuts = option.cuts_among(obj, robot, gaps)
-        if g.pose.c * cuts.d_max < profile.base_radius and cuts.cut(g.region.polygon, profile.base_radius).is_empty:
-            why.append(f"{option.grasp_type}: the base (radius {profile.base_radius:.2f} m) fits nowhere in its region, p* "
-                       f"{g.pose.c * cuts.d_max:.2f} m from the obstacles ({', '.join(g.region.bounded_by)})")
             continue
         return g
     raise NoCollisionFreePose("no grasp type leaves a base pose: " + "; ".join(why))

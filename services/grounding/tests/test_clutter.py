@@ -81,9 +81,7 @@ def test_a_grasp_is_open_only_near_square_to_the_target() -> None:
 
 
 def test_the_base_stands_only_where_the_chosen_grasp_type_is_open() -> None:
-    """Cups behind the object, over the table: the types they leave open only on the room's side, where the base fits
-    (in front of the object they closed every bearing but those over the table's corners, 0.11 m from it)."""
-    cups = [milk(f"Cup{k}", 0.1 * math.cos(math.radians(a)), 0.1 * math.sin(math.radians(a)), h=0.25) for k, a in enumerate((150, 180, 210))]
+    cups = [milk(f"Cup{k}", 0.1 * math.cos(math.radians(a)), 0.1 * math.sin(math.radians(a)), h=0.25) for k, a in enumerate((330, 0, 30))]
     gaps = openings(OBJ, cups)
     assert gaps.types == ["front", "top"] and 0 < gaps.any_open.sum() < len(gaps.bearings) / 2
     reply, plain = answer_grasp(scene(*cups)), answer_grasp(scene())
@@ -162,22 +160,3 @@ def test_without_the_sweep_a_top_grasp_opens_where_only_the_sweep_closed_it() ->
     assert (lenient.open["front"] == whole.open["front"]).all() and not lenient.open["front"][at(0)]
     fingers = openings(OBJ, [milk("Bottle1", 0.0, 0.1, h=0.25)], sweep=False)
     assert not fingers.open["top"][at(0)], "the fingers' own closure stays"
-
-
-def test_a_type_whose_ring_has_no_room_for_the_base_is_left_out() -> None:
-    """Deep in a counter the top grasp's support band (0.49-0.81 m) lies on the counter but for a sliver nearer its edge
-    than the base's radius: the base fits nowhere in its region, so the type gives no grounding and the next one is
-    tried (before, its p* was sent, the drive failed, and each failure closed only a wedge round its bearing: the loop
-    walked round the ring until it ran out of re-groundings)."""
-    profile = load_profile("sim")
-    counter = Box("counter", -2.9, 0.25, 0.0, 2.0, 1.2, 0.85)
-    deep = Point3D(-2.5, 0.25, OBJ.z)  # 0.6 m from the counter's edges but its back
-    top = profile.layer_at(deep.z).for_types(["top"])
-    assert top.r_c + top.support - 0.6 < profile.base_radius, "the premise: no point of its band is the base's radius clear of the counter"
-    with pytest.raises(NoCollisionFreePose, match=r"top: the base \(radius 0.30 m\) fits nowhere in its region"):
-        ground_grasp(deep, Pose2D(0, 0, 0), Obstacles([counter]), profile, 0.04, (), 0.0, ("front",))
-    g = ground_grasp(deep, Pose2D(0, 0, 0), Obstacles([counter]), profile, 0.04, (), 0.0)
-    assert g.open_types == ["front"] and g.pose.c * profile.layer_at(deep.z).for_types(["front"]).r_in >= profile.base_radius
-    near = ground_grasp(OBJ, Pose2D(0, 0, 0), Obstacles([TABLE]), profile, 0.04, (), 0.0, ("front",))
-    assert near.open_types == ["top"], "near the edge the top grasp's ring has room for the base"
-
