@@ -29,7 +29,7 @@ from shared.profile import RobotProfile
 
 TIE = 1e-3
 BISECTION_TOL = 2.5e-4
-CHUNK = 16
+CHUNK = 64
 EPS = 1e-9
 SHRINK = math.cos(ARC_STEP / 2)
 """A grown polygon lies within its true offset grown by 1 / SHRINK (obstacles.offset_template)."""
