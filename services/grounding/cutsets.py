@@ -30,6 +30,8 @@ class RingSamples:
         self.ys = oy + np.outer(radii, _SIN).ravel()
         self.bearings_deg = np.tile(_DEGREES, len(radii))
         """Each sample's bearing from the object."""
+        self.on_middle_circle = slice(BRACKET_SAMPLES, 2 * BRACKET_SAMPLES)
+        """The samples on r_c: those on r_in and r_out lie in the hole or on the edge of the ring's polygon (annulus)."""
         self.gap = math.hypot(math.pi * layer.r_out / BRACKET_SAMPLES, layer.plateau / 2)
         """Half the sample spacing diagonally: D is 1-Lipschitz, so the best sample is within it of the best D."""
         self._obstacles, self._idx = obstacles, idx

@@ -159,12 +159,21 @@ class Obstacles:
         below 0 inside a disc's, a capsule's or a patch's (the core's distance less the radius, the core's distance 0
         inside it: convex in the point either way)."""
         a, u, length2, first, radii, box = self._edges_of(idx)
+        ux, uy = u[:, :1], u[:, 1:]
         px, py = xs[None, :] - a[:, :1], ys[None, :] - a[:, 1:]
-        f = np.clip((px * u[:, :1] + py * u[:, 1:]) / length2, 0.0, 1.0)
-        d = np.hypot(px - f * u[:, :1], py - f * u[:, 1:])
-        gap = np.minimum.reduceat(d, first, axis=0) - radii
+        f = px * ux
+        f += py * uy
+        f /= length2
+        np.clip(f, 0.0, 1.0, out=f)  # in place, as every step here: the arrays are segments x points
+        fx = f * ux
+        np.subtract(px, fx, out=fx)
+        f *= uy
+        np.subtract(py, f, out=f)
+        gap = np.minimum.reduceat(np.hypot(fx, f, out=f), first, axis=0)
+        gap -= radii
         if box.any():
-            cross = u[:, :1] * py - u[:, 1:] * px
+            cross = ux * py
+            cross -= uy * px
             inside = np.logical_and.reduceat(cross >= 0, first, axis=0) | np.logical_and.reduceat(cross <= 0, first, axis=0)
             gap[box] = np.where(inside[box], -radii[box], gap[box])
         return gap

@@ -91,9 +91,10 @@ class CutLevels:
         polygon is a point of S(t) below the same level as a polygon's vertex would be (_learn)."""
         samples = self.cuts.samples
         self.above = float(samples.clear.max()) + samples.gap + MARGIN
-        inside = shapely.contains_xy(self.ring, samples.xs, samples.ys)
+        middle = samples.on_middle_circle  # the others lie on the polygon's edge or in its hole, never inside
+        inside = shapely.contains_xy(self.ring, samples.xs[middle], samples.ys[middle])
         if inside.any():
-            self._below(float(samples.clear[inside].max()))
+            self._below(float(samples.clear[middle][inside].max()))
 
     def empty(self, t: float) -> bool:
         """Whether S(t) (t <= d_max) is empty."""
