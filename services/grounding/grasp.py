@@ -54,16 +54,38 @@ def _rank(cuts: CutSets) -> float:
     return min(1.0, best_seen / cuts.d_max)
 
 
+class _Rings:
+    """The RingNear of each ring around the object, built when first asked for: grasp types with the same ring share
+    one, and a type never reached in the order costs none."""
+
+    def __init__(self, obj: Point3D, robot: Pose2D, obstacles: Obstacles) -> None:
+        self.obj, self.robot, self.obstacles = obj, robot, obstacles
+        self._made: dict[tuple[float, float, float], RingNear] = {}
+
+    def of(self, ring: Layer) -> RingNear:
+        """The RingNear of `ring`."""
+        key = (ring.r_c, ring.plateau, ring.support)
+        if key not in self._made:
+            self._made[key] = RingNear(self.obj.x, self.obj.y, ring, self.obstacles, (self.robot.x, self.robot.y))
+        return self._made[key]
+
+
 @dataclass
 class _Option:
     """An open grasp type with a ring thick enough for the errors: its ring, what that ring shares with the other
-    types' (RingNear), and its own CutSets once built (the bearings closed to it cut out of the walls' domain)."""
+    types' (RingNear, from `rings`), and its own CutSets once built (the bearings closed to it cut out of the walls'
+    domain)."""
 
     k: int
     grasp_type: str
     ring: Layer
-    near: RingNear
+    rings: _Rings
     cuts: CutSets | None = None
+
+    @property
+    def near(self) -> RingNear:
+        """What its ring shares with the other types'."""
+        return self.rings.of(self.ring)
 
     def cuts_among(self, obj: Point3D, robot: Pose2D, gaps: Openings) -> CutSets:
         """Its CutSets, built on first use: the closed wedges and the domain less them are the costly part."""
@@ -121,16 +143,13 @@ def ground_grasp(obj: Point3D, robot: Pose2D, obstacles: Obstacles, profile: Rob
                                   + (f" left untried ({', '.join(tried)} failed)" if tried else ""))
     why: list[str] = []
     options: list[_Option] = []
-    shared: dict[tuple[float, float, float], RingNear] = {}  # types with the same ring share what depends on it alone
+    rings = _Rings(obj, robot, obstacles)
     for k, t in enumerate(open_types):
         ring = layer.for_types([t])
         if e >= ring.support - ring.plateau:
             why.append(f"{t}: its ring ({ring.r_c - ring.support:.2f}-{ring.r_c + ring.support:.2f} m) is too thin for errors of {e:g} m")
             continue
-        same = (ring.r_c, ring.plateau, ring.support)
-        if same not in shared:
-            shared[same] = RingNear(obj.x, obj.y, ring, obstacles, (robot.x, robot.y))
-        options.append(_Option(k, t, ring, shared[same]))
+        options.append(_Option(k, t, ring, rings))
     for option in _best_first(options, obj, robot, gaps) if len(options) > 1 else options:
         try:
             g = _ground_on(option.cuts_among(obj, robot, gaps), robot, profile, e, [option.grasp_type])
