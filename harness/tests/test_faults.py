@@ -234,8 +234,8 @@ def test_bench_core_runs_the_baseline_and_killed_parts_end_to_end(tmp_path: Path
     assert killed["records_lost"] >= killed["extra"]["coordinator_records_missing"]
 
 
-def test_after_srs_down_and_up_a_task_whose_world_is_gone_is_reported_interrupted_with_its_last_step(forgetful: System) -> None:
-    """`srs down` (SIGTERM to the launcher, which stops every service cleanly) mid-drive, then `srs up` again with a
+def test_after_srs_up_is_stopped_and_started_again_a_task_whose_world_is_gone_is_reported_interrupted_with_its_last_step(forgetful: System) -> None:
+    """`srs up` stopped (SIGTERM, as Ctrl-C: the launcher stops every service cleanly) mid-drive, then started again with a
     simulator that comes back empty: the task left by the stopping coordinator is reported, not lost."""
     row = run_part(forgetful, "launcher", sig=signal.SIGTERM)
     assert row.outcome == "interrupted", row
