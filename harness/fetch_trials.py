@@ -12,7 +12,7 @@ from __future__ import annotations
 import functools
 import math
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -183,21 +183,32 @@ def scan_poses(trial: Trial, start: Pose2D) -> list[Pose2D]:
     return sorted(poses, key=lambda p: math.hypot(p.x - trial.estimate[0], p.y - trial.estimate[1]))
 
 
-def grasp_score(sim: Simulation, obj: Point3D) -> Callable[[Pose2D], int]:
-    """The simulator's quick test of a base pose for grasping the milk box located at `obj` (the sampling placer's
-    score): 0 if the base collides, else how many of the four grasp types its IK and final-configuration
-    collision check find (thesis Ch. 3's test)."""
+def grasp_score(sim: Simulation, obj: Point3D) -> Callable[[Sequence[Pose2D]], np.ndarray]:
+    """The simulator's quick test of many base poses at once for grasping the milk box located at `obj` (the sampling
+    placer's score): 0 where the base collides, else how many of the four grasp types its IK and final-configuration
+    collision check find (thesis Ch. 3's test). The base test runs on all poses in one vectorised call, and the IK
+    only where the wrist can reach (GraspSolver.may_reach): the scores, and the arm's configuration it leaves (where
+    GraspMotion.plan starts from), are those of checking pose by pose."""
     assert sim.world is not None and sim.nav is not None
     world, nav = sim.world, sim.nav
     solver = GraspSolver(world.robot, world.names)
     body = world.objects["MilkBox0"]
+    at = (obj.x, obj.y, obj.z)
 
-    def score(pose: Pose2D) -> int:
-        """Grasp types whose final configuration works from `pose`."""
-        if nav.blocker(pose.x, pose.y) is not None:
-            return 0
-        world.robot.set_base(pose)
-        return sum(solver.check(t, (obj.x, obj.y, obj.z), body).ok for t in GRASP_TYPES)
+    def score(poses: Sequence[Pose2D]) -> np.ndarray:
+        """Grasp types whose final configuration works from each pose."""
+        bases = np.array([(q.x, q.y, q.yaw) for q in poses], dtype=float).reshape(-1, 3)
+        free = nav.free(bases[:, 0], bases[:, 1])
+        tried = solver.may_reach(bases, at, GRASP_TYPES) & free[:, None]
+        out = np.zeros(len(poses), dtype=int)
+        for i in np.flatnonzero(tried.any(axis=1)).tolist():
+            world.robot.set_base(poses[i])
+            out[i] = sum(solver.check(t, at, body).ok for t, tries in zip(GRASP_TYPES, tried[i], strict=True) if tries)
+        last = np.flatnonzero(free)[-1:].tolist()
+        if last and not tried[last[0], -1]:  # the placer's verify plans from the arm where the last check left it
+            world.robot.set_base(poses[last[0]])
+            solver.check(GRASP_TYPES[-1], at, body)
+        return out
 
     return score
 

@@ -5,7 +5,7 @@ OpenRAVE's inverse reachability. Each gives one exact pose; none gives a region.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -64,11 +64,11 @@ def naive_pose(obj: Point3D, parent: Box, profile: RobotProfile) -> Pose2D:
     return Pose2D(parent.x + c * pu - s * pv, parent.y + s * pu + c * pv, heading)
 
 
-def sampled_pose(obj: Point3D, robot: Pose2D, score: Callable[[Pose2D], int], rng: np.random.Generator, samples: int, profile: RobotProfile,
-                 verify: Callable[[Pose2D], bool] | None = None) -> Pose2D:
+def sampled_pose(obj: Point3D, robot: Pose2D, score: Callable[[Sequence[Pose2D]], np.ndarray], rng: np.random.Generator, samples: int,
+                 profile: RobotProfile, verify: Callable[[Pose2D], bool] | None = None) -> Pose2D:
     """The sampling placer: `samples` base positions uniform in the SAMPLED_RADII annulus around the object,
-    each facing it with the working direction and scored by `score` (how many grasp types work from there, 0
-    when the base collides); rank by best score, then by distance from any worse-scored sample (the most
+    each facing it with the working direction and scored by `score`, all in one call (how many grasp types work
+    from each, 0 when the base collides); rank by best score, then by distance from any worse-scored sample (the most
     robust: within DEPTH_TIE of the farthest), then nearest to the robot; the first of the VERIFY_TRIES best that `verify` passes
     (the whole physical check, too slow for every sample; default: the best). NoCollisionFreePose if every
     sample scores 0 or none of those verify."""
@@ -77,7 +77,7 @@ def sampled_pose(obj: Point3D, robot: Pose2D, score: Callable[[Pose2D], int], rn
     a = rng.uniform(0.0, 2.0 * math.pi, samples)
     xs, ys = obj.x + r * np.cos(a), obj.y + r * np.sin(a)
     poses = [Pose2D(float(x), float(y), working_heading(float(x), float(y), obj.x, obj.y, profile)) for x, y in zip(xs, ys, strict=True)]
-    scores = np.array([score(p) for p in poses])
+    scores = np.asarray(score(poses))
     if int(scores.max()) == 0:
         raise NoCollisionFreePose(f"none of {samples} sampled base poses reaches the object")
     ranked = []

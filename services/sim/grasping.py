@@ -6,6 +6,7 @@ No physics stepping: IK, a reset of the joint states, forward kinematics, one co
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -21,6 +22,8 @@ POSITION_TOL = 0.01
 ANGLE_TOL = math.radians(5.0)
 PENETRATION = -0.001
 IK_ROUNDS = 4
+REACH_SLACK = 1e-6
+"""Metres added to the wrist's reach bound against rounding: the bound only skips IK that cannot succeed."""
 
 
 @dataclass(frozen=True)
@@ -81,6 +84,47 @@ class GraspSolver:
         self.lower = robot.lower + fingers
         self.upper = robot.upper + [robot.finger_travel] * 2
         self.ranges = [h - lo for lo, h in zip(self.lower, self.upper, strict=True)]
+        self.shoulder, self.wrist, self.reach = self._wrist_geometry()
+
+    def _wrist_geometry(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """The arm's shoulder (joint 2's origin, on joint 1's axis) in the base frame, the gripper frame's offset from
+        the wrist centre (joint 6's origin, on joint 7's axis) in the gripper frame, and the most the wrist centre can
+        be from the shoulder (the sum of the rigid offsets between the joint origins): none depends on the arm's
+        configuration (services/sim/tests/test_grasping.py checks it)."""
+        r = self.robot
+        base = r.base_pose()
+        c, s = math.cos(math.radians(base.yaw)), math.sin(math.radians(base.yaw))
+        origins = [np.array(r.link_pose(j)[0]) for j in r.arm_joints[1:6]]
+        rel = origins[0] - np.array([base.x, base.y, 0.0])
+        shoulder = np.array([c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1], rel[2]])
+        grip_pos, grip_orn = r.link_pose(r.gripper)
+        frame = np.array(p.getMatrixFromQuaternion(grip_orn)).reshape(3, 3)
+        reach = sum(float(np.linalg.norm(b - a)) for a, b in zip(origins, origins[1:]))
+        return shoulder, frame.T @ (np.array(grip_pos) - origins[-1]), reach
+
+    def may_reach(self, bases: np.ndarray, obj: tuple[float, float, float], types: Sequence[GraspType]) -> np.ndarray:
+        """For base poses (rows x, y, yaw in degrees) and grasp types, whether ik() could meet the tolerances: the
+        wrist centre that the type's orientation puts behind the object (grasp_orientation) lies within the arm's
+        reach of its shoulder, with the slack the tolerances leave. False only where the IK cannot succeed, so
+        check() is spared there and every answer stays as it was."""
+        x, y, yaw = bases[:, 0], bases[:, 1], np.radians(bases[:, 2])
+        c, s = np.cos(yaw), np.sin(yaw)
+        shoulder = np.stack([x + c * self.shoulder[0] - s * self.shoulder[1], y + s * self.shoulder[0] + c * self.shoulder[1],
+                             np.full_like(x, self.shoulder[2])], axis=1)
+        toward = np.stack([obj[0] - x, obj[1] - y], axis=1)
+        ux, uy = (toward / np.linalg.norm(toward, axis=1, keepdims=True)).T
+        level = {"front": (ux, uy), "left": (uy, -ux), "right": (-uy, ux)}
+        slack = POSITION_TOL + 2.0 * math.sin(ANGLE_TOL / 2.0) * float(np.linalg.norm(self.wrist)) + float(np.linalg.norm(self.wrist[:2])) + REACH_SLACK
+        out = np.empty((len(bases), len(types)), dtype=bool)
+        for k, t in enumerate(types):
+            if t == "top":
+                approach = np.tile([0.0, 0.0, -1.0], (len(bases), 1))
+            else:
+                hx, hy = level[t]
+                approach = np.stack([hx * math.cos(SIDE_PITCH), hy * math.cos(SIDE_PITCH), np.full_like(hx, -math.sin(SIDE_PITCH))], axis=1)
+            centre = np.asarray(obj) - self.wrist[2] * approach
+            out[:, k] = np.linalg.norm(centre - shoulder, axis=1) <= self.reach + slack
+        return out
 
     def ik(self, pos: tuple[float, float, float], orn: tuple[float, float, float, float], seed: tuple[float, ...] = ARM_READY, rounds: int = IK_ROUNDS) -> tuple[tuple[float, ...], float, float]:
         """Arm configuration reaching the gripper pose from `seed` (its rest pose too, so that nearby targets give

@@ -149,6 +149,14 @@ class NavMap:
         hits = [(g.distance(pt), name) for name, g in self.shapes if g.distance(pt) < self.radius]
         return min(hits)[1] if hits else None
 
+    def free(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """For many base centres at once, whether blocker() finds nothing there: the same tests, vectorised."""
+        pts = shapely.points(xs, ys)
+        out = shapely.contains(self.bounds, pts)
+        for _, g in self.shapes:
+            out &= shapely.distance(g, pts) >= self.radius
+        return np.asarray(out, dtype=bool)
+
     def cell(self, x: float, y: float) -> tuple[int, int]:
         """Grid indices of the cell holding a floor point (clamped to the grid)."""
         i = min(self.nx - 1, max(0, int((x - self.x0) / self.res)))

@@ -67,14 +67,14 @@ def test_naive_stands_out_from_the_nearest_edge_facing_away() -> None:
 
 def test_sampler_keeps_the_most_robust_of_the_best() -> None:
     obj, centre = Point3D(0.0, 0.0, 0.84), (0.8, 0.0)
-    pose = sampled_pose(obj, EAST, lambda p: 4 if math.dist((p.x, p.y), centre) < 0.15 else 1, np.random.default_rng(3), 1000, SIM)
+    pose = sampled_pose(obj, EAST, lambda ps: [4 if math.dist((p.x, p.y), centre) < 0.15 else 1 for p in ps], np.random.default_rng(3), 1000, SIM)
     assert math.dist((pose.x, pose.y), centre) < 0.08
     assert math.isclose(pose.yaw, working_heading(pose.x, pose.y, 0.0, 0.0, SIM), abs_tol=1e-9)
 
 
 def test_sampler_breaks_ties_towards_the_robot_and_fails_when_nothing_scores() -> None:
     obj = Point3D(0.0, 0.0, 0.84)
-    pose = sampled_pose(obj, EAST, lambda p: 4, np.random.default_rng(4), 1000, SIM)
+    pose = sampled_pose(obj, EAST, lambda ps: [4] * len(ps), np.random.default_rng(4), 1000, SIM)
     assert math.dist((pose.x, pose.y), (SAMPLED_RADII[1], 0.0)) < 0.15
     with pytest.raises(NoCollisionFreePose):
-        sampled_pose(obj, EAST, lambda p: 0, np.random.default_rng(5), 100, SIM)
+        sampled_pose(obj, EAST, lambda ps: [0] * len(ps), np.random.default_rng(5), 100, SIM)

@@ -106,3 +106,12 @@ def test_progress_waits_for_start_up_then_runs_evenly() -> None:
     assert model.progress(model.startup_s + (total - model.startup_s) / 2, length, turn) == pytest.approx(0.5)
     assert model.progress(total, length, turn) == 1.0
     assert np.all(np.diff([model.progress(t, length, turn) for t in np.linspace(0, total, 20)]) >= 0)
+
+
+def test_free_is_blocker_finding_nothing_for_many_points_at_once(kitchen: NavMap) -> None:
+    rng = np.random.default_rng(0)
+    lo_x, lo_y, hi_x, hi_y = kitchen.bounds.bounds
+    xs, ys = rng.uniform(lo_x - 0.5, hi_x + 0.5, 2000), rng.uniform(lo_y - 0.5, hi_y + 0.5, 2000)
+    free = kitchen.free(xs, ys)
+    assert free.any() and not free.all()
+    assert list(free) == [kitchen.blocker(float(x), float(y)) is None for x, y in zip(xs, ys, strict=True)]
