@@ -4,11 +4,17 @@
 from __future__ import annotations
 
 import os
+import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
 from shared.zenoh_cli import ZenohOptions, zenoh_options
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 
 @click.command("demo")
@@ -52,21 +58,28 @@ def demo(experiment: str, zenoh: ZenohOptions, connect_given: bool, data_root: P
               help="write each outcome to this file as it is known (JSON lines) and take the trials finished in it instead of running them again: a run stopped goes on where it was")
 @click.option("--minutes", default=None, type=click.FloatRange(min=0.0, min_open=True),
               help="begin no trial after this many minutes; the figures are those of the trials finished (every method on each)")
+@click.option("--jobs", default=1, show_default=True, type=click.IntRange(1),
+              help="run this many trials side by side, each in its own worker process (one per core is the most that helps)")
+@click.option("--summarise", is_flag=True,
+              help="run no trial: print the table and figures (and --pictures) of the trials finished in --outcomes FILE")
 def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_file: Path | None, save_trials: Path | None,
-                save_scenarios: Path | None, people: bool, pictures: Path | None, outcomes_file: Path | None, minutes: float | None) -> None:
+                save_scenarios: Path | None, people: bool, pictures: Path | None, outcomes_file: Path | None, minutes: float | None,
+                jobs: int, summarise: bool) -> None:
     """Grasp success of our grounding against the SRS code's circle, a naive stand-off and a sampling placer."""
     import math
-    import time
 
     from rich.console import Console
-    from rich.progress import Progress
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-    from harness.fetch_trials import HARD_TARGETS, METHODS, TARGETS, make_trials, run_trials, summarise, table
+    from harness.fetch_trials import HARD_TARGETS, METHODS, TARGETS, finished, make_trials, run_trials, table
+    from harness.fetch_trials import summarise as figures_of
     from harness.hard_world import append_outcome, load_outcomes, load_trials, make_hard_trials
     from harness.hard_world import save_scenarios as write_scenarios
     from harness.hard_world import save_trials as write_trials
     from shared.bench import emit
 
+    if summarise and outcomes_file is None:
+        raise click.UsageError("--summarise reads the outcomes of a run: give it --outcomes FILE")
     count = trials or (200 if world == "thesis" else 30)
     until = math.inf if minutes is None else time.monotonic() + 60.0 * minutes
     try:
@@ -74,33 +87,70 @@ def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_
     except ValueError as exc:
         raise click.ClickException(str(exc)) from exc
     record = (lambda o: append_outcome(o, outcomes_file)) if outcomes_file is not None else (lambda o: None)
-    with Progress() as progress:
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn())
+    chosen = None
+    with Progress(*columns, speed_estimate_period=600.0) as progress:
         if trials_file is not None:
             try:
                 chosen = load_trials(trials_file)
             except ValueError as exc:
                 raise click.ClickException(str(exc)) from exc
-        else:
+        elif not summarise or pictures is not None:
             placing = progress.add_task("placing objects", total=count)
             tick = lambda: progress.advance(placing)
             chosen = make_trials(count, seed, tick) if world == "thesis" else make_hard_trials(count, seed, tick, people)
-        if save_trials is not None:
+        if save_trials is not None and chosen is not None:
             write_trials(chosen, save_trials)
-        if save_scenarios is not None:
+        if save_scenarios is not None and chosen is not None:
             write_scenarios(chosen, save_scenarios)
-        running = progress.add_task("running trials", total=len(chosen) * len(METHODS))
-        outcomes = run_trials(chosen, METHODS, samples, lambda: progress.advance(running), done, record, until)
+        if summarise:
+            outcomes = finished(done, METHODS)
+        else:
+            assert chosen is not None
+            already = len({o.trial for o in finished(done, METHODS)} & {t.index for t in chosen})
+            running = progress.add_task(f"running trials ({jobs} at a time)", total=len(chosen), completed=already)
+            ticker = trial_ticker(progress.console, lambda: progress.advance(running), len(chosen), already)
+            outcomes = run_trials(chosen, METHODS, samples, ticker, done, record, until, jobs)
+            if outcomes_file is not None:  # what every run on the file finished, this one's and any beside it
+                outcomes = finished(load_outcomes(outcomes_file), METHODS)
     if not outcomes:
-        raise click.ClickException(f"no trial finished within {minutes:g} minutes")
-    figures = summarise(outcomes, TARGETS if world == "thesis" else HARD_TARGETS)
+        raise click.ClickException(f"no trial in {outcomes_file} has been finished by every method" if summarise else
+                                   f"no trial finished within {minutes:g} minutes")
+    figures = figures_of(outcomes, TARGETS if world == "thesis" else HARD_TARGETS)
     figures["world"] = world
-    figures["trials_drawn"] = len(chosen)
-    if pictures is not None:
+    if chosen is not None:
+        figures["trials_drawn"] = len(chosen)
+    if pictures is not None and chosen is not None:
         from harness.failure_pictures import draw_failures
 
         figures["pictures"] = [str(p) for p in draw_failures(chosen, outcomes, pictures)]
     Console().print(table(figures))
     emit("fetch", figures)
+
+
+def trial_ticker(console: Console, advance: Callable[[], None], total: int, already: int) -> Callable[[], None]:
+    """What to call after each trial: advance the progress bar and, when the output is not a terminal (a log file,
+    where the bar does not show), print a line with the trials done of the total, the time so far and the ETA."""
+    started, done = time.monotonic(), already
+
+    def tick() -> None:
+        nonlocal done
+        done += 1
+        advance()
+        if not console.is_terminal:
+            console.print(progress_line(done, total, done - already, time.monotonic() - started), highlight=False)
+
+    return tick
+
+
+def progress_line(done: int, total: int, fresh: int, elapsed_s: float) -> str:
+    """'12/300 trials, 4m10s elapsed, ETA 1h40m': the ETA from the pace of the `fresh` trials run in this session."""
+    def clock(s: float) -> str:
+        h, rest = divmod(round(s), 3600)
+        return f"{h}h{rest // 60:02d}m" if h else f"{rest // 60}m{rest % 60:02d}s"
+
+    eta = clock(elapsed_s / fresh * (total - done)) if fresh else "unknown"
+    return f"{done}/{total} trials, {clock(elapsed_s)} elapsed, ETA {eta}"
 
 
 @click.command("scale")

@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import functools
 import math
+import multiprocessing
 import time
 from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 
 import numpy as np
@@ -517,35 +519,79 @@ def run_trial(sim: Simulation, trial: Trial, method: str, samples: int, heard: C
         return outcome(True, "grasped", "")
 
 
+def finished(done: Iterable[Outcome], methods: Sequence[str]) -> list[Outcome]:
+    """The outcomes of the trials that every one of `methods` finished, the first of each (trial, method) kept
+    (several runs on one outcomes file may both have finished a trial), in trial order then the methods' order."""
+    first: dict[tuple[int, str], Outcome] = {}
+    for o in done:
+        if o.method in methods:
+            first.setdefault((o.trial, o.method), o)
+    trials = sorted({k for k, _ in first})
+    return [first[(k, x)] for k in trials if all((k, y) in first for y in methods) for x in methods]
+
+
+def every_method(sims: dict[str, Simulation], trial: Trial, methods: Sequence[str], samples: int) -> list[Outcome]:
+    """Every method on one trial, on the simulator of its map in `sims` (made there if it is not yet)."""
+    sim = sims[trial.env] if trial.env in sims else sims.setdefault(trial.env, Simulation())
+    return [run_trial(sim, trial, method, samples) for method in methods]
+
+
+_worker_sims: dict[str, Simulation] = {}
+"""A worker process's simulators (run_trials with jobs > 1), one per map, kept from one trial to the next."""
+
+
+def _in_worker(trial: Trial, methods: Sequence[str], samples: int) -> list[Outcome]:
+    """every_method in a worker process, on that process's simulators."""
+    return every_method(_worker_sims, trial, methods, samples)
+
+
 def run_trials(trials: Iterable[Trial], methods: Iterable[str] = METHODS, samples: int = 1000, tick: Callable[[], None] = lambda: None,
-               done: Iterable[Outcome] = (), record: Callable[[Outcome], None] = lambda o: None, until: float = math.inf) -> list[Outcome]:
-    """Every method on every trial, in the order of the trials' indices (round-robin over the maps, so that a run cut
-    short covers each alike), one world per map; the outcomes of trials already `done` (every method) are taken as
-    they are, each new one is passed to record() and tick() follows each run. No trial is begun after the
-    time.monotonic() `until`: the outcomes then hold the trials finished."""
+               done: Iterable[Outcome] = (), record: Callable[[Outcome], None] = lambda o: None, until: float = math.inf,
+               jobs: int = 1) -> list[Outcome]:
+    """Every method on every trial, begun in the order of the trials' indices (round-robin over the maps, so that a
+    run cut short covers each alike), in `jobs` processes side by side (1: this one), each with one world per map;
+    the outcomes of trials already `done` by every method (finished()) are taken as they are. The outcomes of each
+    new trial are passed to record() as it ends, then tick(). No trial is begun after the time.monotonic() `until`:
+    the outcomes then hold the trials finished, in trial order."""
     methods = list(methods)
-    kept = [o for o in done if o.method in methods]
-    finished = {k for k in {o.trial for o in kept} if {o.method for o in kept if o.trial == k} >= set(methods)}
-    out = [o for o in kept if o.trial in finished]
-    sims: dict[str, Simulation] = {}
-    try:
-        for trial in sorted(trials, key=lambda t: t.index):
-            if trial.index in finished:
-                for _ in methods:
-                    tick()
-                continue
-            if time.monotonic() >= until:
-                break
-            sim = sims[trial.env] if trial.env in sims else sims.setdefault(trial.env, Simulation())
-            for method in methods:
-                o = run_trial(sim, trial, method, samples)
-                out.append(o)
-                record(o)
-                tick()
-        return out
-    finally:
-        for sim in sims.values():
-            sim.close()
+    out = finished(done, methods)
+    have = {o.trial for o in out}
+    todo = iter(sorted((t for t in trials if t.index not in have), key=lambda t: t.index))
+
+    def take(outcomes: list[Outcome]) -> None:
+        out.extend(outcomes)
+        for o in outcomes:
+            record(o)
+        tick()
+
+    if jobs == 1:
+        sims: dict[str, Simulation] = {}
+        try:
+            for trial in todo:
+                if time.monotonic() >= until:
+                    break
+                take(every_method(sims, trial, methods, samples))
+        finally:
+            for sim in sims.values():
+                sim.close()
+    else:
+        with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            running: set[Future[list[Outcome]]] = set()
+
+            def begin() -> None:
+                trial = next(todo, None) if time.monotonic() < until else None
+                if trial is not None:
+                    running.add(pool.submit(_in_worker, trial, methods, samples))
+
+            for _ in range(jobs):
+                begin()
+            while running:
+                ended, _ = wait(running, return_when=FIRST_COMPLETED)
+                for f in ended:
+                    running.discard(f)
+                    take(f.result())
+                    begin()
+    return sorted(out, key=lambda o: (o.trial, methods.index(o.method)))
 
 
 def stats(outcomes: list[Outcome]) -> dict:

@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
 
-from harness.cli import bench_fetch
-from harness.fetch_trials import ENVIRONMENTS, remember, run_trials, stats
+from harness.cli import bench_fetch, progress_line
+from harness.fetch_trials import ENVIRONMENTS, METHODS, remember, run_trials, stats
 from harness.hard_world import (
     CLUTTER_COUNT,
     CLUTTER_RADIUS,
@@ -156,3 +157,42 @@ def test_a_grounding_whose_region_the_failed_bearings_emptied_is_no_grounding_no
     left a type p* but an empty region, and entering it raised. That type now gives no grounding and the next is tried."""
     outcomes = run_trials(load_trials(Path(__file__).with_name("hard_seed0_empty_region.json")), ["ours"])
     assert [o.trial for o in outcomes] == [62, 122] and all(o.reason for o in outcomes)
+
+
+def _as_decided(outcomes: list) -> list:
+    """Outcomes without what the wall clock decides (grounding times), the person gap to 1e-9 (runs in other
+    processes differ there by 1e-13), in trial then method order."""
+    return sorted((replace(o, ground_s=len(o.ground_s), closest_person=None if o.closest_person is None else round(o.closest_person, 9))
+                   for o in outcomes), key=lambda o: (o.trial, METHODS.index(o.method)))
+
+
+def test_jobs_run_the_trials_in_worker_processes_as_one_process_does(trials: list, tmp_path: Path) -> None:
+    path, outcomes = tmp_path / "trials.json", tmp_path / "outcomes.jsonl"
+    save_trials(trials[:2], path)
+    result = CliRunner().invoke(bench_fetch, ["--world", "hard", "--trials-file", str(path), "--samples", "20", "--jobs", "2", "--outcomes", str(outcomes)])
+    assert result.exit_code == 0, result.output
+    assert "2/2 trials" in result.output and "ETA" in result.output, "a progress line per trial where the output is no terminal"
+    assert json.loads(result.output.strip().splitlines()[-1])["trials"] == 2
+    assert _as_decided(load_outcomes(outcomes)) == _as_decided(run_trials(trials[:2], METHODS, 20))
+
+
+def test_summarise_prints_the_figures_of_an_outcomes_file_without_running_a_trial(trials: list, tmp_path: Path) -> None:
+    path = tmp_path / "outcomes.jsonl"
+    ran = run_trials(trials[:1], METHODS, 20)
+    for o in [*ran, *ran[:2], replace(ran[0], trial=7)]:  # trial 0 twice over in part (two runs on one file), trial 7 begun only
+        append_outcome(o, path)
+    before = path.read_bytes()
+    result = CliRunner().invoke(bench_fetch, ["--world", "hard", "--summarise", "--outcomes", str(path)])
+    assert result.exit_code == 0, result.output
+    last = json.loads(result.output.strip().splitlines()[-1])
+    assert last["trials"] == 1 and all(by_env["all"]["trials"] == 1 for by_env in last["methods"].values())
+    assert "srs bench fetch: 1 trials" in result.output and "placing" not in result.output and "running" not in result.output
+    assert path.read_bytes() == before
+    missing = CliRunner().invoke(bench_fetch, ["--summarise"])
+    assert missing.exit_code == 2 and "--outcomes FILE" in missing.output and "Traceback" not in missing.output
+
+
+def test_the_progress_line_gives_the_eta_from_this_sessions_pace() -> None:
+    assert progress_line(12, 300, 10, 100.0) == "12/300 trials, 1m40s elapsed, ETA 48m00s"
+    assert progress_line(150, 300, 50, 3600.0) == "150/300 trials, 1h00m elapsed, ETA 3h00m"
+    assert progress_line(5, 300, 0, 1.0).endswith("ETA unknown")
