@@ -30,7 +30,7 @@ from services.grounding.grasp import GraspGrounding, ground_grasp
 from services.grounding.obstacles import Capsule, Obstacles, Patch
 from services.grounding.reserved import region_patches
 from services.sim.errors import SimFailure
-from services.sim.estimate import HAND_OVER, fetch_s
+from services.sim.estimate import fetch_s
 from services.sim.fleet import CLEARANCE, NEAR_MISS, Body, Fleet, Track, closest_approaches
 from services.sim.navigation import FREE, NavMap
 from services.sim.robot import BASE_RADIUS
@@ -40,6 +40,7 @@ from shared.environment import Scenario
 from shared.errors import DomainError
 from shared.fleet_margin import margin
 from shared.geometry import Box, Point2, Point3D, Pose2D
+from shared.hand_over import HAND_OVER_RADIUS
 from shared.messages import sim as m
 from shared.region_goal import region_goal
 
@@ -183,7 +184,7 @@ class Run:
         def estimate(name: str, start: tuple[float, float]) -> float:
             sim = self.fleet.bodies[name].sim
             assert sim.nav is not None
-            return fetch_s(sim.nav, sim.time, start, obj, reach, self.user, HAND_OVER)
+            return fetch_s(sim.nav, sim.time, start, obj, reach, self.user, HAND_OVER_RADIUS)
 
         best, finish = earliest_finish(loads, estimate)
         self.queues[best].append(task)
@@ -267,6 +268,7 @@ class Run:
         yield from self.act(body, sim.put_on_tray)
         yield from self.hand_over(body)
         yield from self.act(body, lambda: sim.deliver(m.DeliverRequest(USER)))
+        self.reserved.pop(body.name, None)  # handed over: its spot by the user is free, as the live coordinator lets it go
 
     def ground(self, body: Body, seen: Point3D, e: float, clutter: list[Box]) -> Generator[None, None, GraspGrounding]:
         """Ground the grasp from where the robot finds itself among the others; when they leave no region, stand
@@ -295,7 +297,7 @@ class Run:
         sim = body.sim
         waited = 0.0
         while True:
-            room = shapely.Point(self.user).buffer(HAND_OVER)
+            room = shapely.Point(self.user).buffer(HAND_OVER_RADIUS)
             for n, r in self.reserved.items():
                 if n != body.name:
                     room = room.difference(r.buffer(MARGIN))
@@ -318,7 +320,7 @@ class Run:
 
     def park(self, body: Body) -> Step:
         """Drive back to the robot's parking place (none of the others' business: no reservation)."""
-        self.reserved.pop(body.name, None)
+        self.reserved.pop(body.name, None)  # a fetch that failed on the way still held its region
         yield from self.move(body, m.NavigateRequest(pose=self.parks[body.name]))
 
     # ---- the event loop -----------------------------------------------------------------------

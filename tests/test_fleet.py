@@ -14,10 +14,10 @@ import time
 import pytest
 import shapely
 
-from services.coordinator.generic_states import DELIVERY_RADIUS
 from shared.environment import GraspableObject, Scenario, load_environment
 from shared.fleet_margin import margin
 from shared.geometry import Outline, Point2
+from shared.hand_over import HAND_OVER_RADIUS
 from shared.launcher.registry import DEFAULT_REGISTRY, load_registry
 from shared.messages.coordinator import FetchResult, StartReply, StartRequest, TaskRequest, TaskStatus
 from shared.messages.kb import Reserve, RobotsReply, RobotsRequest, RobotState, Stands, UpdateReply, UpdateRequest
@@ -116,13 +116,12 @@ def _a_robot_standing_still_is_an_obstacle(server: str) -> None:
 
 
 def _a_robot_waits_for_room_round_the_user_to_hand_over_in(server: str) -> None:
-    """r2 holds a spot by the user (as a robot handing over there does): r1, come to hand over, waits in CLAIM_ROOM
-    with nothing of the room reserved; once r2 lets it go, r1 reserves a part of the room, drives in and delivers."""
+    """r2 holds the spot at the user's place, its margin over the whole hand-over room: r1, come to hand over, waits
+    in CLAIM_ROOM with nothing of the room reserved; once r2 lets it go, r1 reserves a part of the room, drives in,
+    narrows its reservation to the spot it stands on, delivers and lets that go too."""
     user = load_environment("ipa-kitchen").place("order")
-    room = shapely.Point(user.x, user.y).buffer(DELIVERY_RADIUS + 0.01)
-    milk = next(o for o in load_environment("ipa-kitchen").objects if o.name == "MilkBox0")
-    away = math.atan2(user.y - milk.y, user.x - milk.x)  # r2's spot on the user's far side, out of r1's way to the milk
-    x, y = user.x + 0.45 * math.cos(away), user.y + 0.45 * math.sin(away)
+    room = shapely.Point(user.x, user.y).buffer(HAND_OVER_RADIUS + 0.01)
+    x, y = user.x, user.y
     spot = Outline(Point2.of(shapely.Point(x, y).buffer(0.1, quad_segs=2).exterior.coords[:-1]))
     with rpc_client(server) as client:
         client.call("kb", "update", UpdateRequest(Stands(x, y), "r2"), UpdateReply)
@@ -139,8 +138,23 @@ def _a_robot_waits_for_room_round_the_user_to_hand_over_in(server: str) -> None:
         claimed = until(lambda: _robot(client, "r1").reserved and _region(_robot(client, "r1")).within(room), 60,
                         "r1 reserving room round the user")
         assert claimed
-        result = until(lambda: status().result, 120, "r1's fetch")
-    assert result.outcome == "succeeded", result.reason
+        done = until(lambda: (s := status()).result and s, 120, "r1's fetch")
+    assert done.result.outcome == "succeeded", done.result.reason
+    handed_over_then_released(done)
+
+
+def handed_over_then_released(status: TaskStatus) -> None:
+    """The fleet robot's task narrowed its reservation to the spot it stood on once arrived by the user, handed over,
+    then let that spot go and reserved its parking place before driving there (a robot parking holds nothing by the
+    user, and the others know it is on its way)."""
+    steps = status.steps
+    spot = next(s.index for s in steps if s.detail.startswith("reserve only the spot"))
+    handed = next(s.index for s in steps if s.call == "sim.deliver")
+    released = next(s.index for s in steps if s.detail == "reserve nothing: handed over")
+    heading = next(s.index for s in steps if s.detail.startswith("reserve only the parking place"))
+    parked = next(s.index for s in steps if s.detail.startswith("park at"))
+    assert spot < handed < released < heading < parked, steps
+    assert all(s.ok for s in steps if s.index in (spot, released, heading)), steps
 
 
 def _region(state: RobotState) -> shapely.Geometry:

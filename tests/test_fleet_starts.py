@@ -2,7 +2,7 @@
 side on a small table (ipa-kitchen's Table0): the first to reserve leaves the second only a compromise next to the
 table (where its goal once collided with the table and the fetch failed), so the second waits, holding nothing,
 until the first has moved on, then grounds again. Both fetches succeed, round after round, and neither heads for
-a compromise."""
+a compromise; each lets its spot by the user go once it has handed over, before it parks."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from shared.messages.coordinator import StartReply, StartRequest, TaskRequest, T
 from shared.messages.grounding import RESERVED_BY, STANDING_ROBOT, GraspReply
 from shared.rpc import Client
 from shared.testing import free_port, rpc_client, stop_process, until
-from tests.test_fleet import ROBOTS, SERVER_SIDE, _alive
+from tests.test_fleet import ROBOTS, SERVER_SIDE, _alive, handed_over_then_released
 from tests.test_fleet_world import paced_fleet
 
 ROUNDS = 3
@@ -44,6 +44,7 @@ def test_two_fetches_started_at_once_by_one_table_both_succeed_round_after_round
                     assert result is not None and result.outcome == "succeeded", (round_, r, status)
                     assert result.groundings and not any(_compromise(g) for g in result.groundings), (round_, r, result.groundings)
                     waits += [s.detail for s in status.steps if s.call == "fleet.wait"]
+                    handed_over_then_released(status)
         assert any(f"robots {r} left only a compromise" in w for w in waits for r in ROBOTS), waits  # the case came up
     finally:
         stop_process(up, timeout=60)

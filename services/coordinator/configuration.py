@@ -63,6 +63,6 @@ def task_machine(req: StartRequest, scenario: Scenario | None, link: Link) -> St
         sm.add("RESET_KB", Reset(link, "kb", belief, kb.ResetReply, f"map {scenario.env}"), {SUCCEEDED: "FETCH"})
     sm.add("FETCH", fetch(link, req), {SUCCEEDED: "PARK"} if park else None)
     if park:  # the delivery is done: not parking fails no task
-        sm.add("PARK", Park(link), {SUCCEEDED: "TELL_PARKED", FAILED: SUCCEEDED})
+        sm.add("PARK", Park(link, req.profile), {SUCCEEDED: "TELL_PARKED", FAILED: SUCCEEDED})
         sm.add("TELL_PARKED", TellKb(link, lambda ud: kb.Moved(HOME)), {FAILED: SUCCEEDED})
     return sm

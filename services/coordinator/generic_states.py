@@ -33,6 +33,7 @@ from services.coordinator.statemachine import PREEMPTED, Context, State, UserDat
 from shared.environment import Place
 from shared.errors import DomainError
 from shared.geometry import Box, Point2, Point3D, Pose2D, mean_point
+from shared.hand_over import HAND_OVER_RADIUS
 from shared.messages import grounding as g
 from shared.messages import kb, sim
 from shared.messages import planner as pl
@@ -41,8 +42,6 @@ from shared.profile import load_profile
 from shared.region_goal import region_goal
 from shared.rpc import RpcError
 
-DELIVERY_RADIUS = 0.5
-"""How close to the user the base stops to hand over the tray (inside the sim's 1 m reach)."""
 STOP_TIMEOUT_S = 1.0
 """How long a preempted move waits for the simulator to stop the base."""
 PEOPLE_WAIT_S = 10.0
@@ -389,24 +388,31 @@ class NavigateToGrasp(Navigate):
 
 
 def hand_over_room(place: Place) -> list[tuple[float, float]]:
-    """Where the base may stop to hand over at `place`: a 16-gon of DELIVERY_RADIUS round it."""
-    return [(place.x + DELIVERY_RADIUS * math.cos(a), place.y + DELIVERY_RADIUS * math.sin(a))
+    """Where the base may stop to hand over at `place`: a 16-gon of HAND_OVER_RADIUS round it."""
+    return [(place.x + HAND_OVER_RADIUS * math.cos(a), place.y + HAND_OVER_RADIUS * math.sin(a))
             for a in (2 * math.pi * k / 16 for k in range(16))]
 
 
 class NavigateToPlace(Navigate):
     """Drive near a named place, the tray (the robot's front) facing it: into the hand-over room round it or, for a
-    fleet robot, into the part of it reserved for this robot (`claimed`, userdata "room")."""
+    fleet robot, into the part of it reserved for this robot (`claimed`, userdata "room"), which, arrived, it
+    narrows to the spot it stands on, so that another robot can hand over beside it."""
 
-    def __init__(self, link: Link, claimed: bool = False) -> None:
+    def __init__(self, link: Link, claimed: bool, profile: str) -> None:
         super().__init__(link, input_keys=("place", "room") if claimed else ("place",))
-        self.claimed = claimed
+        self.claimed, self.profile = claimed, profile
 
     def request(self, ud: UserDataView) -> sim.NavigateRequest:
         place: Place = ud["place"]
         room = ud["room"] if self.claimed else Point2.of(hand_over_room(place))
         return sim.NavigateRequest(region=sim.RegionGoal(room, face=(place.x, place.y), working_direction_deg=0.0),
                                    patience_s=HANDOVER_WAIT_S if self.link.robot else None)
+
+    def arrived(self, ud: UserDataView, reply: sim.NavigateReply) -> str:
+        if self.claimed and self.link.reservations is not None:
+            why = self.link.reservations.hold_spot(reply.pose.x, reply.pose.y, self.profile)
+            self.link.journal.step(self.link.journal.active, "kb.update", f"reserve only the spot at {fmt_pose(reply.pose)}", why, None)
+        return SUCCEEDED
 
 
 class Park(Navigate):
@@ -415,8 +421,9 @@ class Park(Navigate):
     parked; FAILED when it did not park (a task waits for the robot, or the drive failed: logged), which the task
     takes as its fetch's outcome, the delivery being done."""
 
-    def __init__(self, link: Link) -> None:
+    def __init__(self, link: Link, profile: str) -> None:
         super().__init__(link, input_keys=(PARKING,))
+        self.profile = profile
 
     def request(self, ud: UserDataView) -> sim.NavigateRequest:
         return sim.NavigateRequest(pose=ud[PARKING])
@@ -426,9 +433,14 @@ class Park(Navigate):
         return f"park at {fmt_pose(request.pose)}"
 
     def execute(self, ud: UserDataView, ctx: Context) -> str:
-        """Park unless another task waits for the robot (it goes on from here)."""
+        """Park unless another task waits for the robot (it goes on from here), its parking place reserved first (so
+        that the others, grounding meanwhile, know it is on its way there)."""
         if not self.link.idle():
             return FAILED
+        if self.link.reservations is not None:
+            parking: Pose2D = ud[PARKING]
+            why = self.link.reservations.hold_spot(parking.x, parking.y, self.profile)
+            self.link.journal.step(ctx.path, "kb.update", f"reserve only the parking place {fmt_pose(parking)}", why, None)
         return super().execute(ud, ctx)
 
     def keep(self, ud: UserDataView, reply: sim.NavigateReply) -> str:

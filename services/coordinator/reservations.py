@@ -30,6 +30,8 @@ GRASP_ROOM_WAIT_S = 1.0
 """How long a robot the others' regions leave only a compromise waits before it looks at the KB again."""
 GRASP_ROOM_PATIENCE_S = 120.0
 """How long it waits in all before it takes the compromise (about a grasp and its drives, for the robot there)."""
+SPOT_M = 0.02
+"""The side of the square a robot arrived to hand over reserves round its base centre (as the bench's 1 cm disc)."""
 MIN_ROOM_M2 = 0.01
 """A part of the hand-over region smaller than this is no room to stand in (the bench's rule)."""
 log = logging.getLogger(__name__)
@@ -119,13 +121,27 @@ class Reservations:
             return None
         return part
 
-    def release(self) -> None:
-        """Reserve nothing any more (the task ended); a KB that does not answer is logged, the next grounding
-        of this robot replaces the region anyway."""
+    def hold_spot(self, x: float, y: float, profile: str) -> str:
+        """Reserve only the spot at (x, y), SPOT_M across: where the base stands to hand over (the rest of the room
+        is free for the others again), or the parking place it heads for (the others see it is on its way, not
+        standing where it last stopped). The KB's error, "" if none (a KB that does not answer is logged)."""
+        spot = [Point2(x + SPOT_M / 2 * dx, y + SPOT_M / 2 * dy) for dx, dy in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
+        try:
+            self._reserve([Outline(spot)], margin(load_profile(profile), load_profile(profile)))
+        except RpcError as exc:
+            log.warning("robot %s: its reservation was not narrowed to where it stands: %s", self.robot, exc)
+            return exc.message
+        return ""
+
+    def release(self) -> str:
+        """Reserve nothing any more (handed over, or the task ended); the KB's error, "" if none (a KB that does not
+        answer is logged, the next grounding of this robot replaces the region anyway)."""
         try:
             self.client.call("kb", "update", kb.UpdateRequest(kb.Reserve([]), self.robot), kb.UpdateReply, KB_TIMEOUT_S)
         except RpcError as exc:
             log.warning("robot %s: its reserved region was not released: %s", self.robot, exc)
+            return exc.message
+        return ""
 
 
 def crowded_by(reply: GraspReply, asked: GraspRequest) -> list[str]:

@@ -276,14 +276,25 @@ def move_to_user(link: Link, place: str, profile: str) -> StateMachine:
     sm.add("FIND_PLACE", FindPlace(link, place), {SUCCEEDED: "MOVE" if reservations is None else "CLAIM_ROOM"})
     if reservations is not None:
         sm.add("CLAIM_ROOM", FunctionState(claim, (SUCCEEDED, FAILED), input_keys=("place",), output_keys=("room",)), {SUCCEEDED: "MOVE"})
-    sm.add("MOVE", NavigateToPlace(link, claimed=reservations is not None), {SUCCEEDED: "TELL_MOVED"})
+    sm.add("MOVE", NavigateToPlace(link, reservations is not None, profile), {SUCCEEDED: "TELL_MOVED"})
     sm.add("TELL_MOVED", TellKb(link, lambda ud: kb.Moved(place)))
     return sm
 
 
 def deliver(link: Link, obj: str, place: str) -> StateMachine:
-    """deliver(Obj) to the user at `place`, and tell the KB."""
+    """deliver(Obj) to the user at `place`, and tell the KB; a fleet robot then lets its spot by the user go, before
+    it parks or takes up its next task, for the next robot to hand over in."""
+    reservations = link.reservations
+
+    def release(ud: UserDataView, ctx: Context) -> str:
+        """Reserve nothing any more (a KB that does not answer is logged: the next grounding replaces it anyway)."""
+        assert reservations is not None
+        link.journal.step(ctx.path, "kb.update", "reserve nothing: handed over", reservations.release(), None)
+        return SUCCEEDED
+
     sm = StateMachine(outcomes=(SUCCEEDED, FAILED))
     sm.add("DELIVER", Deliver(link, place), {SUCCEEDED: "TELL_DELIVERED"})
-    sm.add("TELL_DELIVERED", TellKb(link, lambda ud: kb.Delivered(obj)))
+    sm.add("TELL_DELIVERED", TellKb(link, lambda ud: kb.Delivered(obj)), None if reservations is None else {SUCCEEDED: "RELEASE"})
+    if reservations is not None:
+        sm.add("RELEASE", FunctionState(release, (SUCCEEDED,)))
     return sm

@@ -124,10 +124,10 @@ class Task:
         outcome: Outcome = gave_up_as if why else OUTCOMES.get(ended, "failed")  # type: ignore[assignment]
         if why:
             self.journal.fail(why)
+        if self.link.reservations is not None:  # before the result is out: a finished task holds nothing
+            self.link.reservations.release()
         self.journal.finish(outcome, self.scenario.name if self.scenario else "",
                             self.monitor.reason if outcome == "preempted" else "", self.counts)
-        if self.link.reservations is not None:
-            self.link.reservations.release()
         self.on_end(self)
 
     def abandon(self, why: str) -> None:

@@ -10,14 +10,13 @@ import shapely
 
 from services.sim.errors import SimFailure
 from services.sim.navigation import NavMap
-from services.sim.simulation import DELIVER_RANGE, Simulation
+from services.sim.simulation import Simulation
 from services.sim.timing import TimeModel
+from shared.hand_over import HAND_OVER_RADIUS
 from shared.messages import sim as m
 from shared.profile import UnreachableAltitude, load_profile
 
 Spot = tuple[float, float]
-HAND_OVER = DELIVER_RANGE - 0.2
-"""The user region: within this of the user's place (the sim hands over within DELIVER_RANGE)."""
 
 
 def travel_s(nav: NavMap, time: TimeModel, start: Spot, to: Spot, within: float) -> tuple[float, Spot]:
@@ -53,5 +52,5 @@ def estimate(sim: Simulation, req: m.EstimateRequest) -> m.EstimateReply:
     except (KeyError, ValueError) as exc:
         raise SimFailure("bad_request", str(exc).strip('"')) from exc
     start = (req.start.x, req.start.y) if req.start is not None else (here.x, here.y)
-    seconds = fetch_s(nav, sim.time, start, (req.obj.x, req.obj.y), reach, (user.x, user.y), HAND_OVER)
+    seconds = fetch_s(nav, sim.time, start, (req.obj.x, req.obj.y), reach, (user.x, user.y), HAND_OVER_RADIUS)
     return m.EstimateReply(seconds if math.isfinite(seconds) else None)
