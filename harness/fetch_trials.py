@@ -397,7 +397,7 @@ def scan(sim: Simulation, trial: Trial) -> tuple[Point3D, list[m.Detection]] | N
     assert sim.scenario is not None
     for pose in scan_poses(trial, sim.scenario.robot):
         try:
-            for _ in range(1 + MAX_PEOPLE_REGROUNDINGS):  # a person in the way: try the same scan pose again
+            for _ in range(1 + DEFAULTS.scan_retries):  # a person in the way: drive to the same scan pose again, as the coordinator does
                 if sim.navigate(m.NavigateRequest(pose=pose)).outcome != "blocked":
                     break
             d = sim.detect(m.DetectRequest(trial.obj.name)).detections

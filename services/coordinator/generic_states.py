@@ -335,11 +335,15 @@ class Navigate(CallState[sim.NavigateRequest, sim.NavigateReply]):
 
 class NavigateToScanPose(Navigate):
     """Drive to the scan pose in hand; another robot of the fleet in the way past the simulator's patience is
-    IN_THE_WAY, noted in `in_the_way` (its name, as the simulator gives it, and the scan pose), not a failure."""
+    IN_THE_WAY, noted in `in_the_way` (its name, as the simulator gives it, and the scan pose), not a failure; a
+    person in the way past it is BLOCKED (the search drives there again)."""
 
     def __init__(self, link: Link, in_the_way: list[tuple[str, Pose2D]]) -> None:
-        super().__init__(link, outcomes=(SUCCEEDED, FAILED, IN_THE_WAY), input_keys=("scan_pose",))
+        super().__init__(link, outcomes=(SUCCEEDED, FAILED, IN_THE_WAY, BLOCKED), input_keys=("scan_pose",))
         self.in_the_way = in_the_way
+
+    def blocked(self, reply: sim.NavigateReply) -> str:
+        return BLOCKED
 
     def request(self, ud: UserDataView) -> sim.NavigateRequest:
         return sim.NavigateRequest(pose=ud["scan_pose"])

@@ -23,6 +23,8 @@ IN_THE_WAY = "in_the_way"
 AGAIN = "again"
 GIVE_UP = "give_up"
 """A retry decision: try once more, or stop because the limit is reached."""
+TRY_HERE = "try_here"
+"""The reach re-check's retry decision at its limit: grasp from where the base stands."""
 
 REPLANS = "replans"
 REGROUNDINGS = "regroundings"

@@ -43,6 +43,7 @@ from services.coordinator.outcomes import (
     REGROUNDINGS,
     SIGHTINGS,
     SUCCEEDED,
+    TRY_HERE,
     UNREACHABLE,
 )
 from services.coordinator.statemachine import (
@@ -85,7 +86,8 @@ SCAN_WAITS = 2
 def search(link: Link, obj: str, workspace: str, config: StartRequest) -> StateMachine:
     """move(base, near, workspace_of(Obj)) and search(Obj): ground the scan poses, then move and look pose by
     pose until the object is seen; tell the KB where it is (SUCCEEDED) or that it is not there (NOT_FOUND). A
-    scan pose another robot of the fleet keeps the base from is passed over; when the object is not seen from the
+    person keeping the base from a scan pose makes it drive there again (`scan_retries` times), then look from where
+    it stopped. A scan pose another robot of the fleet keeps the base from is passed over; when the object is not seen from the
     others, the workspace was not searched: wait for that robot and scan again (SCAN_WAITS times), then fail
     naming it and where it stands, the KB told nothing."""
     seen = ("detection", "clutter", "object_yaw", SIGHTINGS)
@@ -115,8 +117,22 @@ def search(link: Link, obj: str, workspace: str, config: StartRequest) -> StateM
                           "from the others, so not reported missing")
         return FAILED
 
+    def drive_again(ud: UserDataView, ctx: Context) -> str:
+        """A person kept the base from the scan pose past the simulator's patience: drive there again (AGAIN), up to
+        `scan_retries` times a pose, then look from where the base stopped (GIVE_UP), as `srs bench fetch` does."""
+        if retried[0] != ud["scan_pose"]:
+            retried[:] = [ud["scan_pose"], 0]
+        if retried[1] >= config.scan_retries:
+            return GIVE_UP
+        retried[1] += 1
+        return AGAIN
+
+    retried: list = [None, 0]  # the scan pose driven to again, and how often
     look = StateMachine(outcomes=(FOUND, NOT_SEEN, FAILED), input_keys=("scan_pose",), output_keys=seen)
-    look.add("MOVE", NavigateToScanPose(link, in_the_way), {SUCCEEDED: "AT_WORKSPACE", FAILED: NOT_SEEN, IN_THE_WAY: NOT_SEEN})
+    look.add("MOVE", NavigateToScanPose(link, in_the_way),
+             {SUCCEEDED: "AT_WORKSPACE", FAILED: NOT_SEEN, IN_THE_WAY: NOT_SEEN, BLOCKED: "DRIVE_AGAIN"})
+    look.add("DRIVE_AGAIN", FunctionState(drive_again, (AGAIN, GIVE_UP), input_keys=("scan_pose",)),
+             {AGAIN: "MOVE", GIVE_UP: "DETECT"})
     look.add("AT_WORKSPACE", TellKb(link, lambda ud: kb.Moved(workspace)), {SUCCEEDED: "DETECT"})
     look.add("DETECT", Detect(link, obj))
     scan = Iterator(outcomes=(FOUND, EXHAUSTED, FAILED), items_key="scan_poses", item_key="scan_pose", body=look,
@@ -145,7 +161,7 @@ def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> Stat
     when neither can be reached and the region was one grasp type's, ground for it elsewhere or for another), detect the object
     again and tell the KB the mean of its sightings (not seen from here: the earlier ones), then check the reach
     from here against the ring of the types grounded; below the threshold, ground again from the new detection, up
-    to `max_regroundings` times. People who come into the region or the way while the base drives there (with
+    to `max_regroundings` times, then grasp from where the base stands. People who come into the region or the way while the base drives there (with
     `reground_on_people`, a few times a task), or keep it out past the drive's wait, make it ground again around them, until they have done so for
     `people_patience_s` in all: then the fetch fails naming who stood there."""
 
@@ -160,12 +176,12 @@ def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> Stat
         return AGAIN
 
     def reground(ud: UserDataView, ctx: Context) -> str:
-        """Ground again (AGAIN) unless the re-grounding limit is reached (GIVE_UP, with the reason)."""
+        """Ground again (AGAIN) unless the re-grounding limit is reached: then grasp from where the base stands
+        (TRY_HERE), as `srs bench fetch` does. The ring is a conservative model of the arm's reach and the grasp checks
+        its whole motion before it moves, so trying costs a plan and often works; a failed grasp is then grounded again
+        and retried as any other, up to `max_grasp_attempts`, and ends the fetch with its own reason."""
         if ud[REGROUNDINGS] >= config.max_regroundings:
-            last = link.journal.findings.reach_checks[-1]
-            link.journal.fail(f"{obj} out of reach (R = {last.reach:.2f} < {last.threshold:.2f}) "
-                              f"after {ud[REGROUNDINGS]} re-groundings")
-            return GIVE_UP
+            return TRY_HERE
         ud[REGROUNDINGS] += 1
         return AGAIN
 
@@ -197,8 +213,8 @@ def approach(link: Link, obj: str, workspace: str, config: StartRequest) -> Stat
     sm.add("TELL_DETECTED", tell_detected(link, obj, workspace), {SUCCEEDED: "LOCALISE_HERE"})
     sm.add("LOCALISE_HERE", Localise(link), {SUCCEEDED: "CHECK_REACH"})
     sm.add("CHECK_REACH", CheckReach(link, config), {REACHABLE: SUCCEEDED, UNREACHABLE: "REGROUND"})
-    sm.add("REGROUND", FunctionState(reground, (AGAIN, GIVE_UP), input_keys=(REGROUNDINGS,), output_keys=(REGROUNDINGS,)),
-           {AGAIN: "GROUND_REGION", GIVE_UP: FAILED})
+    sm.add("REGROUND", FunctionState(reground, (AGAIN, TRY_HERE), input_keys=(REGROUNDINGS,), output_keys=(REGROUNDINGS,)),
+           {AGAIN: "GROUND_REGION", TRY_HERE: SUCCEEDED})
     return sm
 
 

@@ -35,6 +35,8 @@ class StartRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
     approach: Approach = "region"
     max_grasp_attempts: Annotated[int, msgspec.Meta(ge=1, le=100)] = 3
     max_regroundings: Annotated[int, msgspec.Meta(ge=0, le=100)] = 2
+    """How often the reach re-check below its threshold grounds again; past it the grasp is tried where the base
+    stands (as `srs bench fetch` does), its own failure then ending the fetch."""
     max_replans: Annotated[int, msgspec.Meta(ge=0, le=100)] = 5
     e_nav: Annotated[float, msgspec.Meta(ge=0, le=1)] = 0.02
     """Navigation error (m), as in GraspRequest: 0 to 1 m."""
@@ -43,6 +45,10 @@ class StartRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
     people_patience_s: Annotated[float, msgspec.Meta(gt=0, le=3600)] = 60.0
     """How long (sim seconds, summed) people may keep the base out of its grasp region, re-grounding around them
     each time, before the fetch fails saying who stood there."""
+    scan_retries: Annotated[int, msgspec.Meta(ge=0, le=100)] = 2
+    """How often a drive to a scan pose a person kept the base from (past the simulator's patience) is made again
+    before the robot looks from where it stopped (as `srs bench fetch` does): the wait is bounded by this many
+    patiences."""
     reground_on_people: bool = True
     """Ground again around a person as soon as they come into the grasp region or the way there (issue 15 §3), a few
     times a task; false: only once they have held the base up for the drive's wait."""

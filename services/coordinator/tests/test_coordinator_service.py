@@ -105,14 +105,20 @@ def test_first_region_out_of_reach_after_detection_is_grounded_again(system: Sys
     assert r.groundings[1].object.y == pytest.approx(0.2, abs=0.01)
 
 
-def test_regrounding_limit_fails_with_the_reason(system: System) -> None:
+def test_out_of_regroundings_the_grasp_is_tried_where_the_base_stands(system: System) -> None:
+    """As `srs bench fetch` does: the reach re-check below its threshold with no re-grounding left sends the base to
+    grasp from where it stands, not to fail "out of reach" (the ring is conservative; the grasp checks its motion)."""
     c = system.client
     c.call("sim", "reset", sim.ResetRequest("exp1"), sim.ResetReply)
     c.call("kb", "reset", kb.Reset("ipa-kitchen", [ON_DISHWASHER]), kb.ResetReply)
     c.call("kb", "update", kb.UpdateRequest(kb.Detected("MilkBox0", "Dishwasher0", -2.95, 0.40, 0.95)), kb.UpdateReply)
-    r = finished(system, start(system, StartRequest("MilkBox0", reset=False, max_regroundings=0))).result
-    assert r is not None and r.outcome == "failed"
-    assert "out of reach" in r.reason and r.grasp_attempts == 0
+    status = finished(system, start(system, StartRequest("MilkBox0", reset=False, max_regroundings=0)))
+    r = status.result
+    assert r is not None and [check.grasp_here for check in r.reach_checks] == [False], r.reach_checks
+    assert r.regroundings == 0 and len(r.groundings) == 1 and r.grasp_attempts >= 1, r
+    flow = calls(status)
+    assert flow[flow.index("grounding-grasp.reach") + 1] == "sim.grasp", flow
+    assert "out of reach (R =" not in r.reason
 
 
 def test_failed_grasp_is_grounded_again_and_retried(system: System, faults: SimFaults) -> None:

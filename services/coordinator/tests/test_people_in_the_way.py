@@ -62,3 +62,18 @@ def test_a_person_stepping_into_the_region_makes_the_coordinator_ground_again_at
     waited, _ = fetch(system, stand_s=4.0, at_once=False)
     assert waited.outcome == "succeeded" and waited.people_regroundings == 0, "without it the base waits for her"
     assert result.closest_person is not None and result.closest_person > 0, "nobody touched"
+
+
+def test_a_person_keeping_the_base_from_the_scan_pose_makes_it_drive_there_again(system: System) -> None:
+    """As `srs bench fetch` does: Anna stands by experiment 1's only scan pose, (-2.30, 0.16), for a minute, longer than
+    the simulator's patience; the search drives there again (at most `scan_retries` times) rather than pass the pose
+    over, and finds the milk from it once she has walked on (before, the workspace was reported empty)."""
+    anna = Walker("Anna", Point2.of([(-1.7, 0.16), (-1.0, 1.2)]), pauses=[60.0])
+    scenario = msgspec.structs.replace(load_scenario("exp1"), name="exp1-scan-blocked", people=[anna])
+    status = finished(system, start(system, StartRequest("MilkBox0", inline=scenario)))
+    assert status.result is not None and status.result.outcome == "succeeded", status.result.reason
+    first_look = next(k for k, s in enumerate(status.steps) if s.call == "sim.detect")
+    drives = [s.detail for s in status.steps[:first_look] if s.call == "sim.navigate"]
+    assert 2 <= len(drives) <= 1 + StartRequest("").scan_retries and set(drives) == {"move to (-2.30, 0.16, 0°)"}, drives
+    assert status.result.replans == 0 and status.result.found_from is not None
+    assert status.result.closest_person is not None and status.result.closest_person > 0, "nobody touched"
