@@ -12,7 +12,7 @@ import pytest
 from click.testing import CliRunner
 
 from harness.cli import bench_fetch, progress_line
-from harness.fetch_trials import ENVIRONMENTS, METHODS, remember, run_trials, stats
+from harness.fetch_trials import ENVIRONMENTS, METHODS, Outcome, remember, run_trial, run_trials, stats
 from harness.hard_world import (
     CLUTTER_COUNT,
     CLUTTER_RADIUS,
@@ -26,6 +26,7 @@ from harness.hard_world import (
     make_hard_trials,
     save_trials,
 )
+from services.sim.simulation import Simulation
 from shared.messages import sim as m
 
 
@@ -196,3 +197,30 @@ def test_the_progress_line_gives_the_eta_from_this_sessions_pace() -> None:
     assert progress_line(12, 300, 10, 100.0) == "12/300 trials, 1m40s elapsed, ETA 48m00s"
     assert progress_line(150, 300, 50, 3600.0) == "150/300 trials, 1h00m elapsed, ETA 3h00m"
     assert progress_line(5, 300, 0, 1.0).endswith("ETA unknown")
+
+
+REPEAT = Path(__file__).with_name("hard_seed0_repeat.json")
+"""Trials 12 and 15 of `srs bench fetch --world hard --trials 300 --seed 0` (ipa-kitchen): 12 re-grounds 12 times
+with people walking; run a second time in the same simulator at 30fa9c1 it reached in 29.7 s of sim time instead of
+33.7 s, its people's walks shifted by the wall-clock time between the two runs."""
+
+
+def test_a_trial_gives_the_same_outcome_alone_and_after_others_in_one_simulator() -> None:
+    def sans_wall_time(o: Outcome) -> Outcome:
+        return replace(o, ground_s=())
+
+    first, second = load_trials(REPEAT)
+    alone = {}
+    for t in (first, second):
+        sim = Simulation()
+        try:
+            alone[t.index] = sans_wall_time(run_trial(sim, t, "ours", 1000))
+        finally:
+            sim.close()
+    sim = Simulation()
+    try:
+        after = [sans_wall_time(run_trial(sim, t, "ours", 1000)) for t in (second, first, first)]
+    finally:
+        sim.close()
+    assert after == [alone[second.index], alone[first.index], alone[first.index]]
+    assert first.people and alone[first.index].regroundings > 0, "a trial with people walking and re-groundings"

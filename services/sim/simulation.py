@@ -152,6 +152,7 @@ class Simulation:
         self.epoch_ns = max(time.time_ns(), self.clock_ns() + 1_000_000) if epoch_ns is None else epoch_ns
         self.sim_time = 0.0
         self.holding, self.grip, self.tray, self.human_name = None, None, [], None
+        self.world_people.epoch_ns = self.epoch_ns  # the walks timed on this clock as they are: no wall-clock shift to round them
         self.people = [HumanWalk.of(w) for w in scenario.people]  # a shared world's people go back to the scenario's too
         self.closest_person, self.closer_moves = math.inf, 0
         self.world.robot.set_arm(ARM_PARK)
