@@ -171,23 +171,31 @@ def _clutter_openings(obj: Point3D, clutter: Sequence[Box], target_yaw: float | 
     dx, dy = pts[:, 0] - obj.x, pts[:, 1] - obj.y
     side_high = pts[:, 2] > obj.z - SIDE_CLEAR_BELOW
     along, across = _towards(dx, dy)
-    beside, aside = np.abs(along), np.abs(across)
-    forearm = (along >= 0) & (along <= FOREARM_LENGTH) & (aside <= FOREARM_HALF_WIDTH) & side_high
-    narrow = beside <= SIDE_HALF_WIDTH  # left's and right's corridors: across their approach, which is along the bearing
-    corridors = {"front": (along >= -SIDE_BEHIND) & (along <= SIDE_LENGTH) & (aside <= SIDE_HALF_WIDTH),
+    near_line = (across <= SIDE_HALF_WIDTH) & (across >= -SIDE_HALF_WIDTH)  # |across| <= w, without an array of |across|
+    forearm = (along >= 0) & (along <= FOREARM_LENGTH) & (across <= FOREARM_HALF_WIDTH) & (across >= -FOREARM_HALF_WIDTH) & side_high
+    narrow = (along <= SIDE_HALF_WIDTH) & (along >= -SIDE_HALF_WIDTH)  # left's and right's corridors: across their approach
+    corridors = {"front": (along >= -SIDE_BEHIND) & (along <= SIDE_LENGTH) & near_line,
                  "left": (across <= SIDE_BEHIND) & (across >= -SIDE_LENGTH) & narrow,
                  "right": (across >= -SIDE_BEHIND) & (across <= SIDE_LENGTH) & narrow}  # the bearing turned by OFFSET_DEG
     out = {t: _clear((hit & side_high) | forearm) & square for t, hit in corridors.items()}
-    fingers = (beside <= TOP_HALF_ALONG) & (aside <= TOP_HALF_ACROSS) & (pts[:, 2] > obj.z + TOP_FINGERS_ABOVE)
-    swept = sweep & ((along >= TOP_SWEEP_ALONG[0]) & (along <= TOP_SWEEP_ALONG[1]) & (aside >= TOP_SWEEP_ACROSS[0])
-             & (aside <= TOP_SWEEP_ACROSS[1]) & (pts[:, 2] > obj.z + TOP_SWEEP_ABOVE))
+    fingers = ((along <= TOP_HALF_ALONG) & (along >= -TOP_HALF_ALONG) & (across <= TOP_HALF_ACROSS) & (across >= -TOP_HALF_ACROSS)
+               & (pts[:, 2] > obj.z + TOP_FINGERS_ABOVE))
+    strips = ((across >= TOP_SWEEP_ACROSS[0]) & (across <= TOP_SWEEP_ACROSS[1])) | ((across <= -TOP_SWEEP_ACROSS[0]) & (across >= -TOP_SWEEP_ACROSS[1]))
+    swept = sweep & ((along >= TOP_SWEEP_ALONG[0]) & (along <= TOP_SWEEP_ALONG[1]) & strips & (pts[:, 2] > obj.z + TOP_SWEEP_ABOVE))
     out["top"] = _clear(fingers | swept) & top_square
     return Openings(bearings, {t: out[t] for t in GRASP_TYPES})
 
 
 def _towards(dx: np.ndarray, dy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Offsets (dx, dy) as (along, across) each bearing of the openings: a (bearings, points) pair of arrays."""
-    return dx * _COS + dy * _SIN, -dx * _SIN + dy * _COS
+    """Offsets (dx, dy) as (along, across) each bearing of the openings: a (bearings, points) pair of arrays, built in
+    place (arrays of this size are fresh memory from the system each time, and touching it costs more than the sums)."""
+    along = dx * _COS
+    term = dy * _SIN
+    along += term
+    across = dy * _COS
+    np.multiply(dx, _SIN, out=term)
+    across -= term
+    return along, across
 
 
 def _clear(hit: np.ndarray) -> np.ndarray:
