@@ -161,19 +161,20 @@ class Obstacles:
         a, u, length2, first, radii, box = self._edges_of(idx)
         ux, uy = u[:, :1], u[:, 1:]
         px, py = xs[None, :] - a[:, :1], ys[None, :] - a[:, 1:]
-        f = px * ux
-        f += py * uy
+        f, fx = px * ux, py * uy  # four arrays of segments x points, each step in place: such arrays are fresh memory
+        f += fx
         f /= length2
-        np.clip(f, 0.0, 1.0, out=f)  # in place, as every step here: the arrays are segments x points
-        fx = f * ux
+        np.clip(f, 0.0, 1.0, out=f)
+        np.multiply(f, ux, out=fx)
         np.subtract(px, fx, out=fx)
         f *= uy
         np.subtract(py, f, out=f)
         gap = np.minimum.reduceat(np.hypot(fx, f, out=f), first, axis=0)
         gap -= radii
         if box.any():
-            cross = ux * py
-            cross -= uy * px
+            np.multiply(uy, px, out=fx)
+            cross = np.multiply(ux, py, out=px)
+            cross -= fx
             inside = np.logical_and.reduceat(cross >= 0, first, axis=0) | np.logical_and.reduceat(cross <= 0, first, axis=0)
             gap[box] = np.where(inside[box], -radii[box], gap[box])
         return gap
