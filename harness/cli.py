@@ -62,9 +62,11 @@ def demo(experiment: str, zenoh: ZenohOptions, connect_given: bool, data_root: P
               help="run this many trials side by side, each in its own worker process (one per core is the most that helps)")
 @click.option("--summarise", is_flag=True,
               help="run no trial: print the table and figures (and --pictures) of the trials finished in --outcomes FILE")
+@click.option("--methods", "method_names", default=None, metavar="NAME,NAME,...",
+              help="run (or summarise) only these methods, each on every trial, e.g. ours,srs [default: every method; a wrong name lists them]")
 def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_file: Path | None, save_trials: Path | None,
                 save_scenarios: Path | None, people: bool, pictures: Path | None, outcomes_file: Path | None, minutes: float | None,
-                jobs: int, summarise: bool) -> None:
+                jobs: int, summarise: bool, method_names: str | None) -> None:
     """Grasp success of our grounding against the SRS code's circle, a naive stand-off and a sampling placer."""
     import math
 
@@ -78,6 +80,10 @@ def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_
     from harness.hard_world import save_trials as write_trials
     from shared.bench import emit
 
+    methods = METHODS if method_names is None else tuple(x.strip() for x in method_names.split(",") if x.strip())
+    unknown = [x for x in methods if x not in METHODS]
+    if unknown or not methods:
+        raise click.BadParameter(f"{', '.join(unknown) or 'none given'}: the methods are {', '.join(METHODS)}", param_hint="--methods")
     if summarise and outcomes_file is None:
         raise click.UsageError("--summarise reads the outcomes of a run: give it --outcomes FILE")
     count = trials or (200 if world == "thesis" else 30)
@@ -104,15 +110,15 @@ def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_
         if save_scenarios is not None and chosen is not None:
             write_scenarios(chosen, save_scenarios)
         if summarise:
-            outcomes = finished(done, METHODS)
+            outcomes = finished(done, methods)
         else:
             assert chosen is not None
-            already = len({o.trial for o in finished(done, METHODS)} & {t.index for t in chosen})
+            already = len({o.trial for o in finished(done, methods)} & {t.index for t in chosen})
             running = progress.add_task(f"running trials ({jobs} at a time)", total=len(chosen), completed=already)
             ticker = trial_ticker(progress.console, lambda: progress.advance(running), len(chosen), already)
-            outcomes = run_trials(chosen, METHODS, samples, ticker, done, record, until, jobs)
+            outcomes = run_trials(chosen, methods, samples, ticker, done, record, until, jobs)
             if outcomes_file is not None:  # what every run on the file finished, this one's and any beside it
-                outcomes = finished(load_outcomes(outcomes_file), METHODS)
+                outcomes = finished(load_outcomes(outcomes_file), methods)
     if not outcomes:
         raise click.ClickException(f"no trial in {outcomes_file} has been finished by every method" if summarise else
                                    f"no trial finished within {minutes:g} minutes")

@@ -224,3 +224,17 @@ def test_a_trial_gives_the_same_outcome_alone_and_after_others_in_one_simulator(
         sim.close()
     assert after == [alone[second.index], alone[first.index], alone[first.index]]
     assert first.people and alone[first.index].regroundings > 0, "a trial with people walking and re-groundings"
+
+
+def test_methods_runs_and_summarises_only_the_methods_named(trials: list, tmp_path: Path) -> None:
+    path, outcomes = tmp_path / "trials.json", tmp_path / "outcomes.jsonl"
+    save_trials(trials[:1], path)
+    result = CliRunner().invoke(bench_fetch, ["--world", "hard", "--trials-file", str(path), "--methods", "naive,ours", "--outcomes", str(outcomes)])
+    assert result.exit_code == 0, result.output
+    assert sorted(json.loads(result.output.strip().splitlines()[-1])["methods"]) == ["naive", "ours"]
+    assert sorted(o.method for o in load_outcomes(outcomes)) == ["naive", "ours"], "no other method ran"
+    summary = CliRunner().invoke(bench_fetch, ["--world", "hard", "--summarise", "--outcomes", str(outcomes), "--methods", "ours"])
+    assert summary.exit_code == 0, summary.output
+    assert list(json.loads(summary.output.strip().splitlines()[-1])["methods"]) == ["ours"]
+    wrong = CliRunner().invoke(bench_fetch, ["--world", "hard", "--trials-file", str(path), "--methods", "ours,circle"])
+    assert wrong.exit_code == 2 and "circle" in wrong.output and "ours-pose, srs" in wrong.output and "Traceback" not in wrong.output
