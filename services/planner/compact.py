@@ -4,9 +4,10 @@ unreachable from the start or irrelevant to the goal are dropped."""
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from collections.abc import Callable, Hashable
+from typing import NamedTuple, TypeVar
 
-from services.planner.instantiate import GroundAction, GroundTask
+from services.planner.instantiate import GroundTask
 from services.planner.model import Atom
 
 Fact = Atom
@@ -16,6 +17,14 @@ Fact = Atom
 def complement(atom: Atom) -> Fact:
     """The fact that holds exactly when `atom` does not ('not' is reserved, so it cannot clash)."""
     return ("not", *atom)
+
+
+class Instance(NamedTuple):
+    """What a plan step and its cost need of one ground action: its name, arguments and cost."""
+
+    name: str
+    args: tuple[str, ...]
+    cost: int
 
 
 class CompactTask(NamedTuple):
@@ -30,21 +39,18 @@ class CompactTask(NamedTuple):
     delete: tuple[int, ...]
     pre_facts: tuple[tuple[int, ...], ...]
     add_facts: tuple[tuple[int, ...], ...]
-    actions: tuple[GroundAction, ...]
+    actions: tuple[Instance, ...]
     cost: tuple[int, ...]
     unit_cost: bool
 
 
-class _Op(NamedTuple):
-    """An action over named facts, while compiling."""
-
-    action: GroundAction
-    pre: frozenset[Fact]
-    add: frozenset[Fact]
-    delete: frozenset[Fact]
+F = TypeVar("F", bound=Hashable)
+Op = tuple[Instance, frozenset[F], frozenset[F], frozenset[F]]
+"""An action over facts (named ones, or ints a grounder interned them to), while compiling: what it
+is, its preconditions, adds and deletes (a plain tuple: one is made per ground action)."""
 
 
-def _positive_form(task: GroundTask) -> tuple[frozenset[Fact], frozenset[Fact], list[_Op]]:
+def _positive_form(task: GroundTask) -> tuple[frozenset[Fact], frozenset[Fact], list[Op[Fact]]]:
     """Init, goal and actions with each negated atom replaced by its complement fact; adding a
     fact the action requires is a no-op, so such add effects are dropped."""
     negated = set(task.goal_neg).union(*(a.pre_neg for a in task.actions))
@@ -60,39 +66,39 @@ def _positive_form(task: GroundTask) -> tuple[frozenset[Fact], frozenset[Fact], 
                 add = add | {complement(x) for x in a.delete if x in negated}
             if not negated.isdisjoint(a.add):
                 delete = delete | {complement(x) for x in a.add if x in negated}
-        ops.append(_Op(a, pre, add if add.isdisjoint(pre) else add - pre, delete))
+        ops.append((Instance(a.name, a.args, a.cost), pre, add if add.isdisjoint(pre) else add - pre, delete))
     return init, goal, ops
 
 
-def _reachable(init: frozenset[Fact], ops: list[_Op]) -> list[_Op]:
+def _reachable(init: frozenset[F], ops: list[Op[F]]) -> list[Op[F]]:
     """Actions whose preconditions are reachable when delete effects are ignored."""
     reached = set(init)
     pending = ops
     while True:
         waiting = []
         for op in pending:
-            if op.pre <= reached:
-                reached |= op.add
+            if op[1] <= reached:
+                reached |= op[2]
             else:
                 waiting.append(op)
         if len(waiting) == len(pending):
-            return [op for op in ops if op.pre <= reached]
+            return [op for op in ops if op[1] <= reached]
         pending = waiting
 
 
-def _relevant(goal: frozenset[Fact], ops: list[_Op]) -> tuple[set[Fact], list[_Op]]:
+def _relevant(goal: frozenset[F], ops: list[Op[F]]) -> tuple[set[F], list[Op[F]]]:
     """Facts that matter for the goal, and the actions that change one, trimmed to those facts."""
     relevant = set(goal)
     size = -1
     while size != len(relevant):
         size = len(relevant)
-        for op in ops:
-            if not relevant.isdisjoint(op.add) or not relevant.isdisjoint(op.delete):
-                relevant |= op.pre
-    kept = [
-        _Op(op.action, op.pre, op.add & relevant, op.delete & relevant)
-        for op in ops
-        if not relevant.isdisjoint(op.add) or not relevant.isdisjoint(op.delete)
+        for _, pre, add, delete in ops:
+            if not relevant.isdisjoint(add) or not relevant.isdisjoint(delete):
+                relevant |= pre
+    kept: list[Op[F]] = [
+        (action, pre, add & relevant, delete & relevant)
+        for action, pre, add, delete in ops
+        if not relevant.isdisjoint(add) or not relevant.isdisjoint(delete)
     ]
     return relevant, kept
 
@@ -100,36 +106,36 @@ def _relevant(goal: frozenset[Fact], ops: list[_Op]) -> tuple[set[Fact], list[_O
 def compile_task(task: GroundTask) -> CompactTask:
     """The compact task equivalent to `task` for the purpose of finding plans."""
     init, goal, ops = _positive_form(task)
+    return compile_ops(init, goal, ops, _same)
+
+
+def _same(fact: Fact) -> Fact:
+    """A named fact is its own name."""
+    return fact
+
+
+def compile_ops(init: frozenset[F], goal: frozenset[F], ops: list[Op[F]], name: Callable[[F], Fact]) -> CompactTask:
+    """The compact task of positive-form ops over facts F (named by `name`): the unreachable and
+    irrelevant ones dropped, the facts that matter numbered in the order of their names' repr."""
     relevant, ops = _relevant(goal, _reachable(init, ops))
-    facts = tuple(sorted(relevant, key=repr))
-    index = {f: i for i, f in enumerate(facts)}
-
-    def indices(fs: frozenset[Fact] | set[Fact]) -> tuple[int, ...]:
-        """The ascending indices of a set of relevant facts."""
-        return tuple(sorted(map(index.__getitem__, fs)))
-
-    def mask(ids: tuple[int, ...]) -> int:
-        """The bitmask of a set of fact indices."""
-        m = 0
-        for i in ids:
-            m |= 1 << i
-        return m
-
-    pre_facts = tuple([indices(op.pre) for op in ops])
-    add_facts = tuple([indices(op.add) for op in ops])
-    goal_facts = indices(goal)
-    cost = tuple([op.action.cost for op in ops])
+    ordered = sorted(relevant, key=lambda f: repr(name(f)))
+    index = {f: i for i, f in enumerate(ordered)}.__getitem__
+    bit = [1 << i for i in range(len(ordered))].__getitem__  # facts of a set are distinct: their sum is their union
+    pre_facts = tuple([tuple(sorted(map(index, op[1]))) for op in ops])
+    add_facts = tuple([tuple(sorted(map(index, op[2]))) for op in ops])
+    goal_facts = tuple(sorted(map(index, goal)))
+    cost = tuple([op[0].cost for op in ops])
     return CompactTask(
-        facts=facts,
-        init=mask(indices(init & relevant)),
-        goal=mask(goal_facts),
+        facts=tuple(map(name, ordered)),
+        init=sum(map(bit, map(index, init & relevant))),
+        goal=sum(map(bit, goal_facts)),
         goal_facts=goal_facts,
-        pre=tuple(map(mask, pre_facts)),
-        add=tuple(map(mask, add_facts)),
-        delete=tuple([mask(indices(op.delete)) for op in ops]),
+        pre=tuple([sum(map(bit, f)) for f in pre_facts]),
+        add=tuple([sum(map(bit, f)) for f in add_facts]),
+        delete=tuple([sum(map(bit, map(index, op[3]))) for op in ops]),
         pre_facts=pre_facts,
         add_facts=add_facts,
-        actions=tuple([op.action for op in ops]),
+        actions=tuple([op[0] for op in ops]),
         cost=cost,
         unit_cost=all(c == 1 for c in cost),
     )

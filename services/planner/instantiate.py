@@ -11,7 +11,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections import defaultdict
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from operator import call, itemgetter
 from typing import NamedTuple
 
@@ -55,11 +55,23 @@ def fluent_predicates(schemas: list[StripsSchema]) -> set[str]:
     return {atom[0] for s in schemas for atom in s.add + s.delete} | {c.literal.atom[0] for s in schemas for c in s.conditional}
 
 
+class Part(NamedTuple):
+    """One list of a schema's atoms (fluent preconditions, adds or deletes): the atoms with a
+    parameter as getters over a binding's values, the constant ones as they are."""
+
+    getters: list[Template]
+    constants: list[Atom]
+
+    def ground(self, values: tuple[str, ...]) -> Iterator[Atom]:
+        """The list's atoms under one binding's values."""
+        return itertools.chain(self.constants, map(call, self.getters, itertools.repeat(values)))
+
+
 class _Schema:
-    """An action schema with its atoms as templates over [parameter values..., constants..., predicates...],
-    and the order its parameters are bound in: each next one proposed by a static atom whose other
-    parameters are bound already where one exists (a join order, as classical translators use),
-    else the one with the fewest objects."""
+    """An action schema with its atoms that mention a parameter as templates over [parameter values...,
+    constants..., predicates...], and the order its parameters are bound in: each next one proposed by
+    a static atom whose other parameters are bound already where one exists (a join order, as classical
+    translators use), else the one with the fewest objects."""
 
     def __init__(self, schema: StripsSchema, statics: set[str], init: frozenset[Atom], sizes: list[int]) -> None:
         # Plain loops rather than comprehensions: this runs once per schema, where each
@@ -69,77 +81,93 @@ class _Schema:
         slot: dict[str, int] = {}
         for p in schema.parameters:
             slot[p.name] = len(slot)
-        pred_slot: dict[str, int] = {}
+        params = frozenset(slot)
         fixed: list[str] = []
         atoms = [lit.atom for lit in schema.precondition]
         atoms += schema.add
         atoms += schema.delete
         for atom in atoms:
-            for t in atom[1:]:
+            if params.isdisjoint(atom):  # a constant atom needs no slots
+                continue
+            for t in atom:
                 if t not in slot:
                     slot[t] = n + len(fixed)
                     fixed.append(t)
-            if atom[0] not in pred_slot:
-                pred_slot[atom[0]] = n + len(fixed)
-                fixed.append(atom[0])
         self.fixed = fixed
         self._slot = slot
-        self._pred_slot = pred_slot
+        self._params = params
         self.static_ok = True
         static: list[tuple[Literal, list[int]]] = []
         for lit in schema.precondition:
             if lit.atom[0] in statics:
-                slots = list(map(slot.__getitem__, lit.atom[1:]))
-                if slots and min(slots) < n:
-                    static.append((lit, slots))
-                elif (lit.atom in init) != lit.positive:
-                    self.static_ok = False
+                if params.isdisjoint(lit.atom):
+                    if (lit.atom in init) != lit.positive:
+                        self.static_ok = False
+                else:
+                    static.append((lit, list(map(slot.__getitem__, lit.atom[1:]))))
         self.static_checks: list[list[tuple[Template, bool]]] = [[] for _ in range(n)]
         self.generators: list[tuple[str, int, tuple[int, ...]] | None] = [None] * n
+        by_size = sorted(range(n), key=sizes.__getitem__)
         if not static:
-            self.order = sorted(range(n), key=sizes.__getitem__)
+            self.order = by_size
             return
         self.order = []
         if not self.static_ok:
             return
+        proposers = [(lit.atom[0], slots, {i for i in slots if i < n}) for lit, slots in static if lit.positive]
         bound: set[int] = set()
-        while len(self.order) < n:
-            pick = None
-            for lit, slots in static:
-                if not lit.positive:
-                    continue
-                free = [i for i in slots if i < n and i not in bound]
-                if len(free) == 1 and slots.count(free[0]) == 1:
-                    pick = free[0]
-                    pos = slots.index(pick)
-                    self.generators[pick] = (lit.atom[0], pos, tuple(slots[:pos] + slots[pos + 1 :]))
-                    break
-            if pick is None:
-                pick = min((i for i in range(n) if i not in bound), key=sizes.__getitem__)
-            self.order.append(pick)
+        order = self.order
+        while len(order) < n:
+            pick = -1
+            for pred, slots, mine in proposers:
+                free = mine - bound
+                if len(free) == 1:
+                    (i,) = free
+                    if slots.count(i) == 1:
+                        pick = i
+                        pos = slots.index(i)
+                        self.generators[i] = (pred, pos, tuple(slots[:pos] + slots[pos + 1 :]))
+                        break
+            if pick < 0:
+                for i in by_size:
+                    if i not in bound:
+                        pick = i
+                        break
+            order.append(pick)
             bound.add(pick)
-        position = {p: k for k, p in enumerate(self.order)}
+        position = {p: k for k, p in enumerate(order)}
         for lit, slots in static:
             last = max(position[i] for i in slots if i < n)
-            gen = self.generators[self.order[last]]
+            gen = self.generators[order[last]]
             if gen is not None and lit.positive and gen[0] == lit.atom[0] and len(slots) == len(gen[2]) + 1 and _is_generator(slots, gen):
                 continue
             self.static_checks[last].append((self.template(lit.atom), lit.positive))
 
     def template(self, atom: Atom) -> Template:
-        """The atom as a getter (a zero-arity atom is a one-item slice, so values must be a tuple)."""
-        p = self._pred_slot[atom[0]]
-        return itemgetter(p, *map(self._slot.__getitem__, atom[1:])) if len(atom) > 1 else itemgetter(slice(p, p + 1))
+        """An atom that mentions a parameter as a getter over a binding's values."""
+        return itemgetter(*map(self._slot.__getitem__, atom))
 
-    def templates(self, statics: set[str]) -> tuple[list[Template], list[Template], list[Template], list[Template]]:
-        """Getters of the fluent preconditions (positive, negative), adds and deletes; built only for
-        schemas that have bindings."""
-        pos: list[Template] = []
-        neg: list[Template] = []
+    def part(self, atoms: Iterable[Atom]) -> Part:
+        """Atoms as getters where they mention a parameter, else as they are."""
+        getters: list[Template] = []
+        constants: list[Atom] = []
+        params, slot = self._params, self._slot
+        for atom in atoms:
+            if params.isdisjoint(atom):
+                constants.append(atom)
+            else:
+                getters.append(itemgetter(*map(slot.__getitem__, atom)))
+        return Part(getters, constants)
+
+    def templates(self, statics: set[str]) -> tuple[Part, Part, Part, Part]:
+        """The fluent preconditions (positive, negative), adds and deletes; built only for schemas
+        that have bindings."""
+        pos: list[Atom] = []
+        neg: list[Atom] = []
         for lit in self.schema.precondition:
             if lit.atom[0] not in statics:
-                (pos if lit.positive else neg).append(self.template(lit.atom))
-        return pos, neg, list(map(self.template, self.schema.add)), list(map(self.template, self.schema.delete))
+                (pos if lit.positive else neg).append(lit.atom)
+        return self.part(pos), self.part(neg), self.part(self.schema.add), self.part(self.schema.delete)
 
 
 def _is_generator(slots: list[int], gen: tuple[str, int, tuple[int, ...]]) -> bool:
@@ -280,49 +308,96 @@ def _variants(
             yield frozenset(pos), frozenset(neg), frozenset(a), frozenset(d - a)
 
 
-def instantiate(problem: Problem) -> GroundTask:
-    """Ground every action variant; the initial state keeps the fluents and the atoms the goal mentions."""
+def typed_objects(problem: Problem) -> dict[str, list[str]]:
+    """Every type's objects, its subtypes' included, in declaration order: one walk up each
+    object's ancestry instead of a subtype test per object and type."""
+    table: dict[str, list[str]] = {}
+    supertype = problem.domain.supertype
+    for o, t in problem.objects.items():
+        table.setdefault(t, []).append(o)
+        while t in supertype:
+            t = supertype[t]
+            table.setdefault(t, []).append(o)
+    return table
+
+
+class Lifted(NamedTuple):
+    """A problem made ready to ground: its STRIPS schemas (the goal action's last), the goal's
+    literals (None when it needs the goal action), which predicates are fluent and which static,
+    the initial state with equality, its index, and the objects of each parameter's types."""
+
+    problem: Problem
+    goal: tuple[Literal, ...] | None
+    goal_schemas: list[StripsSchema]
+    schemas: list[StripsSchema]
+    fluents: set[str]
+    statics: set[str]
+    init: frozenset[Atom]
+    static_index: _StaticIndex
+    objects: dict[tuple[str, ...], list[str]]
+
+    def bound(self) -> Iterator[tuple[StripsSchema, _Schema, list[tuple[str, ...]]]]:
+        """Each schema with bindings satisfying its static preconditions, and those bindings."""
+        problem, objects, statics, init, index = self.problem, self.objects, self.statics, self.init, self.static_index
+        for schema in self.schemas:
+            domains: list[list[str]] = []
+            for p in schema.parameters:
+                if p.types not in objects:
+                    objects[p.types] = problem.objects_of(p.types)
+                domains.append(objects[p.types])
+            s = _Schema(schema, statics, init, list(map(len, domains)))
+            bindings = _bindings(s, domains, init, index)
+            if bindings:
+                yield schema, s, bindings
+
+    def fixed_cost(self, schema: StripsSchema) -> int | None:
+        """The cost every binding of a schema has, None when it depends on the binding."""
+        problem = self.problem
+        return problem.cost_of(schema.cost, {}) if not problem.metric or all(map(isinstance, schema.cost, itertools.repeat(int))) else None
+
+
+def lift(problem: Problem) -> Lifted:
+    """The problem's STRIPS schemas and what grounding them needs."""
     goal, goal_schemas = goal_literals(problem)
     schemas = strips_schemas(problem) + goal_schemas
     fluents = fluent_predicates(schemas)
     statics = (set(problem.domain.predicates) | {"="}) - fluents
     init = problem.init | frozenset(("=", o, o) for o in problem.objects)
-    index = _StaticIndex(init)
+    objects: dict[tuple[str, ...], list[str]] = {(t,): os for t, os in typed_objects(problem).items()}
+    return Lifted(problem, goal, goal_schemas, schemas, fluents, statics, init, _StaticIndex(init), objects)
+
+
+def instantiate(problem: Problem, lifted: Lifted | None = None) -> GroundTask:
+    """Ground every action variant; the initial state keeps the fluents and the atoms the goal mentions."""
+    if lifted is None:
+        lifted = lift(problem)
+    statics, init = lifted.statics, lifted.init
     conditional = _Conditional(problem, statics, init)
-    objects: dict[tuple[str, ...], list[str]] = {}
     actions: list[GroundAction] = []
-    for schema in schemas:
+    for schema, s, bindings in lifted.bound():
         n = len(schema.parameters)
-        domains: list[list[str]] = []
-        for p in schema.parameters:
-            if p.types not in objects:
-                objects[p.types] = problem.objects_of(p.types)
-            domains.append(objects[p.types])
-        s = _Schema(schema, statics, init, list(map(len, domains)))
-        bindings = _bindings(s, domains, init, index)
-        if not bindings:
-            continue
         t_pos, t_neg, t_add, t_delete = s.templates(statics)
-        fixed_cost = problem.cost_of(schema.cost, {}) if not problem.metric or all(map(isinstance, schema.cost, itertools.repeat(int))) else None
+        has_neg = bool(t_neg.getters or t_neg.constants)
+        fixed_cost = lifted.fixed_cost(schema)
         names = [p.name for p in schema.parameters] if schema.conditional or fixed_cost is None else []
         for values in bindings:
             shown = values[: schema.shown]
             binding = dict(zip(names, values[:n], strict=True)) if names else {}
             cost = fixed_cost if fixed_cost is not None else problem.cost_of(schema.cost, binding)
-            each = itertools.repeat(values)
-            pre_pos = frozenset(map(call, t_pos, each))
-            pre_neg = frozenset(map(call, t_neg, each)) if t_neg else _EMPTY
-            add = frozenset(map(call, t_add, each))
-            delete = frozenset(map(call, t_delete, each))
+            pre_pos = frozenset(t_pos.ground(values))
+            pre_neg = frozenset(t_neg.ground(values)) if has_neg else _EMPTY
+            add = frozenset(t_add.ground(values))
+            delete = frozenset(t_delete.ground(values))
             if not schema.conditional:
                 actions.append(GroundAction(schema.name, shown, pre_pos, pre_neg, add, delete if add.isdisjoint(delete) else delete - add, cost))
                 continue
             always_add, always_delete, groups = conditional.ground(schema.conditional, binding, pre_pos, pre_neg)
             for pos, neg, a, d in _variants(schema.name, pre_pos, pre_neg, always_add | add, always_delete | delete, groups):
                 actions.append(GroundAction(schema.name, shown, pos, neg, a, d, cost))
+    goal = lifted.goal
     if goal is None:
-        goal = (Literal((goal_schemas[0].add[0]), True),)
+        goal = (Literal((lifted.goal_schemas[0].add[0]), True),)
     goal_pos = frozenset(lit.atom for lit in goal if lit.positive)
     goal_neg = frozenset(lit.atom for lit in goal if not lit.positive)
-    kept = {a for a in problem.init if a[0] in fluents} | (problem.init & (goal_pos | goal_neg))
+    kept = {a for a in problem.init if a[0] in lifted.fluents} | (problem.init & (goal_pos | goal_neg))
     return GroundTask(frozenset(kept), goal_pos, goal_neg, tuple(actions))

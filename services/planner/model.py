@@ -88,10 +88,6 @@ class Domain(NamedTuple):
     actions: tuple[ActionSchema, ...]
     functions: Mapping[str, int] = EMPTY
 
-    def action(self, name: str) -> ActionSchema | None:
-        """The schema called `name`, if any."""
-        return next((a for a in self.actions if a.name == name), None)
-
     def is_subtype(self, sub: str, sup: str) -> bool:
         """Whether type `sub` is `sup` or one of its descendants."""
         while sub != sup:

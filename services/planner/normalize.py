@@ -165,6 +165,9 @@ def strips_schemas(problem: Problem) -> list[StripsSchema]:
 def goal_literals(problem: Problem) -> tuple[tuple[Literal, ...] | None, list[StripsSchema]]:
     """The goal as literals, or (None, the goal action's variants adding (#goal)) when it needs
     disjunction or existential variables."""
+    plain = _literals(problem.goal)
+    if plain is not None and all(lit.positive and lit.atom[0] != "=" for lit in plain):  # atoms only: no normal form to build
+        return tuple(dict.fromkeys(plain)), []
     disjuncts = _Compiler(problem).dnf(problem.goal, {})
     if len(disjuncts) == 1 and not disjuncts[0][0] and not any(lit.atom[0] == "=" for lit in disjuncts[0][1]):
         return _dedupe(disjuncts[0][1]), []

@@ -6,9 +6,9 @@ import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, NamedTuple
 
-from services.planner.compact import CompactTask, compile_task
+from services.planner.compact import CompactTask
+from services.planner.direct import ground_compact
 from services.planner.heuristics import Relaxation
-from services.planner.instantiate import instantiate
 from services.planner.model import Problem
 from services.planner.normalize import GOAL_ACTION
 from services.planner.search import Limits, SearchResult, astar, greedy_best_first
@@ -40,7 +40,7 @@ class Plan(NamedTuple):
 def solve(problem: Problem, search: SearchName = "astar", limits: Limits = Limits()) -> Plan:
     """Plan with A* + h_max (cheapest plan) or greedy best-first + h_FF; raises NoPlan when there is none."""
     t0 = time.perf_counter()
-    task = compile_task(instantiate(problem))
+    task = ground_compact(problem)
     result = SEARCHES[search](task, Relaxation(task), limits)
     steps = [(task.actions[op].name, task.actions[op].args) for op in result.ops if task.actions[op].name != GOAL_ACTION]
     cost = validate(problem, steps)
