@@ -52,7 +52,7 @@ def ground_compact(problem: Problem) -> CompactTask:
             if not add.isdisjoint(pre):
                 add -= pre
             cost = fixed if fixed is not None else problem.cost_of(schema.cost, dict(zip(names, values[:n], strict=True)))
-            ops.append((Instance(name, values[:shown], cost), pre, add, delete))
+            ops.append((tuple.__new__(Instance, (name, values[:shown], cost)), pre, add, delete))  # no Python-level __new__ per action
     assert lifted.goal is not None
     goal = frozenset([fact(lit.atom) for lit in lifted.goal])
     atoms = list(ids)

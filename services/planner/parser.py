@@ -34,6 +34,9 @@ SUPPORTED_REQUIREMENTS = frozenset(
 )
 NUMERIC = frozenset({"increase", "decrease", "assign", "scale-up", "scale-down", ">", "<", ">=", "<="})
 COST = ("total-cost",)
+_new = tuple.__new__
+"""Builds a NamedTuple from its fields in C, without the Python-level __new__ a NamedTuple call runs
+(one or two per atom on parsing's hot paths: airport's domain 15.4M -> 14.3M instructions)."""
 T = TypeVar("T")
 
 
@@ -196,7 +199,7 @@ def _formula(parent: list[Node], i: int, ctx: _Context, where: str) -> Formula:
             item = lst[j]
             # A plain atom (the common case) is read here, without a call per part.
             if isinstance(item, list) and item and isinstance(item[0], str) and item[0] in predicates:
-                parts.append(Literal(_atom(item, predicates, terms), True))
+                parts.append(_new(Literal, (_atom(item, predicates, terms), True)))
             else:
                 parts.append(_formula(lst, j, ctx, where))
         return Junction(head, tuple(parts))  # type: ignore[arg-type]
@@ -215,7 +218,7 @@ def _formula(parent: list[Node], i: int, ctx: _Context, where: str) -> Formula:
         return Quantified(head, variables, _formula(lst, 2, ctx.scoped(variables), where))  # type: ignore[arg-type]
     if head == "when":
         raise Located(f"'when' in {where}: it belongs in an effect", lst)
-    return Literal(_atom(lst, ctx.predicates, ctx.terms), True)
+    return _new(Literal, (_atom(lst, ctx.predicates, ctx.terms), True))
 
 
 def _cost(parent: list[Node], i: int, ctx: _Context, functions: dict[str, int]) -> CostTerm:
@@ -271,10 +274,10 @@ def _collect(
             if isinstance(item, list) and item:
                 first = item[0]
                 if isinstance(first, str) and first in predicates:  # a declared predicate, so not '='
-                    effects.append(Effect(variables, condition, Literal(_atom(item, predicates, terms), True)))
+                    effects.append(_new(Effect, (variables, condition, _new(Literal, (_atom(item, predicates, terms), True)))))
                     continue
                 if first == "not" and len(item) == 2 and isinstance(item[1], list) and item[1] and isinstance(item[1][0], str) and item[1][0] in predicates:
-                    effects.append(Effect(variables, condition, Literal(_atom(item[1], predicates, terms), False)))
+                    effects.append(_new(Effect, (variables, condition, _new(Literal, (_atom(item[1], predicates, terms), False)))))
                     continue
             _collect(lst, j, ctx, functions, variables, condition, effects, costs)
     elif head == "not":
