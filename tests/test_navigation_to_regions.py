@@ -1,5 +1,6 @@
 """The simulator drives into a region the grounding really produced: experiment 3's thin region is entered at
-its nearest free point (crosses the grounding and the simulator, so it lives with the cross-service tests)."""
+its nearest free point, and the hard world's groundings are where the simulated base can stand (crosses the grounding
+and the simulator, so it lives with the cross-service tests)."""
 
 from __future__ import annotations
 
@@ -9,12 +10,15 @@ import msgspec
 import shapely
 
 from services.grounding.answers import answer_grasp
+from services.grounding.hard_scenes import PROFILE, ground_scene, load_hard_scenes
 from services.grounding.scene import scenario_scene
 from services.sim.navigation import FREE, NavMap
 from services.sim.robot import BASE_RADIUS
 from services.sim.timing import TimeModel
 from shared.environment import load_environment
+from shared.errors import DomainError
 from shared.geometry import Point3D, Pose2D
+from shared.profile import load_profile
 
 
 def _free_centres(nav: NavMap, region: shapely.Geometry) -> int:
@@ -44,3 +48,27 @@ def test_grounded_thin_region_of_experiment_3_is_entered_at_its_nearest_point() 
     assert path.length < 0.2
     model = TimeModel()
     assert model.travel(path.length, 0.0, False) < model.travel(math.dist((7.8, 2.5), (grounding.pose.x, grounding.pose.y)), 0.0, True) - 15.0
+
+
+def test_every_stored_hard_world_grounding_is_where_the_simulated_base_can_stand() -> None:
+    """The grounding and the simulator's navigation take the same footprints and the same base, a disc of the profile's
+    base_radius: over the stored hard-world scenes (services/grounding/hard_scenes.json), p* and every corner of R* are
+    that far from the furniture and walls of the sim's map, so the base can drive to any of them; unless no point of
+    the thesis's R* is (the base fits nowhere in that grasp type's region), where nothing is moved or cut."""
+    navs: dict[str, NavMap] = {}
+    fits = fits_nowhere = 0
+    for scene in load_hard_scenes():
+        nav = navs.setdefault(scene.env, NavMap(load_environment(scene.env), load_profile(PROFILE).base_radius))
+        try:
+            g = ground_scene(scene)
+        except DomainError:
+            continue
+        corners = shapely.get_coordinates(g.region.polygon)
+        free = [nav.clearance(x, y) >= nav.radius - 1e-9 for x, y in [(g.pose.x, g.pose.y), *corners]]
+        if all(free):
+            fits += 1
+            assert nav.blocker(g.pose.x, g.pose.y) is None
+        else:
+            assert not any(free), f"trial {scene.trial}: the base fits at {sum(free)} of {len(free)} points of p* and R*"
+            fits_nowhere += 1
+    assert fits > 5 * fits_nowhere > 0, (fits, fits_nowhere)

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
+import shapely
+
 from services.grounding.clutter import FailedFrom, Openings, openings
 from services.grounding.cutsets import CutSets, RingNear
 from services.grounding.errors import NoCollisionFreePose
-from services.grounding.frs import reachability
+from services.grounding.frs import reachability, working_heading
 from services.grounding.obstacles import Obstacles
 from services.grounding.optimum import OptimalPose, optimal_pose
 from services.grounding.region import Region, optimal_region, reach_of_margin
@@ -40,9 +43,31 @@ class ReachCheck:
 
 
 def _ground_on(cuts: CutSets, robot: Pose2D, profile: RobotProfile, e: float, types: list[str]) -> GraspGrounding:
-    """p* and R* on the ring of `cuts` (thesis Chs. 4 and 5)."""
+    """p* and R* on the ring of `cuts` (thesis Chs. 4 and 5), held to where the base fits (_where_the_base_fits)."""
     pose = optimal_pose(cuts, profile, (robot.x, robot.y))
-    return GraspGrounding(cuts.layer.name, pose, optimal_region(cuts, pose.c, e), types)
+    return GraspGrounding(cuts.layer.name, *_where_the_base_fits(cuts, pose, optimal_region(cuts, pose.c, e), profile), types)
+
+
+FIT_MARGIN = 2e-3
+"""How much more than the base's radius R*'s points are kept from the footprints when it is cut to where the base fits
+(m): clear of rounding at the edge, which the simulator's navigation would take for a touch."""
+
+
+def _where_the_base_fits(cuts: CutSets, pose: OptimalPose, region: Region, profile: RobotProfile) -> tuple[OptimalPose, Region]:
+    """p* and R* where the base's footprint, a disc of the profile's base_radius (the one the simulator drives), is clear
+    of the obstacles. The thesis's C_i is a point robot's: where the best clearance on the ring, c * d_max, is under the
+    base's radius, R* is cut to its points that far from every footprint and p* moved to the nearest of them, so any
+    pose of R* is one the base can stand at (R*'s description is the thesis's); when no point of R* is, both stay as
+    the thesis gives them and the base cannot stand there (docs/clutter.md)."""
+    if pose.c * cuts.d_max >= profile.base_radius:
+        return pose, region
+    fits = cuts.cut(region.polygon, profile.base_radius + FIT_MARGIN)
+    if fits.is_empty:
+        return pose, region
+    x, y = shapely.get_coordinates(shapely.shortest_line(fits, shapely.Point(pose.x, pose.y)))[0]
+    moved = OptimalPose(float(x), float(y), working_heading(x, y, cuts.ox, cuts.oy, profile), pose.c_star,
+                        cuts.obstacles.constraint(x, y, cuts.d_max))
+    return moved, dataclasses.replace(region, polygon=fits)
 
 
 def _rank(cuts: CutSets) -> float:
