@@ -85,6 +85,8 @@ def test_a_coordinator_stopped_cleanly_leaves_its_task_to_its_successor(system: 
 
 
 def test_a_paused_task_stays_paused_across_a_clean_stop_and_a_cancel_stays_a_cancel(system: System) -> None:
+    """Across a clean stop a paused task stays paused, srs queue shows what stopped it under it (as srs status does),
+    and a cancel then stays a cancel."""
     first = system.call("coordinator", "start", StartRequest("MilkBox0", scenario="exp2"), StartReply).task_id
     system.wait_event(lambda e: e.task_id == first and e.kind == "enter" and e.path.endswith("/MOVE"), 60.0)
     assert system.call("coordinator", "pause", TaskRequest(first), TaskStatus).state == "paused"
@@ -95,6 +97,10 @@ def test_a_paused_task_stays_paused_across_a_clean_stop_and_a_cancel_stays_a_can
     assert held.state == "paused" and held.resumes == 1 and held.result is None, held
     assert held.interrupted.startswith("the coordinator stopped after step "), held.interrupted
     assert queue(system) == [(first, "paused"), (queued, "queued")]
+    shown = subprocess.run([sys.executable, "-m", "shared.cli", "queue", "--connect", system.endpoint], capture_output=True,
+                           text=True, timeout=60, env={**os.environ, "COLUMNS": "400"})
+    row = next(line for line in shown.stdout.splitlines() if first in line)  # srs queue says what srs status says
+    assert f"paused, taken up after: {held.interrupted}" in row, shown.stdout
     cancelled = system.call("coordinator", "cancel", TaskRequest(first), TaskStatus)
     assert cancelled.state == "preempted" and cancelled.result is not None and cancelled.result.reason == "cancelled"
     assert system.call("coordinator", "cancel", TaskRequest(queued), TaskStatus).state == "preempted"

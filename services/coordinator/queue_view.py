@@ -47,7 +47,8 @@ def queues(client: Client, names: list[str]) -> Queues:
 
 
 def queue_table(found: Queues) -> Table:
-    """One row per task (robot, place in line, id, object, map, priority, state), a robot with nothing to do or
+    """One row per task (robot, place in line, id, object, map, priority, state and what last stopped it under it,
+    as srs status says), a robot with nothing to do or
     that did not answer as one row saying so."""
     table = Table(title="robot queues", title_justify="left")
     for column in ("robot", "#", "task", "object", "map", "priority", "state"):
@@ -62,8 +63,9 @@ def queue_table(found: Queues) -> Table:
         waiting = 0
         for task in tasks:
             waiting += task.state == "queued"
+            state = task.state + (f", taken up after: {task.interrupted}" if task.interrupted else "")
             table.add_row(robot, str(waiting) if task.state == "queued" else "now", task.task_id, task.request.obj,
-                          task.request.env or task.request.scenario or "-", str(task.request.priority), task.state)
+                          task.request.env or task.request.scenario or "-", str(task.request.priority), state)
     return table
 
 

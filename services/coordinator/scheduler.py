@@ -201,7 +201,7 @@ class Scheduler:
         """The running task and the queued ones, in the order the robot will do them."""
         with self._lock:
             tasks = ([running] if (running := self._running()) is not None else []) + self.queue
-            return QueueReply([QueuedTask(t.id, t.journal.state, t.request) for t in tasks])
+            return QueueReply([QueuedTask(t.id, t.journal.state, t.request, t.journal.interruption) for t in tasks])
 
     def cancel(self, req: TaskRequest) -> TaskStatus:
         """Preempt the task (a queued one leaves the queue); the reply comes once it has ended (or after STOP_WAIT_S)."""

@@ -141,6 +141,8 @@ class QueuedTask(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True,
     task_id: str
     state: TaskState
     request: StartRequest
+    interrupted: str = ""
+    """As TaskStatus.interrupted: what last stopped the task under it and where it had got to, "" if nothing did."""
 
 
 class QueueReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
