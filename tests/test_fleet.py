@@ -34,6 +34,8 @@ from tests.test_two_hosts import wait_for
 ROBOTS = ("r1", "r2")
 MARGIN_M = margin(load_profile("cob3"), load_profile("cob3"))
 """What the fetches' groundings (the cob3 profile) keep from another robot's region."""
+PATIENCE_S = 5.0
+"""How long r1 waits for a region the test holds for r2 (and never moves) before taking the compromise."""
 SERVER_SIDE = {s.name for s in load_registry(DEFAULT_REGISTRY) if s.host == "server"} | {"recorder"}
 
 
@@ -67,18 +69,24 @@ def _a_robot_with_a_queue_is_passed_over(server: str, r1: str, milk: GraspableOb
                 client.call("coordinator/r1", "cancel", TaskRequest(task), TaskStatus, timeout=30)
 
 
-def _fetched(client: Client, robot: str) -> FetchResult:
+def _fetched(client: Client, robot: str, **start: float) -> FetchResult:
     """A fetch of the kitchen's milk by `robot`, over RPC, to its end."""
-    task = client.call(f"coordinator/{robot}", "start", StartRequest("MilkBox0", env="ipa-kitchen"), StartReply).task_id
+    return _fetch(client, robot, **start).result
+
+
+def _fetch(client: Client, robot: str, **start: float) -> TaskStatus:
+    """As `_fetched`, the task's status at its end (its steps)."""
+    task = client.call(f"coordinator/{robot}", "start", StartRequest("MilkBox0", env="ipa-kitchen", **start), StartReply).task_id
     status = until(lambda: (s := client.call(f"coordinator/{robot}", "status", TaskRequest(task), TaskStatus, timeout=10)).result and s,
                    300, f"{robot}'s fetch")
     assert status.result is not None
-    return status.result
+    return status
 
 
 def _robots_ground_out_of_each_others_regions(server: str) -> None:
     """r2 heading for the region r1 grounded: r1 grounds elsewhere, keeping the margin; the KB refuses a third robot
-    that region; each task releases its own region at its end."""
+    that region; each task releases its own region at its end. r2's region, held by the test, never moves: r1 waits
+    its patience (the start's, short here; the coordinator's is 120 s) for it, then takes the compromise."""
     with rpc_client(server) as client:
         first = _fetched(client, "r1").groundings[0].region
         assert _robot(client, "r1").reserved == []  # released at the task's end
@@ -86,8 +94,12 @@ def _robots_ground_out_of_each_others_regions(server: str) -> None:
         with pytest.raises(RemoteError) as taken:
             client.call("kb", "update", UpdateRequest(Reserve(first.outlines(), MARGIN_M), "r3"), UpdateReply)
         assert taken.value.code == "unavailable" and "r2" in taken.value.message
-        second = _fetched(client, "r1")
-        assert second.groundings, second.reason
+        crowded = _fetch(client, "r1", crowd_patience_s=PATIENCE_S)
+        second = crowded.result
+        assert second is not None and second.groundings, second and second.reason
+        waits = [s.detail for s in crowded.steps if s.call == "fleet.wait"]
+        assert any(w.startswith(f"waited {PATIENCE_S:.0f} s: robots r2 left only a compromise") and w.endswith("took it at the patience's end")
+                   for w in waits), waits
         r2s = outlines_region(first.outlines())
         for g in second.groundings:
             mine = outlines_region(g.region.outlines())

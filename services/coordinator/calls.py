@@ -35,13 +35,14 @@ class Preempted(Exception):
 class Link:
     """A task's line to the services: one client, its monitor and its journal."""
 
-    def __init__(self, client: Client, monitor: Monitor, journal: Journal, world: SimWatch | None = None) -> None:
+    def __init__(self, client: Client, monitor: Monitor, journal: Journal, world: SimWatch, crowd_patience_s: float) -> None:
         self.client = client
         self.monitor = monitor
         self.journal = journal
-        self.world = world or SimWatch(client)
-        self.reservations = Reservations(client, self.robot) if self.robot else None
-        """A fleet robot's: its grasp groundings keep out of the regions the others reserved, and reserve theirs."""
+        self.world = world
+        self.reservations = Reservations(client, self.robot, crowd_patience_s) if self.robot else None
+        """A fleet robot's: its grasp groundings keep out of the regions the others reserved (waiting up to
+        `crowd_patience_s` for them to leave more than a compromise), and reserve theirs."""
         self.idle: Callable[[], bool] = lambda: True
         """Whether no other task waits for the robot (the scheduler's queue is empty): a fleet robot then parks."""
 

@@ -16,6 +16,15 @@ from shared.profile import profile_names
 
 HOME = "home"
 """The place a KB reset puts the robot at, and a map's robot starts at: a fleet robot's parking place is its spot there."""
+CROWD_PATIENCE_S = 120.0
+"""How long a fleet robot the others' regions leave only a compromise waits for them to move on before it takes the
+compromise, unless its start says (StartRequest.crowd_patience_s): about a grasp and its drives for the robot there,
+so that one robot's fetch ends before the other gives up on better room."""
+
+
+def crowd_patience_s(req: StartRequest) -> float:
+    """The task's patience with robots that leave it only a compromise: its own, else the coordinator's."""
+    return CROWD_PATIENCE_S if req.crowd_patience_s is None else req.crowd_patience_s
 
 
 def scenario_of(req: StartRequest) -> Scenario | None:

@@ -4,8 +4,8 @@ tells the KB where it stands after each of its own drives. The region it gets it
 (kb/update, Reserve), which the KB refuses while it comes too near another's (two coordinators grounding at once:
 it grounds again with the newcomer's region); at the task's end it releases it. When the regions the others are
 heading for leave it only a compromise (p* below R(L), bounded by their regions: next to the furniture, say), it
-waits, holding nothing, for them to move on and grounds again, up to GRASP_ROOM_PATIENCE_S. The region round the user it hands
-over in is shared out the same way: the part the others' regions leave it, reserved before it drives there."""
+waits, holding nothing, for them to move on and grounds again, up to its patience (the task's configuration). The region
+round the user it hands over in is shared out the same way: the part the others' regions leave it, reserved before it drives there."""
 
 from __future__ import annotations
 
@@ -28,8 +28,6 @@ GROUND_TRIES = 3
 KB_TIMEOUT_S = 10.0
 GRASP_ROOM_WAIT_S = 1.0
 """How long a robot the others' regions leave only a compromise waits before it looks at the KB again."""
-GRASP_ROOM_PATIENCE_S = 120.0
-"""How long it waits in all before it takes the compromise (about a grasp and its drives, for the robot there)."""
 SPOT_M = 0.02
 """The side of the square a robot arrived to hand over reserves round its base centre (as the bench's 1 cm disc)."""
 MIN_ROOM_M2 = 0.01
@@ -40,9 +38,11 @@ log = logging.getLogger(__name__)
 class Reservations:
     """Robot `robot`'s reservations, through the KB."""
 
-    def __init__(self, client: Client, robot: str) -> None:
+    def __init__(self, client: Client, robot: str, patience_s: float) -> None:
         self.client = client
         self.robot = robot
+        self.patience_s = patience_s
+        """How long, in all, it waits for the others' regions to leave more than a compromise before taking it."""
 
     def others(self, request: GraspRequest, keep: float) -> GraspRequest:
         """`request` with the regions the other robots are heading for (each with the margin its robot keeps, `keep`
@@ -65,7 +65,7 @@ class Reservations:
         """Ground `request` (by `ground`) with the others' regions and bodies as obstacles and reserve the region got; when
         another robot reserved a region too near it meanwhile, ground again with that one (up to GROUND_TRIES).
         When their regions leave only a compromise, wait (by `pause`, which raises if the task is stopped) for them
-        to change and ground again, up to GRASP_ROOM_PATIENCE_S, and `note` the wait. The margin kept is two bases of the request's
+        to change and ground again, up to its patience, and `note` the wait. The margin kept is two bases of the request's
         profile and the fleet's clearance (the KB does not know the others' profiles)."""
         keep = margin(load_profile(request.profile), load_profile(request.profile))
         attempt, waited = 1, 0.0
@@ -76,7 +76,7 @@ class Reservations:
                 why = f"robots {', '.join(movers)} left only a compromise by {', '.join(reply.bounded_by)} (c = {reply.c:.2f} < R(L) = {reply.RL:.2f})"
                 self.release()  # holding nothing meanwhile, so that the others never wait for it in turn
                 began = waited
-                while crowded_by(reply, asked) and waited < GRASP_ROOM_PATIENCE_S:
+                while crowded_by(reply, asked) and waited < self.patience_s:
                     pause(GRASP_ROOM_WAIT_S)
                     waited += GRASP_ROOM_WAIT_S
                     fresh = self.others(request, keep)

@@ -15,7 +15,7 @@ import threading
 from collections.abc import Callable
 
 from services.coordinator.calls import Link
-from services.coordinator.configuration import check_request, task_machine
+from services.coordinator.configuration import check_request, crowd_patience_s, task_machine
 from services.coordinator.journal import Journal
 from services.coordinator.monitoring import Monitor
 from services.coordinator.outcomes import COUNTERS, SUCCEEDED
@@ -51,7 +51,7 @@ class Task:
             self.counts.update(restored.counts)
             fresh = not any(s.path.startswith("TASK/FETCH") for s in restored.status.steps)  # still setting up: do it again
         self.world = SimWatch(client, "" if fresh else restored.sim_boot if restored is not None else "")
-        self.link = Link(client, self.monitor, self.journal, self.world)
+        self.link = Link(client, self.monitor, self.journal, self.world, crowd_patience_s(req))
         self.resumed = restored is not None
         self.leaving = False
         """Whether this coordinator is stopping and leaves the task to the next (saved as `left`)."""

@@ -52,6 +52,9 @@ class StartRequest(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=Tru
     reground_on_people: bool = True
     """Ground again around a person as soon as they come into the grasp region or the way there (issue 15 §3), a few
     times a task; false: only once they have held the base up for the drive's wait."""
+    crowd_patience_s: Annotated[float, msgspec.Meta(ge=0, le=3600)] | None = None
+    """A fleet robot the others' regions leave only a compromise waits this long (wall seconds) for them to move on
+    before taking it; None: the coordinator's configured patience."""
 
 
 class StartReply(msgspec.Struct, omit_defaults=True, forbid_unknown_fields=True, frozen=True):
