@@ -530,28 +530,24 @@ def finished(done: Iterable[Outcome], methods: Sequence[str]) -> list[Outcome]:
     return [first[(k, x)] for k in trials if all((k, y) in first for y in methods) for x in methods]
 
 
-def every_method(sims: dict[str, Simulation], trial: Trial, methods: Sequence[str], samples: int) -> list[Outcome]:
-    """Every method on one trial, on the simulator of its map in `sims` (made there if it is not yet)."""
-    sim = sims[trial.env] if trial.env in sims else sims.setdefault(trial.env, Simulation())
-    return [run_trial(sim, trial, method, samples) for method in methods]
-
-
-_worker_sims: dict[str, Simulation] = {}
-"""A worker process's simulators (run_trials with jobs > 1), one per map, kept from one trial to the next."""
-
-
-def _in_worker(trial: Trial, methods: Sequence[str], samples: int) -> list[Outcome]:
-    """every_method in a worker process, on that process's simulators."""
-    return every_method(_worker_sims, trial, methods, samples)
+def every_method(trial: Trial, methods: Sequence[str], samples: int) -> list[Outcome]:
+    """Every method on one trial, in a simulator of its own: PyBullet's contacts and physics depend on what ran in
+    its world before (its broadphase keeps a history), so a trial sharing a world with the trials before it would
+    give what the order of trials in a process decides, which --jobs leaves to chance."""
+    sim = Simulation()
+    try:
+        return [run_trial(sim, trial, method, samples) for method in methods]
+    finally:
+        sim.close()
 
 
 def run_trials(trials: Iterable[Trial], methods: Iterable[str] = METHODS, samples: int = 1000, tick: Callable[[], None] = lambda: None,
                done: Iterable[Outcome] = (), record: Callable[[Outcome], None] = lambda o: None, until: float = math.inf,
                jobs: int = 1) -> list[Outcome]:
     """Every method on every trial, begun in the order of the trials' indices (round-robin over the maps, so that a
-    run cut short covers each alike), in `jobs` processes side by side (1: this one), each with one world per map;
-    the outcomes of trials already `done` by every method (finished()) are taken as they are. The outcomes of each
-    new trial are passed to record() as it ends, then tick(). No trial is begun after the time.monotonic() `until`:
+    run cut short covers each alike), in `jobs` processes side by side (1: this one), each trial in a world of its
+    own (every_method); the outcomes of trials already `done` by every method (finished()) are taken as they are.
+    The outcomes of each new trial are passed to record() as it ends, then tick(). No trial is begun after the time.monotonic() `until`:
     the outcomes then hold the trials finished, in trial order."""
     methods = list(methods)
     out = finished(done, methods)
@@ -565,15 +561,10 @@ def run_trials(trials: Iterable[Trial], methods: Iterable[str] = METHODS, sample
         tick()
 
     if jobs == 1:
-        sims: dict[str, Simulation] = {}
-        try:
-            for trial in todo:
-                if time.monotonic() >= until:
-                    break
-                take(every_method(sims, trial, methods, samples))
-        finally:
-            for sim in sims.values():
-                sim.close()
+        for trial in todo:
+            if time.monotonic() >= until:
+                break
+            take(every_method(trial, methods, samples))
     else:
         with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
             running: set[Future[list[Outcome]]] = set()
@@ -581,7 +572,7 @@ def run_trials(trials: Iterable[Trial], methods: Iterable[str] = METHODS, sample
             def begin() -> None:
                 trial = next(todo, None) if time.monotonic() < until else None
                 if trial is not None:
-                    running.add(pool.submit(_in_worker, trial, methods, samples))
+                    running.add(pool.submit(every_method, trial, methods, samples))
 
             for _ in range(jobs):
                 begin()

@@ -68,14 +68,14 @@ class Robot:
         return Pose2D(pos[0], pos[1], math.degrees(p.getEulerFromQuaternion(orn)[2]))
 
     def set_arm(self, q: tuple[float, ...] | list[float]) -> None:
-        """Reset the seven arm joints to q (in one call: grasp checks do this thousands of times)."""
-        if len(q) != len(self.arm_joints):
-            raise ValueError(f"an arm configuration has {len(self.arm_joints)} joints, got {len(q)}")
-        p.resetJointStatesMultiDof(self.body, self.arm_joints, [[v] for v in q], physicsClientId=self.client)
+        """Reset the seven arm joints to q."""
+        for j, v in zip(self.arm_joints, q, strict=True):
+            p.resetJointState(self.body, j, v, physicsClientId=self.client)
 
     def set_fingers(self, closed: float) -> None:
         """Reset both fingers to `closed` metres in from fully open (0 = open)."""
-        p.resetJointStatesMultiDof(self.body, self.fingers, [[closed]] * len(self.fingers), physicsClientId=self.client)
+        for j in self.fingers:
+            p.resetJointState(self.body, j, closed, physicsClientId=self.client)
 
     def arm(self) -> tuple[float, ...]:
         """The seven arm joint positions now."""
