@@ -8,14 +8,17 @@ records the writer queue could not take, and gaps in each process's `seq` (lost 
 recorder also counts what its predecessor received but never wrote, from the ledger kept beside the log (ledger.py).
 An existing log is never overwritten: a restarted recorder continues in `<stem>-2.mcap` (and says so, in
 its log, its `_health` and the new file's `continues` metadata). A file that cannot be written (full
-disk) makes the recorder unhealthy; it retries every second in a new file, rewriting first what had not
-reached the disk, and is healthy again once that works.
+disk) makes the recorder unhealthy; it cuts that file back to its last complete flush (a failed flush may have
+left a whole chunk on the disk: rewritten elsewhere, it would be in the log twice), retries every second in a new
+file, rewriting first what had been written since that flush, and is healthy again once that works.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
+import os
 import queue
 import threading
 import time
@@ -31,7 +34,7 @@ from shared.keys import PREFIX, RECORD_PREFIX
 from shared.messages.backbone import SchemaReply, SchemaRequest
 from shared.recording import validate
 from shared.recording.ledger import Ledger, ledger_path
-from shared.recording.pairing import PAIR_WINDOW_S, Pairing
+from shared.recording.pairing import PAIR_WINDOW_S, Item, Pairing
 from shared.recording.schema import attached_log_time, exchange_schema
 from shared.recording.topics import topic_schema
 from shared.rpc import Client, RpcError
@@ -50,6 +53,8 @@ class _File:
     def __init__(self, path: Path, continues: Path | None) -> None:
         self.path = path
         self.channels: dict[str, int] = {}
+        self.flushed = 0  # bytes of the file that a flush completed: everything before is whole records
+        self.cut = False  # abandoned and cut back to `flushed`
         self.file = open(path, "xb")  # noqa: SIM115 - held while the file is written, closed by abandon/finish
         try:
             self.writer = Writer(self.file, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
@@ -65,16 +70,26 @@ class _File:
         """Close the open chunk and hand it to the OS (where a full disk shows)."""
         self.writer.flush()
         self.file.flush()
+        self.flushed = self.file.tell()
 
-    def abandon(self, remove: bool = False) -> None:
-        """Close without finishing (the file cannot be written); `srs log recover` reads what it holds. An empty
-        file (nothing reached the disk) is removed: what it was to hold is rewritten elsewhere."""
+    def abandon(self) -> bool:
+        """Close without finishing (the file cannot be written) and cut it back to its last complete flush, so it holds
+        none of what is rewritten elsewhere; `srs log recover` reads what it keeps. A file no flush completed is
+        removed. False if the cut failed (call again)."""
         try:
             self.file.close()
         except OSError:
-            pass
-        if remove or (self.path.exists() and self.path.stat().st_size == 0):
-            self.path.unlink(missing_ok=True)
+            pass  # the buffer could not be written: closed all the same, and cut below
+        try:
+            if self.flushed:
+                os.truncate(self.path, self.flushed)
+            else:
+                self.path.unlink(missing_ok=True)
+        except OSError as exc:
+            log.error("recorder: cannot cut %s back to its last flush (%s); retrying", self.path, exc)
+            return False
+        self.cut = True
+        return True
 
 
 def next_free(path: Path) -> Path:
@@ -93,13 +108,16 @@ class Recorder:
         self.flush_s = flush_s
         self.received = 0
         self.written = 0
+        self._written_flushed = 0  # `written` at the last flush that completed
         self.dropped = 0
         self.gaps = 0
         self.refused = 0
         self.problem: str | None = None
         self._last_seq: dict[str, tuple[int, int]] = {}  # process -> (seq, when it arrived, ns)
-        self._unflushed: list[tuple[str, str, bytes, int]] = []  # written since the last chunk reached the OS
-        self._unflushed_owners: list[str] = []  # whose numbered records those are (a joined record: both ends')
+        self._unflushed: list[tuple[Item, list[str] | None]] = []
+        """Written since the last chunk reached the OS, each with the processes whose numbered records it holds (a
+        joined record: both ends'); None for one held unwritten since the file failed."""
+        self._broken: OSError | None = None  # why the file failed: what comes is held for the next one
         self._owners: dict[str, list[str]] = {}  # exchange id -> the processes whose records of it arrived
         self._taken_ns = 0  # when the last exchange record the writer took from the queue was received
         self._queue: queue.Queue[tuple[str, str, bytes, int] | None] = queue.Queue(capacity)
@@ -147,17 +165,18 @@ class Recorder:
                 if item is None:
                     self._release(self._pairs.due(everything=True))
                 break
-            try:
-                if item:
-                    self._arrive(item)
-                self._release(self._pairs.due())
-                if self._unflushed and time.monotonic() - last_flush >= self.flush_s:
+            if item:
+                self._arrive(item)
+            self._release(self._pairs.due())
+            if self._broken is None and self._unflushed and time.monotonic() - last_flush >= self.flush_s:
+                try:
                     self._out.flush()
-                    self._unflushed.clear()
                     self._on_disk()
-                    last_flush = time.monotonic()
-            except OSError as exc:
-                self._continue_elsewhere(exc)
+                except OSError as exc:
+                    self._broken = exc
+                last_flush = time.monotonic()
+            if self._broken is not None:
+                self._continue_elsewhere()
                 last_flush = time.monotonic()
 
     def _arrive(self, item: tuple[str, str, bytes, int]) -> None:
@@ -183,57 +202,71 @@ class Recorder:
         """The records written so far reached the OS: account for them in the ledger, and save it with the time before
         which all that was received is on disk: now if the queue is empty, else when the last record taken from it was
         received; earlier if a record still waits for its other half (only the writer thread takes and writes)."""
-        self._ledger.written(self._unflushed_owners)
-        self._unflushed_owners.clear()
+        self._ledger.written(p for _, owners in self._unflushed for p in owners or ())
+        self._unflushed.clear()
+        self._written_flushed = self.written
         durable = time.time_ns() if self._queue.empty() else self._taken_ns
         if (held := self._pairs.oldest_ns()) is not None:
             durable = min(durable, held)
         self._ledger.save(durable)
 
-    def _put(self, item: tuple[str, str, bytes, int]) -> None:
-        """Write one record (refusing a bad one); an OSError is the file's, left to the caller."""
-        try:
-            self._unflushed_owners += self._write(*item)
-        except validate.Refused as exc:
-            self._refuse(item[0], item[1], str(exc))
-            return
-        except OSError:
-            raise
-        except Exception:
-            log.exception("recorder: could not write a %s on %s", item[0], item[1][:200])
-            return
-        self._unflushed.append(item)
+    def _put(self, item: Item, owners: list[str] | None = None) -> None:
+        """Write one record (refusing a bad one); once the file failed (an OSError, maybe in the chunk this record
+        closed), the record is held with those written since the last flush, for the next file. `owners`: those of
+        a record written before, to a file that failed."""
+        if self._broken is None:
+            try:
+                taken = self._write(*item)
+                owners = taken if owners is None else owners
+            except validate.Refused as exc:
+                self._refuse(item[0], item[1], str(exc))
+                return
+            except OSError as exc:
+                self._broken = exc
+            except Exception:
+                log.exception("recorder: could not write a %s on %s", item[0], item[1][:200])
+                return
+        self._unflushed.append((item, owners))
 
-    def _continue_elsewhere(self, exc: OSError) -> None:
-        """The file cannot be written (disk full, ...): unhealthy until a new file takes every record not yet on
-        disk; retried every second, while what arrives meanwhile waits in the queue (or is dropped, counted)."""
-        self.problem = f"cannot write {self._out.path}: {exc}"
-        log.error("recorder: %s; records wait until a new file can be written", self.problem)
-        pending, self._unflushed = self._unflushed, []
-        broken = self._out
-        broken.abandon()
-        self.written -= len(pending)
+    def _continue_elsewhere(self) -> None:
+        """The file cannot be written (disk full, ...): unhealthy until it is cut back to its last flush and a new file
+        takes every record written since; retried every second, while what arrives meanwhile waits in the queue (or
+        is dropped, counted)."""
+        broken = failed = self._out
+        log.error("recorder: cannot write %s: %s; records wait until a new file can be written", broken.path, self._broken)
+        pending = self._hold(failed)
         while not self._stopping.wait(1.0):
-            written = self.written
+            if not failed.cut and not failed.abandon():
+                continue
             try:
                 attempt = _File(next_free(self.first), broken.path)
             except OSError as again:
                 self.problem = f"cannot start a new log beside {broken.path}: {again}"
                 continue
-            self._out = attempt
-            try:
-                for item in pending:
-                    self._write(*item)
-                attempt.flush()
-                self._on_disk()
-            except OSError as again:
-                attempt.abandon(remove=True)
-                self.written = written
-                self.problem = f"cannot write {attempt.path}: {again}"
-                continue
-            log.warning("recorder: continuing in %s after %s", attempt.path, broken.path)
-            self.problem = None
-            return
+            self._out, self._broken = attempt, None
+            for item, owners in pending:
+                self._put(item, owners)
+            if self._broken is None:
+                try:
+                    attempt.flush()
+                    self._on_disk()
+                except OSError as again:
+                    self._broken = again
+            if self._broken is None:
+                log.warning("recorder: continuing in %s after %s", attempt.path, broken.path)
+                self.problem = None
+                return
+            pending, failed = self._hold(attempt), attempt
+        self._unflushed = pending  # stopping: these never reached the disk
+
+    def _hold(self, failed: _File) -> list[tuple[Item, list[str] | None]]:
+        """`failed` cannot be written: cut it back to its last flush; what was written to it since and what came after,
+        to be written again in the next file."""
+        self.problem = f"cannot write {failed.path}: {self._broken}"
+        pending, self._unflushed = self._unflushed, []
+        self.written = self._written_flushed
+        failed.abandon()
+        return pending
 
     def _refuse(self, kind: str, key: str, why: str) -> None:
         """Count a refused record; log the first ones and then one in a hundred, so a flood cannot fill the disk."""
@@ -326,14 +359,19 @@ class Recorder:
         except queue.Full:
             pass  # the writer is stuck on a full disk and sees `_stopping`
         self._thread.join(timeout=10)
-        try:
-            self._out.writer.add_metadata("recorder", {k: str(v) for k, v in self.stats().items()})
-            self._out.writer.finish()
-            self._out.file.close()
-            self._on_disk()
-        except OSError:
-            log.exception("recorder: could not finish %s; `srs log recover` reads what it holds", self.path)
-            self._out.abandon()
+        if self._broken is None:
+            try:
+                self._out.writer.add_metadata("recorder", {k: str(v) for k, v in self.stats().items()})
+                self._out.writer.finish()
+                self._out.file.close()
+                self._on_disk()
+                return
+            except OSError as exc:
+                self._broken = exc
+        log.error("recorder: could not finish %s (%s), %d records never reached the disk; `srs log recover` reads what "
+                  "it holds", self.path, self._broken, len(self._unflushed))
+        with contextlib.suppress(OSError):
+            self._out.file.close()  # nothing is written elsewhere: what reached the disk stays
 
 
 def default_log_path(root: Path) -> Path:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import resource
 import signal
 import subprocess
 import time
@@ -39,16 +40,29 @@ def _health(router: str) -> Health:
         return c.call("recorder", "_health", HealthRequest(), Health)
 
 
-def _echo_ns(path: Path) -> list[int]:
-    """The request numbers of the echo exchanges in a log, recovering it first if it was cut short (an empty file,
-    which the disk filled before its first byte, holds none: recover refuses it as not a log)."""
+def _echo_records(path: Path) -> list[dict]:
+    """The echo exchange records in a log, recovering it first if it was cut short (an empty file, which the disk
+    filled before its first byte, holds none: recover refuses it as not a log)."""
     if path.stat().st_size == 0:
         return []
     fixed = path.with_name(path.stem + ".fixed.mcap")
     recover(path, fixed)
     with open(fixed, "rb") as f:
-        return sorted(json.loads(m.data)["request"]["n"] for _, c, m in make_reader(f).iter_messages()
-                      if c.topic == "srs/v1/echo/echo")
+        return [json.loads(m.data) for _, c, m in make_reader(f).iter_messages() if c.topic == "srs/v1/echo/echo"]
+
+
+def _echo_ns(path: Path) -> list[int]:
+    """The request numbers of the echo exchanges in a log."""
+    return sorted(r["request"]["n"] for r in _echo_records(path))
+
+
+def _assert_each_record_once(paths: list[Path], calls: int) -> None:
+    """Both ends' records of each of `calls` echo calls (numbered from 0) are in the files, each exactly once: joined
+    in one record, or as its two halves when one came too late to be joined (a loaded machine)."""
+    halves = [(r["request"]["n"], r["id"], side) for p in paths for r in _echo_records(p)
+              for side in (("caller", "callee") if r.get("side") == "both" else (r.get("side", "caller"),))]
+    assert len(halves) == len(set(halves)), sorted(h for h in halves if halves.count(h) > 1)
+    assert sorted(n for n, _, _ in halves) == sorted(2 * list(range(calls)))
 
 
 def _spawn_recorder(router: str, log: Path, root: Path) -> subprocess.Popen:
@@ -225,5 +239,46 @@ def test_a_full_disk_makes_the_recorder_unhealthy_until_space_is_back_and_loses_
         assert proc.poll() is None
     finally:
         stop_process(proc)
-    got = _echo_ns(log) + _echo_ns(small_disk / "full-2.mcap")
-    assert sorted(got) == list(range(200))
+    _assert_each_record_once([log, small_disk / "full-2.mcap"], 200)
+
+
+def _settled_size(path: Path, quiet_s: float = 0.6) -> int:
+    """The size of `path` once it has not grown for `quiet_s` (the recorder's last flush is done)."""
+    size, since = path.stat().st_size, time.monotonic()
+    while time.monotonic() - since < quiet_s:
+        time.sleep(0.05)
+        if (now := path.stat().st_size) != size:
+            size, since = now, time.monotonic()
+    return size
+
+
+MESSAGE_INDEX_BYTES = 31
+"""The message index after a chunk of one message on one channel: opcode, length, channel, array length, one entry."""
+
+
+def test_a_flush_cut_after_its_chunk_reached_the_disk_writes_each_record_once(router, tmp_path):
+    """The recorder's file may grow no further than a chosen byte (RLIMIT_FSIZE, set on the running process): just
+    past the end of the next chunk, so the chunk reaches the disk whole and the index after it does not. The next
+    file must not hold that chunk's record again, and nothing is lost: each call is in the log exactly once."""
+    log = tmp_path / "run.mcap"
+    proc = _spawn_recorder(router, log, tmp_path)
+    try:
+        with running_service("echo", build, router), running_service("caller", lambda ctx: None, router) as caller:
+            sizes = []
+            for i in range(4):  # one call a flush: each flush writes one chunk of one record and its index
+                caller.client.call("echo", "echo", Echo("x", i), Echo)
+                sizes.append(_settled_size(log))
+            chunk = (sizes[-1] - sizes[-3]) // 2 - MESSAGE_INDEX_BYTES
+            assert abs((sizes[-1] - sizes[-2]) - (sizes[-2] - sizes[-3])) <= 8, sizes  # alike: the next one is as long
+            resource.prlimit(proc.pid, resource.RLIMIT_FSIZE, (sizes[-1] + chunk + 15, resource.RLIM_INFINITY))  # mid-index
+            caller.client.call("echo", "echo", Echo("x", 4), Echo)
+            _until(lambda: (tmp_path / "run-2.mcap").exists(), what="the next file")
+            assert log.stat().st_size == sizes[-1]  # cut back to its last complete flush
+            resource.prlimit(proc.pid, resource.RLIMIT_FSIZE, (resource.RLIM_INFINITY,) * 2)
+            for i in range(5, 8):
+                caller.client.call("echo", "echo", Echo("x", i), Echo)
+            _until(lambda: (h := _health(router)).healthy and h.extra["written"] >= 4, what="healthy, writing")
+            time.sleep(0.5)
+    finally:
+        stop_process(proc)
+    _assert_each_record_once([log, tmp_path / "run-2.mcap"], 8)
