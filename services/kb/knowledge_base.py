@@ -185,9 +185,9 @@ class KnowledgeBase:
                 self._snapshot = (self.version, dump)
             return self._snapshot
 
-    def sparql(self, query: str, max_rows: int) -> SparqlReply:
-        """A read-only SELECT/ASK with row and time caps."""
-        return self._sandbox.run(query, max_rows, self.sparql_snapshot())
+    def sparql(self, query: str, max_rows: int, deadline: float | None = None) -> SparqlReply:
+        """A read-only SELECT/ASK with row and time caps; `deadline` (time.monotonic()): when the caller gives up."""
+        return self._sandbox.run(query, max_rows, self.sparql_snapshot(), deadline)
 
     def sparql_status(self) -> dict[str, Any]:
         """The query processes: started, stopped, loads of the store on a query's path, pids (see SandboxStats)."""

@@ -36,7 +36,7 @@ from shared.messages.kb import (
     WorkspaceReply,
     WorkspaceRequest,
 )
-from shared.rpc import MAX_REQUEST_BYTES
+from shared.rpc import MAX_REQUEST_BYTES, call_deadline
 from shared.service import ServiceContext
 
 SPARQL_BACKLOG = 4  # SPARQL calls that may wait for the query process; more are refused `unavailable`
@@ -80,5 +80,6 @@ def build(ctx: ServiceContext) -> None:
     add("update", UpdateRequest, UpdateReply, lambda r: kb.update(r.change, r.robot), idempotent=True)
     add("robots", RobotsRequest, RobotsReply, lambda r: kb.robots(), idempotent=True)
     ctx.server.add_lane("sparql", workers=1, backlog=SPARQL_BACKLOG)  # one query process: location reads never wait on it
-    add("sparql", SparqlRequest, SparqlReply, lambda r: kb.sparql(r.query, r.max_rows), idempotent=True, lane="sparql")
+    add("sparql", SparqlRequest, SparqlReply, lambda r: kb.sparql(r.query, r.max_rows, call_deadline()), idempotent=True,
+        lane="sparql")
     add("reset", Reset, ResetReply, kb.reset, idempotent=True, max_bytes=MAX_REQUEST_BYTES)  # a scenario's objects

@@ -36,6 +36,8 @@ START_S = 60.0
 STARVED_FACTOR = 10.0
 """A query's time cap counts the CPU its process spends, so a busy machine, which gives the lowered process little,
 does not stop every query; a process starved even so is given up after this many times the cap in wall time."""
+REPLY_MARGIN_S = 0.25
+"""A query whose caller said how long it waits is given up this long before then, so the caller hears why."""
 _TICKS = os.sysconf("SC_CLK_TCK")
 
 
@@ -73,9 +75,10 @@ class _Worker:
             return 0.0
         return (int(fields[11]) + int(fields[12])) / _TICKS
 
-    def answer_within_cpu(self, cpu_s: float) -> Any:
+    def answer_within_cpu(self, cpu_s: float, until: float | None) -> Any:
         """The next frame from the child; QueryTimeout once it spent `cpu_s` of CPU waiting for it (or, starved,
-        STARVED_FACTOR times that in wall time), EOFError if it died."""
+        STARVED_FACTOR times that in wall time), or at time.monotonic() `until` (the caller's limit), EOFError if it
+        died."""
         out = _pipes(self.proc)[1]
         spent, starved = self.cpu_s(), time.monotonic() + STARVED_FACTOR * cpu_s
         while not select.select([out], [], [], min(0.05, cpu_s))[0]:
@@ -83,6 +86,8 @@ class _Worker:
                 raise QueryTimeout(f"the query used more than {cpu_s:g} s of CPU and was stopped")
             if time.monotonic() >= starved:
                 raise QueryTimeout(f"the query got too little CPU to finish within {STARVED_FACTOR * cpu_s:g} s and was stopped")
+            if until is not None and time.monotonic() >= until:
+                raise QueryTimeout("the query was not done by the time its caller gives up, and was stopped")
         return read_frame(out)
 
     def answer(self, timeout_s: float) -> Any:
@@ -146,20 +151,22 @@ class SparqlSandbox:
             self.stats.spare_version = spare.loaded if spare is not None and spare.loaded is not None else -1
             return asdict(self.stats)
 
-    def run(self, query: str, max_rows: int, snapshot: Snapshot) -> SparqlReply:
-        """Answer `query` against `snapshot` (version, N-Quads); bad_request and timeout as typed errors."""
+    def run(self, query: str, max_rows: int, snapshot: Snapshot, deadline: float | None = None) -> SparqlReply:
+        """Answer `query` against `snapshot` (version, N-Quads); bad_request and timeout as typed errors. `deadline`:
+        when (time.monotonic()) the caller gives up: neither the wait for a query process nor the query outlasts it."""
         if max_rows < 0:
             raise KbError(f"max_rows must be at least 0, got {max_rows}")
         version, data = snapshot
+        until = None if deadline is None else deadline - REPLY_MARGIN_S
         with self._lock:
             self._want(snapshot)
-            worker = self._active or self._take()
+            worker = self._active or self._take(until)
             self._active, self.stats.pid = worker, worker.proc.pid
             if worker.loaded != version:
                 self.stats.loads_on_request += 1
             try:
                 worker.send(data if worker.loaded != version else None, query, min(max_rows, self.row_cap))
-                answer = worker.answer_within_cpu(self.timeout_s)
+                answer = worker.answer_within_cpu(self.timeout_s, until)
             except QueryTimeout:
                 self._drop_active()
                 raise
@@ -185,15 +192,21 @@ class SparqlSandbox:
                 self._wanted = snapshot
                 self._spare_changed.notify_all()
 
-    def _take(self) -> _Worker:
-        """The spare (waited for if it is still starting); the keeper starts the next one behind it."""
+    def _take(self, until: float | None) -> _Worker:
+        """The spare (waited for if it is still starting, as long as the query's wall-time cap and at most until
+        time.monotonic() `until`); the keeper starts the next one behind it."""
+        wait_s = STARVED_FACTOR * self.timeout_s
+        if until is not None:
+            wait_s = max(0.0, min(wait_s, until - time.monotonic()))
         with self._spare_changed:
             if self._keeper is None:
                 self._keeper = threading.Thread(target=self._keep, name="kb-sparql-spare", daemon=True)
                 self._keeper.start()
             self._failure = None
             self._spare_changed.notify_all()
-            self._spare_changed.wait_for(lambda: self._spare is not None or self._failure is not None or self._closed)
+            if not self._spare_changed.wait_for(lambda: self._spare is not None or self._failure is not None or self._closed,
+                                                wait_s):
+                raise QueryTimeout(f"no query process was ready within {wait_s:.2g} s (one is starting); try again")
             worker, self._spare = self._spare, None
             if worker is None:
                 raise QueryCrashed(f"the query process did not start: {self._failure or 'the KB is closing'}")

@@ -17,6 +17,7 @@ answer is passed over, so the retry goes to another replica while the dead one's
 from __future__ import annotations
 
 import contextlib
+import math
 import time
 import uuid
 from collections.abc import Callable
@@ -142,7 +143,8 @@ class Client:
         rid = uuid.uuid4().hex
         sent_ns = time.time_ns()
         start = time.perf_counter()
-        attachment = meta.encode(meta.CallMeta(rid, self.caller, sent_ns, recorded=self.emitter is not None))
+        attachment = meta.encode(meta.CallMeta(rid, self.caller, sent_ns, recorded=self.emitter is not None,
+                                               timeout_ms=timeout * 1e3 if math.isfinite(timeout) else 0.0))
         paired = False  # whether the callee records this call too: then the recorder joins the two records
         body: bytes | None = None
         error: RpcError | None = None

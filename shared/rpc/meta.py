@@ -13,6 +13,7 @@ class CallMeta(msgspec.Struct, frozen=True):
     caller: str
     sent_ns: int
     recorded: bool = False  # the caller records this call (the callee's record will be joined with it)
+    timeout_ms: float = 0.0  # how long the caller waits for the reply (0: not said); the callee drops a call given up
 
 
 class ReplyMeta(msgspec.Struct, frozen=True):

@@ -5,15 +5,16 @@ and, given an instance id, also srs/v1/<service>/@<instance>/<method>, so caller
 calls over the replicas they see alive (shared/rpc/instances.py).
 
 The Zenoh callback only enqueues the query; a pool of worker threads decodes, runs the handler and
-replies, so a slow handler never blocks Zenoh. Bad payloads get a `bad_request` naming the field; a DomainError
+replies, so a slow handler never blocks Zenoh. A caller says how long it waits (its attachment): a call it has given
+up is dropped unserved, and leaves its place in a full queue to a new one; a handler that waits asks `call_deadline`. Bad payloads get a `bad_request` naming the field; a DomainError
 (shared/errors.py) raised by a handler is answered with its code and message.
 """
 
 from __future__ import annotations
 
+import collections
 import functools
 import logging
-import queue
 import threading
 import time
 import uuid
@@ -79,20 +80,76 @@ class Method:
     max_bytes: int
 
 
+@dataclass(frozen=True)
+class _Call:
+    """A query waiting in a lane, with its caller's metadata and the time.monotonic() its caller gives up at (None:
+    the caller did not say)."""
+
+    method: Method
+    query: zenoh.Query
+    meta: meta.CallMeta | None
+    deadline: float | None
+
+    def given_up(self) -> bool:
+        return self.deadline is not None and time.monotonic() >= self.deadline
+
+
+_serving = threading.local()
+
+
+def call_deadline() -> float | None:
+    """When (time.monotonic()) the caller of the call this thread serves gives up, None if it did not say: a handler
+    that waits (for a process, a lock) waits no longer than that."""
+    return getattr(_serving, "deadline", None)
+
+
 class _Lane:
-    """A bounded queue and the worker threads that serve it."""
+    """A bounded queue and the worker threads that serve it. A call whose caller has given up is dropped unserved
+    when a worker reaches it, or when a new call finds the queue full: its place goes to a call still awaited."""
 
     def __init__(self, server: Server, name: str, workers: int, backlog: int) -> None:
         self.name = name
-        self.queue: queue.Queue[tuple[Method, zenoh.Query] | None] = queue.Queue(backlog)
-        self.workers = [threading.Thread(target=server._work, args=(self.queue,), name=f"{server.service}-{name}-{i}",
+        self.backlog = backlog
+        self._calls: collections.deque[_Call] = collections.deque()
+        self._changed = threading.Condition()
+        self._closing = False
+        self.workers = [threading.Thread(target=server._work, args=(self,), name=f"{server.service}-{name}-{i}",
                                          daemon=True) for i in range(workers)]
         for w in self.workers:
             w.start()
 
+    def offer(self, call: _Call) -> bool:
+        """Queue `call` without blocking; False if the queue is full of calls still awaited."""
+        with self._changed:
+            if len(self._calls) >= self.backlog:
+                kept = [c for c in self._calls if not c.given_up()]
+                for c in self._calls:
+                    if c.given_up():
+                        c.query.drop()
+                self._calls = collections.deque(kept)
+            if len(self._calls) >= self.backlog:
+                return False
+            self._calls.append(call)
+            self._changed.notify()
+            return True
+
+    def take(self) -> _Call | None:
+        """The next call still awaited (those given up are dropped); None once the lane closes and nothing is left."""
+        with self._changed:
+            while True:
+                self._changed.wait_for(lambda: self._calls or self._closing)
+                if not self._calls:
+                    return None
+                call = self._calls.popleft()
+                if not call.given_up():
+                    return call
+                call.query.drop()
+
     def close(self) -> None:
-        for _ in self.workers:
-            self.queue.put(None)
+        """Let the workers serve what is queued, then end them."""
+        with self._changed:
+            self._closing = True
+            self._changed.notify_all()
         for w in self.workers:
             w.join(timeout=5)
 
@@ -134,29 +191,29 @@ class Server:
     def _enqueue(self, m: Method, query: zenoh.Query) -> None:
         """Zenoh callback: never blocks; a full backlog is answered `unavailable` at once."""
         try:
-            m.lane.queue.put_nowait((m, query))
-        except queue.Full:
+            call = meta.call_meta_decoder.decode(query.attachment.to_bytes()) if query.attachment else None
+        except msgspec.DecodeError:
+            call = None
+        deadline = time.monotonic() + call.timeout_ms / 1e3 if call is not None and call.timeout_ms > 0 else None
+        if not m.lane.offer(_Call(m, query, call, deadline)):
             what = self.service if m.lane.name == "rpc" else f"{self.service}'s {m.lane.name} lane"
             query.reply_err(_encode(ErrorReply("unavailable", f"{what} is overloaded (backlog full)")),
                             encoding=zenoh.Encoding.APPLICATION_JSON)
 
-    def _work(self, lane: queue.Queue[tuple[Method, zenoh.Query] | None]) -> None:
-        while (item := lane.get()) is not None:
-            m, query = item
+    def _work(self, lane: _Lane) -> None:
+        while (item := lane.take()) is not None:
             try:
-                self._serve(m, query)
+                _serving.deadline = item.deadline
+                self._serve(item.method, item.query, item.meta)
             except Exception:  # the reply itself failed (caller gone): keep serving
-                log.exception("%s: could not reply on %s", self.service, m.key)
+                log.exception("%s: could not reply on %s", self.service, item.method.key)
             finally:
-                query.drop()
+                _serving.deadline = None
+                item.query.drop()
 
-    def _serve(self, m: Method, query: zenoh.Query) -> None:
+    def _serve(self, m: Method, query: zenoh.Query, call: meta.CallMeta | None) -> None:
         start = time.perf_counter()
         started_ns = time.time_ns()
-        try:
-            call = meta.call_meta_decoder.decode(query.attachment.to_bytes()) if query.attachment else None
-        except msgspec.DecodeError:
-            call = None
         try:
             payload = query.payload.to_bytes() if query.payload else b""
             if len(payload) > m.max_bytes:

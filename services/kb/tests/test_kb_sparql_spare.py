@@ -5,6 +5,7 @@ kills, the real kb service over Zenoh on loopback."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import threading
@@ -19,7 +20,7 @@ from shared.errors import DomainError
 from shared.liveliness import wait_alive
 from shared.messages.backbone import Health, HealthRequest
 from shared.messages.kb import Detected, LocationRequest, ObjectInfo, SparqlReply, SparqlRequest
-from shared.rpc import Client, RpcError
+from shared.rpc import CallTimeout, Client, RpcError
 from shared.testing import rpc_client, running_router, spawn_service, stop_process, until
 
 _RUNAWAY = "SELECT (COUNT(*) AS ?n) WHERE { ?a ?b ?c . ?d ?e ?f . ?g ?h ?i . ?j ?k ?l }"
@@ -144,3 +145,73 @@ def test_the_spare_follows_the_store_when_it_changes(kb: KnowledgeBase) -> None:
     assert err.value.code == "timeout"
     assert kb.sparql("ASK { map:MilkBox0 srs:aboveOf map:Dishwasher0 }", 1).boolean is True
     assert kb.sparql_status()["loads_on_request"] == loads
+
+
+def _query_processes(kb_pid: int) -> list[int]:
+    """The query processes the kb has started that are still there."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        try:
+            if (entry.name.isdigit() and int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1]) == kb_pid
+                    and b"services.kb.sparql_worker" in (entry / "cmdline").read_bytes()):
+                found.append(int(entry.name))
+        except OSError:
+            continue
+    return found
+
+
+def _outcome(client: Client, timeout: float) -> str:
+    """What a small query gets: "ok", the kb's error code, or "gave up" when the caller's own timeout came first."""
+    try:
+        client.call("kb", "sparql", SparqlRequest(_SMALL), SparqlReply, timeout=timeout)
+        return "ok"
+    except CallTimeout:
+        return "gave up"
+    except RpcError as exc:
+        return exc.code
+
+
+def _at_once(client: Client, n: int, timeout: float) -> Counter[str]:
+    outcomes: Counter[str] = Counter()
+    calls = [threading.Thread(target=lambda: outcomes.update([_outcome(client, timeout)])) for _ in range(n)]
+    for t in calls:
+        t.start()
+    for t in calls:
+        t.join()
+    return outcomes
+
+
+def test_a_query_process_starved_at_start_up_holds_no_call_past_its_callers_patience(tmp_path: Path) -> None:
+    """The first query process is stopped (SIGSTOP) as it starts: a query waits for it only as long as its caller
+    does, calls their callers gave up leave their places in the lane, so a later caller hears the kb's own `timeout`
+    rather than `unavailable`; a lane truly full of waiting callers still refuses with `unavailable`; once the process
+    goes on, queries are answered."""
+    with running_router() as endpoint, rpc_client(endpoint) as client:
+        kb = spawn_service("kb", endpoint, {"sparql_timeout": "1"}, data_root=tmp_path)
+        stopped: list[int] = []
+        try:
+            wait_alive(endpoint, "kb", 60, client.session)
+
+            def stop_the_first() -> None:
+                while not (pids := _query_processes(kb.pid)):
+                    pass
+                os.kill(pids[0], signal.SIGSTOP)
+                stopped.append(pids[0])
+            stopper = threading.Thread(target=stop_the_first, daemon=True)
+            stopper.start()
+            with pytest.raises(RpcError) as first:
+                client.call("kb", "sparql", SparqlRequest(_SMALL), SparqlReply, timeout=2)
+            assert first.value.code == "timeout" and "no query process was ready" in first.value.message, first.value
+            stopper.join(10)
+            assert stopped and _state(stopped[0]) == "T"
+            _at_once(client, 12, timeout=1)  # most give up waiting in the lane
+            assert _outcome(client, timeout=3) == "timeout"  # the kb's answer: their places were free again
+            full = _at_once(client, 8, timeout=5)  # one waits for the process, four in the lane: the rest refused
+            assert full["unavailable"] >= 1 and set(full) <= {"unavailable", "timeout", "gave up"}, full
+            os.kill(stopped[0], signal.SIGCONT)
+            assert _outcome(client, timeout=30) == "ok"
+        finally:
+            for pid in stopped:
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGCONT)
+            stop_process(kb)
