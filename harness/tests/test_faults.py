@@ -14,6 +14,7 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+import psutil
 import pytest
 
 from harness.faults import DRIVE_DELAY_S, PARTS, TASK_S, System, bench_faults, run_part
@@ -247,3 +248,71 @@ def test_after_srs_up_is_stopped_and_started_again_a_task_whose_world_is_gone_is
     assert row.outcome == "interrupted", row
     assert row.reason.startswith("the coordinator stopped and the simulator's world was lost") and "after step" in row.reason, row
     assert status(forgetful, row.task_id).interrupted.startswith("the coordinator stopped after step ")
+
+
+def _held_as_it_restarts(system: System, name: str, deadline: float) -> int:
+    """The pid of `name`'s next process under the launcher, SIGSTOPped as soon as it appears (long before it loads
+    its world and declares its token): a service that is restarting, and slow to come back."""
+    old = system.pid(name)
+    while time.monotonic() < deadline:
+        if (pid := system.pid(name)) not in (None, old):
+            os.kill(pid, signal.SIGSTOP)
+            return pid
+        time.sleep(0.005)
+    raise TimeoutError(f"{name} was not restarted")
+
+
+def test_a_cancel_while_the_task_waits_for_a_restarting_simulator_is_acted_on_at_once(slow: System) -> None:
+    """kill -9 the simulator mid-drive and hold its successor before it is back: the task waits for it (up to the
+    client's 10 s); a user's cancel meanwhile ends the task preempted at once, not after that wait."""
+    task = slow.call("coordinator", "start", StartRequest("MilkBox0", scenario="exp2"), StartReply).task_id
+    slow.wait_event(lambda e: e.task_id == task and e.kind == "enter" and e.path.endswith("/MOVE"), 60.0)
+    time.sleep(DRIVE_DELAY_S)
+    old = slow.kill("sim")
+    held = _held_as_it_restarts(slow, "sim", time.monotonic() + 30.0)
+    try:
+        assert slow.pid("sim") == held and old != held
+        time.sleep(1.0)  # the task noticed the departure and waits for the simulator's return
+        t0 = time.monotonic()
+        cancelled = slow.call("coordinator", "cancel", TaskRequest(task), TaskStatus, timeout=30.0)
+        took_s = time.monotonic() - t0
+    finally:
+        os.kill(held, signal.SIGCONT)
+    assert cancelled.state == "preempted" and cancelled.result is not None, cancelled
+    assert cancelled.result.reason == "cancelled" and took_s < 1.5, (cancelled.result.reason, took_s)
+    slow.back("sim", old, time.monotonic() + 60.0)
+
+
+def _cut_links(system: System, name: str) -> int:
+    """Cut service `name`'s TCP links to the router for real (`ss -K` destroys its sockets, as a lost network would):
+    the same process reconnects, with its world and boot. How many links were cut."""
+    pid = system.pid(name)
+    assert pid is not None
+    port = int(system.endpoint.rsplit(":", 1)[1])
+    links = [c for c in psutil.Process(pid).net_connections("tcp") if c.raddr and c.raddr.port == port]
+    for c in links:
+        subprocess.run(["ss", "-K", "-t", "src", f"{c.laddr.ip}:{c.laddr.port}", "dst", f"{c.raddr.ip}:{c.raddr.port}"],
+                       check=True, capture_output=True, timeout=10)
+    return len(links)
+
+
+def test_a_lost_link_to_the_simulator_mid_drive_asks_again_rather_than_waiting_out_the_call(slow: System) -> None:
+    """The simulator's link to the router cut mid-drive (its token flaps; the same simulator, same boot, comes back):
+    the drive's call is lost with the link, so the task stops what is left of the drive and asks for it again at
+    once, and the fetch goes on to the end, not failing (or waiting the sim call's 60 s) and not re-planning."""
+    task = slow.call("coordinator", "start", StartRequest("MilkBox0", scenario="exp2"), StartReply).task_id
+    slow.wait_event(lambda e: e.task_id == task and e.kind == "enter" and e.path.endswith("/MOVE"), 60.0)
+    time.sleep(DRIVE_DELAY_S)
+    pid = slow.pid("sim")
+    t_cut = time.monotonic()
+    assert _cut_links(slow, "sim") >= 1
+    asked = slow.wait_event(lambda e: e.task_id == task and e.kind == "step" and e.step is not None
+                            and e.step.call == "sim.navigate" and "the link to the simulator was lost" in e.step.reason, 60.0)
+    asked_s = slow.heard_at(asked) - t_cut
+    done = until(lambda: (s := status(slow, task)).result is not None and s, TASK_S, "the task's end")
+    assert done.result.outcome == "succeeded", done.result.reason
+    assert slow.pid("sim") == pid and done.resumes == 0 and not done.interrupted, done  # no restart: the same world
+    assert asked.step is not None
+    after = [s.call for s in done.steps[asked.step.index:]]
+    assert after[:2] == ["sim.stop", "sim.navigate"], after  # what was left of the drive stopped, the drive asked again
+    assert asked_s < 15.0, asked_s

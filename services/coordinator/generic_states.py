@@ -42,8 +42,6 @@ from shared.profile import load_profile
 from shared.region_goal import region_goal
 from shared.rpc import RpcError
 
-STOP_TIMEOUT_S = 1.0
-"""How long a preempted move waits for the simulator to stop the base."""
 PEOPLE_WAIT_S = 10.0
 """How long a drive into the grasp region waits for people in the region or the way before the task grounds
 again around them (at most the task's people patience)."""
@@ -299,12 +297,7 @@ class Navigate(CallState[sim.NavigateRequest, sim.NavigateReply]):
 
     def stop_base(self, path: str) -> None:
         """Ask the simulator to stop the base (on the pre-empting thread, before the state ends); logged as a step."""
-        try:
-            reply = self.link.client.call("sim", "stop", sim.StopRequest(), sim.StopReply, STOP_TIMEOUT_S, retry=False)  # gone: no drive
-        except RpcError as exc:
-            log.warning("%s: could not stop the base: %s", path, exc)
-            return
-        self.link.journal.step(path, "sim.stop", "stop the base", "", reply)
+        self.link.stop_base(path)
 
     def keep(self, ud: UserDataView, reply: sim.NavigateReply) -> str:
         """A drive stopped short (by someone else's stop), or held up by a person or another robot past the simulator's
