@@ -69,6 +69,7 @@ def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_
                 jobs: int, summarise: bool, method_names: str | None) -> None:
     """Grasp success of our grounding against the SRS code's circle, a naive stand-off and a sampling placer."""
     import math
+    import sys
 
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
@@ -130,7 +131,7 @@ def bench_fetch(world: str, trials: int | None, seed: int, samples: int, trials_
         from harness.failure_pictures import draw_failures
 
         figures["pictures"] = [str(p) for p in draw_failures(chosen, outcomes, pictures)]
-    Console().print(table(figures))
+    Console(width=None if sys.stdout.isatty() else 200).print(table(figures))  # a log file gets the whole table, not 80 columns
     emit("fetch", figures)
 
 
