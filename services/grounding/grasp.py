@@ -61,7 +61,7 @@ def _where_the_base_fits(cuts: CutSets, pose: OptimalPose, region: Region, profi
     the thesis gives them and the base cannot stand there (docs/clutter.md)."""
     if pose.c * cuts.d_max >= profile.base_radius:
         return pose, region
-    fits = cuts.cut(region.polygon, profile.base_radius + FIT_MARGIN)
+    fits = cuts.cut_inside(region.polygon, profile.base_radius + FIT_MARGIN)  # R* is small: footprints grown over its box only
     if fits.is_empty:
         return pose, region
     x, y = shapely.get_coordinates(shapely.shortest_line(fits, shapely.Point(pose.x, pose.y)))[0]
