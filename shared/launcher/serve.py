@@ -2,7 +2,11 @@
 
 The signal handler takes no lock (it writes one byte to a pipe the main thread reads; while the service
 is still starting it exits at once), and the close is bounded by a watchdog. A child of the launcher
-(SRS_PARENT_PID) also watches its parent: when the launcher dies, the child is out within 2 s.
+(SRS_PARENT_PID) whose launcher dies leaves at once, without a close: the launcher held the router, so a close
+would talk to nobody, and every service keeps what it acknowledged through a SIGKILL (the recorder's chunks and
+ledger, the KB's store, the coordinator's journal). The kernel's SIGTERM (PR_SET_PDEATHSIG) or the parent watch,
+whichever comes first (the handler waits while the main thread is in a native call), ends it with os._exit: no
+lock, no flush, nothing that can block, whatever the load.
 """
 
 from __future__ import annotations
@@ -22,7 +26,6 @@ from shared.service import ServiceContext, ServiceGroup, open_fleet_service, ope
 from shared.zenoh_cli import ZenohOptions
 
 CLOSE_GRACE_S = 4.0  # a clean close, within the launcher's 5 s before it kills
-ORPHAN_GRACE_S = 1.5  # the launcher is gone: nobody waits for a clean close
 
 
 def serve(spec: ServiceSpec, zenoh: ZenohOptions, options: dict[str, str], data_root: Path, connect_timeout_ms: int,
@@ -35,14 +38,17 @@ def serve(spec: ServiceSpec, zenoh: ZenohOptions, options: dict[str, str], data_
     wake_r, wake_w = os.pipe()
     started = False
 
+    parent = int(os.environ.get(ENV_PARENT_PID, "0"))
+
     def on_signal(signum: int, _frame: object) -> None:
+        if parent and os.getppid() != parent:
+            _orphaned()
         if not started:
             os._exit(128 + signum)  # nothing to close yet
         os.write(wake_w, b"x")
 
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, on_signal)
-    parent = int(os.environ.get(ENV_PARENT_PID, "0"))
     if parent:
         watch_parent(parent, _orphaned)
     ctx: ServiceContext | ServiceGroup
@@ -57,17 +63,13 @@ def serve(spec: ServiceSpec, zenoh: ZenohOptions, options: dict[str, str], data_
     try:
         os.read(wake_r, 1)
     finally:
-        orphan = bool(parent) and os.getppid() != parent
-        watchdog = threading.Timer(ORPHAN_GRACE_S if orphan else CLOSE_GRACE_S, os._exit, args=(1,))
+        watchdog = threading.Timer(CLOSE_GRACE_S, os._exit, args=(1,))
         watchdog.daemon = True
         watchdog.start()
         ctx.close()
 
 
 def _orphaned() -> None:
-    """The launcher died: stop this service as SIGTERM would (its close bounded by ORPHAN_GRACE_S)."""
-    os.kill(os.getpid(), signal.SIGTERM)
-    # The handler runs only when the main thread gets back to Python; blocked in a native call (a session
-    # still opening toward the dead launcher's router) it never does, so leave without it.
-    time.sleep(ORPHAN_GRACE_S)
+    """The launcher died: leave now (see the module docstring); one line to stderr, the service's log."""
+    os.write(2, f"{time.strftime('%Y-%m-%d %H:%M:%S')} pid {os.getpid()}: the launcher is gone; leaving at once\n".encode())
     os._exit(1)

@@ -8,13 +8,15 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import psutil
 
+from shared.rpc import RpcError
 from shared.testing import free_port, rpc_client, spawn_service, stop_process, wait_alive
 from shared.tests.conftest import ECHO_REGISTRY
-from shared.tests.echo_service import Echo
+from shared.tests.echo_service import Echo, Sleep
 
 
 def test_liveliness_token_gone_after_kill_9(router, tmp_path):
@@ -105,6 +107,37 @@ def test_children_of_a_killed_launcher_are_out_within_2_s_every_time(tmp_path):
     again); every process it started is gone within 2 s, and no token outlives it."""
     for attempt in range(20):
         _kill_the_launcher(tmp_path / str(attempt), mid_restart=bool(attempt % 2), attempt=attempt)
+
+
+def test_a_child_busy_with_a_call_leaves_at_once_when_its_launcher_dies(tmp_path):
+    """A call holds one of the echo's workers (sleep, 30 s) when the launcher is SIGKILLed: the echo neither waits for
+    it nor closes toward the dead launcher's router; it is gone within 1 s (a clean close would wait for the call
+    and end only by its watchdog) and its log says why."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    up = subprocess.Popen([sys.executable, "-m", "shared.cli", "up", "--listen", endpoint, "--registry",
+                           str(ECHO_REGISTRY), "--data-root", str(tmp_path)], stdin=subprocess.DEVNULL, start_new_session=True)
+    try:
+        _wait(lambda: (s := _status(endpoint)) and "echo" in s["alive"], 60, "echo alive")
+        echo = psutil.Process(next(p for p in _status(endpoint)["launcher"]["processes"] if p["name"] == "echo")["pid"])
+        with rpc_client(endpoint) as client:
+            def busy() -> None:
+                with contextlib.suppress(RpcError):  # it cannot end well: the router goes with the launcher
+                    client.call("echo", "sleep", Sleep(30), Sleep, timeout=5)
+            threading.Thread(target=busy, daemon=True).start()
+            time.sleep(1.0)  # the call is being served
+            os.kill(up.pid, signal.SIGKILL)
+            up.wait(10)
+            deadline = time.monotonic() + 1.0
+            while not _gone([echo]) and time.monotonic() < deadline:
+                time.sleep(0.02)
+            assert _gone([echo]), "the echo outlived its launcher by more than 1 s"
+        assert "the launcher is gone; leaving at once" in (tmp_path / "logs" / "echo.log").read_text()
+    finally:
+        for p in psutil.Process().children(recursive=True):
+            if p.pid != up.pid and p.is_running():
+                with contextlib.suppress(psutil.Error):
+                    p.kill()
+        stop_process(up)
 
 
 def _kill_the_launcher(root, mid_restart: bool, attempt: int) -> None:
