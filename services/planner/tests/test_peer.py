@@ -14,6 +14,7 @@ from pyperplan.planner import HEURISTICS, SEARCHES, _ground, _parse
 from services.planner.ipc import task_paths
 from services.planner.parser import parse_domain, parse_problem
 from services.planner.planner import solve
+from services.planner.search import Limits
 from services.planner.sexpr import read_file
 from shared.messages.planner import SearchName
 
@@ -54,7 +55,8 @@ def test_plan_is_valid_and_astar_length_matches_pyperplan(domain: str, number: i
     theirs = SEARCHES[name](their_task, HEURISTICS[heuristic](their_task))
     assert theirs is not None
 
-    ours = solve(parse_problem(read_file(problem_file), parse_domain(read_file(domain_file))), search)
+    # the service's 10 s wall-clock default is for callers; this suite checks plans, on machines as loaded as they come
+    ours = solve(parse_problem(read_file(problem_file), parse_domain(read_file(domain_file))), search, Limits(120.0, 4096.0))
 
     operators = {op.name: op for op in their_task.operators}
     state = their_task.initial_state
