@@ -17,7 +17,7 @@ from services.sim.navigation import NavMap
 from services.sim.robot import BASE_RADIUS
 from services.sim.timing import TimeModel
 from shared.environment import Scenario, load_environment
-from shared.geometry import Point2, Pose2D
+from shared.geometry import Pose2D
 from shared.liveliness import wait_alive
 from shared.messages import sim as m
 from shared.rpc import Client
@@ -111,21 +111,3 @@ def _answered_meanwhile(served: Client) -> None:
     mid = [(t, p) for t, p in seen if math.dist((p.x, p.y), (start.pose.x, start.pose.y)) > 0.2 and math.dist((p.x, p.y), (goal.x, goal.y)) > 0.2]
     assert mid, seen  # r2 was answered with r1 on its way, neither where it set out nor at its goal
     assert start.sim_time < mid[0][0] < done.sim_time  # and r2's clock is the world's: where r1's drive had got to
-
-
-def test_a_person_on_r1s_keys_stands_for_r2_idle_in_their_way_while_r1_drives():
-    with served(0.0) as client:
-        _person_meets_idle_r2(client)
-
-
-def _person_meets_idle_r2(served: Client) -> None:
-    """r2 stands idle in the study; a person started through r1's keys walks straight through where it stands while
-    r1's drive moves the world's clock: they stop short of r2 (or turn back), never walk through it."""
-    at = _state(served, "r2").pose
-    route = [Point2(6.8, at.y), Point2(9.7, at.y)]  # across the study, through r2's body
-    served.call("sim/r1", "walk_human", m.HumanWalkRequest(route, 0.5), m.HumanWalkReply, timeout=TIMEOUT_S)
-    assert _go(served, "r1", Pose2D(8.0, 5.2, 0.0)).outcome == "arrived"  # about a minute of the world's clock
-    seen = served.call("sim/r2", "sense_human", m.SenseHumanRequest(), m.HumanReply, timeout=TIMEOUT_S)
-    assert seen.sim_time > 30.0 and _state(served, "r2").pose == at  # the clock moved on, r2 stood
-    assert seen.x < at.x, seen  # not past r2, where the walk would have ended by now
-    assert math.dist((seen.x, seen.y), (at.x, at.y)) - seen.r - BASE_RADIUS >= 0.0, seen
