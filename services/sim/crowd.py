@@ -9,12 +9,10 @@ to walk, waits there and then plans its way on; held up by a walker with the rig
 world whose drive was committed first) with no way round, it makes way: drives to the nearest spot off that robot's
 way ahead and plans its way on from there once it has passed. People walk their routes;
 they only stop, and walk on later, where one more step would bring them within PERSONAL_GAP of the base (people
-pass a robot closer than it keeps from them, but do not walk into it: any robot's body, driving or standing), so their walks come out delayed; after
+pass a robot closer than it keeps from them, but do not walk into it), so their walks come out delayed; after
 TURN_BACK_S standing for the base they turn back the way they came (a robot working where they wanted to go). Other
 robots of a shared world are walkers too, as their timed plans or where they stand, but never held up by the base (they
-yield by their own drives); a drive may stand at its start first (`wait`), to let a robot with the right of way by. Each
-walker has its own clearance (`HumanWalk.clearance`: a person's CLEARANCE, the fleet's ROBOT_CLEARANCE between robots),
-which the base keeps from it in its steps, its look-ahead and its ways round (`slack`). Turning
+yield by their own drives); a drive may stand at its start first (`wait`), to let a robot with the right of way by. Turning
 or aligning on the spot brings the base nearer to nobody, so it goes on whoever is about. The unpaced and the paced drive step the same way.
 """
 
@@ -27,13 +25,13 @@ from dataclasses import replace
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from services.sim.human import PERSON_CLEARANCE, HumanWalk
+from services.sim.human import HumanWalk
 from services.sim.navigation import Disc, NavMap, Path
 from services.sim.timing import TimeModel
 from shared.geometry import Pose2D, wrap_deg
 
 DT = 0.1
-CLEARANCE = PERSON_CLEARANCE
+CLEARANCE = 0.5
 PATIENCE_S = 20.0
 LOOKAHEAD_S = 3.0
 """The base steps on only to where it could stand this long without a person coming within CLEARANCE."""
@@ -66,17 +64,6 @@ def gap(xy: tuple[float, float], walks: Sequence[HumanWalk], t: float, base_radi
     return best, who
 
 
-def slack(xy: tuple[float, float], walks: Sequence[HumanWalk], t: float, base_radius: float) -> tuple[float, str]:
-    """How far a base at xy is outside the clearance of the walker it is least outside of at sim time t (negative:
-    within it), and who (inf if nobody): each walker's own clearance counts."""
-    best, who = math.inf, ""
-    for w in walks:
-        d = math.dist(xy, w.position(t)) - w.radius - base_radius - w.clearance
-        if d < best:
-            best, who = d, w.name
-    return best, who
-
-
 def moments(path: Path, turn: float, exact: bool, time: TimeModel, t0: float, step: float, wait: float = 0.0) -> Moments:
     """Where a base driving `path` (turning `turn` degrees, aligning at the end if `exact`) from sim time t0 is, every
     `step` sim seconds and at its end, standing at the start for `wait` seconds first."""
@@ -101,37 +88,33 @@ def conflict(timed: Moments, tracks: Sequence[HumanWalk], keep: float, base_radi
 
 
 def discs(walks: Sequence[HumanWalk], t: float) -> list[Disc]:
-    """The walkers where they are at sim time t, as discs the base keeps each one's clearance from."""
-    return [Disc(w.name, *w.position(t), w.radius, w.clearance) for w in walks]
+    """The people where they are at sim time t, as discs the base keeps CLEARANCE from."""
+    return [Disc(w.name, *w.position(t), w.radius, CLEARANCE) for w in walks]
 
 
-def step_people(walks: list[HumanWalk], bases: Sequence[tuple[float, float]], t: float, base_radius: float) -> set[str]:
+def step_people(walks: list[HumanWalk], xy: tuple[float, float], t: float, base_radius: float) -> set[str]:
     """Let each person take their step from sim time t to t + DT unless it brings them within PERSONAL_GAP of a base
-    at one of `bases` (every robot's body, driving or standing), nearer to it: then they stand (their walk starts DT
-    later), and after TURN_BACK_S of that they turn back. Returns who stood for the first base (the one stepping)."""
+    at xy: then they stand (their walk starts DT later), and after TURN_BACK_S of that they turn back. Returns who
+    stood for the base."""
     held = set()
     for k, w in enumerate(walks):
-        there, here = w.position(t + DT), w.position(t)
-        blocking = [math.dist(there, xy) - w.radius - base_radius < PERSONAL_GAP and math.dist(there, xy) < math.dist(here, xy) for xy in bases]
-        if any(blocking):
+        there = w.position(t + DT)
+        if math.dist(there, xy) - w.radius - base_radius < PERSONAL_GAP and math.dist(there, xy) < math.dist(w.position(t), xy):
             w = replace(w, start_time=w.start_time + DT, held_s=w.held_s + DT)
             walks[k] = w.turned_back(t + DT) if w.held_s >= TURN_BACK_S else w
-            if blocking[0]:
-                held.add(w.name)
+            held.add(w.name)
         elif w.held_s:
             walks[k] = replace(w, held_s=0.0)
     return held
 
 
-def stand_among(walks: Sequence[HumanWalk], xy: tuple[float, float], start: float, duration: float, base_radius: float,
-                robots: Sequence[HumanWalk] = ()) -> tuple[tuple[HumanWalk, ...], float]:
-    """The people's walks after the base stood at xy for `duration` sim seconds from `start` (stepped round it and
-    round the bodies of the other `robots` where they are), and the smallest gap to a person meanwhile."""
+def stand_among(walks: Sequence[HumanWalk], xy: tuple[float, float], start: float, duration: float, base_radius: float) -> tuple[tuple[HumanWalk, ...], float]:
+    """The people's walks after the base stood at xy for `duration` sim seconds from `start`, and the smallest gap
+    to a person meanwhile."""
     out = list(walks)
-    bodies = [r for r in robots if not r.plan]
     t, closest = start, gap(xy, out, start, base_radius)[0]
     while t < start + duration:
-        step_people(out, [xy, *(r.position(t + DT) for r in bodies)], t, base_radius)
+        step_people(out, xy, t, base_radius)
         t += DT
         closest = min(closest, gap(xy, out, t, base_radius)[0])
     return tuple(out), closest
@@ -175,7 +158,7 @@ class CrowdDrive:
         """Keep the smallest gaps from the base now to a person and to another robot."""
         people, robots = self._apart()
         self.closest = min(self.closest, gap(self.xy(), people, self.t, self.base_radius)[0])
-        self.closest_robot = min(self.closest_robot, gap(self.xy(), [r for r in robots if not r.plan], self.t, self.base_radius)[0])
+        self.closest_robot = min(self.closest_robot, gap(self.xy(), robots, self.t, self.base_radius)[0])
 
     def _in_the_way(self) -> set[str]:
         """Who is now within CLEARANCE (edge to edge with the base) of the watched goal or of the way ahead."""
@@ -244,8 +227,8 @@ class CrowdDrive:
         return self.elapsed >= self.duration and not self.blocked_by and not self.entered_by and not self.aside
 
     def _soon(self, xy: tuple[float, float], now: float) -> float:
-        """The smallest slack (`slack`) a base standing at xy would have over the next LOOKAHEAD_S seconds."""
-        return min(slack(xy, self.people, now + k * LOOK_STEP, self.base_radius)[0] for k in range(int(LOOKAHEAD_S / LOOK_STEP) + 1))
+        """The smallest gap a base standing at xy would have over the next LOOKAHEAD_S seconds."""
+        return min(gap(xy, self.people, now + k * LOOK_STEP, self.base_radius)[0] for k in range(int(LOOKAHEAD_S / LOOK_STEP) + 1))
 
     def _round(self) -> bool:
         """Plan a new leg around the people where they stand now; whether there is one."""
@@ -261,7 +244,7 @@ class CrowdDrive:
         """Drive out of the way of the people waiting for the base: to the nearest spot clear of where they will
         walk over GIVE_WAY_S; whether there is one."""
         waiting = [w for w in self.people if w.name in self.held]
-        keep = [(*w.position(self.t + k * LOOK_STEP), w.radius + self.base_radius + w.clearance)
+        keep = [(*w.position(self.t + k * LOOK_STEP), w.radius + self.base_radius + CLEARANCE)
                 for w in waiting for k in range(int(GIVE_WAY_S / LOOK_STEP) + 1)]
         return self._aside([w for w in self.people if w.name not in self.held], keep)
 
@@ -278,36 +261,33 @@ class CrowdDrive:
 
     def _make_way(self) -> bool:
         """Held up by a walker with the right of way (another robot whose drive was committed first) and no way round
-        it: drive to the nearest spot its clearance off its way ahead and wait there; whether there is one."""
-        who = slack(self.xy(), self.people, self.t, self.base_radius)[1]
-        first = next((w for w in self.people if w.name == who and w.right_of_way), None)
+        it: drive to the nearest spot CLEARANCE off its way ahead and wait there; whether there is one."""
+        first = next((w for w in self.people if w.name == gap(self.xy(), self.people, self.t, self.base_radius)[1]), None)
         if first is None or not first.right_of_way:
             return False
-        reach = first.radius + self.base_radius + first.clearance
+        reach = first.radius + self.base_radius + CLEARANCE
         return self._aside([w for w in self.people if w is not first], [(x, y, reach) for x, y in Path(list(first.right_of_way)).samples(LOOK_STEP)])
 
     def _may_go(self, there: tuple[float, float]) -> bool:
-        """Whether the base may step on to `there`: it keeps every walker's clearance over the look-ahead, or (within
-        someone's clearance already, leaving it) it comes no deeper into anyone's now and has no worse a look-ahead
-        than here."""
+        """Whether the base may step on to `there`: it keeps CLEARANCE over the look-ahead, or (within someone's
+        clearance already, leaving it) it comes no nearer to anyone now and has no worse a look-ahead than here."""
         soon = self._soon(there, self.t + DT)
-        if soon >= 0.0:
+        if soon >= CLEARANCE:
             return True
         here = self.xy()
-        now = slack(there, self.people, self.t + DT, self.base_radius)[0]
-        return now >= min(0.0, slack(here, self.people, self.t, self.base_radius)[0]) and soon >= self._soon(here, self.t + DT)
+        now = gap(there, self.people, self.t + DT, self.base_radius)[0]
+        return now >= min(CLEARANCE, gap(here, self.people, self.t, self.base_radius)[0]) and soon >= self._soon(here, self.t + DT)
 
     def _nearer(self, walks: Sequence[HumanWalk], there: tuple[float, float], here: tuple[float, float]) -> bool:
-        """Whether stepping from here to there over the next DT leaves the base within the clearance of one of
-        `walks` and deeper in it than standing would."""
-        moved, stood = (slack(xy, walks, self.t + DT, self.base_radius)[0] for xy in (there, here))
-        return moved < min(0.0, stood) - 1e-9
+        """Whether stepping from here to there over the next DT leaves the base within CLEARANCE of one of `walks`
+        and nearer to them than standing would."""
+        moved, stood = (gap(xy, walks, self.t + DT, self.base_radius)[0] for xy in (there, here))
+        return moved < min(CLEARANCE, stood) - 1e-9
 
     def _step_people(self, there: tuple[float, float]) -> None:
-        """The people's step as the base goes to `there`, round it and round the other robots where they are (whose
-        tracks are theirs, not held up by it)."""
+        """The people's step as the base goes to `there` (the other robots' tracks are theirs, not held up by it)."""
         people, robots = self._apart()
-        self.held = step_people(people, [there, *(r.position(self.t + DT) for r in robots if not r.plan)], self.t, self.base_radius)
+        self.held = step_people(people, there, self.t, self.base_radius)
         self.people[:] = [*people, *robots]
 
     def step(self) -> bool:
@@ -324,7 +304,7 @@ class CrowdDrive:
         step = ahead
         if self._at(ahead) != self.xy() and not self._may_go(self._at(ahead)):  # stand, back off or (a person coming from behind) go on, whichever keeps furthest
             moves = (self.elapsed, max(0.0, self.elapsed - DT), ahead)
-            step = max(moves, key=lambda e: (slack(self._at(e), self.people, self.t + DT, self.base_radius)[0], e == self.elapsed))
+            step = max(moves, key=lambda e: (gap(self._at(e), self.people, self.t + DT, self.base_radius)[0], e == self.elapsed))
         if step > self.furthest:
             self.furthest, self.stuck, self.since_round = step, 0.0, 0.0
         else:

@@ -12,14 +12,12 @@ Live (the sim service serving several robots, `srs up --robots r1,r2`), the robo
 coordinators make them, not in the order of their clocks; the world has one clock (timeline.py): a robot idle
 meanwhile joins the world's now at its next call, and drives are stepped in clock order, the world's lock held per
 step, so the others' calls are served while an unpaced drive is under way and every step meets the others as they
-are at its moment. Every drive knows every other drive under way by its timed plan (`fellows`), and yields to
-where it will be as it drives (crowd.py's look-ahead), keeping the fleet's ROBOT_CLEARANCE from it (people keep
-crowd.CLEARANCE); the drive committed first has the right of way: a later one plans its first way round the
-footprints of the robots standing still and either waits at its start until the earlier plans keep clear of it or
-goes round their ways ahead, whichever arrives first (`way_among`, with the same timed check, crowd.conflict, as
-`clear_move`), and, held up by one with no way round (two head-on in a passage too narrow to pass), gets off its
-way and lets it by. A robot not driving is a walker standing where its body is: one ahead of the world's clock by
-an action (a grasp, a detection) stands there for the others until their clocks catch up with it. A robot's
+are at its moment. A drive committed before another's has the right of way: the later one knows its timed plan
+(`fellows`), plans its first way round the footprints of the robots standing still and either waits at its start
+until that plan keeps clear of it or goes round its way ahead, whichever arrives first (`way_among`, with the
+same timed check, crowd.conflict, as `clear_move`), yields to where it will be as it drives (crowd.py's look-ahead)
+and, held up by it with no way round (two head-on in a passage too narrow to pass), gets off its way and lets it
+by; the robots without the right of way are walkers standing where their bodies are now. A robot's
 `reset` (`reset_one`) loads the world for every robot only when the map changes; on the same map the objects go
 back where the scenario puts them (but those another robot holds or carries) and only that robot starts afresh.
 People are the world's: every robot senses and drives among the same ones (human.People, timed on the logs'
@@ -120,7 +118,7 @@ class Body:
 
     def track(self) -> Track:
         """The track so far, as a walker."""
-        return Track(tuple(self.points), 1.0, self.times[0], BASE_RADIUS, name=self.name, clearance=CLEARANCE, times=tuple(self.times))
+        return Track(tuple(self.points), 1.0, self.times[0], BASE_RADIUS, name=self.name, times=tuple(self.times))
 
 
 class BodyView:
@@ -262,12 +260,10 @@ class Fleet:
         return {n: pose for n, b in self.bodies.items() if (pose := b.sim.base_pose()) is not None}
 
     def fellows(self, name: str) -> list[HumanWalk]:
-        """The other robots as robot `name` drives among them (called under the world's lock, as its drive steps),
-        each keeping the fleet's CLEARANCE: every robot is its body where it is now, and one driving its timed plan on
-        `name`'s clock besides (standing where it is until its clock's moment when it is ahead), so `name` yields both
-        to where it is and to where it will be (a plan held up is no way through its body); one whose drive was
-        committed before `name`'s (or is under way while `name` is about to commit one) has the right of way: held up
-        by it with no way round, `name` gets off its way ahead."""
+        """The other robots as robot `name` drives among them (called under the world's lock, as its drive steps): one
+        whose drive was committed before `name`'s (or is under way while `name` is about to commit one) has the right of
+        way, and comes as its timed plan on `name`'s clock, so `name` yields to where it will be, and, held up by it
+        with no way round, gets off its way ahead; the others stand where their bodies are now."""
         me = self.bodies[name].sim
         mine = me.drive
         out: list[HumanWalk] = []
@@ -276,28 +272,28 @@ class Fleet:
             if n == name or pose is None:
                 continue
             drive = body.sim.drive
-            if drive is not None:
+            if drive is not None and (mine is None or (drive[0], n) < (mine[0], name)):
                 times, points = drive[1].plan()
                 shift = (body.sim.epoch_ns - me.epoch_ns) / 1e9  # its clock on the world's timeline, read on name's
-                first = mine is None or (drive[0], n) < (mine[0], name)
-                out.append(Track(tuple(points), 1.0, times[0] + shift, BASE_RADIUS, name=f"robot {n}", clearance=CLEARANCE,
-                                 right_of_way=tuple(drive[1].way_ahead()) if first else (), plan=True, times=tuple(t + shift for t in times)))
-            out.append(Track(((pose.x, pose.y),), 1.0, 0.0, BASE_RADIUS, name=f"robot {n}", clearance=CLEARANCE))
+                out.append(Track(tuple(points), 1.0, times[0] + shift, BASE_RADIUS, name=f"robot {n}",
+                                 right_of_way=tuple(drive[1].way_ahead()), times=tuple(t + shift for t in times)))
+            else:
+                out.append(Track(((pose.x, pose.y),), 1.0, 0.0, BASE_RADIUS, name=f"robot {n}"))
         return out
 
     def way_among(self, name: str, req: m.NavigateRequest, start: Pose2D) -> tuple[Path, Pose2D, float]:
         """Robot `name`'s first way for `req` from `start` among the others (under the world's lock): round the
-        footprints of those standing still (their base radius plus the fleet's CLEARANCE, which its drive keeps from
-        them), or on the map where they leave none (the drive then waits for them, or fails naming one); against the
-        timed plans of those under way (`fellows`: all committed before it, so all with the right of way), whichever
-        arrives first of setting out once their tracks keep clear of it and going round their ways ahead; neither
-        keeping clear, it sets out and yields as it goes."""
+        footprints of those standing still (their base radius plus the clearance its drive keeps from walkers,
+        crowd.CLEARANCE, more than the fleet's ROBOT_CLEARANCE), or on the map where they
+        leave none (the drive then waits for them, or fails naming one); against the timed plans of those under way
+        (`fellows`), whichever arrives first of setting out once their tracks keep clear of it and going round their
+        ways ahead; neither keeping clear, it sets out and yields as it goes."""
         sim = self.bodies[name].sim
         fellows = self.fellows(name)
         moving = [w for w in fellows if w.right_of_way]
-        still = [w.position(sim.sim_time) for w in fellows if w.name not in {o.name for o in moving}]
+        still = [w.position(sim.sim_time) for w in fellows if not w.right_of_way]
         try:
-            path, goal = sim.route(req, start, self.around(still))
+            path, goal = sim.route(req, start, self.around(still, WALKER_CLEARANCE))
         except SimFailure:
             path, goal = sim.route(req, start)
         if not moving:
@@ -307,15 +303,15 @@ class Fleet:
         last = max(w.end_time for w in moving)
         for k in range(max(1, math.ceil((last - sim.sim_time) / WAIT_STEP_S) + 1)):
             timed = moments(path, wrap_deg(goal.yaw - start.yaw), exact, sim.time, sim.sim_time, CHECK_STEP_S, k * WAIT_STEP_S)
-            if conflict(timed, moving, CLEARANCE, BASE_RADIUS) is None:
+            if conflict(timed, moving, WALKER_CLEARANCE, BASE_RADIUS) is None:
                 options.append((timed[-1][0], path, goal, k * WAIT_STEP_S))
                 break
         ahead = [(x, y) for w in moving for x, y in Path(list(w.right_of_way)).samples(WAY_SAMPLE_M)]
         try:
             round_path, round_goal = sim.route(req, start, self.first.nav.avoiding(  # type: ignore[union-attr]
-                [Disc(f"robot at ({x:.2f}, {y:.2f})", x, y, BASE_RADIUS, CLEARANCE) for x, y in [*still, *ahead]]))
+                [Disc(f"robot at ({x:.2f}, {y:.2f})", x, y, BASE_RADIUS, WALKER_CLEARANCE) for x, y in [*still, *ahead]]))
             timed = moments(round_path, wrap_deg(round_goal.yaw - start.yaw), exact, sim.time, sim.sim_time, CHECK_STEP_S)
-            if conflict(timed, moving, CLEARANCE, BASE_RADIUS) is None:
+            if conflict(timed, moving, WALKER_CLEARANCE, BASE_RADIUS) is None:
                 options.append((timed[-1][0], round_path, round_goal, 0.0))
         except SimFailure:
             pass  # their ways ahead leave no way round

@@ -10,9 +10,6 @@ from dataclasses import dataclass, field, replace
 from shared.environment import Walker
 from shared.geometry import Point2
 
-PERSON_CLEARANCE = 0.5
-"""The gap (m, edge to edge) a robot's base keeps from a person."""
-
 
 @dataclass(frozen=True)
 class HumanWalk:
@@ -30,11 +27,6 @@ class HumanWalk:
     right_of_way: tuple[tuple[float, float], ...] = ()
     """The way ahead of a walker the base must let by (another robot whose drive was committed first): held up by
     them with no way round, the base gets off it (crowd.CrowdDrive)."""
-    clearance: float = PERSON_CLEARANCE
-    """The gap (edge to edge) a base keeps from this walker: a person's, or the fleet's between two robots."""
-    plan: bool = False
-    """Where another robot means to be (its timed plan), not where it is: kept clear of, but its gaps not counted
-    and nobody stands aside for it (the robot's body is a walker of its own)."""
 
     @staticmethod
     def of(walker: Walker, t0: float = 0.0) -> HumanWalk:

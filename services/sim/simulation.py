@@ -20,7 +20,7 @@ import numpy as np
 import pybullet as p
 from shapely.geometry import Point, Polygon
 
-from services.sim.crowd import DT, PATIENCE_S, CrowdDrive, Moments, moments, slack, stand_among
+from services.sim.crowd import CLEARANCE, DT, PATIENCE_S, CrowdDrive, Moments, gap, moments, stand_among
 from services.sim.detection import visible
 from services.sim.errors import SimFailure
 from services.sim.grasp_motion import Failed, GraspMotion, furthest
@@ -203,11 +203,10 @@ class Simulation:
 
     def _advance(self, duration: float, people_done: bool = False) -> float:
         """Move the sim clock on by an action's duration (the people walking on meanwhile, standing aside for the
-        base where it is and for the other robots of a shared world, unless the action moved them already); returns
-        the duration."""
+        base where it is, unless the action moved them already); returns the duration."""
         if self.people and not people_done and self.world is not None:
             base = self.world.robot.base_pose()
-            walks, closest = stand_among(self.people, (base.x, base.y), self.sim_time, duration, BASE_RADIUS, self.fellows())
+            walks, closest = stand_among(self.people, (base.x, base.y), self.sim_time, duration, BASE_RADIUS)
             self.people, self.closest_person = list(walks), min(self.closest_person, closest)
         self.sim_time += duration
         return duration
@@ -317,12 +316,10 @@ class Simulation:
 
     def _among_people(self, crowd: CrowdDrive) -> m.NavigateReply:
         """The move with people walking about (crowd.py), at once or paced over wall time like any drive: the base
-        yields to keep each walker's clearance, drives round those who stand in its way, and stops for good, outcome
-        "blocked", after PATIENCE_S without progress; the closest gap is kept for the reports. In a shared world it
-        steps in clock order, paced or not: a paced drive ahead of another's under way waits for it (the wall time
-        waited is not driven)."""
+        yields to keep CLEARANCE from them, drives round those who stand in its way, and stops for good, outcome
+        "blocked", after PATIENCE_S without progress; the closest gap is kept for the reports."""
         assert self.world is not None
-        sim0, wall0, held = self.sim_time, time.monotonic(), 0.0
+        sim0, wall0 = self.sim_time, time.monotonic()
         with self.lock:
             self.moving = self.pace > 0.0
             self.drive = (time.monotonic(), crowd)
@@ -331,16 +328,13 @@ class Simulation:
             while going and not stopped:
                 if self.pace > 0.0:
                     stopped = self.stop_flag.wait(PACE_STEP_S)
-                if self.timeline is not None:  # a shared world: in clock order, one step at a time unpaced
-                    waited = time.monotonic()
+                elif self.timeline is not None:  # unpaced in a shared world: one step at a time, in clock order
                     self.timeline.wait_turn(self)
-                    held += time.monotonic() - waited
-                    stopped = stopped or self.stop_flag.is_set()
+                    stopped = self.stop_flag.is_set()
                 with self.lock:
                     people = self.people  # the world's people as the other robots' drives left them, the robots after
                     crowd.people[:] = [*people, *self.fellows()]  # where the other robots got to meanwhile
-                    until = (sim0 + (time.monotonic() - wall0 - held) * self.pace if self.pace > 0.0
-                             else crowd.t + DT if self.timeline else math.inf)
+                    until = sim0 + (time.monotonic() - wall0) * self.pace if self.pace > 0.0 else crowd.t + DT if self.timeline else math.inf
                     while going and crowd.t < until - 1e-9:
                         going = crowd.step()
                         if self.watch is not None:
@@ -371,8 +365,8 @@ class Simulation:
                                        outcome, crowd.entered_by or crowd.blocked_by, person, robot)
             self._place_base(crowd.goal)
             here = self.world.robot.base_pose()
-            if slack((here.x, here.y), crowd.people, self.sim_time, BASE_RADIUS)[0] < min(0.0, slack(crowd.xy(), crowd.people, self.sim_time, BASE_RADIUS)[0]):
-                self.world.robot.set_base(crowd.goal)  # the execution error never puts the base deeper into a walker's clearance
+            if gap((here.x, here.y), crowd.people, self.sim_time, BASE_RADIUS)[0] < min(CLEARANCE, crowd.closest_now()):
+                self.world.robot.set_base(crowd.goal)  # the execution error never puts the base nearer to a person
                 self._carry()
             return m.NavigateReply(crowd.goal, Point2.of(trail), length, exact, duration, self.sim_time, closest_person=person,
                                    closest_robot=robot)
@@ -482,10 +476,10 @@ class Simulation:
         self._carry()
 
     def stop(self) -> m.StopReply:
-        """Interrupt the drive in progress (paced, or stepped among walkers) through its stop flag (never waiting on the action lock for the
+        """Interrupt the paced drive in progress through its stop flag (never waiting on the action lock for the
         drive to finish); the base stays where it got to. `stopped` says whether a drive was under way."""
         with self.lock:
-            moving = self.moving or self.drive is not None  # paced, or an unpaced drive among walkers stepping
+            moving = self.moving
         self.stop_flag.set()
         if moving and self.driving.acquire(timeout=STOP_WAIT_S):
             self.driving.release()

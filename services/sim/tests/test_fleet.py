@@ -109,6 +109,8 @@ def test_a_live_robot_drives_round_another_standing_in_its_way(live):
 
 
 def test_a_live_robots_first_way_goes_round_the_footprint_of_one_standing_still(live):
+    from services.sim.crowd import CLEARANCE as WALKER_CLEARANCE
+
     r2 = live.poses()["r2"]
     r1 = live.bodies["r1"].sim
     beyond = m.NavigateRequest(pose=Pose2D(2 * r2.x - START.x, 2 * r2.y - START.y, 0.0))
@@ -116,8 +118,8 @@ def test_a_live_robots_first_way_goes_round_the_footprint_of_one_standing_still(
     path, _, wait = r1.way_among(beyond, START)
     assert wait == 0.0  # nobody under way to let by
     near = [min(math.dist(xy, (r2.x, r2.y)) for xy in p.samples(0.02)) for p in (plain, path)]
-    assert near[0] < 2 * BASE_RADIUS + CLEARANCE - 0.1  # on the map alone the way runs by r2's body
-    assert near[1] >= 2 * BASE_RADIUS + CLEARANCE - 0.02, near  # the first way keeps the fleet's clearance
+    assert near[0] < 2 * BASE_RADIUS + WALKER_CLEARANCE - 0.1  # on the map alone the way runs by r2's body
+    assert near[1] >= 2 * BASE_RADIUS + WALKER_CLEARANCE - 0.02, near  # the first way keeps the drive's clearance
 
 
 def test_two_paced_robots_crossing_at_once_never_come_near():
@@ -151,7 +153,7 @@ def test_two_paced_robots_crossing_at_once_never_come_near():
 
 def test_two_paced_robots_head_on_through_a_door_too_narrow_to_pass_take_turns():
     """The study door of salford-house (1.2 m between the walls at x = 6) lets one base through at a time: r1's drive,
-    committed first, keeps the right of way, r2 gets off it (or waits) and goes once r1 is through; both arrive."""
+    committed first, keeps the right of way, r2 gets off it and goes once r1 is through; both arrive."""
     import threading
     import time
 
@@ -177,15 +179,13 @@ def test_two_paced_robots_head_on_through_a_door_too_narrow_to_pass_take_turns()
         assert fleet.closest >= NEAR_MISS, fleet.closest
         assert replies["r2"].closest_robot >= NEAR_MISS and replies["r2"].closest_person is None  # r1 is no person
         alone = fleet.first.nav.to_pose((starts[1].x, starts[1].y), (goals["r2"].x, goals["r2"].y)).length
-        let_by = replies["r2"].length > alone + 0.2 or replies["r2"].duration_s > fleet.bodies["r2"].sim.time.travel(alone, 0.0, True) + 2.0
-        assert let_by, replies["r2"]  # r2 got off r1's way first, or stood to let it through
+        assert replies["r2"].length > alone + 0.2, (replies["r2"].length, alone)  # r2 got off r1's way first
     finally:
         fleet.close()
 
 
 def test_people_are_the_worlds_whichever_robot_started_them(live):
     r1, r2 = live.bodies["r1"].sim, live.bodies["r2"].sim
-    assert r1.navigate(m.NavigateRequest(pose=Pose2D(4.8, 3.8, -90.0))).outcome == "arrived"  # off the person's route below
     r1.wait(30.0)  # r2, idle meanwhile, joins the world's one clock at its next call
     assert r2.navigate(m.NavigateRequest(pose=Pose2D(3.25, 5.25, 0.0))).closest_person is None  # r1 is no person
     r1.walk_human(m.HumanWalkRequest([Point2(4.6, 5.75), Point2(4.6, 4.75)], 0.3))  # across r2's way, at the world's now
@@ -266,119 +266,3 @@ def test_a_fleet_of_one_robot_loads_its_world():
         assert fleet.poses() == {"r1": fleet.first.world.robot.base_pose()} and fleet.first.sim_time == 0.0
     finally:
         fleet.close()
-
-
-def test_a_person_walking_through_an_idle_robot_goes_round_or_waits_never_into_it(live):
-    """r2 stands idle while r1's actions move the world's clock: the person whose route runs through r2's body stands
-    for it (or turns back), as for the robot whose action is under way."""
-    from services.sim.crowd import PERSONAL_GAP
-
-    r1 = live.bodies["r1"].sim
-    at = live.poses()["r2"]
-    r1.walk_human(m.HumanWalkRequest([Point2(at.x - 2.0, at.y), Point2(at.x + 2.0, at.y)], 0.5))  # straight through r2
-    seen = []
-    shown = r1.watch
-
-    def watch(t, arm):
-        shown(t, arm)
-        seen.append(math.dist(r1.human.position(t), (at.x, at.y)) - r1.human.radius - BASE_RADIUS)
-
-    r1.watch = watch
-    r1.navigate(m.NavigateRequest(pose=Pose2D(3.25, 5.25, 0.0)))  # r1 drives away meanwhile, stepping the people
-    r1.wait(12.0)  # and stands, the clock moving on
-    walked = [r1.human.position(t) for t in (0.0, r1.sim_time)]
-    assert seen and min(seen) >= PERSONAL_GAP - 0.05, min(seen)  # never into r2's body
-    assert live.poses()["r2"] == at and math.dist(*walked) > 0.5  # r2 stood; the person walked (up to it, or back)
-    far = math.dist(r1.human.position(r1.sim_time), (at.x + 2.0, at.y))
-    assert far > 1.0  # they did not get through r2 to the end of their route
-
-
-def test_live_robots_keep_the_fleets_clearance_from_each_other_not_a_persons(live):
-    """A robot standing by the way is kept ROBOT_CLEARANCE from, not the 0.5 m kept from people: the first way runs
-    closer to it than a person's clearance, never under the near-miss distance."""
-    from services.sim.crowd import CLEARANCE as PERSON
-
-    r2 = live.poses()["r2"]
-    r1 = live.bodies["r1"].sim
-    beyond = m.NavigateRequest(pose=Pose2D(2 * r2.x - START.x, 2 * r2.y - START.y, 0.0))
-    path, _, _ = r1.way_among(beyond, START)
-    near = min(math.dist(xy, (r2.x, r2.y)) for xy in path.samples(0.02)) - 2 * BASE_RADIUS
-    assert CLEARANCE - 0.02 <= near < PERSON - 0.05, near
-    assert all(w.clearance == CLEARANCE for w in r1.fellows())
-    reply = r1.navigate(beyond)
-    assert reply.outcome == "arrived" and NEAR_MISS <= reply.closest_robot < PERSON, reply
-
-
-def test_every_drive_under_way_sees_the_others_timed_plan_the_first_one_has_the_right_of_way(live):
-    import threading
-
-    r1, r2 = live.bodies["r1"].sim, live.bodies["r2"].sim
-    seen: dict[str, list] = {"r1": [], "r2": []}
-    done = threading.Event()
-
-    def look(sim, name, t, arm):
-        if r1.drive is not None and r2.drive is not None:
-            seen[name].append([(w.name, w.plan, bool(w.right_of_way), len(w.times)) for w in sim.fellows()])
-
-    for name, sim in (("r1", r1), ("r2", r2)):
-        shown = sim.watch
-        sim.watch = lambda t, arm, sim=sim, name=name, shown=shown: (shown(t, arm), look(sim, name, t, arm))
-    first = threading.Thread(target=lambda: (r1.navigate(m.NavigateRequest(pose=Pose2D(5.0, 1.0, 0.0))), done.set()))
-    first.start()
-    while r1.drive is None and first.is_alive():
-        pass
-    r2.navigate(m.NavigateRequest(pose=Pose2D(3.25, 5.25, 0.0)))  # committed later, both under way a while
-    first.join(60)
-    assert seen["r1"] and seen["r2"]
-    assert ("robot r2", True, False) in {v[:3] for views in seen["r1"] for v in views}  # r1 knows r2's plan, keeps its way
-    assert ("robot r1", True, True) in {v[:3] for views in seen["r2"] for v in views}  # r2 knows r1's, which has it
-    assert all(any(not v[1] for v in views) for views in seen["r1"] + seen["r2"])  # and every body where it is
-    assert live.closest >= NEAR_MISS
-
-
-def test_a_paced_drive_ahead_of_the_worlds_clock_waits_for_the_drive_behind_it():
-    """r1, ahead by a non-drive action (a wait, as a grasp or detection), does not step its paced drive while r2's
-    drive under way is behind it: drives keep the world's clock order paced too."""
-    import threading
-    import time
-
-    fleet = Fleet(["r1", "r2"], pace=10.0)
-    try:
-        for name in fleet.bodies:
-            fleet.live(name)
-        fleet.reset_one("r1", m.ResetRequest(inline=SALFORD))
-        r1, r2 = fleet.bodies["r1"].sim, fleet.bodies["r2"].sim
-        drive = threading.Thread(target=lambda: r2.navigate(m.NavigateRequest(pose=Pose2D(5.0, 1.0, 0.0))))
-        drive.start()
-        while r2.drive is None:
-            pass
-        r1.wait(20.0)  # ahead of r2's drive by the action's time
-        ahead = r1.sim_time
-        samples = []
-        go = threading.Thread(target=lambda: r1.navigate(m.NavigateRequest(pose=Pose2D(3.25, 5.25, 0.0))))
-        go.start()
-        while go.is_alive() and drive.is_alive():
-            with r1.lock:
-                samples.append((r1.sim_time, r2.sim_time))
-            time.sleep(0.01)  # the drives get the lock in between
-        go.join(120)
-        drive.join(120)
-        behind = [(a, b) for a, b in samples if b < ahead - 1.0]
-        assert behind, samples  # r2 was still behind r1's clock a while after r1 committed its drive
-        assert all(a <= ahead + 1e-6 for a, _ in behind), behind  # and r1 stood meanwhile
-    finally:
-        fleet.close()
-
-
-def test_stop_reports_an_unpaced_drive_it_interrupts(live):
-    import threading
-
-    r1 = live.bodies["r1"].sim
-    replies = {}
-    drive = threading.Thread(target=lambda: replies.update(r=r1.navigate(m.NavigateRequest(pose=Pose2D(5.0, 1.0, 0.0)))))
-    drive.start()
-    while r1.drive is None and drive.is_alive():
-        pass
-    stop = r1.stop()
-    drive.join(60)
-    assert stop.stopped and replies["r"].outcome == "stopped", (stop, replies)
