@@ -147,11 +147,12 @@ def _a_robot_waits_for_room_round_the_user_to_hand_over_in(server: str) -> None:
         assert "CLAIM_ROOM" in status().active and status().result is None  # still waiting for r2's spot
         assert not _region(_robot(client, "r1")).within(room)
         client.call("kb", "update", UpdateRequest(Reserve([]), "r2"), UpdateReply)
-        claimed = until(lambda: _robot(client, "r1").reserved and _region(_robot(client, "r1")).within(room), 60,
-                        "r1 reserving room round the user")
-        assert claimed
         done = until(lambda: (s := status()).result and s, 120, "r1's fetch")
     assert done.result.outcome == "succeeded", done.result.reason
+    # r1 reserved part of the room once r2 let it go (its journal says so: the reservation itself lasts only until
+    # r1 stands in it, too short for polling the KB to catch on an unpaced simulator)
+    claimed = next(s for s in done.steps if s.detail.startswith("reserve room round "))
+    assert claimed.ok and float(claimed.detail.rsplit("after ", 1)[1].split(" s")[0]) >= 3.0, claimed
     handed_over_then_released(done)
 
 

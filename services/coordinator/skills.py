@@ -280,6 +280,8 @@ def move_to_user(link: Link, place: str, profile: str) -> StateMachine:
                 return FAILED
             if part is not None:
                 ud["room"] = Point2.of(part.exterior.coords[:-1])
+                link.journal.step(ctx.path, "kb.update", f"reserve room round {place} to hand over in ({part.area:.2f} m², "
+                                  f"after {waited:.0f} s)", "", None)
                 return SUCCEEDED
             if waited >= HAND_OVER_PATIENCE_S:
                 link.journal.fail(f"the other robots' regions left no room round {place} to hand over in for {waited:.0f} s")
