@@ -133,11 +133,16 @@ def test_a_child_busy_with_a_call_leaves_at_once_when_its_launcher_dies(tmp_path
             assert _gone([echo]), "the echo outlived its launcher by more than 1 s"
         assert "the launcher is gone; leaving at once" in (tmp_path / "logs" / "echo.log").read_text()
     finally:
-        for p in psutil.Process().children(recursive=True):
-            if p.pid != up.pid and p.is_running():
-                with contextlib.suppress(psutil.Error):
-                    p.kill()
-        stop_process(up)
+        _kill_leftovers(up)
+
+
+def _kill_leftovers(up: subprocess.Popen) -> None:
+    """Whatever a killed launcher's test left running (its orphans, if the test failed), then the launcher itself."""
+    for p in psutil.Process().children(recursive=True):
+        if p.pid != up.pid and p.is_running():
+            with contextlib.suppress(psutil.Error):
+                p.kill()
+    stop_process(up)
 
 
 def _kill_the_launcher(root, mid_restart: bool, attempt: int) -> None:
@@ -159,8 +164,4 @@ def _kill_the_launcher(root, mid_restart: bool, attempt: int) -> None:
             time.sleep(0.05)
         assert _gone(children), f"attempt {attempt}: {[p.pid for p in children if p.is_running()]} outlived the launcher"
     finally:
-        for p in psutil.Process().children(recursive=True):
-            if p.pid != up.pid and p.is_running():
-                with contextlib.suppress(psutil.Error):
-                    p.kill()
-        stop_process(up)
+        _kill_leftovers(up)
